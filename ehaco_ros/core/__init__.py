@@ -1,0 +1,18 @@
+"""The ROS-free planning core: plain functions over numpy arrays (numpy and numba only).
+
+Cells are (row, col) everywhere in the core; row 0 is the first row of the array.
+"""
+
+from ehaco_ros.core.colony import nearest_free, plan, reachable, warmup
+from ehaco_ros.core.params import ColonyParams, InputError, ParamError, PlanResult
+
+__all__ = [
+    "ColonyParams",
+    "InputError",
+    "ParamError",
+    "PlanResult",
+    "nearest_free",
+    "plan",
+    "reachable",
+    "warmup",
+]

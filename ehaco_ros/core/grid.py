@@ -1,0 +1,138 @@
+"""The grid model: occupancy -> free mask, inflation, the 8-connected move rule.
+
+Conventions: every array is indexed (row, col), row 0 first; a cell is a
+(row, col) tuple of ints. "free" arrays are bool (H, W), True = traversable.
+Moves are 8-connected with cost 1 (straight) or sqrt(2) (diagonal). Without
+corner cutting (the default, the Moving AI rule) a diagonal move also needs
+both orthogonal side cells free.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ehaco_ros.core.params import InputError
+
+SQRT2 = math.sqrt(2.0)
+# The 8 moves as (d_row, d_col), straight moves first. The kernels use the same order.
+MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1))
+
+Cell = tuple[int, int]
+
+
+def free_from_occupancy(
+    values: np.ndarray, occupied_threshold: int = 65, allow_unknown: bool = False
+) -> np.ndarray:
+    """Free mask from OccupancyGrid-style values (-1 unknown, 0..100 occupancy in %).
+
+    A cell is free when 0 <= v < occupied_threshold, or v < 0 (unknown) and
+    allow_unknown. Values above 100 are treated as occupied.
+    """
+    v = np.asarray(values)
+    free = (v >= 0) & (v < occupied_threshold)
+    if allow_unknown:
+        free |= v < 0
+    return free
+
+
+def disc_offsets(radius_cells: float) -> np.ndarray:
+    """(k, 2) integer offsets (d_row, d_col) with centre distance <= radius_cells."""
+    r = int(math.floor(radius_cells))
+    d = np.arange(-r, r + 1)
+    dr, dc = np.meshgrid(d, d, indexing="ij")
+    keep = dr * dr + dc * dc <= radius_cells * radius_cells + 1e-9
+    return np.stack([dr[keep], dc[keep]], axis=1)
+
+
+def inflate(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
+    """Dilate a bool blocked mask by a disc of `radius_cells` (cell centres within the radius).
+
+    A robot of radius r (in cells) whose centre is on a free cell of the result
+    keeps at least r from every blocked cell centre.
+    """
+    blocked = np.asarray(blocked, dtype=bool)
+    if radius_cells <= 0 or not blocked.any():
+        return blocked.copy()
+    h, w = blocked.shape
+    out = blocked.copy()
+    for dr, dc in disc_offsets(radius_cells):
+        if dr == 0 and dc == 0:
+            continue
+        # out[r+dr, c+dc] |= blocked[r, c]
+        rs, re_ = max(0, -dr), min(h, h - dr)
+        cs, ce = max(0, -dc), min(w, w - dc)
+        if rs >= re_ or cs >= ce:
+            continue
+        out[rs + dr : re_ + dr, cs + dc : ce + dc] |= blocked[rs:re_, cs:ce]
+    return out
+
+
+def in_bounds(shape: tuple[int, int], cell: Cell) -> bool:
+    return 0 <= cell[0] < shape[0] and 0 <= cell[1] < shape[1]
+
+
+def is_legal_move(free: np.ndarray, a: Cell, b: Cell, allow_corner_cutting: bool = False) -> bool:
+    """True if b is one 8-connected move from a, both free, under the corner rule."""
+    dr, dc = b[0] - a[0], b[1] - a[1]
+    if max(abs(dr), abs(dc)) != 1:
+        return False
+    if not (in_bounds(free.shape, a) and in_bounds(free.shape, b)):
+        return False
+    if not (free[a] and free[b]):
+        return False
+    if dr != 0 and dc != 0 and not allow_corner_cutting:
+        return bool(free[a[0] + dr, a[1]] and free[a[0], a[1] + dc])
+    return True
+
+
+def path_cost(path: np.ndarray) -> float:
+    """Length of a cell path (eq 7): 1 per straight move, sqrt(2) per diagonal move."""
+    p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+    if len(p) < 2:
+        return 0.0
+    d = np.abs(np.diff(p, axis=0))
+    diag = np.count_nonzero((d[:, 0] == 1) & (d[:, 1] == 1))
+    return float((len(d) - diag) + diag * SQRT2)
+
+
+def path_problem(
+    free: np.ndarray,
+    path: np.ndarray,
+    start: Cell,
+    goal: Cell,
+    allow_corner_cutting: bool = False,
+) -> str | None:
+    """None if `path` is a valid start->goal cell path on `free`, else what is wrong."""
+    p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+    if len(p) == 0:
+        return "empty path"
+    if tuple(p[0]) != tuple(start):
+        return f"path starts at {tuple(p[0])}, not the start {tuple(start)}"
+    if tuple(p[-1]) != tuple(goal):
+        return f"path ends at {tuple(p[-1])}, not the goal {tuple(goal)}"
+    for i in range(len(p)):
+        if not in_bounds(free.shape, (int(p[i, 0]), int(p[i, 1]))) or not free[p[i, 0], p[i, 1]]:
+            return f"path cell {i} {tuple(p[i])} is not free"
+    for i in range(len(p) - 1):
+        a, b = (int(p[i, 0]), int(p[i, 1])), (int(p[i + 1, 0]), int(p[i + 1, 1]))
+        if not is_legal_move(free, a, b, allow_corner_cutting):
+            return f"step {i} {a}->{b} is not a legal move"
+    return None
+
+
+def check_endpoints(free: np.ndarray, start: Cell, goal: Cell) -> None:
+    """Raise InputError (one line) if the map is unusable or start/goal are off-map or blocked."""
+    if free.ndim != 2 or free.shape[0] < 1 or free.shape[1] < 1:
+        raise InputError(f"map must be a non-empty 2-D grid, got shape {free.shape}")
+    for name, cell in (("start", start), ("goal", goal)):
+        if len(cell) != 2:
+            raise InputError(f"{name} must be a (row, col) cell, got {cell!r}")
+        if not in_bounds(free.shape, cell):
+            raise InputError(
+                f"{name} (row {cell[0]}, col {cell[1]}) is outside the "
+                f"{free.shape[0]}x{free.shape[1]} map"
+            )
+        if not free[cell]:
+            raise InputError(f"{name} (row {cell[0]}, col {cell[1]}) is in an obstacle")
