@@ -201,9 +201,7 @@ def plan(
     if initial_pheromone is not None:
         init = np.asarray(initial_pheromone, dtype=np.float64)
         if init.shape != free.shape:
-            raise InputError(
-                f"initial pheromone has shape {init.shape}, the map is {free.shape}"
-            )
+            raise InputError(f"initial pheromone has shape {init.shape}, the map is {free.shape}")
         ip = np.zeros((h + 2, w + 2))
         ip[1:-1, 1:-1] = init
         ip = ip.ravel()

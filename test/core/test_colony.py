@@ -1,0 +1,258 @@
+"""The EH-ACO loop: known optima, each strategy's switch, determinism, budgets."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ehaco_ros.core import ColonyParams, InputError, nearest_free, plan, reachable
+from ehaco_ros.core.grid import inflate, path_problem
+from ehaco_ros.oracle import optimal_cost
+from test.conftest import classic, text_grid
+
+LIU_OPT = 12 + 13 * math.sqrt(2)  # 30.3848, Liu 2017's stated optimum (no corner cutting)
+G20_OPT = 28 + 7 * math.sqrt(2)  # 37.8995
+G20_OPT_CUT = 16 + 13 * math.sqrt(2)  # 34.3848
+
+TRAP = text_grid(
+    """
+    ..........
+    ..........
+    ..#######.
+    ..#.....#.
+    ..#.###.#.
+    ..#.#...#.
+    ..#.#####.
+    ..#.......
+    ..#######.
+    ..........
+    """
+)
+
+
+def test_liu2017_optimum_in_nearly_every_seed():
+    free = classic("liu2017_fig13")
+    costs = [plan(free, (0, 0), (19, 19), ColonyParams(seed=s)).cost for s in range(20)]
+    assert optimal_cost(free, (0, 0), (19, 19)) == pytest.approx(LIU_OPT)
+    hits = sum(abs(c - LIU_OPT) < 1e-6 for c in costs)
+    assert hits >= 18, costs
+
+
+@pytest.mark.parametrize("cut, opt", [(False, G20_OPT), (True, G20_OPT_CUT)])
+def test_classic_g20_optimum_with_and_without_corner_cutting(cut, opt):
+    free = classic("aco_G20_classic")
+    assert optimal_cost(free, (0, 0), (19, 19), cut) == pytest.approx(opt)
+    results = [
+        plan(free, (0, 0), (19, 19), ColonyParams(seed=s, allow_corner_cutting=cut))
+        for s in range(20)
+    ]
+    for r in results:
+        assert path_problem(free, r.path, (0, 0), (19, 19), cut) is None
+    hits = sum(abs(r.cost - opt) < 1e-6 for r in results)
+    assert hits >= 18, [r.cost for r in results]
+
+
+def test_result_fields_are_consistent():
+    free = classic("liu2017_fig13")
+    r = plan(free, (0, 0), (19, 19), ColonyParams(seed=3))
+    assert r.success and r.stop_reason == "completed" and r.iterations == 50
+    assert len(r.history) == 50 and np.all(np.diff(r.history) <= 1e-12)
+    assert r.history[-1] == pytest.approx(r.cost)
+    assert r.first_success_iteration == 0
+    assert r.successful_ants + r.lost_ants == 10 * 50
+    assert r.pheromone.shape == free.shape and np.all(r.pheromone[~free] == 0)
+    assert r.visited_cells <= free.sum() and r.ant_steps > 0
+    assert r.params.seed == 3
+
+
+def test_same_seed_same_run_and_seed_none_is_recorded():
+    free = classic("aco_G20_classic")
+    a = plan(free, (0, 0), (19, 19), ColonyParams(seed=11, iterations=10))
+    b = plan(free, (0, 0), (19, 19), ColonyParams(seed=11, iterations=10))
+    assert np.array_equal(a.path, b.path) and np.array_equal(a.history, b.history)
+    assert np.array_equal(a.pheromone, b.pheromone) and a.ant_steps == b.ant_steps
+    c = plan(free, (0, 0), (19, 19), ColonyParams(seed=None, iterations=2))
+    again = plan(free, (0, 0), (19, 19), c.params)
+    assert c.params.seed is not None and again.ant_steps == c.ant_steps
+
+
+def test_different_seeds_explore_differently():
+    free = classic("aco_G20_classic")
+    steps = {
+        plan(free, (0, 0), (19, 19), ColonyParams(seed=s, iterations=3)).ant_steps for s in range(5)
+    }
+    assert len(steps) > 1
+
+
+def _first_iteration(free, start, goal, seeds, **kw):
+    return [plan(free, start, goal, ColonyParams(seed=s, iterations=1, **kw)) for s in seeds]
+
+
+@pytest.mark.parametrize("switch", ["merging", "geometric"])
+def test_merging_and_geometric_never_hurt_and_sometimes_help(switch):
+    # Iteration 0 walks are identical with the switch on or off (same seed, same
+    # pheromone), so the comparison is exact, ant for ant.
+    free = classic("aco_G20_classic")
+    off_kw = {"merging": False, "geometric": False}
+    on = _first_iteration(free, (0, 0), (19, 19), range(12), **{**off_kw, switch: True})
+    off = _first_iteration(free, (0, 0), (19, 19), range(12), **off_kw)
+    assert [r.ant_steps for r in on] == [r.ant_steps for r in off]
+    assert all(a.cost <= b.cost + 1e-9 for a, b in zip(on, off, strict=True))
+    assert any(a.cost < b.cost - 1e-9 for a, b in zip(on, off, strict=True))
+
+
+def test_backtracking_saves_the_lost_ants():
+    start, goal = (5, 5), (9, 9)
+    on = plan(TRAP, start, goal, ColonyParams(seed=1, iterations=5, ants=20))
+    off = plan(TRAP, start, goal, ColonyParams(seed=1, iterations=5, ants=20, backtracking=False))
+    assert on.lost_ants == 0 and on.successful_ants == 100
+    assert off.lost_ants > 0
+
+
+def test_enhanced_visibility_visits_fewer_cells():
+    rng = np.random.default_rng(0)
+    free = rng.random((50, 50)) > 0.2
+    free[0, 0] = free[49, 49] = True
+    kw = dict(ants=1, stop_at_first_success=True, merging=False, geometric=False)
+    visited = {}
+    for enhanced in (False, True):
+        runs = [
+            plan(free, (49, 0), (0, 49),
+                 ColonyParams(seed=s, enhanced_visibility=enhanced, **kw))
+            for s in range(30)
+        ]  # fmt: skip
+        assert all(r.stop_reason == "first_success" and r.iterations == 1 for r in runs)
+        visited[enhanced] = np.mean([r.visited_cells for r in runs])
+    assert visited[True] < 0.8 * visited[False], visited
+
+
+def _one_ant_field(combine: str, diffusion: bool) -> tuple:
+    free = np.ones((7, 7), dtype=bool)
+    p = ColonyParams(
+        seed=2, ants=1, iterations=1, rho=0.0, merging=False, geometric=False,
+        diffusion=diffusion, diffusion_combine=combine, tau0=1.0, q=1.0,
+    )  # fmt: skip
+    r = plan(free, (3, 0), (3, 6), p)
+    return r, free
+
+
+@pytest.mark.parametrize("combine", ["sum", "max"])
+def test_diffusion_spreads_to_free_neighbours(combine):
+    r, free = _one_ant_field(combine, diffusion=True)
+    on_path = np.zeros_like(free)
+    on_path[tuple(r.path.T)] = True
+    w = 1.0 / r.cost  # Q / L, eq (11)
+    near = inflate(on_path, 1.5) & free  # the path and its 8-neighbours
+    extra = r.pheromone - 1.0
+    assert np.all(extra[~near] == 0)
+    assert np.all(extra[near & ~on_path] >= 0.5 * w - 1e-12)
+    if combine == "max":
+        assert np.allclose(extra[on_path], w) and np.allclose(extra[near & ~on_path], 0.5 * w)
+    else:
+        assert np.all(extra[on_path] >= w * (1 + 0.5) - 1e-12)  # own 1 + a neighbour's 0.5
+
+
+def test_without_diffusion_only_the_path_gets_pheromone():
+    r, free = _one_ant_field("sum", diffusion=False)
+    on_path = np.zeros_like(free)
+    on_path[tuple(r.path.T)] = True
+    extra = r.pheromone - 1.0
+    assert np.allclose(extra[on_path], 1.0 / r.cost) and np.all(extra[~on_path] == 0)
+
+
+def test_evaporation_eq4():
+    free = np.ones((5, 5), dtype=bool)
+    free[1:4, 2] = False
+    r = plan(free, (0, 0), (4, 4), ColonyParams(seed=1, ants=2, iterations=3, rho=0.5))
+    # a cell no ant ever deposited on decays as tau0 * (1 - rho)^iterations
+    assert r.pheromone.min() == pytest.approx(0.5**3) or r.pheromone[free].min() >= 0.5**3
+
+
+def test_callback_sees_every_iteration_and_improving_paths():
+    free = classic("aco_G20_classic")
+    seen = []
+    plan(free, (0, 0), (19, 19), ColonyParams(seed=4, iterations=8),
+         callback=lambda i, p, c: seen.append((i, None if p is None else p.copy(), c)))  # fmt: skip
+    assert [s[0] for s in seen] == list(range(8))
+    costs = [s[2] for s in seen]
+    assert costs == sorted(costs, reverse=True)
+    for _, p, _c in seen:
+        assert p is not None and path_problem(free, p, (0, 0), (19, 19)) is None
+
+
+def test_cancel_stops_between_iterations():
+    free = classic("aco_G20_classic")
+    calls = []
+    r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1),
+             callback=lambda i, p, c: calls.append(i), cancel=lambda: len(calls) >= 3)  # fmt: skip
+    assert r.stop_reason == "cancelled" and r.iterations == 3 and r.success
+
+
+def test_time_budget_ends_the_run():
+    free = np.ones((300, 300), dtype=bool)
+    free[10:290, 150] = False
+    r = plan(free, (0, 0), (299, 299), ColonyParams(seed=1, iterations=100000, time_budget=0.3))
+    assert r.stop_reason == "time_budget" and r.iterations < 100000 and r.time_s < 5
+
+
+def test_unreachable_goal_fails_fast():
+    free = np.ones((20, 20), dtype=bool)
+    free[:, 10] = False
+    r = plan(free, (0, 0), (0, 19), ColonyParams(seed=1))
+    assert not r.success and r.stop_reason == "unreachable" and r.iterations == 0
+    assert r.cost == math.inf and r.path.shape == (0, 2)
+
+
+def test_diagonal_gap_is_unreachable_without_corner_cutting():
+    free = text_grid(
+        """
+        .#
+        #.
+        """
+    )
+    assert not plan(free, (0, 0), (1, 1)).success
+    assert plan(free, (0, 0), (1, 1), ColonyParams(allow_corner_cutting=True)).cost == (
+        pytest.approx(math.sqrt(2))
+    )
+
+
+def test_start_equals_goal():
+    r = plan(np.ones((3, 3), dtype=bool), (1, 1), (1, 1))
+    assert r.success and r.cost == 0 and r.path.tolist() == [[1, 1]]
+
+
+def test_bad_inputs_raise_input_error():
+    free = np.ones((4, 4), dtype=bool)
+    free[0, 3] = False
+    with pytest.raises(InputError, match="obstacle"):
+        plan(free, (0, 0), (0, 3))
+    with pytest.raises(InputError, match="outside"):
+        plan(free, (0, 0), (4, 0))
+    with pytest.raises(InputError, match="bool"):
+        plan(free.astype(int), (0, 0), (1, 1))
+    with pytest.raises(InputError, match="shape"):
+        plan(free, (0, 0), (1, 1), initial_pheromone=np.ones((2, 2)))
+    with pytest.raises(InputError, match="ants"):
+        plan(free, (0, 0), (1, 1), ColonyParams(ants=0))
+
+
+def test_warm_start_uses_the_given_field():
+    free = classic("aco_G20_classic")
+    cold = plan(free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5))
+    warm = plan(free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5),
+                initial_pheromone=cold.pheromone)  # fmt: skip
+    assert warm.ant_steps != cold.ant_steps or not np.array_equal(warm.pheromone, cold.pheromone)
+    bad = np.full(free.shape, np.nan)
+    nan_start = plan(free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5),
+                     initial_pheromone=bad)  # fmt: skip
+    assert nan_start.ant_steps == cold.ant_steps, "non-finite warm values fall back to tau0"
+
+
+def test_reachable_and_nearest_free():
+    free = np.ones((5, 5), dtype=bool)
+    free[:, 2] = False
+    m = reachable(free, (0, 0))
+    assert m[:, :2].all() and not m[:, 2:].any()
+    assert nearest_free(m, (2, 4), 3.0) == (2, 1)
+    assert nearest_free(m, (2, 4), 2.0) is None
+    assert nearest_free(m, (-3, 0), 3.0) == (0, 0)

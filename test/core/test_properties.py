@@ -1,0 +1,99 @@
+"""Property tests: every returned path is valid; costs are bounded by the true optimum."""
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from ehaco_ros.core import ColonyParams, plan
+from ehaco_ros.core import kernels as K
+from ehaco_ros.core.colony import pad, to_index
+from ehaco_ros.core.grid import path_cost, path_problem
+from ehaco_ros.oracle import optimal_cost
+
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def problems(draw):
+    h = draw(st.integers(1, 16))
+    w = draw(st.integers(1, 16))
+    free = draw(arrays(np.bool_, (h, w), elements=st.booleans()))
+    cells = np.argwhere(free)
+    if len(cells) == 0:
+        free[0, 0] = True
+        cells = np.argwhere(free)
+    i = draw(st.integers(0, len(cells) - 1))
+    j = draw(st.integers(0, len(cells) - 1))
+    return free, tuple(int(v) for v in cells[i]), tuple(int(v) for v in cells[j])
+
+
+@SETTINGS
+@given(
+    problems(),
+    st.integers(0, 2**31),
+    st.booleans(),
+    st.sampled_from(["ehaco", "traditional"]),
+    st.booleans(),
+)
+def test_paths_are_valid_and_never_beat_the_optimum(problem, seed, cut, variant, combine_max):
+    free, start, goal = problem
+    kw = dict(seed=seed, ants=3, iterations=4, allow_corner_cutting=cut)
+    if variant == "traditional":
+        params = ColonyParams.traditional(**kw)
+    else:
+        params = ColonyParams(diffusion_combine="max" if combine_max else "sum", **kw)
+    r = plan(free, start, goal, params)
+    opt = optimal_cost(free, start, goal, cut)
+    if math.isinf(opt):
+        assert not r.success and r.stop_reason == "unreachable"
+        return
+    if variant == "ehaco":
+        assert r.success, "backtracking ants always reach a reachable goal"
+    if r.success:
+        assert path_problem(free, r.path, start, goal, cut) is None
+        assert r.cost == np.float64(path_cost(r.path)) or abs(r.cost - path_cost(r.path)) < 1e-9
+        assert r.cost >= opt - 1e-9
+        assert len({tuple(c) for c in r.path}) == len(r.path), "paths are simple"
+
+
+@SETTINGS
+@given(problems(), st.integers(0, 2**31), st.booleans())
+def test_shortcut_never_lengthens_and_stays_legal(problem, seed, cut):
+    free, start, goal = problem
+    if math.isinf(optimal_cost(free, start, goal, cut)):
+        return
+    raw = plan(free, start, goal,
+               ColonyParams(seed=seed, ants=1, iterations=1, merging=False, geometric=False,
+                            allow_corner_cutting=cut))  # fmt: skip
+    w = free.shape[1]
+    fp = pad(free)
+    idx = np.array([to_index(tuple(c), w) for c in raw.path], dtype=np.int64)
+    out = np.empty(len(fp), dtype=np.int64)
+    pos = np.full(len(fp), -1, dtype=np.int64)
+    m = K.shortcut(fp, w + 2, cut, idx, len(idx), pos, out)
+    assert np.all(pos == -1), "scratch restored"
+    wp = w + 2
+    cells = np.stack([out[:m] // wp - 1, out[:m] % wp - 1], axis=1)
+    assert path_problem(free, cells, start, goal, cut) is None
+    assert path_cost(cells) <= path_cost(raw.path) + 1e-9
+    again = K.shortcut(fp, wp, cut, out[:m].copy(), m, pos, np.empty(len(fp), dtype=np.int64))
+    assert again == m, "one pass is a fixed point"
+
+
+def test_default_ehaco_finds_the_optimum_on_small_random_maps():
+    rng = np.random.default_rng(7)
+    hits = total = 0
+    while total < 30:
+        free = rng.random((15, 15)) > 0.25
+        free[0, 0] = free[14, 14] = True
+        opt = optimal_cost(free, (0, 0), (14, 14))
+        if math.isinf(opt):
+            continue
+        total += 1
+        r = plan(free, (0, 0), (14, 14), ColonyParams(seed=total))
+        assert r.cost >= opt - 1e-9
+        hits += abs(r.cost - opt) < 1e-6
+    assert hits >= 27, f"optimum reached on {hits}/30 maps"
