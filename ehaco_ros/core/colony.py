@@ -125,7 +125,7 @@ class _Workspace:
         self.best = np.empty(n, dtype=np.int64)
         self.best_len = np.zeros(1, dtype=np.int64)
         self.best_cost = np.full(1, np.inf, dtype=np.float64)
-        self.stats = np.zeros(5, dtype=np.int64)
+        self.stats = np.zeros(6, dtype=np.int64)
         self.sigma = np.ones(1, dtype=np.float64)
 
 
@@ -224,7 +224,11 @@ def plan(
         return _result(params, free, empty, math.inf, 0, [], -1, ws.stats, field(), t0,
                        "unreachable")  # fmt: skip
     rules = _Rules(params, free_p, wp, g_idx)
-    max_steps = params.max_steps if params.max_steps > 0 else 2 * int(np.count_nonzero(free_p))
+    # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
+    # bounds every walk; max_steps can only lower that.
+    natural = 2 * int(np.count_nonzero(free_p))
+    hard_steps = min(params.max_steps, natural) if params.max_steps > 0 else natural
+    max_steps = hard_steps
     seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
     octile = params.heuristic == "octile"
     deadline = t0 + params.time_budget if params.time_budget > 0 else math.inf
@@ -303,6 +307,12 @@ def plan(
                     ws.best[:m] = merged[:m]
         K.apply_pheromone(tau, ws.sigma, float(params.rho), ws.delta, ws.dlist, ws.n_dlist,
                           free_p)  # fmt: skip
+        if params.step_budget_factor > 0 and ws.stats[0] > 0:
+            # Adaptive step budget: once ants have arrived, a later ant that needs many
+            # times the mean walk of the arrived ants is exhausting a pocket (a
+            # backtracking DFS of a large dead-end region); it is counted as lost.
+            mean_ok = ws.stats[5] / ws.stats[0]
+            max_steps = min(hard_steps, max(64, int(params.step_budget_factor * mean_ok)))
         history.append(float(ws.best_cost[0]))
         if first < 0 and ws.stats[4] > 0:
             first = it

@@ -385,16 +385,20 @@ def merge_paths(
     wp: int, moves: np.ndarray, touched: np.ndarray, n_touched: np.ndarray, start: int,
     goal: int, dist: np.ndarray, parent: np.ndarray, out: np.ndarray,
 ) -> int:  # fmt: skip
-    """Path merging (Step 6, eq 12-13): Dijkstra over the union of every move the
-    iteration's ants made (dead-end branches included) and the best path so far.
+    """Path merging (Step 6, eq 12-13): the shortest path over the union of every move
+    the iteration's ants made (dead-end branches included) and the best path so far.
 
     Any exchange of segments between common cells, eq (13), is a path in this
-    graph, so the result is at least as short as every pairwise merge. Clears the
-    graph (`moves`, `touched`) and restores `dist` to +inf. Returns the length of
-    the path written to `out`, 0 if the goal is not in the graph.
+    graph, so the result is at least as short as every pairwise merge. Searched
+    with A* and the octile distance, which is admissible and consistent for 8-connected
+    moves, so the result is the exact shortest path of the graph. Clears the graph
+    (`moves`, `touched`) and restores `dist` to +inf. Returns the length of the path
+    written to `out`, 0 if the goal is not in the graph.
     """
     nt = n_touched[0]
     m = 0
+    gr = goal // wp
+    gc = goal % wp
     if nt > 0 and moves[start] != 0 and moves[goal] != 0:
         cap = 8 * nt + 8
         hk = np.empty(cap, dtype=np.float64)
@@ -402,13 +406,14 @@ def merge_paths(
         size = 0
         dist[start] = 0.0
         parent[start] = -1
-        size = _heap_push(hk, hv, size, 0.0, start)
+        size = _heap_push(hk, hv, size, heuristic(start // wp, start % wp, gr, gc, True), start)
         while size > 0:
-            d = hk[0]
+            f = hk[0]
             u = hv[0]
             size = _heap_pop(hk, hv, size)
-            if d > dist[u]:
-                continue
+            d = dist[u]
+            if f > d + heuristic(u // wp, u % wp, gr, gc, True) + 1e-9:
+                continue  # stale heap entry
             if u == goal:
                 break
             bits = moves[u]
@@ -416,10 +421,11 @@ def merge_paths(
                 if bits & (1 << k):
                     v = u + DR[k] * wp + DC[k]
                     nd = d + STEP[k]
-                    if nd < dist[v]:
+                    if nd < dist[v] - 1e-12:
                         dist[v] = nd
                         parent[v] = u
-                        size = _heap_push(hk, hv, size, nd, v)
+                        fv = nd + heuristic(v // wp, v % wp, gr, gc, True)
+                        size = _heap_push(hk, hv, size, fv, v)
         if dist[goal] < np.inf:
             v = goal
             while v != -1:
@@ -483,9 +489,9 @@ def run_ants(
     their deposits in `delta` (applied after the iteration, Step 7, so every ant of
     an iteration sees the same pheromone).
 
-    stats: [successes, lost, steps, new_cells, arrivals_this_call]. Ant streams are
-    seeded from (seed, iteration, ant) only, so results do not depend on how the
-    ants are chunked or on threads.
+    stats: [successes, lost, steps, new_cells, arrivals_this_iteration,
+    steps_of_successes]. Ant streams are seeded from (seed, iteration, ant) only, so
+    results do not depend on how the ants are chunked or on threads.
     """
     rng = np.empty(1, dtype=np.uint64)
     for a in range(a0, a1):
@@ -506,6 +512,7 @@ def run_ants(
             continue
         stats[0] += 1
         stats[4] += 1
+        stats[5] += steps
         if deposit_raw:
             # ACO-PDG's first update: the raw path deposits Q/L as well (Liu 2017 Step 8).
             raw_cost = cell_path_cost(path, n, wp)
@@ -551,3 +558,64 @@ def apply_pheromone(
             if free[c] != 0:
                 tau[c] *= s
         sigma[0] = 1.0
+
+
+# --------------------------------------------------------------------------- baselines
+# Kernels used only by core/baselines.py (the three comparison algorithms).
+
+
+@nb.njit(**_JIT)
+def potential_force_dir(
+    free: np.ndarray, wp: int, goal: int, ka: float, kr: float, rho0: float
+) -> np.ndarray:
+    """ACO-PDG's potential field (Liu et al. 2017, Sect. 3.2): per padded cell, the move
+    index 0..7 closest in angle to the resultant force f = -grad(U_att + U_rep), -1 on
+    blocked cells or where f = 0.
+
+    U_att = 0.5 ka |p - goal|^2 gives f_att = ka (goal - p). Every blocked cell o within
+    rho0 of p (the padding border counts: the map edge repels) adds Khatib's repulsion
+    f_rep = kr (1/d - 1/rho0) / d^2 * (p - o)/d, d = |p - o|, "one attraction and m
+    repulsions". Picking the move that maximises f . u_k (u_k the unit move vector) is
+    Liu's eq (5) sector rule: sector k spans +-pi/8 around move k. Units: cells.
+    """
+    n = free.shape[0]
+    hp = n // wp
+    out = np.full(n, -1, dtype=np.int64)
+    gr = goal // wp
+    gc = goal % wp
+    rad = int(math.floor(rho0))
+    for idx in range(n):
+        if free[idx] == 0:
+            continue
+        r = idx // wp
+        c = idx % wp
+        fr = ka * float(gr - r)
+        fc = ka * float(gc - c)
+        for dr in range(-rad, rad + 1):
+            rr = r + dr
+            if rr < 0 or rr >= hp:
+                continue
+            for dc in range(-rad, rad + 1):
+                cc = c + dc
+                if cc < 0 or cc >= wp or (dr == 0 and dc == 0):
+                    continue
+                if free[rr * wp + cc] != 0:
+                    continue
+                d = math.sqrt(float(dr * dr + dc * dc))
+                if d > rho0:
+                    continue
+                mag = kr * (1.0 / d - 1.0 / rho0) / (d * d)
+                # the obstacle sits at p + (dr, dc); the repulsion points from it to p
+                fr -= mag * dr / d
+                fc -= mag * dc / d
+        if fr == 0.0 and fc == 0.0:
+            continue
+        best = -1
+        bestv = -np.inf
+        for k in range(8):
+            v = (fr * DR[k] + fc * DC[k]) / STEP[k]
+            if v > bestv:
+                bestv = v
+                best = k
+        out[idx] = best
+    return out

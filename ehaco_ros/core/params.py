@@ -53,6 +53,7 @@ class ColonyParams:
     geometric: bool = True  # Step 6, grid shortcutting
     allow_corner_cutting: bool = False
     max_steps: int = 0  # per ant, forward + backward moves; 0 = auto (2 x free cells)
+    step_budget_factor: float = 4.0  # after arrivals, cap walks at this x their mean; 0 = off
     time_budget: float = 0.0  # wall-clock seconds for the colony; 0 = no budget
     stop_at_first_success: bool = False  # end the run as soon as one ant arrives
     seed: int | None = None
@@ -74,13 +75,15 @@ class ColonyParams:
                 raise bad(name, "must be an integer >= 1")
         if self.ants > 100_000 or self.iterations > 10_000_000:
             raise bad("ants" if self.ants > 100_000 else "iterations", "is unreasonably large")
-        for name in ("alpha", "beta", "q", "tau0", "epsilon", "time_budget", "pdg_gamma", "rho"):
+        numbers = ("alpha", "beta", "q", "tau0", "epsilon", "time_budget", "pdg_gamma", "rho",
+                   "step_budget_factor")  # fmt: skip
+        for name in numbers:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
                 raise bad(name, "must be a number")
             if not math.isfinite(v):
                 raise bad(name, "must be finite")
-        for name in ("alpha", "beta", "time_budget", "pdg_gamma"):
+        for name in ("alpha", "beta", "time_budget", "pdg_gamma", "step_budget_factor"):
             if getattr(self, name) < 0:
                 raise bad(name, "must be >= 0")
         for name in ("q", "tau0", "epsilon"):
