@@ -21,8 +21,6 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/config/maps", glob("config/maps/*")),
     ],
-    package_data={PACKAGE: ["data/maps/*"]},
-    include_package_data=True,
     install_requires=["numpy", "numba", "PyYAML", "Pillow", "setuptools"],
     extras_require={"plot": ["matplotlib"]},
     zip_safe=False,

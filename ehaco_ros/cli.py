@@ -1,0 +1,451 @@
+"""File command line: ``python -m ehaco_ros plan MAP --start X,Y --goal X,Y [...]``.
+
+Point convention (`--start`, `--goal`, JSON `path`):
+
+* grid files (.map, .txt, .npy): X = column, Y = row, zero-based, (0, 0) the top-left cell
+  (the Moving AI convention); JSON `path` is a list of [col, row] cells;
+* map_server YAML maps: X, Y are metres in the map frame (x right, y up) and pick the cell that
+  contains the point; JSON `path` is [col, row] cells (row 0 = image top) and `path_world` the
+  [x, y] metre centres of the same cells.
+
+Exit status: 0 path found, 1 no path, 2 bad input (unreadable map, start/goal off the map or
+blocked, bad parameter, malformed X,Y, usage error) with a one-line ``error: ...`` on stderr.
+``bench`` is passed through to `ehaco_ros.bench.main(argv)`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+
+from ehaco_ros.core import ColonyParams, InputError, PlanResult, plan
+from ehaco_ros.core.params import ALGORITHMS, HEURISTICS
+from ehaco_ros.maps import LoadedMap, load_map
+
+EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
+_NEG_POINT = re.compile(r"^-\.?\d")  # a value such as "-2,3" or "-.5,1", not an option name
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the CLI's one-line error format (still exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_INPUT, f"error: {message} (see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="ehaco",
+        description="EH-ACO ant-colony grid path planner (file front end).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="{plan,bench}")
+    sub.required = True
+    p = sub.add_parser(
+        "plan",
+        help="plan one path on a map file",
+        description=(
+            "Plan a path on a map file (.map, .txt, .yaml/.yml, .npy). For grid files X is the "
+            "column and Y the row, zero-based, (0,0) top-left; for map_server YAML maps X,Y are "
+            "metres in the map frame. Exit 0 = path found, 1 = no path, 2 = bad input."
+        ),
+    )
+    p.add_argument("map", metavar="MAP", help="map file: .map, .txt, .yaml/.yml or .npy")
+    p.add_argument("--start", required=True, metavar="X,Y", help="start point")
+    p.add_argument("--goal", required=True, metavar="X,Y", help="goal point")
+    colony = p.add_argument_group("colony parameters")
+    d = ColonyParams()
+
+    def opt(flag: str, kind: type, meta: str, what: str, default: object) -> None:
+        colony.add_argument(flag, type=kind, metavar=meta, help=f"{what} (default {default})")
+
+    colony.add_argument(
+        "--algorithm", choices=ALGORITHMS, help=f"planner variant (default {d.algorithm})"
+    )
+    opt("--ants", int, "N", "ants per iteration", d.ants)
+    opt("--iterations", int, "K", "iterations", d.iterations)
+    opt("--alpha", float, "A", "pheromone exponent, eq (3)", d.alpha)
+    opt("--beta", float, "B", "visibility exponent, eq (3)", d.beta)
+    opt("--rho", float, "R", "evaporation rate in [0, 1)", d.rho)
+    opt("--epsilon", float, "E", "eq (9) denominator offset", d.epsilon)
+    opt("--q", float, "Q", "deposit constant Q", d.q)
+    opt("--tau0", float, "T", "initial pheromone", d.tau0)
+    colony.add_argument(
+        "--heuristic", choices=HEURISTICS, help=f"distance in eq (8)/(9) (default {d.heuristic})"
+    )
+    opt("--seed", int, "S", "random seed", "random, reported in the output")
+    opt("--max-steps", int, "N", "moves per ant", "0 = 2 x free cells")
+    opt("--time-budget", float, "S", "wall-clock seconds for the colony", "0 = none")
+    colony.add_argument(
+        "--stop-at-first-success", action="store_true", help="stop when the first ant arrives"
+    )
+    switches = p.add_argument_group("strategy switches")
+    switches.add_argument(
+        "--no-visibility",
+        action="store_true",
+        help="original visibility, eq (8), instead of the enhanced eq (9)",
+    )
+    switches.add_argument("--no-diffusion", action="store_true", help="plain deposit, eq (5)")
+    switches.add_argument("--no-backtracking", action="store_true", help="no Step 5")
+    switches.add_argument("--no-merging", action="store_true", help="no path merging, Step 6")
+    switches.add_argument("--no-geometric", action="store_true", help="no grid shortcutting")
+    switches.add_argument(
+        "--allow-corner-cutting",
+        action="store_true",
+        help="diagonal moves past a blocked corner (default: forbidden, the Moving AI rule)",
+    )
+    p.add_argument(
+        "--allow-unknown",
+        action="store_true",
+        help="YAML maps: treat unknown (-1) cells as free (default: blocked)",
+    )
+    out = p.add_argument_group("output")
+    out.add_argument("--json", action="store_true", help="print one JSON object")
+    out.add_argument("--png", metavar="FILE", help="draw map, pheromone and path (matplotlib)")
+    sub.add_parser(
+        "bench",
+        help="benchmarks (ehaco_ros.bench); arguments are passed through",
+        add_help=False,
+    )
+    return parser
+
+
+def _colony_params(args: argparse.Namespace) -> ColonyParams:
+    """ColonyParams from the options given; unset options keep the dataclass defaults."""
+    names = ("algorithm", "ants", "iterations", "alpha", "beta", "rho", "epsilon", "q", "tau0")
+    kw: dict[str, object] = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    for opt, name in (
+        ("heuristic", "heuristic"),
+        ("seed", "seed"),
+        ("max_steps", "max_steps"),
+        ("time_budget", "time_budget"),
+    ):
+        if getattr(args, opt) is not None:
+            kw[name] = getattr(args, opt)
+    for flag, name in (
+        ("no_visibility", "enhanced_visibility"),
+        ("no_diffusion", "diffusion"),
+        ("no_backtracking", "backtracking"),
+        ("no_merging", "merging"),
+        ("no_geometric", "geometric"),
+    ):
+        if getattr(args, flag):
+            kw[name] = False
+    if args.allow_corner_cutting:
+        kw["allow_corner_cutting"] = True
+    if args.stop_at_first_success:
+        kw["stop_at_first_success"] = True
+    return ColonyParams(**kw).validate()
+
+
+def parse_point(text: str, name: str) -> tuple[float, float]:
+    """'X,Y' -> (X, Y) floats; InputError (one line) if malformed or not finite."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise InputError(f"--{name} must be X,Y (two numbers), got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InputError(f"--{name} must be finite numbers, got {text!r}")
+    return x, y
+
+
+def _fmt_point(m: LoadedMap, xy: tuple[float, float]) -> str:
+    return f"({xy[0]:g}, {xy[1]:g}) m" if m.is_metric else f"({xy[0]:g},{xy[1]:g})"
+
+
+def _endpoint(m: LoadedMap, xy: tuple[float, float], name: str) -> tuple[int, int]:
+    """(row, col) of a user point, checked against the map with messages in user terms."""
+    cell = m.point_to_cell(*xy)
+    h, w = m.shape
+    if not m.in_map(cell):
+        if m.is_metric:
+            (x0, y0), (x1, y1) = m.cell_to_point((h - 1, 0)), m.cell_to_point((0, w - 1))
+            half = m.resolution / 2
+            raise InputError(
+                f"{name} {_fmt_point(m, xy)} is outside the map "
+                f"(x {x0 - half:g}..{x1 + half:g}, y {y0 - half:g}..{y1 + half:g} m)"
+            )
+        raise InputError(
+            f"{name} {_fmt_point(m, xy)} is outside the {w}x{h} map (X 0..{w - 1}, Y 0..{h - 1})"
+        )
+    if not m.free[cell]:
+        what = "blocked"
+        if m.map_server is not None:
+            value = int(m.map_server.occupancy[cell])
+            what = "in unknown space (see --allow-unknown)" if value < 0 else f"occupied ({value})"
+        raise InputError(
+            f"{name} {_fmt_point(m, xy)} (cell col {cell[1]}, row {cell[0]}) is {what}"
+        )
+    return cell
+
+
+def _user_point(m: LoadedMap, xy: tuple[float, float]) -> list:
+    """The point as given: metres for YAML maps, whole cell numbers for grids."""
+    return [float(xy[0]), float(xy[1])] if m.is_metric else [int(xy[0]), int(xy[1])]
+
+
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def result_json(
+    m: LoadedMap,
+    result: PlanResult,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    start_xy: tuple[float, float],
+    goal_xy: tuple[float, float],
+) -> dict:
+    """The JSON object printed by ``plan --json`` (strict JSON: inf and nan become null)."""
+    path = np.asarray(result.path, dtype=np.int64).reshape(-1, 2)
+    d: dict[str, object] = {
+        "success": bool(result.success),
+        "cost": _finite_or_none(result.cost),
+        "path": path[:, ::-1].tolist(),  # (row, col) -> [col, row] = [X, Y]
+        "n_path_cells": len(path),
+        "iterations": int(result.iterations),
+        "time_s": float(result.time_s),
+        "lost_ants": int(result.lost_ants),
+        "successful_ants": int(result.successful_ants),
+        "first_success_iteration": int(result.first_success_iteration),
+        "stop_reason": result.stop_reason,
+        "visited_cells": int(result.visited_cells),
+        "ant_steps": int(result.ant_steps),
+        "history": [_finite_or_none(v) for v in np.asarray(result.history, dtype=float)],
+        "params": (result.params or ColonyParams()).to_dict(),
+        "map": str(m.path),
+        "map_kind": m.kind,
+        "width": int(m.shape[1]),
+        "height": int(m.shape[0]),
+        "start": _user_point(m, start_xy),
+        "goal": _user_point(m, goal_xy),
+        "start_cell": [start[1], start[0]],
+        "goal_cell": [goal[1], goal[0]],
+    }
+    if m.is_metric:
+        d["cost_m"] = _finite_or_none(result.cost * m.resolution)
+        d["path_world"] = m.cells_to_world(path).tolist() if len(path) else []
+        d["resolution"] = m.resolution
+        d["origin"] = list(m.origin)
+    return d
+
+
+def _summary(m: LoadedMap, result: PlanResult, start_xy, goal_xy) -> str:
+    h, w = m.shape
+    if m.is_metric:
+        kind = f"map_server map, {m.resolution:g} m/cell"
+    else:
+        kind = {"movingai": "Moving AI grid", "text": "text grid"}.get(m.kind, f"{m.kind} grid")
+    lines = [
+        f"map {m.path}: {kind}, {w}x{h} cells, {int(np.count_nonzero(m.free))} free",
+        f"start {_fmt_point(m, start_xy)} -> goal {_fmt_point(m, goal_xy)}",
+    ]
+    p = result.params
+    if result.success:
+        cost = f"cost {result.cost:.4f} cells"
+        if m.is_metric:
+            cost += f" ({result.cost * m.resolution:.3f} m)"
+        lines.append(
+            f"path found: {cost}, {len(result.path)} cells, "
+            f"first arrival in iteration {result.first_success_iteration}"
+        )
+    else:
+        lines.append("no path found")
+    lines.append(
+        f"{result.iterations} iterations x {p.ants if p else '?'} ants in {result.time_s:.3f} s, "
+        f"{result.lost_ants} lost ants, {result.visited_cells} cells visited, "
+        f"stop: {result.stop_reason}, seed {p.seed if p else '?'}"
+    )
+    return "\n".join(lines)
+
+
+def _require_matplotlib() -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise InputError("--png needs matplotlib (pip install matplotlib)") from None
+
+
+def write_png(
+    path: str | Path,
+    m: LoadedMap,
+    result: PlanResult,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+) -> None:
+    """Draw the map (blocked dark), the pheromone field on free cells and the path.
+
+    Axes are cells (X = column right, Y = row down) for grid files and map-frame metres for
+    YAML maps with zero yaw.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")  # headless; no display needed
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm, Normalize
+    from matplotlib.ticker import MaxNLocator
+
+    h, w = m.shape
+    metric = m.is_metric and m.origin[2] == 0.0
+    if metric:
+        ox, oy, _ = m.origin
+        res = m.resolution
+        extent = (ox, ox + w * res, oy, oy + h * res)
+
+        def xy(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            pts = m.cells_to_world(cells)
+            return pts[:, 0], pts[:, 1]
+    else:
+        extent = (-0.5, w - 0.5, h - 0.5, -0.5)
+
+        def xy(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            c = np.asarray(cells).reshape(-1, 2)
+            return c[:, 1], c[:, 0]
+
+    tau = np.asarray(result.pheromone, dtype=np.float64)
+    shown = np.ma.masked_where(~m.free | ~np.isfinite(tau) | (tau <= 0), tau)
+    lo, hi = (float(shown.min()), float(shown.max())) if shown.count() else (1.0, 1.0)
+    # Pheromone spans orders of magnitude after evaporation: log scale keeps trails visible.
+    norm = LogNorm(lo, hi) if hi > lo * 10 else Normalize(lo, max(hi, lo * (1 + 1e-9)))
+
+    # Crop to the free cells plus start/goal: map_server maps are often mostly unknown.
+    cells = np.asarray(result.path).reshape(-1, 2)
+    keep = np.argwhere(m.free)
+    box = np.concatenate([keep, cells, np.array([start, goal])]) if len(keep) else cells
+    r0, c0 = box.min(axis=0)
+    r1, c1 = box.max(axis=0)
+    pad = max(2, int(0.04 * max(r1 - r0, c1 - c0)))
+    r0, c0 = max(0, r0 - pad), max(0, c0 - pad)
+    r1, c1 = min(h - 1, r1 + pad), min(w - 1, c1 + pad)
+    aspect = (r1 - r0 + 1) / (c1 - c0 + 1)
+
+    # Background: free white, unknown (map_server -1) mid grey, blocked dark grey.
+    background = np.where(m.free, 1.0, 0.2)
+    if m.map_server is not None:
+        background[(m.map_server.occupancy < 0) & ~m.free] = 0.55
+    fig_w = 7.0
+    fig, ax = plt.subplots(
+        figsize=(fig_w, min(max(fig_w * aspect * 0.9 + 1.2, 3.5), 12.0)),
+        dpi=120,
+        layout="constrained",
+    )
+    ax.imshow(background, cmap="gray", vmin=0.0, vmax=1.0, extent=extent, interpolation="nearest")
+    im = ax.imshow(shown, cmap="viridis", norm=norm, extent=extent, interpolation="nearest")
+    fig.colorbar(im, ax=ax, shrink=0.7, label="pheromone (free cells)")
+    if len(cells):
+        px, py = xy(cells)
+        ax.plot(px, py, color="#ff3030", lw=2.0, label=f"path, cost {result.cost:.2f} cells")
+    for cell, colour, label in ((start, "#00e0ff", "start"), (goal, "#ff00d0", "goal")):
+        cx, cy = xy(np.array([cell]))
+        ax.plot(cx, cy, "o", ms=8, mec="black", mfc=colour, label=label)
+    (xa, ya), (xb, yb) = (
+        (v[0][0], v[1][0]) for v in (xy(np.array([[r1, c0]])), xy(np.array([[r0, c1]])))
+    )
+    half = m.resolution / 2 if metric else 0.5
+    ax.set_xlim(xa - half, xb + half)
+    ax.set_ylim((ya - half, yb + half) if metric else (ya + half, yb - half))
+    if not metric:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("x [m]" if metric else "X (column)")
+    ax.set_ylabel("y [m]" if metric else "Y (row)")
+    status = f"cost {result.cost:.3f} cells" if result.success else "no path"
+    ax.set_title(
+        f"{m.path.name}: {status}, {result.iterations} iterations, {result.stop_reason}",
+        fontsize=10,
+    )
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8)
+    try:
+        fig.savefig(Path(path))
+    finally:
+        plt.close(fig)
+
+
+def _bench(argv: list[str]) -> int:
+    """Dispatch ``bench ...`` to ehaco_ros.bench.main(argv) when that module exists."""
+    try:
+        module = importlib.import_module("ehaco_ros.bench")
+    except ImportError as e:
+        print(f"error: the bench command is not available ({e})", file=sys.stderr)
+        return EXIT_INPUT
+    main_fn = getattr(module, "main", None)
+    if not callable(main_fn):
+        print(
+            "error: the bench command is not available (no ehaco_ros.bench.main)", file=sys.stderr
+        )
+        return EXIT_INPUT
+    try:
+        rc = main_fn(argv)
+    except SystemExit as e:  # an argparse inside bench: keep main() returning an int
+        rc = e.code if isinstance(e.code, int) else (0 if e.code is None else EXIT_INPUT)
+    return int(rc or 0)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    params = _colony_params(args)
+    start_xy = parse_point(args.start, "start")
+    goal_xy = parse_point(args.goal, "goal")
+    if args.png:
+        _require_matplotlib()
+    m = load_map(args.map, allow_unknown=args.allow_unknown)
+    start = _endpoint(m, start_xy, "start")
+    goal = _endpoint(m, goal_xy, "goal")
+    result = plan(m.free, start, goal, params)
+    if args.png:
+        try:
+            write_png(args.png, m, result, start, goal)
+        except OSError as e:
+            raise InputError(f"cannot write {args.png}: {e.strerror or e}") from None
+    if args.json:
+        doc = result_json(m, result, start, goal, start_xy, goal_xy)
+        print(json.dumps(doc, allow_nan=False))
+    else:
+        print(_summary(m, result, start_xy, goal_xy))
+        if args.png:
+            print(f"wrote {args.png}")
+    return EXIT_FOUND if result.success else EXIT_NO_PATH
+
+
+def _join_negative_points(argv: list[str]) -> list[str]:
+    """``--start -2,-0.5`` -> ``--start=-2,-0.5``: argparse would take the value for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in ("--start", "--goal") and i + 1 < len(argv) and _NEG_POINT.match(argv[i + 1]):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0 found, 1 no path, 2 bad input)."""
+    argv = _join_negative_points(list(sys.argv[1:] if argv is None else argv))
+    if argv and argv[0] == "bench":
+        return _bench(argv[1:])
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # argparse: --help (0) or a usage error (2)
+        return int(e.code or 0)
+    try:
+        return _plan(args)
+    except InputError as e:
+        msg = " ".join(str(e).split())  # guarantee one line
+        print(f"error: {msg}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,605 @@
+"""Map-file readers, ROS-free (numpy, Pillow and PyYAML only).
+
+Supported files (`load_map` dispatches on the extension):
+
+* ``.map``  Moving AI grid (`read_movingai_map`), ``.scen`` its scenarios (`read_scen`);
+* ``.txt``  0/1 text grid, 0 = free (`read_text_grid`);
+* ``.yaml``/``.yml``  ROS map_server YAML + PGM/PNG image (`read_map_server_yaml`);
+* ``.npy``  a 2-D bool numpy array, True = free.
+
+Conventions
+-----------
+Every array here is indexed (row, col) with row 0 the first line of a text file or the TOP row
+of an image, as in the planning core. Two "point" conventions sit on top of that:
+
+* Grid files (.map, .txt, .npy): a point (X, Y) is (column, row), zero-based, (0, 0) the
+  upper-left cell -- the Moving AI convention, also used by the CLI.
+* map_server YAML maps: a point (x, y) is in metres in the map frame: x right, y up, `origin`
+  (ox, oy, yaw) the pose of the lower-left corner of the lower-left pixel. With image row 0 at
+  the top of an H-row image, the centre of cell (row, col) is at
+
+      x = ox + (col + 0.5) * res,   y = oy + (H - 1 - row + 0.5) * res        (yaw = 0)
+
+  rotated by yaw about (ox, oy) when yaw != 0. A point maps to the cell that contains it
+  (`world_to_cell`), so a cell centre maps back to its own cell.
+
+`MapServerMap.occupancy` keeps image row order (row 0 = top). nav2's OccupancyGrid.data has row
+0 at the bottom, so a converter to/from ROS messages must flip rows (`np.flipud`).
+
+Every unreadable or malformed file raises `InputError` with a one-line message naming the file
+and the problem.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+from PIL import Image
+
+from ehaco_ros.core.grid import free_from_occupancy
+from ehaco_ros.core.params import InputError
+
+__all__ = [
+    "LoadedMap",
+    "MapServerMap",
+    "Scenario",
+    "cell_to_world",
+    "load_map",
+    "occupancy_from_image",
+    "read_map_server_yaml",
+    "read_movingai_map",
+    "read_npy_grid",
+    "read_scen",
+    "read_text_grid",
+    "world_to_cell",
+]
+
+MOVINGAI_FREE = b".GS"  # passable from normal ground (hog2 terrain classes)
+MOVINGAI_BLOCKED = b"@OTW"  # out of bounds, trees, water (W cannot be entered from ground)
+MAP_MODES = ("trinary", "scale", "raw")
+OCC_FREE, OCC_OCCUPIED, OCC_UNKNOWN = 0, 100, -1
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _one_line(text: object, limit: int = 60) -> str:
+    """A short single-line rendering of file content for error messages."""
+    s = repr(str(text))
+    return s if len(s) <= limit else s[: limit - 4] + "...'"
+
+
+def _read_text(path: Path, what: str) -> str:
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"{what} {path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} {path}: is a directory") from None
+    except OSError as e:
+        raise InputError(f"{what} {path}: cannot read ({e.strerror or e})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(f"{what} {path}: not a text file (byte {e.start} is not UTF-8)") from None
+
+
+# --------------------------------------------------------------------------- Moving AI
+
+
+def read_movingai_map(path: str | Path) -> np.ndarray:
+    """Read a Moving AI ``.map`` file into a bool (H, W) free mask, True = traversable.
+
+    Format: ``type <name>``, ``height H``, ``width W`` (either order), ``map``, then H rows of
+    exactly W terrain characters. Row 0 of the result is the first map row (y = 0), column x is
+    character x, so scenario point (x, y) is cell (row=y, col=x). '.', 'G' and 'S' are free;
+    '@', 'O', 'T' and 'W' are blocked (water cannot be entered from normal ground). LF and CRLF
+    line endings are both accepted.
+    """
+    path = Path(path)
+    lines = _read_text(path, "map file").splitlines()
+    where = f"map file {path}"
+
+    def header_line(i: int) -> list[str]:
+        if i >= len(lines):
+            raise InputError(f"{where}: truncated header (expected type/height/width/map lines)")
+        return lines[i].split()
+
+    first = header_line(0)
+    if len(first) != 2 or first[0] != "type":
+        raise InputError(f"{where}: line 1 must be 'type <name>', got {_one_line(lines[0])}")
+    dims: dict[str, int] = {}
+    i = 1
+    while True:
+        words = header_line(i)
+        if words == ["map"]:
+            break
+        if len(words) != 2 or words[0] not in ("height", "width") or words[0] in dims:
+            raise InputError(
+                f"{where}: line {i + 1}: expected 'height H', 'width W' or 'map', "
+                f"got {_one_line(lines[i])}"
+            )
+        try:
+            value = int(words[1])
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise InputError(f"{where}: line {i + 1}: {words[0]} must be a positive integer")
+        dims[words[0]] = value
+        i += 1
+    for key in ("height", "width"):
+        if key not in dims:
+            raise InputError(f"{where}: header has no '{key}' line")
+    h, w = dims["height"], dims["width"]
+    rows = lines[i + 1 : i + 1 + h]
+    if len(rows) < h:
+        raise InputError(f"{where}: has {len(rows)} map rows, header says height {h}")
+    if any(line.strip() for line in lines[i + 1 + h :]):
+        raise InputError(f"{where}: has more than the {h} map rows the header states")
+    allowed = set((MOVINGAI_FREE + MOVINGAI_BLOCKED).decode())
+    for r, row in enumerate(rows):
+        if len(row) != w:
+            raise InputError(f"{where}: map row {r} has {len(row)} characters, header says {w}")
+        if not set(row) <= allowed:
+            c = next(k for k, ch in enumerate(row) if ch not in allowed)
+            raise InputError(
+                f"{where}: unknown terrain character {row[c]!r} at row {r}, col {c} "
+                f"(expected one of {''.join(sorted(allowed))})"
+            )
+    grid = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(h, w)
+    return np.isin(grid, np.frombuffer(MOVINGAI_FREE, dtype=np.uint8))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One Moving AI scenario row. Points are (x, y) = (column, row), zero-based.
+
+    `optimal_length` is the 8-connected, no-corner-cutting octile optimum in cells, as printed
+    (2 to 8 decimals depending on the file).
+    """
+
+    bucket: int
+    map_name: str  # as written in the file; may be a hog2-relative path, match on the basename
+    width: int
+    height: int
+    start_xy: tuple[int, int]
+    goal_xy: tuple[int, int]
+    optimal_length: float
+
+    @property
+    def start_cell(self) -> tuple[int, int]:
+        """The start as a core (row, col) cell."""
+        return (self.start_xy[1], self.start_xy[0])
+
+    @property
+    def goal_cell(self) -> tuple[int, int]:
+        """The goal as a core (row, col) cell."""
+        return (self.goal_xy[1], self.goal_xy[0])
+
+    @property
+    def map_basename(self) -> str:
+        return self.map_name.replace("\\", "/").rsplit("/", 1)[-1]
+
+
+def read_scen(path: str | Path) -> list[Scenario]:
+    """Read a Moving AI ``.scen`` file.
+
+    Handles the current layout (header ``version 1``, tab-separated columns) and the old one
+    (``version 1.0``, space-separated, e.g. bg512 ``AR0011SR.map.scen``). Columns:
+    bucket, map, width, height, start_x, start_y, goal_x, goal_y, optimal_length.
+    """
+    path = Path(path)
+    where = f"scenario file {path}"
+    lines = _read_text(path, "scenario file").splitlines()
+    if not lines or lines[0].split()[:1] != ["version"] or len(lines[0].split()) != 2:
+        head = lines[0] if lines else ""
+        raise InputError(
+            f"{where}: line 1 must be 'version 1' or 'version 1.0', got {_one_line(head)}"
+        )
+    version = lines[0].split()[1]
+    if version not in ("1", "1.0"):
+        raise InputError(f"{where}: unsupported scenario version {version!r}")
+    out: list[Scenario] = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        # Version 1 is tab-separated (map names could hold spaces); 1.0 uses runs of spaces.
+        fields = line.split("\t") if version == "1" and "\t" in line else line.split()
+        fields = [f.strip() for f in fields]
+        if len(fields) != 9:
+            raise InputError(f"{where}: line {n} has {len(fields)} columns, expected 9")
+        try:
+            bucket, width, height, sx, sy, gx, gy = (int(fields[k]) for k in (0, 2, 3, 4, 5, 6, 7))
+            length = float(fields[8])
+        except ValueError:
+            raise InputError(f"{where}: line {n}: bad number in {_one_line(line)}") from None
+        if width < 1 or height < 1:
+            raise InputError(f"{where}: line {n}: width and height must be positive")
+        for name, x, y in (("start", sx, sy), ("goal", gx, gy)):
+            if not (0 <= x < width and 0 <= y < height):
+                raise InputError(
+                    f"{where}: line {n}: {name} ({x}, {y}) is outside {width}x{height}"
+                )
+        if not math.isfinite(length) or length < 0:
+            raise InputError(f"{where}: line {n}: optimal length must be a finite number >= 0")
+        out.append(Scenario(bucket, fields[1], width, height, (sx, sy), (gx, gy), length))
+    return out
+
+
+# --------------------------------------------------------------------------- text / npy grids
+
+_SEPARATORS = re.compile(r"[\s,;]+")
+
+
+def read_text_grid(path: str | Path) -> np.ndarray:
+    """Read a 0/1 text grid into a bool (H, W) free mask (0 = free, 1 = obstacle).
+
+    One grid row per line, line 1 = row 0 = top. Cells may be separated by spaces, tabs, commas
+    or semicolons, or written without separators (``0010``). Blank lines and lines starting
+    with ``#`` are ignored. Point (X, Y) is cell (row=Y, col=X).
+    """
+    path = Path(path)
+    where = f"grid file {path}"
+    rows: list[list[str]] = []
+    for n, line in enumerate(_read_text(path, "grid file").splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        cells = [t for t in _SEPARATORS.split(s) if t]
+        if len(cells) == 1:
+            cells = list(cells[0])  # "0010": one character per cell
+        bad = [t for t in cells if t not in ("0", "1")]
+        if bad:
+            raise InputError(f"{where}: line {n}: cell {_one_line(bad[0], 20)} is not 0 or 1")
+        if rows and len(cells) != len(rows[0]):
+            raise InputError(
+                f"{where}: line {n} has {len(cells)} cells, the first row has {len(rows[0])}"
+            )
+        rows.append(cells)
+    if not rows:
+        raise InputError(f"{where}: no grid rows")
+    return np.array(rows) == "0"
+
+
+def read_npy_grid(path: str | Path) -> np.ndarray:
+    """Read a ``.npy`` 2-D bool array (True = free, indexed (row, col), row 0 = top)."""
+    path = Path(path)
+    where = f"grid file {path}"
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such file") from None
+    except (OSError, ValueError, EOFError) as e:
+        raise InputError(f"{where}: not a readable .npy array ({_one_line(e, 80)})") from None
+    if not isinstance(arr, np.ndarray) or arr.dtype != np.bool_:
+        raise InputError(f"{where}: must hold a bool array (True = free), got {arr.dtype}")
+    if arr.ndim != 2 or arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise InputError(f"{where}: must hold a non-empty 2-D array, got shape {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
+# --------------------------------------------------------------------------- map_server YAML
+
+
+@dataclass(frozen=True)
+class MapServerMap:
+    """A map_server map as nav2 would publish it, but in image row order.
+
+    `occupancy` is int8 (H, W): -1 unknown, 0..100 occupancy in percent, row 0 = TOP row of the
+    image (nav2's OccupancyGrid.data is the same grid with rows flipped, row 0 at the bottom).
+    `resolution` is metres per cell; `origin` is (x, y, yaw) in metres/radians of the lower-left
+    pixel corner in the map frame. The other fields are the YAML keys, `image` resolved against
+    the YAML's folder.
+    """
+
+    yaml_path: Path
+    image: Path
+    occupancy: np.ndarray = field(repr=False)
+    resolution: float
+    origin: tuple[float, float, float]
+    mode: str
+    negate: bool
+    occupied_thresh: float
+    free_thresh: float
+    yaml: dict = field(repr=False, default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupancy.shape
+
+    def free_mask(self, allow_unknown: bool = False, occupied_threshold: int = 65) -> np.ndarray:
+        """Bool (H, W) free mask: 0 <= value < occupied_threshold, plus unknown if allowed."""
+        return free_from_occupancy(self.occupancy, occupied_threshold, allow_unknown)
+
+
+def _yaml_number(doc: dict, key: str, where: str) -> float:
+    if key not in doc:
+        raise InputError(f"{where}: missing key '{key}'")
+    v = doc[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise InputError(f"{where}: '{key}' must be a finite number, got {_one_line(v, 30)}")
+    return float(v)
+
+
+def _image_channels(img: Image.Image) -> tuple[np.ndarray, np.ndarray | None, int]:
+    """(colour channels (k, H, W) float64, alpha (H, W) or None, max value) of an image."""
+    mode = img.mode
+    if mode in ("I;16", "I;16L", "I;16B", "I"):
+        a = np.asarray(img, dtype=np.float64)
+        if a.size and (a.min() < 0 or a.max() > 65535):
+            raise ValueError(f"unsupported integer image range {a.min():.0f}..{a.max():.0f}")
+        return a[None], None, 65535
+    if mode == "1":
+        img = img.convert("L")
+    elif mode not in ("L", "LA", "RGB", "RGBA"):
+        has_alpha = "A" in mode or "transparency" in img.info
+        img = img.convert("RGBA" if has_alpha else "RGB")
+    a = np.asarray(img, dtype=np.float64)
+    if img.mode == "L":
+        return a[None], None, 255
+    a = np.moveaxis(a, -1, 0)
+    if img.mode == "LA":
+        return a[:1], a[1], 255
+    if img.mode == "RGB":
+        return a, None, 255
+    return a[:3], a[3], 255
+
+
+def occupancy_from_image(
+    img: Image.Image, mode: str, negate: bool, occupied_thresh: float, free_thresh: float
+) -> np.ndarray:
+    """nav2 map_io's pixel -> occupancy rule, vectorised; int8 (H, W), row 0 = image top.
+
+    Follows nav2_map_server `loadMapFromFile`: shade = mean of the R, G, B channels scaled to
+    [0, 1] (grey images have R = G = B), plus the alpha channel (1 = opaque) averaged in for
+    trinary images that have one; occ = shade if negate else 1 - shade.
+
+    * trinary: 100 if occupied_thresh < occ, else 0 if occ < free_thresh, else -1;
+    * scale: -1 if the pixel is not fully opaque, 100 / 0 as trinary, else
+      rint(100 * (occ - free_thresh) / (occupied_thresh - free_thresh)) (half to even);
+    * raw: round(255 * shade) (negate and alpha ignored) if it is in 0..100, else -1.
+    """
+    colour, alpha, vmax = _image_channels(img)
+    channels = list(colour)
+    if colour.shape[0] == 1:
+        channels = channels * 3  # grey -> R = G = B, so the alpha weight matches nav2's 1/4
+    if mode == "trinary" and alpha is not None:
+        channels.append(alpha)
+    shade = np.sum(channels, axis=0) / len(channels) / vmax
+    occ = shade if negate else 1.0 - shade
+    if mode == "raw":
+        v = np.floor(shade * 255.0 + 0.5)  # std::round: half away from zero (v >= 0 here)
+        return np.where((v >= 0) & (v <= 100), v, OCC_UNKNOWN).astype(np.int8)
+    occupied = occupied_thresh < occ
+    free = occ < free_thresh
+    if mode == "trinary":
+        middle = np.full(occ.shape, OCC_UNKNOWN, dtype=np.float64)
+    else:
+        middle = np.rint((occ - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
+    out = np.select([occupied, free], [OCC_OCCUPIED, OCC_FREE], middle)
+    if mode == "scale" and alpha is not None:
+        out[alpha != vmax] = OCC_UNKNOWN
+    return np.clip(out, -1, 100).astype(np.int8)
+
+
+def read_map_server_yaml(path: str | Path) -> MapServerMap:
+    """Read a ROS map_server map (YAML + PGM/PNG image) as nav2 map_server would.
+
+    Required keys, as in nav2: image (absolute or relative to the YAML file), resolution
+    (m/cell, > 0), origin [x, y, yaw], negate (0/1 or bool), occupied_thresh, free_thresh;
+    optional mode (trinary | scale | raw, default trinary). See `occupancy_from_image` for the
+    pixel rule and `MapServerMap` for the row order (row 0 = image top).
+    """
+    path = Path(path)
+    where = f"map yaml {path}"
+    text = _read_text(path, "map yaml")
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or type(e).__name__
+        raise InputError(f"{where}: invalid YAML{at}: {problem}") from None
+    if not isinstance(doc, dict):
+        raise InputError(f"{where}: must be a YAML mapping with image, resolution, origin, ...")
+    image = doc.get("image")
+    if not isinstance(image, str) or not image.strip():
+        raise InputError(f"{where}: 'image' must be a non-empty file name")
+    resolution = _yaml_number(doc, "resolution", where)
+    if resolution <= 0:
+        raise InputError(f"{where}: 'resolution' must be > 0, got {resolution}")
+    origin = doc.get("origin")
+    if (
+        not isinstance(origin, (list, tuple))
+        or len(origin) != 3
+        or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in origin
+        )
+    ):
+        raise InputError(f"{where}: 'origin' must be [x, y, yaw], got {_one_line(origin, 40)}")
+    occ_t = _yaml_number(doc, "occupied_thresh", where)
+    free_t = _yaml_number(doc, "free_thresh", where)
+    if "negate" not in doc:
+        raise InputError(f"{where}: missing key 'negate'")
+    negate = doc["negate"]
+    if not isinstance(negate, (bool, int)):
+        raise InputError(f"{where}: 'negate' must be 0, 1, true or false")
+    mode = doc.get("mode", "trinary")
+    if mode not in MAP_MODES:
+        raise InputError(f"{where}: 'mode' must be one of {', '.join(MAP_MODES)}, got {mode!r}")
+    if mode == "scale" and not free_t < occ_t:
+        raise InputError(f"{where}: scale mode needs free_thresh < occupied_thresh")
+    image_path = Path(image.strip())
+    if not image_path.is_absolute():
+        image_path = path.parent / image_path
+    try:
+        with Image.open(image_path) as img:
+            img.load()
+            occupancy = occupancy_from_image(img, mode, bool(negate), occ_t, free_t)
+    except FileNotFoundError:
+        raise InputError(f"{where}: image {image_path}: no such file") from None
+    except (OSError, ValueError, Image.DecompressionBombError) as e:
+        raise InputError(f"{where}: cannot read image {image_path} ({_one_line(e, 80)})") from None
+    if occupancy.ndim != 2 or occupancy.size == 0:
+        raise InputError(f"{where}: image {image_path} is empty")
+    return MapServerMap(
+        yaml_path=path,
+        image=image_path,
+        occupancy=occupancy,
+        resolution=resolution,
+        origin=(float(origin[0]), float(origin[1]), float(origin[2])),
+        mode=mode,
+        negate=bool(negate),
+        occupied_thresh=occ_t,
+        free_thresh=free_t,
+        yaml=doc,
+    )
+
+
+# --------------------------------------------------------------------------- metres <-> cells
+
+
+def cell_to_world(
+    rows: np.ndarray | Sequence[int] | int,
+    cols: np.ndarray | Sequence[int] | int,
+    height: int,
+    resolution: float,
+    origin: Sequence[float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Map-frame centre (x, y) in metres of cells (row, col); row 0 = image top, H = height.
+
+    x = ox + (col + 0.5) * res, y = oy + (height - 1 - row + 0.5) * res, then rotated by the
+    origin yaw about (ox, oy). Vectorised; returns float64 arrays (0-d for scalars).
+    """
+    ox, oy, yaw = (float(v) for v in origin)
+    lx = (np.asarray(cols, dtype=np.float64) + 0.5) * resolution
+    ly = (height - 1 - np.asarray(rows, dtype=np.float64) + 0.5) * resolution
+    if yaw == 0.0:
+        return ox + lx, oy + ly
+    c, s = math.cos(yaw), math.sin(yaw)
+    return ox + c * lx - s * ly, oy + s * lx + c * ly
+
+
+def world_to_cell(
+    x: np.ndarray | Sequence[float] | float,
+    y: np.ndarray | Sequence[float] | float,
+    height: int,
+    resolution: float,
+    origin: Sequence[float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (row, col) int64 cells containing map-frame points (x, y) in metres.
+
+    Inverse of `cell_to_world`: col = floor(lx / res), row = height - 1 - floor(ly / res) with
+    (lx, ly) the point relative to the origin, unrotated by yaw. Points off the map give
+    out-of-range indices; check them with `in_map`.
+    """
+    ox, oy, yaw = (float(v) for v in origin)
+    dx = np.asarray(x, dtype=np.float64) - ox
+    dy = np.asarray(y, dtype=np.float64) - oy
+    if yaw != 0.0:
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = c * dx + s * dy, -s * dx + c * dy
+    col = np.floor(dx / resolution).astype(np.int64)
+    row = height - 1 - np.floor(dy / resolution).astype(np.int64)
+    return row, col
+
+
+# --------------------------------------------------------------------------- load_map
+
+MAP_KINDS = ("movingai", "text", "yaml", "npy")
+
+
+@dataclass(frozen=True)
+class LoadedMap:
+    """A map ready for the planner.
+
+    `free` is bool (H, W), True = traversable, indexed (row, col), row 0 = top. For YAML maps
+    `resolution` (m/cell), `origin` (x, y, yaw of the lower-left pixel corner, map frame) and
+    `map_server` (the full reading, incl. int8 occupancy) are set; they are None otherwise.
+    """
+
+    path: Path
+    kind: str  # one of MAP_KINDS
+    free: np.ndarray = field(repr=False)
+    resolution: float | None = None
+    origin: tuple[float, float, float] | None = None
+    map_server: MapServerMap | None = field(default=None, repr=False)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.free.shape
+
+    @property
+    def is_metric(self) -> bool:
+        """True for YAML maps, whose points are metres in the map frame."""
+        return self.resolution is not None
+
+    def in_map(self, cell: tuple[int, int]) -> bool:
+        return 0 <= cell[0] < self.free.shape[0] and 0 <= cell[1] < self.free.shape[1]
+
+    def point_to_cell(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of a user point: metres in the map frame for YAML maps, else (X=col, Y=row).
+
+        Grid coordinates must be whole numbers; raises InputError otherwise. The cell may be
+        outside the map (check with `in_map`).
+        """
+        if self.is_metric:
+            row, col = world_to_cell(x, y, self.free.shape[0], self.resolution, self.origin)
+            return int(row), int(col)
+        if not (float(x).is_integer() and float(y).is_integer()):
+            raise InputError(f"grid coordinates must be whole cell numbers, got {x:g},{y:g}")
+        return int(y), int(x)
+
+    def cell_to_point(self, cell: tuple[int, int]) -> tuple[float, float]:
+        """Inverse of `point_to_cell`: the cell centre in metres, or (col, row) for grids."""
+        if self.is_metric:
+            x, y = cell_to_world(cell[0], cell[1], self.free.shape[0], self.resolution, self.origin)
+            return float(x), float(y)
+        return float(cell[1]), float(cell[0])
+
+    def cells_to_world(self, cells: np.ndarray) -> np.ndarray:
+        """(n, 2) [x, y] metres of the centres of (n, 2) (row, col) cells (YAML maps only)."""
+        if not self.is_metric:
+            raise InputError(f"{self.path} is a grid map without a metric frame")
+        p = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        x, y = cell_to_world(p[:, 0], p[:, 1], self.free.shape[0], self.resolution, self.origin)
+        return np.stack([x, y], axis=1)
+
+
+def load_map(
+    path: str | Path, allow_unknown: bool = False, occupied_threshold: int = 65
+) -> LoadedMap:
+    """Load any supported map file by extension (.map, .txt, .yaml/.yml, .npy).
+
+    For YAML maps a cell is free when 0 <= occupancy < occupied_threshold; unknown (-1) cells
+    are blocked unless allow_unknown. The other arguments do not apply to grid files.
+    """
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext == ".map":
+        return LoadedMap(path, "movingai", read_movingai_map(path))
+    if ext == ".txt":
+        return LoadedMap(path, "text", read_text_grid(path))
+    if ext == ".npy":
+        return LoadedMap(path, "npy", read_npy_grid(path))
+    if ext in (".yaml", ".yml"):
+        m = read_map_server_yaml(path)
+        return LoadedMap(
+            path,
+            "yaml",
+            m.free_mask(allow_unknown, occupied_threshold),
+            resolution=m.resolution,
+            origin=m.origin,
+            map_server=m,
+        )
+    raise InputError(
+        f"map file {path}: unsupported extension {ext or '(none)'!r} "
+        "(expected .map, .txt, .yaml, .yml or .npy)"
+    )
