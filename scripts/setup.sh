@@ -24,9 +24,16 @@ fi
 stamp=.venv/.ehaco-requirements
 want=$(cat requirements.txt requirements-ros.txt requirements-dev.txt setup.py | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-    echo "setup: installing pinned requirements into .venv (once)"
-    .venv/bin/python -m pip install -q --disable-pip-version-check \
-        -r requirements.txt -r requirements-ros.txt -r requirements-dev.txt
-    .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -e .
+    echo "setup: installing pinned requirements into .venv (log: .venv/setup.log)"
+    if ! {
+        .venv/bin/python -m pip install --disable-pip-version-check \
+            -r requirements.txt -r requirements-ros.txt -r requirements-dev.txt &&
+        .venv/bin/python -m pip install --disable-pip-version-check --no-deps \
+            --no-build-isolation -e .
+    } > .venv/setup.log 2>&1; then
+        tail -n 30 .venv/setup.log >&2
+        echo "error: setup failed, see .venv/setup.log" >&2
+        exit 1
+    fi
     echo "$want" > "$stamp"
 fi
