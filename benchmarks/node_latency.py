@@ -1,0 +1,346 @@
+#!/usr/bin/env python3
+"""Latency of the ROS 2 node (issue 3, "Speed"): goal received -> first / final path.
+
+    .venv/bin/python benchmarks/node_latency.py               # both bundled maps, 15 goals each
+    .venv/bin/python benchmarks/node_latency.py --pairs 5 --maps turtlebot3_world
+
+For each map the installed `planner` executable (or --exe) runs as a subprocess
+with `map_yaml:=<map>` and its default parameters (kernels compiled at start-up,
+before "ready"), on a private ROS_DOMAIN_ID restricted to localhost. A client
+node in this process sends start (initialpose) + goal (goal_pose) pairs, drawn
+at random (seeded) from the reachable free space with a minimum distance, and
+times, from just before publishing the goal:
+
+* first path: the first `plan` message that arrives (the anytime path);
+* final path: the `plan` message the Success outcome on /diagnostics describes.
+
+Both include DDS delivery both ways on loopback. Measured in the same run, on the
+same queries, as references:
+
+* the in-process core (`ehaco_ros.core.plan`, same colony parameters, compiled
+  kernels): time to its first callback with a path and its total time;
+* scipy.sparse.csgraph.dijkstra on the same 8-connected graph (single source,
+  full tree; the graph build is not timed), whose optimum gives cost / optimum.
+
+Medians are printed with min and max, and the issue's targets (TurtleBot3 map:
+first <= 50 ms, final <= 500 ms) with PASS or MISS. Nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+MAPS = {
+    "turtlebot3_world": (REPO / "config/maps/turtlebot3_world.yaml", 2.0),
+    "willow": (REPO / "config/maps/willow-2010-02-18-0.10.yaml", 15.0),
+}
+TARGETS = {"turtlebot3_world": (0.050, 0.500)}  # (first, final) seconds
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--maps", nargs="+", default=list(MAPS), choices=list(MAPS))
+    ap.add_argument("--pairs", type=int, default=15, help="goals per map (default %(default)s)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the start/goal draw")
+    ap.add_argument(
+        "--colony-seed",
+        type=int,
+        default=1,
+        help="the planner's `seed` parameter, also used by the in-process reference",
+    )
+    ap.add_argument("--exe", default=None, help="planner executable (default: next to python)")
+    ap.add_argument(
+        "-p",
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="planner parameter for the node and the in-process reference",
+    )
+    ap.add_argument("--timeout", type=float, default=60.0)
+    return ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 200))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    import rclpy
+
+    exe = args.exe or str(Path(sys.executable).parent / "planner")
+    print(f"planner: {exe}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}; "
+          f"load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs")  # fmt: skip
+    rclpy.init(args=[sys.argv[0]])  # our own options are not ROS arguments
+    try:
+        for name in args.maps:
+            bench_map(name, exe, args)
+    finally:
+        rclpy.try_shutdown()
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+def queries(name: str, n: int, seed: int, node_params: dict):
+    """Random reachable start/goal cells at least `min_dist` m apart, on the node's free mask."""
+    import numpy as np
+
+    from ehaco_ros.core import reachable
+    from ehaco_ros.core.grid import free_from_occupancy, inflate
+    from ehaco_ros.maps import read_map_server_yaml
+    from ehaco_ros.ros import convert
+
+    path, min_dist = MAPS[name]
+    m = read_map_server_yaml(path)
+    grid = convert.grid_from_msg(
+        convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
+    )
+    raw = free_from_occupancy(grid.values, node_params["occupied_threshold"], False)
+    radius = node_params["robot_radius"] / grid.resolution * (1 + 1e-6)
+    free = ~inflate(~raw, radius)
+    rng = np.random.default_rng(seed)
+    cells = np.argwhere(free)
+    # the largest reachable region: flood from a few random cells, keep the biggest
+    best = None
+    for i in rng.choice(len(cells), size=min(8, len(cells)), replace=False):
+        r = reachable(free, tuple(cells[i]))
+        if best is None or r.sum() > best.sum():
+            best = r
+    region = np.argwhere(best)
+    out = []
+    while len(out) < n:
+        s, g = region[rng.integers(len(region))], region[rng.integers(len(region))]
+        if math.dist(s, g) * grid.resolution >= min_dist:
+            out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
+    return grid, free, out
+
+
+def bench_map(name: str, exe: str, args) -> None:
+    import numpy as np
+    from scipy.sparse.csgraph import dijkstra
+
+    from ehaco_ros.core import plan, warmup
+    from ehaco_ros.oracle import grid_graph
+    from ehaco_ros.ros.node import PARAMETERS, Settings
+
+    defaults = {s.name: s.default for s in PARAMETERS}
+    # one fixed colony seed for the node and the in-process reference: the same work per query
+    defaults["seed"] = args.colony_seed
+    for p in args.param:
+        k, v = p.split(":=", 1)
+        d = defaults[k]
+        defaults[k] = (v.lower() == "true") if isinstance(d, bool) else type(d)(v)
+    settings = Settings.from_values(defaults)
+    grid, free, pairs = queries(name, args.pairs, args.seed, defaults)
+    print(f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
+          f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
+          f"{len(pairs)} goals >= {MAPS[name][1]:g} m apart; colony {settings.colony.ants} ants"
+          f" x {settings.colony.iterations} iterations, time_budget "
+          f"{settings.colony.time_budget:g} s")  # fmt: skip
+
+    # --- references, in-process ---
+    warmup()
+    graph = grid_graph(free)
+    w = grid.width
+    core_first, core_total, dij_t, optimum = [], [], [], []
+    for s, g in pairs:
+        t0 = time.perf_counter()
+        d = dijkstra(graph, directed=False, indices=s[0] * w + s[1])
+        dij_t.append(time.perf_counter() - t0)
+        optimum.append(float(d[g[0] * w + g[1]]))
+        first = []
+
+        def cb(it, path, cost, first=first, t0=None):
+            if path is not None and not first:
+                first.append(time.perf_counter())
+
+        t0 = time.perf_counter()
+        plan(free, s, g, settings.colony, callback=cb)
+        core_total.append(time.perf_counter() - t0)
+        core_first.append((first[0] if first else math.nan) - t0)
+
+    # --- the node ---
+    cmd = [exe, "--ros-args", "-p", f"map_yaml:={MAPS[name][0]}", "-p", f"seed:={defaults['seed']}"]
+    for p in args.param:
+        cmd += ["-p", p]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    ready = threading.Event()
+
+    def read():
+        for line in proc.stdout:
+            lines.append(line.rstrip())
+            if "ready:" in line:
+                ready.set()
+        ready.set()
+
+    threading.Thread(target=read, daemon=True).start()
+    client = None
+    try:
+        if not ready.wait(args.timeout) or proc.poll() is not None:
+            print("error: planner not ready:\n" + "\n".join(lines[-20:]))
+            return
+        compiled = next((x for x in lines if "compiled in" in x), "")
+        print("node: " + compiled.split("]: ", 1)[-1])
+        client = Client(args.timeout)
+        first_t, final_t, node_t, cost, outcomes = [], [], [], [], []
+        for i, (s, g) in enumerate([pairs[0]] + pairs):  # the first goal warms up DDS
+            (sx, sy), (gx, gy) = grid.cells_to_world(np.array([s, g], dtype=float))
+            r = client.goal(sx, sy, gx, gy)
+            if i == 0:
+                continue
+            outcomes.append(r["outcome"])
+            if r["outcome"] != "Success":
+                continue
+            first_t.append(r["first"])
+            final_t.append(r["final"])
+            node_t.append(float(r["time_s"]))
+            cost.append(float(r["cost_cells"]))
+    finally:
+        if client is not None:
+            client.close()
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+
+    ok = sum(o == "Success" for o in outcomes)
+    print(f"outcomes: {ok}/{len(outcomes)} Success" + (
+        "" if ok == len(outcomes) else f" (others: {[o for o in outcomes if o != 'Success']})"
+    ))  # fmt: skip
+    succ = [i for i, o in enumerate(outcomes) if o == "Success"]
+    ratio = [cost[k] / optimum[i] for k, i in enumerate(succ)]
+    rows = [
+        ("node: goal -> first path received", first_t),
+        ("node: goal -> final path received", final_t),
+        ("node: plan time inside the node (diag time_s)", node_t),
+        ("core in-process: first callback with a path", core_first),
+        ("core in-process: whole plan", core_total),
+        ("scipy dijkstra (single source, full tree)", dij_t),
+    ]
+    for label, v in rows:
+        print(f"  {label:<48} {fmt(v)}")
+    print(f"  {'cost / dijkstra optimum':<48} median {statistics.median(ratio):.3f}, "
+          f"max {max(ratio):.3f}" if ratio else "")  # fmt: skip
+    if final_t:
+        over = [final_t[k] - core_total[i] for k, i in enumerate(succ)]
+        print(f"  {'node overhead: final path - core plan, per query':<48} {fmt(over)}")
+    if name in TARGETS and first_t:
+        tf, tt = TARGETS[name]
+        mf, mt = statistics.median(first_t), statistics.median(final_t)
+        print(f"  target first path <= {tf * 1e3:.0f} ms: {mf * 1e3:.1f} ms "
+              f"{'PASS' if mf <= tf else 'MISS'}")  # fmt: skip
+        print(f"  target final path <= {tt * 1e3:.0f} ms: {mt * 1e3:.1f} ms "
+              f"{'PASS' if mt <= tt else 'MISS'}")  # fmt: skip
+
+
+def fmt(v) -> str:
+    v = [x for x in v if not math.isnan(x)]
+    if not v:
+        return "n/a"
+    return (f"median {statistics.median(v) * 1e3:8.1f} ms  "
+            f"(min {min(v) * 1e3:.1f}, max {max(v) * 1e3:.1f}, n={len(v)})")  # fmt: skip
+
+
+class Client:
+    """Sends start + goal like RViz; records `plan` and /diagnostics arrivals."""
+
+    def __init__(self, timeout: float) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+        from nav_msgs.msg import Path as PathMsg
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        self.timeout = timeout
+        self.node = Node(f"ehaco_latency_{os.getpid()}")
+        self._cv = threading.Condition()
+        self.paths: list[tuple[float, int]] = []
+        self.outcomes: list[tuple[float, dict]] = []
+        self.PoseStamped, self.Start = PoseStamped, PoseWithCovarianceStamped
+        self.goal_pub = self.node.create_publisher(PoseStamped, "goal_pose", 10)
+        self.start_pub = self.node.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
+        self._subs = [
+            self.node.create_subscription(PathMsg, "plan", self._path, 10),
+            self.node.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10),
+        ]
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        threading.Thread(target=self.executor.spin, daemon=True).start()
+        deadline = time.monotonic() + timeout
+        while (
+            self.goal_pub.get_subscription_count() == 0
+            or self.start_pub.get_subscription_count() == 0
+            or self._subs[0].get_publisher_count() == 0
+        ):
+            if time.monotonic() > deadline:
+                raise RuntimeError("the planner was not discovered")
+            time.sleep(0.05)
+
+    def _path(self, msg) -> None:
+        t = time.perf_counter()
+        with self._cv:
+            self.paths.append((t, len(msg.poses)))
+            self._cv.notify_all()
+
+    def _diag(self, msg) -> None:
+        t = time.perf_counter()
+        with self._cv:
+            for st in msg.status:
+                if st.hardware_id == "ehaco_ros":
+                    self.outcomes.append((t, {kv.key: kv.value for kv in st.values}))
+            self._cv.notify_all()
+
+    def goal(self, sx: float, sy: float, gx: float, gy: float) -> dict:
+        s = self.Start()
+        s.header.frame_id = "map"
+        s.pose.pose.position.x, s.pose.pose.position.y = float(sx), float(sy)
+        s.pose.pose.orientation.w = 1.0
+        self.start_pub.publish(s)
+        time.sleep(0.15)
+        g = self.PoseStamped()
+        g.header.frame_id = "map"
+        g.pose.position.x, g.pose.position.y = float(gx), float(gy)
+        g.pose.orientation.w = 1.0
+        key = (f"{gx:.6f}", f"{gy:.6f}")
+        t0 = time.perf_counter()
+        self.goal_pub.publish(g)
+        deadline = time.monotonic() + self.timeout
+        with self._cv:
+            while True:
+                o = next((d for t, d in self.outcomes if t >= t0
+                          and (d.get("goal_x"), d.get("goal_y")) == key), None)  # fmt: skip
+                final = None
+                if o is not None and o.get("outcome") == "Success":
+                    final = next((t for t, n in self.paths if t >= t0 and n == int(o["poses"])
+                                  and t >= self._last_path_time(t0)), None)  # fmt: skip
+                if o is not None and (o.get("outcome") != "Success" or final is not None):
+                    break
+                if time.monotonic() > deadline:
+                    return {"outcome": "timeout"}
+                self._cv.wait(0.2)
+            first = next((t for t, _ in self.paths if t >= t0), math.nan)
+        return dict(o, first=first - t0, final=(final or math.nan) - t0)
+
+    def _last_path_time(self, t0: float) -> float:
+        ts = [t for t, _ in self.paths if t >= t0]
+        return ts[-1] if ts else math.inf
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2)
+        self.node.destroy_node()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,87 @@
+# Default ROS parameters of the ehaco_ros planner node (node name: ehaco_planner).
+#   ros2 run ehaco_ros planner --ros-args --params-file <this file>
+# Every value equals the node's built-in default (test/ros/test_convert.py checks it);
+# ranges are enforced by the parameter descriptors, see docs/NODE.md. Write doubles with a
+# decimal point (1.0, not 1): ROS 2 refuses an integer for a double parameter.
+/**:
+  ros__parameters:
+
+    # --- node ---
+    # map_server YAML file the node loads and publishes on `map` ('' = off)
+    map_yaml: ""
+    # PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)
+    robot_pose_topic: "amcl_pose"
+    # subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile
+    robot_pose_transient_local: true
+    # a cell with value >= this (percent) is an obstacle [1 .. 101]
+    occupied_threshold: 65
+    # plan through unknown (-1) cells
+    allow_unknown: false
+    # robot radius in m: obstacles are inflated by this disc [0 .. 100]
+    robot_radius: 0.1
+    # m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell within this distance (topic goals; make_plan uses the request's tolerance) [0 .. 1e+06]
+    goal_tolerance: 0.5
+    # any-angle line-of-sight shortcuts, poses resampled at map resolution
+    smoothing: false
+    # publish the best path so far as it improves
+    publish_intermediate: true
+    # s between two intermediate paths (the first and the final are never held back) [0 .. 3600]
+    intermediate_min_period: 0.1
+    # re-plan the current goal when a new map arrives
+    replan_on_map_update: true
+    # publish the pheromone field on pheromone_map
+    publish_pheromone: true
+    # warm-start a re-plan on the same map from the previous pheromone field
+    reuse_pheromone: false
+    # reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse) [0 .. 1]
+    pheromone_decay: 0.5
+
+    # --- EH-ACO colony (ehaco_ros.core.ColonyParams) ---
+    # colony algorithm [ehaco | aco | aco-pdg | two-stage]
+    algorithm: "ehaco"
+    # ants per iteration [1 .. 100000]
+    ants: 10
+    # colony iterations [1 .. 1e+07]
+    iterations: 50
+    # pheromone exponent, eq (3) [0 .. 100]
+    alpha: 1.0
+    # visibility exponent, eq (3) [0 .. 100]
+    beta: 1.0
+    # evaporation rate, eq (4), in [0, 1) [0 .. 1]
+    rho: 0.1
+    # deposit constant Q, eq (5)/(11), > 0 [0 .. 1e+09]
+    q: 1.0
+    # initial pheromone on every free cell, > 0 [0 .. 1e+09]
+    tau0: 1.0
+    # eq (9) denominator offset, > 0 [0 .. 1e+09]
+    epsilon: 0.5
+    # metric of d(., target) in eq (8)/(9) [euclidean | octile]
+    heuristic: "euclidean"
+    # eq (9) visibility (false: eq (8))
+    enhanced_visibility: true
+    # pheromone diffusion, eq (10)/(11) (false: eq (5))
+    diffusion: true
+    # how overlapping diffusion kernels of one ant combine [sum | max]
+    diffusion_combine: "sum"
+    # backtracking strategy (Step 5)
+    backtracking: true
+    # path merging strategy (Step 6, eq (12)-(13))
+    merging: true
+    # geometric shortcutting of ant paths (Step 6)
+    geometric: true
+    # diagonal moves past a blocked side cell
+    allow_corner_cutting: false
+    # per-ant step budget (0 = 2 x free cells) [0 .. 2.14748e+09]
+    max_steps: 0
+    # after the first arrivals, cap ant walks at this x their mean length (0 = off) [0 .. 1e+06]
+    step_budget_factor: 4.0
+    # s per plan; the best path so far is final when it ends (0 = none) [0 .. 3600]
+    time_budget: 2.0
+    # end a plan as soon as one ant arrives
+    stop_at_first_success: false
+    # random seed (-1 = a new random seed per plan) [-1 .. 2.14748e+09]
+    seed: -1
+    # ACO-PDG diffusion coefficient (algorithm aco-pdg) [0 .. 1e+09]
+    pdg_gamma: 0.01
+    # Two-stage ACO reading (algorithm two-stage) [A | B]
+    two_stage_reading: "A"

@@ -1,0 +1,174 @@
+"""Any-angle smoothing of a cell path: conservative line of sight, greedy shortcuts, resampling.
+
+Conventions (as the rest of the core): cells are (row, col), row 0 is the first
+array row, and a point (r, c) in *cell coordinates* is the centre of cell
+(r, c) when r and c are integers, so cell (r, c) covers [r - 0.5, r + 0.5] x
+[c - 0.5, c + 0.5]. `free` is a bool (H, W) mask, True = traversable.
+
+Line of sight is *supercover and conservative*: the segment between two cell
+centres is clear only if every cell whose closed square it touches is free,
+including the cells it merely grazes at a corner. A diagonal segment through a
+grid corner therefore needs all four cells around that corner, the same rule as
+the planner's "no corner cutting" move model, so a shortcut never squeezes
+between two diagonally touching obstacles.
+
+The numba kernels live here for now (not in kernels.py); they may move there.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+_JIT = dict(nogil=True, cache=True)
+
+
+@nb.njit(**_JIT)
+def _los(free: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:
+    """Exact supercover test between the centres of (r0, c0) and (r1, c1).
+
+    Works in doubled integer coordinates, where centres are odd and cell edges
+    even, so every comparison is exact: cell (r, c) is [2r, 2r+2] x [2c, 2c+2]
+    and the segment runs from (2r0+1, 2c0+1) to (2r1+1, 2c1+1).
+    """
+    h, w = free.shape
+    if not (0 <= r0 < h and 0 <= c0 < w and 0 <= r1 < h and 0 <= c1 < w):
+        return False
+    if r0 > r1:  # walk rows upward: dy >= 0
+        r0, r1 = r1, r0
+        c0, c1 = c1, c0
+    y0 = 2 * r0 + 1
+    x0 = 2 * c0 + 1
+    dy = 2 * (r1 - r0)
+    dx = 2 * (c1 - c0)
+    if dy == 0:
+        lo, hi = min(c0, c1), max(c0, c1)
+        for c in range(lo, hi + 1):
+            if not free[r0, c]:
+                return False
+        return True
+    cmin, cmax = min(c0, c1), max(c0, c1)
+    y_end = y0 + dy
+    for r in range(r0, r1 + 1):
+        ya = max(2 * r, y0)
+        yb = min(2 * r + 2, y_end)
+        # x(y) = (x0 * dy + (y - y0) * dx) / dy, kept as numerators over dy > 0.
+        na = x0 * dy + (ya - y0) * dx
+        nb_ = x0 * dy + (yb - y0) * dx
+        nlo, nhi = min(na, nb_), max(na, nb_)
+        # closed [2c, 2c+2] meets closed [nlo/dy, nhi/dy]  <=>  2c <= nhi/dy and 2c+2 >= nlo/dy
+        c_lo = -((-(nlo - 2 * dy)) // (2 * dy))  # ceil((nlo - 2dy) / 2dy)
+        c_hi = nhi // (2 * dy)  # floor(nhi / 2dy)
+        c_lo = max(c_lo, cmin)
+        c_hi = min(c_hi, cmax)
+        for c in range(c_lo, c_hi + 1):
+            if not free[r, c]:
+                return False
+    return True
+
+
+@nb.njit(**_JIT)
+def _smooth_indices(free: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Greedy string pulling: indices into `path` of the kept vertices.
+
+    From the current anchor, extend to the next path cell while it is in line of
+    sight; when it is not, the previous cell becomes the new anchor. A step that
+    is itself not in line of sight (a corner-cut diagonal in the input) is kept
+    as it is.
+    """
+    n = path.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    if n == 0:
+        return keep[:0]
+    keep[0] = 0
+    m = 1
+    anchor = 0
+    k = 1
+    while k < n:
+        if _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1]):
+            k += 1
+            continue
+        if anchor == k - 1:  # the original step is not line-of-sight: keep it
+            keep[m] = k
+            m += 1
+            anchor = k
+            k += 1
+        else:
+            keep[m] = k - 1
+            m += 1
+            anchor = k - 1
+    if keep[m - 1] != n - 1:
+        keep[m] = n - 1
+        m += 1
+    return keep[:m]
+
+
+def line_of_sight(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    """True if the segment between the centres of cells a and b touches only free cells.
+
+    Conservative supercover (see the module docstring); False if either end is
+    off the map or blocked.
+    """
+    f = np.ascontiguousarray(free, dtype=np.bool_)
+    return bool(_los(f, int(a[0]), int(a[1]), int(b[0]), int(b[1])))
+
+
+def smooth_path(free: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Any-angle shortcut of a cell path: (k, 2) float64 vertices in cell coordinates.
+
+    Keeps the first and last cell; every kept vertex is a cell of `path`, and
+    every segment between consecutive vertices is in line of sight (except a
+    step of the input that already was not). Never longer than `path`, since
+    each segment replaces the sub-path between its ends.
+    """
+    p = np.ascontiguousarray(np.asarray(path, dtype=np.int64).reshape(-1, 2))
+    if len(p) <= 2:
+        return p.astype(np.float64)
+    f = np.ascontiguousarray(free, dtype=np.bool_)
+    return p[_smooth_indices(f, p)].astype(np.float64)
+
+
+def resample(points: np.ndarray, step_cells: float = 1.0) -> np.ndarray:
+    """Points along a polyline spaced at most `step_cells` apart, vertices kept.
+
+    Each segment is split into ceil(length / step) equal parts, so the corners
+    survive (a straight line between two consecutive output points never cuts
+    a corner of the input). Repeated vertices are dropped.
+    """
+    if not (step_cells > 0 and math.isfinite(step_cells)):
+        raise ValueError(f"step_cells must be a positive finite number, got {step_cells!r}")
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(p) <= 1:
+        return p.copy()
+    out = [p[:1]]
+    for a, b in zip(p[:-1], p[1:], strict=True):
+        length = float(np.hypot(*(b - a)))
+        if length == 0.0:
+            continue
+        n = max(1, math.ceil(length / step_cells - 1e-9))
+        t = np.arange(1, n + 1, dtype=np.float64)[:, None] / n
+        out.append(a + t * (b - a))
+    return np.concatenate(out, axis=0)
+
+
+def polyline_length(points: np.ndarray) -> float:
+    """Euclidean length of a polyline of (row, col) points, in cells."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(p) < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(p, axis=0).T).sum())
+
+
+def warmup() -> float:
+    """Compile (or load from the cache) the smoothing kernels; returns seconds taken."""
+    import time
+
+    t0 = time.perf_counter()
+    free = np.ones((4, 4), dtype=np.bool_)
+    free[1, 2] = False
+    path = np.array([[0, 0], [1, 1], [2, 2], [3, 3], [3, 2]], dtype=np.int64)
+    smooth_path(free, path)
+    line_of_sight(free, (0, 0), (3, 3))
+    return time.perf_counter() - t0

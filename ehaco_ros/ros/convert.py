@@ -1,0 +1,321 @@
+"""Every message <-> grid conversion of the node, plus message validation.
+
+Conventions, kept through the whole node:
+
+* A `MapGrid` holds the OccupancyGrid values as an int8 (H, W) array whose row 0
+  is the *first row of OccupancyGrid.data*, i.e. the row at the map origin
+  (the bottom row in RViz, y = origin.y for an unrotated map). Row index = y
+  direction, column index = x direction of the map's own frame. No flip happens
+  between a message and the core; map_server images (row 0 = top of the
+  picture) are flipped once, in `grid_from_image`.
+* A cell (row, col) covers [col, col+1) x [row, row+1) * resolution in the
+  map's own frame (the frame of `info.origin`); its centre is at
+  ((col + 0.5) * res, (row + 0.5) * res). The world point is
+  origin + R(origin_yaw) * that local point, so a yawed origin is supported
+  (rotation about z only; roll/pitch in the origin are rejected).
+* Float points (r, c) in *cell coordinates* are cell centres at integer values,
+  as in ehaco_ros.core.smoothing.
+* Every validator returns or raises one-line reasons (`MessageError`).
+"""
+
+from __future__ import annotations
+
+import array
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion
+from nav_msgs.msg import OccupancyGrid, Path
+
+_PLANAR_TOL = 1e-4  # max |x|, |y| of a unit quaternion still taken as a pure yaw
+
+
+class MessageError(ValueError):
+    """A message the node cannot use; the text is one line naming the problem."""
+
+
+@dataclass(frozen=True)
+class MapGrid:
+    """An occupancy map in the node's convention (see the module docstring).
+
+    `values`: int8 (H, W), -1 unknown, 0..100 occupancy in percent (other values
+    are kept: < 0 reads as unknown, > 100 as occupied). `resolution` in m/cell,
+    origin in m and rad in frame `frame_id`.
+    """
+
+    values: np.ndarray
+    resolution: float
+    origin_x: float
+    origin_y: float
+    origin_yaw: float
+    frame_id: str
+
+    @property
+    def height(self) -> int:
+        return int(self.values.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.values.shape[1])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.height, self.width
+
+    def contains(self, cell: tuple[int, int]) -> bool:
+        return 0 <= cell[0] < self.height and 0 <= cell[1] < self.width
+
+    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of the cell containing world point (x, y); may lie off the map."""
+        dx, dy = x - self.origin_x, y - self.origin_y
+        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        r, q = ly / self.resolution, lx / self.resolution
+        if not (math.isfinite(r) and math.isfinite(q)):  # overflow of huge coordinates
+            return -1, -1
+        return math.floor(r), math.floor(q)
+
+    def cells_to_world(self, points: np.ndarray) -> np.ndarray:
+        """(k, 2) cell coordinates (row, col) -> (k, 2) world (x, y) in metres."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        lx = (p[:, 1] + 0.5) * self.resolution
+        ly = (p[:, 0] + 0.5) * self.resolution
+        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
+        return np.stack([self.origin_x + c * lx - s * ly, self.origin_y + s * lx + c * ly], 1)
+
+    def same_geometry(self, other: MapGrid) -> bool:
+        return (
+            self.shape == other.shape
+            and self.resolution == other.resolution
+            and (self.origin_x, self.origin_y, self.origin_yaw)
+            == (other.origin_x, other.origin_y, other.origin_yaw)
+            and same_frame(self.frame_id, other.frame_id)
+        )
+
+    def same_map(self, other: MapGrid) -> bool:
+        """Same geometry, frame and values."""
+        return self.same_geometry(other) and np.array_equal(self.values, other.values)
+
+
+# --- quaternions and poses -------------------------------------------------------
+
+
+def quaternion_from_yaw(yaw: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
+
+
+def yaw_from_quaternion(q: Quaternion) -> float:
+    """Yaw (rotation about z, rad) of a quaternion; roll and pitch are ignored."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def normalized(q: Quaternion, what: str) -> Quaternion:
+    """`q` scaled to unit length; MessageError if non-finite or (near) zero."""
+    v = (q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(t) for t in v):
+        raise MessageError(f"{what} orientation is not finite {v}")
+    big = max(abs(t) for t in v)
+    if big < 1e-9:
+        raise MessageError(f"{what} orientation is a zero quaternion")
+    v = tuple(t / big for t in v)  # scaled first, so huge components cannot overflow
+    n = math.sqrt(sum(t * t for t in v))
+    return Quaternion(x=v[0] / n, y=v[1] / n, z=v[2] / n, w=v[3] / n)
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A planar pose in some frame: metres, radians; `orientation` unit quaternion."""
+
+    x: float
+    y: float
+    yaw: float
+    orientation: Quaternion
+    frame_id: str
+
+
+def pose2d(pose: Pose, frame_id: str, what: str) -> Pose2D:
+    """Validate a geometry_msgs/Pose (finite position, usable quaternion) -> Pose2D."""
+    p = pose.position
+    if not all(math.isfinite(t) for t in (p.x, p.y, p.z)):
+        raise MessageError(f"{what} position is not finite ({p.x}, {p.y}, {p.z})")
+    q = normalized(pose.orientation, what)
+    return Pose2D(float(p.x), float(p.y), yaw_from_quaternion(q), q, frame_id)
+
+
+def same_frame(a: str, b: str) -> bool:
+    """Frame ids compare equal ignoring a leading '/' (as tf2 does)."""
+    return a.lstrip("/") == b.lstrip("/")
+
+
+def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
+    """None if a pose in `frame_id` can be used on the map (empty = the map frame)."""
+    if frame_id == "" or same_frame(frame_id, map_frame):
+        return None
+    return (
+        f"{what} is in frame '{frame_id}' but the map is in '{map_frame}' "
+        "(no tf2 here: send poses in the map frame)"
+    )
+
+
+# --- maps --------------------------------------------------------------------------
+
+
+def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
+    """Validate an OccupancyGrid and convert it; MessageError with a one-line reason."""
+    info = msg.info
+    # resolution is float32 on the wire; round a locally built message the same way
+    w, h, res = int(info.width), int(info.height), float(np.float32(info.resolution))
+    if w <= 0 or h <= 0:
+        raise MessageError(f"map is empty ({w}x{h} cells)")
+    if not (math.isfinite(res) and res > 0.0):
+        raise MessageError(f"map resolution must be a positive number, got {res}")
+    n = len(msg.data)
+    if n != w * h:
+        raise MessageError(f"map data has {n} values but width*height = {w}*{h} = {w * h}")
+    o = info.origin
+    if not all(math.isfinite(t) for t in (o.position.x, o.position.y, o.position.z)):
+        raise MessageError("map origin position is not finite")
+    try:
+        q = normalized(o.orientation, "map origin")
+    except MessageError as e:
+        raise MessageError(str(e)) from None
+    if abs(q.x) > _PLANAR_TOL or abs(q.y) > _PLANAR_TOL:
+        raise MessageError("map origin has roll/pitch; only a rotation about z is supported")
+    if isinstance(msg.data, array.array):
+        values = np.frombuffer(msg.data, dtype=np.int8).reshape(h, w).copy()
+    else:
+        values = np.asarray(msg.data, dtype=np.int8).reshape(h, w)
+    return MapGrid(
+        values=values,
+        resolution=res,
+        origin_x=float(o.position.x),
+        origin_y=float(o.position.y),
+        origin_yaw=yaw_from_quaternion(q),
+        frame_id=msg.header.frame_id,
+    )
+
+
+def grid_from_image(
+    occupancy_top_first: np.ndarray,
+    resolution: float,
+    origin: tuple[float, float, float],
+    frame_id: str = "map",
+) -> MapGrid:
+    """A map_server-style array (row 0 = top of the image) -> MapGrid (row 0 = origin row)."""
+    v = np.asarray(occupancy_top_first)
+    if v.ndim != 2 or v.size == 0:
+        raise MessageError(f"map image must be a non-empty 2-D array, got shape {v.shape}")
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise MessageError(f"map resolution must be a positive number, got {resolution}")
+    if not all(math.isfinite(t) for t in origin):
+        raise MessageError(f"map origin is not finite {tuple(origin)}")
+    return MapGrid(
+        values=np.ascontiguousarray(np.flipud(v).astype(np.int8)),
+        resolution=float(resolution),
+        origin_x=float(origin[0]),
+        origin_y=float(origin[1]),
+        origin_yaw=float(origin[2]),
+        frame_id=frame_id,
+    )
+
+
+def _grid_msg(grid: MapGrid, values: np.ndarray, stamp) -> OccupancyGrid:
+    msg = OccupancyGrid()
+    msg.header.frame_id = grid.frame_id
+    msg.header.stamp = stamp
+    msg.info.map_load_time = stamp
+    msg.info.resolution = float(grid.resolution)
+    msg.info.width = grid.width
+    msg.info.height = grid.height
+    msg.info.origin.position.x = grid.origin_x
+    msg.info.origin.position.y = grid.origin_y
+    msg.info.origin.orientation = quaternion_from_yaw(grid.origin_yaw)
+    msg.data = array.array("b", np.ascontiguousarray(values, dtype=np.int8).tobytes())
+    return msg
+
+
+def grid_to_msg(grid: MapGrid, stamp) -> OccupancyGrid:
+    """MapGrid -> OccupancyGrid (data row 0 = grid row 0)."""
+    return _grid_msg(grid, grid.values, stamp)
+
+
+def pheromone_values(pheromone: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Pheromone (H, W) -> int8 0..100, min-max scaled over the free cells.
+
+    The least-marked free cells (those still at the evaporated tau0) map to 0,
+    which RViz's costmap colour scheme draws transparent; the strongest to 100.
+    Blocked cells are 0. A flat field is all 0.
+    """
+    tau = np.asarray(pheromone, dtype=np.float64)
+    free = np.asarray(free, dtype=bool) & np.isfinite(tau)
+    out = np.zeros(tau.shape, dtype=np.int8)
+    if not free.any():
+        return out
+    lo, hi = float(tau[free].min()), float(tau[free].max())
+    if not hi - lo > 1e-12 * max(abs(hi), 1e-300):
+        return out
+    scaled = np.rint((tau - lo) * (100.0 / (hi - lo)))
+    out[free] = np.clip(scaled[free], 0, 100).astype(np.int8)
+    return out
+
+
+def pheromone_msg(grid: MapGrid, pheromone: np.ndarray, free: np.ndarray, stamp) -> OccupancyGrid:
+    """The pheromone field as an OccupancyGrid with the map's geometry (values 0..100)."""
+    return _grid_msg(grid, pheromone_values(pheromone, free), stamp)
+
+
+# --- paths -------------------------------------------------------------------------
+
+
+def path_msg(grid: MapGrid, points: np.ndarray, goal_orientation: Quaternion | None, stamp) -> Path:
+    """Cell-coordinate points (k, 2) -> nav_msgs/Path in the map frame.
+
+    Every pose faces the next one (tangent yaw, in the map frame); the last pose
+    carries `goal_orientation` (or the last tangent if None). A one-point path is
+    that point with the goal orientation. Zero-length steps reuse the previous yaw.
+    """
+    msg = Path()
+    msg.header.frame_id = grid.frame_id
+    msg.header.stamp = stamp
+    xy = grid.cells_to_world(points)
+    k = len(xy)
+    if k == 0:
+        return msg
+    yaws = np.zeros(k)
+    if k > 1:
+        d = np.diff(xy, axis=0)
+        raw = np.arctan2(d[:, 1], d[:, 0])
+        moving = np.hypot(d[:, 0], d[:, 1]) > 0
+        last = float(raw[moving][0]) if moving.any() else 0.0
+        for i in range(k - 1):
+            if moving[i]:
+                last = float(raw[i])
+            yaws[i] = last
+        yaws[k - 1] = last
+    for i in range(k):
+        ps = PoseStamped()
+        ps.header = msg.header
+        ps.pose.position.x = float(xy[i, 0])
+        ps.pose.position.y = float(xy[i, 1])
+        if i == k - 1 and goal_orientation is not None:
+            ps.pose.orientation = goal_orientation
+        else:
+            ps.pose.orientation = quaternion_from_yaw(float(yaws[i]))
+        msg.poses.append(ps)
+    return msg
+
+
+def empty_path(frame_id: str, stamp) -> Path:
+    msg = Path()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    return msg
+
+
+def path_length_m(path: Path) -> float:
+    """Euclidean length of a Path's poses, in metres."""
+    if len(path.poses) < 2:
+        return 0.0
+    xy = np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
+    return float(np.hypot(*np.diff(xy, axis=0).T).sum())

@@ -1,0 +1,914 @@
+"""PlannerNode: the EH-ACO global planner as a topic-driven ROS 2 node, and `main()`.
+
+Thin shell: the node converts messages (ehaco_ros.ros.convert), holds state and
+threads, and calls the core (ehaco_ros.core.plan). Interface (names relative,
+so they can be remapped; see docs/NODE.md):
+
+* subscribes `map` (OccupancyGrid, reliable + transient local, depth 1),
+  `goal_pose` (PoseStamped), `initialpose` and `robot_pose_topic` (default
+  `amcl_pose`, both PoseWithCovarianceStamped; the newest start wins);
+* publishes `plan` (Path), `pheromone_map` (OccupancyGrid, transient local),
+  `/diagnostics` (one DiagnosticStatus per planning outcome) and, with the
+  `map_yaml` parameter, `map` (transient local);
+* serves `make_plan` (nav_msgs/srv/GetPlan).
+
+Threads: the executor only runs short callbacks. Topic goals are planned on
+the "goal" worker thread (newest goal wins, a new goal or map preempts the plan
+in progress through the core's `cancel` hook, a generation counter drops every
+result for a superseded goal or map); `make_plan` requests are planned on a
+second worker, in order, and their callback waits (in a reentrant group) for
+the result while the other executor threads keep serving.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ehaco_ros.core import (
+    ColonyParams,
+    InputError,
+    ParamError,
+    PlanResult,
+    nearest_free,
+    plan,
+    reachable,
+    smoothing,
+    warmup,
+)
+from ehaco_ros.core.grid import disc_offsets, free_from_occupancy, inflate
+from ehaco_ros.core.params import ALGORITHMS, DIFFUSION_COMBINE, HEURISTICS
+from ehaco_ros.ros import convert
+from ehaco_ros.ros.convert import MapGrid, MessageError, Pose2D
+from ehaco_ros.ros.outcomes import Outcome
+
+NODE_NAME = "ehaco_planner"
+EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
+
+# --- parameters ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One ROS parameter: default, range (closed) or choices, and whether the colony uses it."""
+
+    name: str
+    default: bool | int | float | str
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+    colony: bool = False
+
+
+_INT_MAX = 2**31 - 1
+PARAMETERS: tuple[Spec, ...] = (
+    # node
+    Spec("map_yaml", "", "map_server YAML file the node loads and publishes on `map` ('' = off)"),
+    Spec("robot_pose_topic", "amcl_pose",
+         "PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)",
+         read_only=True),
+    Spec("robot_pose_transient_local", True,
+         "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
+         read_only=True),
+    Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
+    Spec("allow_unknown", False, "plan through unknown (-1) cells"),
+    Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
+    Spec("goal_tolerance", 0.5,
+         "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
+         "within this distance (topic goals; make_plan uses the request's tolerance)", 0.0, 1e6),
+    Spec("smoothing", False,
+         "any-angle line-of-sight shortcuts, poses resampled at map resolution"),
+    Spec("publish_intermediate", True, "publish the best path so far as it improves"),
+    Spec("intermediate_min_period", 0.1,
+         "s between two intermediate paths (the first and the final are never held back)",
+         0.0, 3600.0),
+    Spec("replan_on_map_update", True, "re-plan the current goal when a new map arrives"),
+    Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
+    Spec("reuse_pheromone", False,
+         "warm-start a re-plan on the same map from the previous pheromone field"),
+    Spec("pheromone_decay", 0.5,
+         "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)", 0.0, 1.0),
+    # colony (ehaco_ros.core.params.ColonyParams)
+    Spec("algorithm", "ehaco", "colony algorithm", choices=ALGORITHMS, colony=True),
+    Spec("ants", 10, "ants per iteration", 1, 100_000, colony=True),
+    Spec("iterations", 50, "colony iterations", 1, 10_000_000, colony=True),
+    Spec("alpha", 1.0, "pheromone exponent, eq (3)", 0.0, 100.0, colony=True),
+    Spec("beta", 1.0, "visibility exponent, eq (3)", 0.0, 100.0, colony=True),
+    Spec("rho", 0.1, "evaporation rate, eq (4), in [0, 1)", 0.0, 1.0, colony=True),
+    Spec("q", 1.0, "deposit constant Q, eq (5)/(11), > 0", 0.0, 1e9, colony=True),
+    Spec("tau0", 1.0, "initial pheromone on every free cell, > 0", 0.0, 1e9, colony=True),
+    Spec("epsilon", 0.5, "eq (9) denominator offset, > 0", 0.0, 1e9, colony=True),
+    Spec("heuristic", "euclidean", "metric of d(., target) in eq (8)/(9)", choices=HEURISTICS,
+         colony=True),
+    Spec("enhanced_visibility", True, "eq (9) visibility (false: eq (8))", colony=True),
+    Spec("diffusion", True, "pheromone diffusion, eq (10)/(11) (false: eq (5))", colony=True),
+    Spec("diffusion_combine", "sum", "how overlapping diffusion kernels of one ant combine",
+         choices=DIFFUSION_COMBINE, colony=True),
+    Spec("backtracking", True, "backtracking strategy (Step 5)", colony=True),
+    Spec("merging", True, "path merging strategy (Step 6, eq (12)-(13))", colony=True),
+    Spec("geometric", True, "geometric shortcutting of ant paths (Step 6)", colony=True),
+    Spec("allow_corner_cutting", False, "diagonal moves past a blocked side cell", colony=True),
+    Spec("max_steps", 0, "per-ant step budget (0 = 2 x free cells)", 0, _INT_MAX, colony=True),
+    Spec("step_budget_factor", 4.0,
+         "after the first arrivals, cap ant walks at this x their mean length (0 = off)",
+         0.0, 1e6, colony=True),
+    Spec("time_budget", 2.0, "s per plan; the best path so far is final when it ends (0 = none)",
+         0.0, 3600.0, colony=True),
+    Spec("stop_at_first_success", False, "end a plan as soon as one ant arrives", colony=True),
+    Spec("seed", -1, "random seed (-1 = a new random seed per plan)", -1, _INT_MAX, colony=True),
+    Spec("pdg_gamma", 0.01, "ACO-PDG diffusion coefficient (algorithm aco-pdg)", 0.0, 1e9,
+         colony=True),
+    Spec("two_stage_reading", "A", "Two-stage ACO reading (algorithm two-stage)",
+         choices=("A", "B"), colony=True),
+)  # fmt: skip
+SPECS = {s.name: s for s in PARAMETERS}
+
+
+def _descriptor(s: Spec) -> ParameterDescriptor:
+    d = ParameterDescriptor(name=s.name, description=s.description, read_only=s.read_only)
+    if s.choices:
+        d.additional_constraints = "one of: " + ", ".join(s.choices)
+    elif s.lo is not None and isinstance(s.default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=s.lo, to_value=s.hi, step=0.0)]
+    elif s.lo is not None and isinstance(s.default, int) and not isinstance(s.default, bool):
+        d.integer_range = [IntegerRange(from_value=int(s.lo), to_value=int(s.hi), step=1)]
+    return d
+
+
+@dataclass(frozen=True)
+class Settings:
+    """A consistent snapshot of every parameter; a plan uses the one current at its start."""
+
+    colony: ColonyParams
+    map_yaml: str
+    occupied_threshold: int
+    allow_unknown: bool
+    robot_radius: float
+    goal_tolerance: float
+    smoothing: bool
+    publish_intermediate: bool
+    intermediate_min_period: float
+    replan_on_map_update: bool
+    publish_pheromone: bool
+    reuse_pheromone: bool
+    pheromone_decay: float
+
+    @staticmethod
+    def from_values(values: dict[str, object]) -> Settings:
+        """Build and validate; raises ParamError (one line) naming the bad parameter."""
+        for s in PARAMETERS:
+            v = values[s.name]
+            if s.choices and v not in s.choices:
+                raise ParamError(f"{s.name}={v!r}: must be one of {', '.join(s.choices)}")
+        kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
+        kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
+        colony = ColonyParams(**kw).validate()
+        for name in ("robot_radius", "goal_tolerance", "pheromone_decay"):
+            if not math.isfinite(float(values[name])):
+                raise ParamError(f"{name}={values[name]!r}: must be finite")
+        node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}
+        node.pop("robot_pose_topic")
+        node.pop("robot_pose_transient_local")
+        return Settings(colony=colony, **node)
+
+
+# --- requests and reports ----------------------------------------------------------
+
+
+@dataclass
+class Request:
+    """One planning request: a goal, an optional explicit start, a tolerance in metres."""
+
+    source: str  # "goal_pose" | "make_plan"
+    rid: str  # e.g. "goal#3", "make_plan#2"
+    goal: Pose2D
+    start: Pose2D | None  # None: the node's current start when the plan begins
+    tolerance: float | None  # None: the goal_tolerance parameter
+
+
+@dataclass
+class Snapshot:
+    grid: MapGrid | None
+    map_gen: int
+    start: Pose2D | None
+    settings: Settings
+
+
+@dataclass
+class Report:
+    outcome: Outcome
+    detail: str
+    request: Request
+    time_s: float = 0.0
+    path: Path | None = None
+    result: PlanResult | None = None
+    free: np.ndarray | None = None
+    mask_key: tuple | None = None
+    start_cell: tuple[int, int] | None = None
+    goal_cell: tuple[int, int] | None = None
+    planned_goal_cell: tuple[int, int] | None = None
+    grid: MapGrid | None = None
+
+
+@dataclass(eq=False)
+class _ServiceJob:
+    request: Request
+    done: threading.Event = field(default_factory=threading.Event)
+    path: Path | None = None
+
+
+class _Cancelled(Exception):
+    pass
+
+
+def _radius_cells(radius_m: float, resolution: float) -> float:
+    """Metres -> cells. OccupancyGrid resolution is float32 (0.1 arrives as 0.10000000149),
+    so a radius of exactly k cells would otherwise lose its outer ring."""
+    return radius_m / resolution * (1.0 + 1e-6)
+
+
+_LEVEL = {Outcome.NONE: DiagnosticStatus.OK, Outcome.CANCELLED: DiagnosticStatus.WARN}
+
+
+# --- the node ----------------------------------------------------------------------
+
+
+class PlannerNode(Node):
+    """The planner node. Construct after rclpy.init(); spin with a MultiThreadedExecutor."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self._lock = threading.Lock()  # guards all state below and every publish
+        self._cond = threading.Condition(self._lock)
+        self._stopping = False
+        self._map: MapGrid | None = None
+        self._map_gen = 0
+        self._start: Pose2D | None = None
+        self._goal: Request | None = None
+        self._goal_gen = 0  # bumped by every new goal and map: supersedes the plan in progress
+        self._goal_seq = 0
+        self._service_seq = 0
+        self._pending = False
+        self._running_gen: int | None = None
+        self._preempt_reason = ""
+        self._mask_key: tuple | None = None
+        self._mask_val: tuple[np.ndarray, np.ndarray] | None = None
+        self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
+        self._map_yaml_loaded: tuple[str, MapGrid] | None = None
+        self._map_pub = None
+
+        for s in PARAMETERS:
+            self.declare_parameter(s.name, s.default, _descriptor(s))
+        self._settings = Settings.from_values(self._current_values())
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        t_core = warmup()
+        t_smooth = smoothing.warmup()
+        self.get_logger().info(
+            f"numba kernels compiled in {t_core + t_smooth:.2f} s "
+            f"(colony {t_core:.2f} s, smoothing {t_smooth:.2f} s)"
+        )
+
+        latched = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self._latched = latched
+        self._plan_pub = self.create_publisher(Path, "plan", 1)
+        self._pheromone_pub = self.create_publisher(OccupancyGrid, "pheromone_map", latched)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+
+        group = MutuallyExclusiveCallbackGroup()
+        self.create_subscription(
+            OccupancyGrid, "map", self._on_map, latched, callback_group=group,
+            event_callbacks=self._qos_hint("map", "reliable + transient local",
+                                           ": publish the map reliable + transient local"),
+        )  # fmt: skip
+        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10, callback_group=group)
+        self.create_subscription(
+            PoseWithCovarianceStamped, "initialpose",
+            lambda m: self._on_start(m, "initialpose"), 10, callback_group=group,
+        )  # fmt: skip
+        pose_topic = str(self.get_parameter("robot_pose_topic").value)
+        if pose_topic:
+            tl = bool(self.get_parameter("robot_pose_transient_local").value)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=1,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if tl else DurabilityPolicy.VOLATILE,
+            )
+            hint = "reliable + " + ("transient local" if tl else "volatile")
+            self.create_subscription(
+                PoseWithCovarianceStamped, pose_topic, lambda m: self._on_start(m, pose_topic),
+                qos, callback_group=group, event_callbacks=self._qos_hint(
+                    pose_topic, hint, ": see the parameter robot_pose_transient_local"),
+            )  # fmt: skip
+        self.create_service(
+            GetPlan, "make_plan", self._on_make_plan, callback_group=ReentrantCallbackGroup()
+        )
+
+        self._service_queue: queue.Queue[_ServiceJob | None] = queue.Queue()
+        self._waiting_jobs: set[_ServiceJob] = set()
+        self._goal_thread = threading.Thread(target=self._goal_loop, name="ehaco-goal", daemon=True)
+        self._service_thread = threading.Thread(
+            target=self._service_loop, name="ehaco-make-plan", daemon=True
+        )
+        self._goal_thread.start()
+        self._service_thread.start()
+
+        if self._settings.map_yaml:
+            try:
+                self._install_map(self._load_map_yaml(self._settings.map_yaml), "map_yaml")
+            except MessageError as e:
+                self._reject("map_yaml", Outcome.INVALID_MAP, str(e))
+        self.get_logger().info(
+            f"ready: planning on '{self.resolve_topic_name('map')}', goals on "
+            f"'{self.resolve_topic_name('goal_pose')}', start on "
+            f"'{self.resolve_topic_name('initialpose')}'"
+            + (f" and '{self.resolve_topic_name(pose_topic)}'" if pose_topic else "")
+            + f", service '{self.resolve_service_name('make_plan')}'"
+        )
+
+    # --- parameters ---------------------------------------------------------------
+
+    def _current_values(self) -> dict[str, object]:
+        return {s.name: self.get_parameter(s.name).value for s in PARAMETERS}
+
+    def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """On-set: refuse (with a reason) any change that would make the settings invalid."""
+        try:
+            values = self._current_values()
+            for p in params:
+                if p.name in SPECS:
+                    values[p.name] = p.value
+            Settings.from_values(values)
+            for p in params:
+                if p.name == "map_yaml" and p.value:
+                    self._map_yaml_loaded = (str(p.value), self._load_map_yaml(str(p.value)))
+        except (InputError, MessageError) as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        except Exception as e:  # a type the checks above did not expect
+            return SetParametersResult(successful=False, reason=f"{type(e).__name__}: {e}")
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params: list[Parameter]) -> None:
+        """Post-set: the next plan uses the new settings; a new map_yaml is loaded now."""
+        try:
+            settings = Settings.from_values(self._current_values())
+            with self._lock:
+                self._settings = settings
+            for p in params:
+                if p.name == "map_yaml" and p.value and self._map_yaml_loaded:
+                    path, grid = self._map_yaml_loaded
+                    self._map_yaml_loaded = None
+                    if path == p.value:
+                        self._install_map(grid, "map_yaml")
+        except Exception as e:
+            self.get_logger().error(f"applying parameters failed: {type(e).__name__}: {e}")
+
+    # --- inputs -------------------------------------------------------------------
+
+    def _qos_hint(self, topic: str, ours: str, fix: str = "") -> SubscriptionEventCallbacks:
+        def cb(info) -> None:
+            kind = getattr(info.last_policy_kind, "name", str(info.last_policy_kind))
+            self.get_logger().warning(
+                f"a publisher on '{self.resolve_topic_name(topic)}' offers QoS incompatible "
+                f"with this subscription ({ours}; policy {kind.replace('RMW_QOS_POLICY_', '')})"
+                f", no messages will arrive from it{fix}"
+            )
+
+        return SubscriptionEventCallbacks(incompatible_qos=cb, use_default_callbacks=False)
+
+    def _load_map_yaml(self, path: str) -> MapGrid:
+        from ehaco_ros.maps import read_map_server_yaml
+
+        try:
+            m = read_map_server_yaml(path)
+        except InputError as e:
+            raise MessageError(str(e)) from None
+        grid = convert.grid_from_image(m.occupancy, m.resolution, m.origin, "map")
+        # What subscribers will see (float32 resolution), so our own echo is recognised.
+        return convert.grid_from_msg(convert.grid_to_msg(grid, self._now()))
+
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        try:
+            grid = convert.grid_from_msg(msg)
+        except MessageError as e:
+            self._reject("map", Outcome.INVALID_MAP, str(e))
+            return
+        except Exception as e:
+            self._reject("map", Outcome.INVALID_MAP, f"{type(e).__name__}: {e}")
+            return
+        self._install_map(grid, "map")
+
+    def _install_map(self, grid: MapGrid, source: str) -> None:
+        """Make `grid` the current map; preempt and re-plan the current goal as configured."""
+        with self._lock:
+            if self._map is not None and self._map.same_map(grid):
+                return
+            self._map = grid
+            self._map_gen += 1
+            in_progress = self._running_gen is not None or self._pending
+            self._goal_gen += 1
+            self._preempt_reason = "superseded by a map update"
+            if self._goal is not None and (in_progress or self._settings.replan_on_map_update):
+                self._pending = True
+                self._cond.notify_all()
+            self.get_logger().info(
+                f"map from {source}: {grid.width}x{grid.height} cells, "
+                f"{grid.resolution:g} m/cell, origin ({grid.origin_x:g}, {grid.origin_y:g}, "
+                f"yaw {grid.origin_yaw:g}), frame '{grid.frame_id}'"
+            )
+            if source == "map_yaml":
+                if self._map_pub is None:
+                    self._map_pub = self.create_publisher(OccupancyGrid, "map", self._latched)
+                self._map_pub.publish(convert.grid_to_msg(grid, self._now()))
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        try:
+            goal = convert.pose2d(msg.pose, msg.header.frame_id, "goal")
+        except MessageError as e:
+            self._reject("goal_pose", Outcome.INVALID_GOAL, str(e))
+            return
+        except Exception as e:
+            self._reject("goal_pose", Outcome.INVALID_GOAL, f"{type(e).__name__}: {e}")
+            return
+        with self._lock:
+            self._goal_seq += 1
+            self._goal = Request("goal_pose", f"goal#{self._goal_seq}", goal, None, None)
+            self._goal_gen += 1
+            self._preempt_reason = "preempted by a new goal"
+            self._pending = True
+            self._cond.notify_all()
+
+    def _on_start(self, msg: PoseWithCovarianceStamped, source: str) -> None:
+        try:
+            start = convert.pose2d(msg.pose.pose, msg.header.frame_id, "start")
+        except MessageError as e:
+            self._reject(source, Outcome.INVALID_START, str(e))
+            return
+        except Exception as e:
+            self._reject(source, Outcome.INVALID_START, f"{type(e).__name__}: {e}")
+            return
+        with self._lock:
+            self._start = start
+
+    def _on_make_plan(self, req: GetPlan.Request, resp: GetPlan.Response) -> GetPlan.Response:
+        try:
+            resp.plan = self._serve(req)
+        except Exception as e:
+            self.get_logger().error(f"make_plan failed: {type(e).__name__}: {e}")
+            resp.plan = convert.empty_path(self._map_frame(), self._now())
+        return resp
+
+    def _serve(self, req: GetPlan.Request) -> Path:
+        with self._lock:
+            self._service_seq += 1
+            rid = f"make_plan#{self._service_seq}"
+        empty = convert.empty_path(self._map_frame(), self._now())
+        try:
+            goal = convert.pose2d(req.goal.pose, req.goal.header.frame_id, "goal")
+        except MessageError as e:
+            self._reject("make_plan", Outcome.INVALID_GOAL, str(e), rid)
+            return empty
+        start = None
+        if req.start.header.frame_id:
+            try:
+                start = convert.pose2d(req.start.pose, req.start.header.frame_id, "start")
+            except MessageError as e:
+                self._reject("make_plan", Outcome.INVALID_START, str(e), rid)
+                return empty
+        tol = float(req.tolerance)
+        if not (math.isfinite(tol) and tol >= 0.0):
+            why = f"tolerance must be a finite number >= 0, got {tol}"
+            self._reject("make_plan", Outcome.INVALID_GOAL, why, rid)
+            return empty
+        job = _ServiceJob(Request("make_plan", rid, goal, start, tol))
+        with self._lock:
+            if self._stopping:
+                return empty
+            self._waiting_jobs.add(job)
+        self._service_queue.put(job)
+        job.done.wait()
+        return job.path if job.path is not None else empty
+
+    # --- workers ------------------------------------------------------------------
+
+    def _snapshot(self) -> Snapshot:
+        return Snapshot(self._map, self._map_gen, self._start, self._settings)
+
+    def _goal_loop(self) -> None:
+        while True:
+            with self._cond:
+                while not self._pending and not self._stopping:
+                    self._cond.wait()
+                if self._stopping:
+                    return
+                self._pending = False
+                gen = self._goal_gen
+                request = self._goal
+                snap = self._snapshot()
+                self._running_gen = gen
+            try:
+                self._run_goal(request, snap, gen)
+            except Exception as e:  # never let the worker die
+                if self._live():
+                    self.get_logger().error(f"{request.rid} failed: {type(e).__name__}: {e}")
+            finally:
+                with self._lock:
+                    self._running_gen = None
+
+    def _run_goal(self, request: Request, snap: Snapshot, gen: int) -> None:
+        settings = snap.settings
+        best = [math.inf, -math.inf]  # best published cost, time of the last publish
+
+        def cancel() -> bool:
+            return self._stopping or self._goal_gen != gen
+
+        def improved(report: Report, path_cells: np.ndarray, cost: float) -> None:
+            if not settings.publish_intermediate or cost >= best[0] - 1e-9:
+                return
+            now = time.monotonic()
+            if now - best[1] < settings.intermediate_min_period:
+                return
+            best[0], best[1] = cost, now
+            msg = self._path_msg(report, path_cells, settings)
+            with self._lock:
+                if self._goal_gen == gen and self._live():
+                    self._plan_pub.publish(msg)
+
+        report = self._plan_request(request, snap, cancel, improved)
+        with self._lock:
+            current = self._goal_gen == gen and self._live()
+            if not current and report.outcome is not Outcome.CANCELLED:
+                report = self._cancelled(report)
+            if current and report.path is not None:
+                self._plan_pub.publish(report.path)
+            r = report.result
+            if current and r is not None and report.free is not None:
+                if settings.publish_pheromone:
+                    self._pheromone_pub.publish(
+                        convert.pheromone_msg(report.grid, r.pheromone, report.free, self._now())
+                    )
+                self._last_field = (report.mask_key, r.pheromone)
+            self._publish_outcome(report)
+        self._log_outcome(report)
+
+    def _service_loop(self) -> None:
+        while True:
+            job = self._service_queue.get()
+            if job is None:
+                return
+            try:
+                report = None
+                for _ in range(10):  # restart on a map update, at most 10 times
+                    with self._lock:
+                        if self._stopping:
+                            break
+                        snap = self._snapshot()
+                    gen = snap.map_gen
+
+                    def cancel(gen: int = gen) -> bool:
+                        return self._stopping or self._map_gen != gen
+
+                    report = self._plan_request(job.request, snap, cancel, None)
+                    if not (report.outcome is Outcome.CANCELLED and self._map_gen != gen):
+                        break
+                if report is not None:
+                    job.path = report.path
+                    with self._lock:
+                        self._publish_outcome(report)
+                    self._log_outcome(report)
+            except Exception as e:
+                if self._live():
+                    self.get_logger().error(f"{job.request.rid} failed: {type(e).__name__}: {e}")
+            finally:
+                with self._lock:
+                    self._waiting_jobs.discard(job)
+                job.done.set()
+
+    # --- planning -----------------------------------------------------------------
+
+    def _masks(self, snap: Snapshot) -> tuple[tuple, np.ndarray, np.ndarray]:
+        """(key, raw free, inflated free) for the snapshot's map and occupancy settings."""
+        s = snap.settings
+        key = (snap.map_gen, s.occupied_threshold, s.allow_unknown, s.robot_radius)
+        with self._lock:
+            if self._mask_key == key and self._mask_val is not None:
+                return key, *self._mask_val
+        raw = free_from_occupancy(snap.grid.values, s.occupied_threshold, s.allow_unknown)
+        free = ~inflate(~raw, _radius_cells(s.robot_radius, snap.grid.resolution))
+        with self._lock:
+            self._mask_key, self._mask_val = key, (raw, free)
+        return key, raw, free
+
+    def _plan_request(self, request: Request, snap: Snapshot, cancel, improved) -> Report:
+        """Validate, convert, plan. Pure apart from calling `improved` and reading state."""
+        t0 = time.perf_counter()
+        report = Report(Outcome.UNKNOWN, "", request)
+        try:
+            self._plan_into(report, snap, cancel, improved)
+        except _Cancelled:
+            report = self._cancelled(report)
+        except ParamError as e:
+            report.outcome, report.detail = Outcome.INVALID_PARAMETERS, str(e)
+        except InputError as e:
+            report.outcome, report.detail = Outcome.UNKNOWN, str(e)
+        except Exception as e:  # a bug: still one outcome and one log line
+            report.outcome, report.detail = Outcome.UNKNOWN, f"{type(e).__name__}: {e}"
+        report.time_s = time.perf_counter() - t0
+        return report
+
+    def _cancelled(self, report: Report) -> Report:
+        report.outcome = Outcome.CANCELLED
+        if self._stopping:
+            report.detail = "the node is shutting down"
+        elif report.request.source == "make_plan":
+            report.detail = "the map kept changing"
+        else:
+            report.detail = self._preempt_reason or "superseded"
+        report.path = None
+        return report
+
+    def _plan_into(self, report: Report, snap: Snapshot, cancel, improved) -> None:
+        req, grid, s = report.request, snap.grid, snap.settings
+        if grid is None:
+            report.outcome, report.detail = Outcome.NO_MAP, "no valid map received yet"
+            return
+        report.grid = grid
+        start = req.start if req.start is not None else snap.start
+        if start is None:
+            report.outcome = Outcome.NO_START
+            report.detail = "no start pose yet: publish one on initialpose or the robot pose topic"
+            return
+        for pose, what, code in (
+            (req.goal, "goal", Outcome.INVALID_GOAL),
+            (start, "start", Outcome.INVALID_START),
+        ):
+            problem = convert.frame_problem(pose.frame_id, grid.frame_id, what)
+            if problem:
+                report.outcome, report.detail = code, problem
+                return
+        sc = grid.world_to_cell(start.x, start.y)
+        gc = grid.world_to_cell(req.goal.x, req.goal.y)
+        report.start_cell, report.goal_cell = sc, gc
+        if not grid.contains(sc):
+            report.outcome = Outcome.START_OUTSIDE_MAP
+            report.detail = f"start ({start.x:.3f}, {start.y:.3f}) is outside the map"
+            return
+        if not grid.contains(gc):  # as Nav2: no tolerance search for a goal off the map
+            report.outcome = Outcome.GOAL_OUTSIDE_MAP
+            report.detail = f"goal ({req.goal.x:.3f}, {req.goal.y:.3f}) is outside the map"
+            return
+        key, raw, free = self._masks(snap)
+        radius_cells = _radius_cells(s.robot_radius, grid.resolution)
+        if not raw[sc]:
+            report.outcome = Outcome.START_OCCUPIED
+            report.detail = f"start ({start.x:.3f}, {start.y:.3f}) {self._why_blocked(grid, sc, s)}"
+            return
+        if not free[sc]:
+            # Inside the inflation only: let the robot out through the raw-free cells
+            # within robot_radius of it (NavFn clears the robot's cell the same way).
+            free = free.copy()
+            for dr, dc in disc_offsets(radius_cells):
+                r, c = sc[0] + dr, sc[1] + dc
+                if grid.contains((r, c)) and raw[r, c]:
+                    free[r, c] = True
+            key = (*key, "escape", sc)
+        report.free, report.mask_key = free, key
+        tol_m = s.goal_tolerance if req.tolerance is None else req.tolerance
+        tol_cells = tol_m / grid.resolution
+        target = gc
+        if not free[gc]:
+            reach = reachable(free, sc, s.colony.allow_corner_cutting)
+            near = nearest_free(reach, gc, tol_cells)
+            if near is None:
+                report.outcome = Outcome.GOAL_OCCUPIED
+                report.detail = (
+                    f"goal ({req.goal.x:.3f}, {req.goal.y:.3f}) "
+                    f"{self._why_blocked(grid, gc, s, raw)}"
+                    f" and no reachable free cell is within {tol_m:g} m"
+                )
+                return
+            target = near
+        if cancel():
+            raise _Cancelled
+        result = self._colony(report, free, sc, target, s, cancel, improved)
+        if result.stop_reason == "unreachable" and tol_cells > 0:
+            reach = reachable(free, sc, s.colony.allow_corner_cutting)
+            near = nearest_free(reach, gc, tol_cells)
+            if near is not None:
+                target = near
+                result = self._colony(report, free, sc, target, s, cancel, improved)
+        report.result, report.planned_goal_cell = result, target
+        if result.stop_reason == "cancelled":
+            raise _Cancelled
+        if result.success:
+            report.outcome = Outcome.NONE
+            report.path = self._path_msg(report, result.path, s)
+            shifted = "" if target == gc else f", goal moved to the nearest free cell {target}"
+            report.detail = (
+                f"cost {result.cost * grid.resolution:.2f} m{shifted} ({result.stop_reason})"
+            )
+        elif result.stop_reason == "time_budget":
+            report.outcome = Outcome.TIMEOUT
+            report.detail = (
+                f"no path within the time budget of {s.colony.time_budget:g} s "
+                f"({result.iterations} iterations)"
+            )
+        elif result.stop_reason == "unreachable":
+            report.outcome = Outcome.NO_VALID_PATH
+            report.detail = "the goal is not reachable from the start"
+        else:
+            report.outcome = Outcome.NO_VALID_PATH
+            report.detail = (
+                f"no ant reached the goal in {result.iterations} iterations "
+                f"({result.lost_ants} lost ants)"
+            )
+
+    def _colony(self, report, free, sc, target, s: Settings, cancel, improved) -> PlanResult:
+        initial = None
+        if s.reuse_pheromone and self._last_field is not None:
+            key, prev = self._last_field
+            if key == report.mask_key and prev.shape == free.shape:
+                d = s.pheromone_decay
+                initial = (1.0 - d) * prev + d * s.colony.tau0
+        cb = None
+        if improved is not None:
+
+            def cb(iteration: int, path: np.ndarray | None, cost: float) -> None:
+                if path is not None:
+                    improved(report, path, cost)
+
+        return plan(free, sc, target, s.colony, callback=cb, cancel=cancel,
+                    initial_pheromone=initial)  # fmt: skip
+
+    def _path_msg(self, report: Report, cells: np.ndarray, s: Settings) -> Path:
+        if s.smoothing and len(cells) > 2:
+            points = smoothing.resample(smoothing.smooth_path(report.free, cells), 1.0)
+        else:
+            points = np.asarray(cells, dtype=np.float64)
+        return convert.path_msg(report.grid, points, report.request.goal.orientation, self._now())
+
+    @staticmethod
+    def _why_blocked(grid: MapGrid, cell, s: Settings, raw=None) -> str:
+        v = int(grid.values[cell])
+        if v < 0 and not s.allow_unknown:
+            return "is in unknown space (allow_unknown is false)"
+        if raw is not None and raw[cell]:
+            return f"is within robot_radius {s.robot_radius:g} m of an obstacle"
+        return f"is in an obstacle (value {v} >= occupied_threshold {s.occupied_threshold})"
+
+    # --- outputs ------------------------------------------------------------------
+
+    def _live(self) -> bool:
+        """False once shutting down (Ctrl-C shuts the context down before stop() runs)."""
+        return not self._stopping and self.context.ok()
+
+    def _now(self):
+        return self.get_clock().now().to_msg()
+
+    def _map_frame(self) -> str:
+        grid = self._map
+        return grid.frame_id if grid is not None else "map"
+
+    def _reject(self, source: str, outcome: Outcome, detail: str, rid: str = "") -> None:
+        """A message the node cannot use: one error line and one diagnostics status."""
+        rid = rid or source
+        self.get_logger().error(f"{rid} rejected: {outcome.label}: {detail}")
+        report = Report(outcome, detail, Request(source, rid, None, None, None))  # type: ignore[arg-type]
+        with self._lock:
+            self._publish_outcome(report)
+
+    def _publish_outcome(self, report: Report) -> None:
+        """Publish one DiagnosticStatus for `report` (caller holds the lock)."""
+        if not self._live():
+            return
+        req, r, grid = report.request, report.result, report.grid
+        st = DiagnosticStatus()
+        st.level = _LEVEL.get(report.outcome, DiagnosticStatus.ERROR)
+        st.name = f"{self.get_name()}: plan"
+        st.hardware_id = "ehaco_ros"
+        st.message = report.outcome.label
+        if report.detail:
+            st.message += f": {report.detail}"
+        values = {
+            "outcome": report.outcome.label,
+            "code": str(int(report.outcome)),
+            "request": req.rid,
+            "source": req.source,
+            "time_s": f"{report.time_s:.6f}",
+        }
+        if req.goal is not None:
+            values["goal_x"], values["goal_y"] = f"{req.goal.x:.6f}", f"{req.goal.y:.6f}"
+        if r is not None:
+            res = grid.resolution
+            values.update(
+                cost_m=f"{r.cost * res:.6f}" if r.success else "inf",
+                cost_cells=f"{r.cost:.6f}" if r.success else "inf",
+                iterations=str(r.iterations),
+                lost_ants=str(r.lost_ants),
+                successful_ants=str(r.successful_ants),
+                first_success_iteration=str(r.first_success_iteration),
+                colony_time_s=f"{r.time_s:.6f}",
+                stop_reason=r.stop_reason,
+            )
+        if report.path is not None:
+            values["poses"] = str(len(report.path.poses))
+            values["path_length_m"] = f"{convert.path_length_m(report.path):.6f}"
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray()
+        msg.header.stamp = self._now()
+        msg.status = [st]
+        self._diag_pub.publish(msg)
+
+    def _log_outcome(self, report: Report) -> None:
+        if not self._live():
+            return
+        r, o = report.result, report.outcome
+        log = self.get_logger()
+        if o is Outcome.NONE:
+            log.info(
+                f"{report.request.rid} Success: cost {r.cost * report.grid.resolution:.2f} m, "
+                f"{len(report.path.poses)} poses, {report.time_s:.3f} s, {r.iterations} "
+                f"iterations, {r.lost_ants} lost ants ({r.stop_reason})"
+            )
+        elif o is Outcome.CANCELLED:
+            log.info(f"{report.request.rid} {o.label}: {report.detail}")
+        elif o in (Outcome.NO_VALID_PATH, Outcome.TIMEOUT):
+            log.warning(f"{report.request.rid} {o.label}: {report.detail}")
+        else:
+            log.error(f"{report.request.rid} {o.label}: {report.detail}")
+
+    # --- shutdown -----------------------------------------------------------------
+
+    def stop(self) -> None:
+        """Stop the workers (plans in progress are cancelled) and release waiting services."""
+        with self._cond:
+            self._stopping = True
+            self._cond.notify_all()
+            jobs = list(self._waiting_jobs)
+        self._service_queue.put(None)
+        for job in jobs:
+            job.done.set()
+        for t in (self._goal_thread, self._service_thread):
+            if t.is_alive() and t is not threading.current_thread():
+                t.join(timeout=5.0)
+
+    def destroy_node(self) -> None:
+        self.stop()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlannerNode()
+        executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as e:
+        print(f"{NODE_NAME}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

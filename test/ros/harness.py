@@ -1,0 +1,484 @@
+"""Launch-free test harness for the planner node: a real subprocess, real DDS on loopback.
+
+* Every pytest session gets its own ROS_DOMAIN_ID (1..200, from the pid;
+  EHACO_TEST_DOMAIN_ID overrides) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST,
+  set before rclpy is initialised, so concurrent sessions do not see each other.
+* The node under test is the `planner` console script next to the running
+  Python (the file `pip install` generates; colcon installs the same entry
+  point as lib/ehaco_ros/planner for `ros2 run`). Override with
+  EHACO_PLANNER=/path/to/executable (shell words allowed).
+* `Probe` is the test's own rclpy node: it publishes map / start / goal,
+  records everything the planner publishes, and calls its services.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+# Forced (not setdefault): a developer's own ROS_DOMAIN_ID may be a live robot network.
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("EHACO_TEST_DOMAIN_ID", str(1 + os.getpid() % 200))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+import numpy as np  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped  # noqa: E402
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from nav_msgs.msg import Path as PathMsg
+from nav_msgs.srv import GetPlan  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+READY_TIMEOUT = 120.0  # first start compiles the numba kernels unless cached
+WAIT = 30.0  # generous safety net for one message to arrive
+
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+def planner_command() -> list[str]:
+    """The executable under test: $EHACO_PLANNER, else the console script of this Python."""
+    override = os.environ.get("EHACO_PLANNER")
+    if override:
+        return shlex.split(override)
+    exe = Path(sys.executable).parent / "planner"
+    if not exe.exists():
+        pytest.fail(f"{exe} not found: install the package (pip install -e .) or set EHACO_PLANNER")
+    return [str(exe)]
+
+
+# --- the planner subprocess ---------------------------------------------------------
+
+
+class PlannerProcess:
+    """The planner as a subprocess; its output lines are collected (rclpy logs to stderr)."""
+
+    def __init__(self, cmd: list[str], env: dict[str, str] | None = None) -> None:
+        self.cmd = cmd
+        self.lines: list[str] = []
+        self._cv = threading.Condition()
+        self.proc = subprocess.Popen(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env or dict(os.environ),
+            cwd=str(REPO),
+        )
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            with self._cv:
+                self.lines.append(line.rstrip("\n"))
+                self._cv.notify_all()
+        with self._cv:
+            self._cv.notify_all()
+
+    def output(self) -> str:
+        with self._cv:
+            return "\n".join(self.lines)
+
+    def wait_line(self, needle: str, timeout: float, start: int = 0) -> str:
+        deadline = time.monotonic() + timeout
+        with self._cv:
+            while True:
+                for line in self.lines[start:]:
+                    if needle in line:
+                        return line
+                left = deadline - time.monotonic()
+                if left <= 0 or (self.proc.poll() is not None and not self._reader.is_alive()):
+                    raise AssertionError(
+                        f"no line with {needle!r} from {self.cmd} "
+                        f"(exit code {self.proc.poll()}); output:\n{self.output_unlocked()}"
+                    )
+                self._cv.wait(min(left, 0.5))
+
+    def output_unlocked(self) -> str:
+        return "\n".join(self.lines[-60:])
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, timeout: float = 15.0) -> int:
+        """SIGINT (as Ctrl-C / ros2 launch do), then SIGKILL; returns the exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        self._reader.join(5)
+        return self.proc.returncode
+
+
+def start_planner(*ros_args: str, cmd: list[str] | None = None, env=None) -> PlannerProcess:
+    """Start the planner with `--ros-args *ros_args` and wait for its "ready" line."""
+    args = (cmd or planner_command()) + (["--ros-args", *ros_args] if ros_args else [])
+    p = PlannerProcess(args, env)
+    try:
+        p.wait_line("ready:", READY_TIMEOUT)
+    except BaseException:
+        p.stop()
+        raise
+    return p
+
+
+# --- the probe node -----------------------------------------------------------------
+
+
+@dataclass
+class Stamped:
+    t: float  # time.monotonic() when the message arrived
+    msg: object
+
+
+@dataclass
+class Outcome:
+    """One DiagnosticStatus from the planner, flattened."""
+
+    t: float
+    level: int
+    message: str
+    values: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def outcome(self) -> str:
+        return self.values.get("outcome", "")
+
+    def num(self, key: str) -> float:
+        return float(self.values[key])
+
+
+class Probe:
+    """The test's node: publishers, recorders and service clients around one planner."""
+
+    def __init__(self, planner_name: str = "ehaco_planner") -> None:
+        self.node = Node(f"ehaco_test_probe_{os.getpid()}_{id(self) % 10000}")
+        n = self.node
+        self._cv = threading.Condition()
+        self.paths: list[Stamped] = []
+        self.pheromone: list[Stamped] = []
+        self.maps: list[Stamped] = []
+        self.outcomes: list[Outcome] = []
+        self.map_pub = n.create_publisher(OccupancyGrid, "map", LATCHED)
+        self.goal_pub = n.create_publisher(PoseStamped, "goal_pose", 10)
+        self.start_pub = n.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
+        self.plan_sub = n.create_subscription(PathMsg, "plan", self._rec(self.paths), 10)
+        self.pher_sub = n.create_subscription(
+            OccupancyGrid, "pheromone_map", self._rec(self.pheromone), LATCHED
+        )
+        self.map_sub = n.create_subscription(OccupancyGrid, "map", self._rec(self.maps), LATCHED)
+        self.diag_sub = n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
+        self.make_plan = n.create_client(GetPlan, "make_plan")
+        self.set_params = n.create_client(SetParameters, f"/{planner_name}/set_parameters")
+        self.get_params = n.create_client(GetParameters, f"/{planner_name}/get_parameters")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(n)
+        self._spin = threading.Thread(target=self.executor.spin, daemon=True)
+        self._spin.start()
+
+    def _rec(self, store: list) -> Callable:
+        def cb(msg) -> None:
+            with self._cv:
+                store.append(Stamped(time.monotonic(), msg))
+                self._cv.notify_all()
+
+        return cb
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        with self._cv:
+            for st in msg.status:
+                if st.hardware_id != "ehaco_ros":
+                    continue
+                values = {kv.key: kv.value for kv in st.values}
+                level = st.level[0] if isinstance(st.level, bytes) else int(st.level)
+                self.outcomes.append(Outcome(time.monotonic(), level, st.message, values))
+            self._cv.notify_all()
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2)
+        self.node.destroy_node()
+
+    # --- waiting ---------------------------------------------------------------------
+
+    def wait(self, pred: Callable[[], object], timeout: float = WAIT, what="") -> object:
+        """Wait until pred() (evaluated under the recorder lock) is truthy; return it.
+
+        `what` (a string, or a callable giving one at timeout) names it in the error.
+        """
+        deadline = time.monotonic() + timeout
+        with self._cv:
+            while True:
+                v = pred()
+                if v:
+                    return v
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    if callable(what):
+                        what = what()
+                    raise AssertionError(f"timed out after {timeout} s waiting for {what or pred}")
+                self._cv.wait(min(left, 0.2))
+
+    def wait_outcome(self, since: float, timeout: float = WAIT, **match: str) -> Outcome:
+        """The first outcome after `since` whose values match every key=value given."""
+
+        def find():
+            for o in self.outcomes:
+                if o.t >= since and all(o.values.get(k) == v for k, v in match.items()):
+                    return o
+            return None
+
+        return self.wait(find, timeout, lambda: f"{match}; got {self.outcomes_since(since)}")
+
+    def outcomes_since(self, since: float) -> list[tuple[str, str]]:
+        return [(o.outcome, o.message) for o in self.outcomes if o.t >= since]
+
+    def paths_since(self, since: float) -> list[PathMsg]:
+        with self._cv:
+            return [s.msg for s in self.paths if s.t >= since]
+
+    def wait_matched(self, timeout: float = WAIT) -> None:
+        """Wait until discovery has matched the planner with every endpoint of the probe."""
+        endpoints = [self.map_pub, self.goal_pub, self.start_pub]
+        subs = [self.plan_sub, self.pher_sub, self.diag_sub]
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if all(p.get_subscription_count() > 0 for p in endpoints) and all(
+                s.get_publisher_count() > 0 for s in subs
+            ):
+                if self.make_plan.wait_for_service(0.1) and self.set_params.wait_for_service(0.1):
+                    return
+            time.sleep(0.05)
+        raise AssertionError("the planner's topics/services were not discovered")
+
+    # --- actions --------------------------------------------------------------------
+
+    def publish_map(self, msg: OccupancyGrid) -> float:
+        t = time.monotonic()
+        self.map_pub.publish(msg)
+        return t
+
+    def publish_start(self, x: float, y: float, yaw: float = 0.0, frame: str = "map") -> float:
+        m = PoseWithCovarianceStamped()
+        m.header.frame_id = frame
+        m.pose.pose = pose(x, y, yaw).pose
+        t = time.monotonic()
+        self.start_pub.publish(m)
+        return t
+
+    def publish_goal(self, x: float, y: float, yaw: float = 0.0, frame: str = "map") -> float:
+        t = time.monotonic()
+        self.goal_pub.publish(pose(x, y, yaw, frame))
+        return t
+
+    def call(self, client, request, timeout: float = WAIT):
+        if not client.wait_for_service(timeout):
+            raise AssertionError(f"service {client.srv_name} not available")
+        fut = client.call_async(request)
+        deadline = time.monotonic() + timeout
+        while not fut.done():
+            if time.monotonic() > deadline:
+                raise AssertionError(f"service {client.srv_name} did not answer in {timeout} s")
+            time.sleep(0.01)
+        return fut.result()
+
+    def plan_service(self, goal: PoseStamped, start: PoseStamped | None = None, tol=0.0):
+        req = GetPlan.Request()
+        req.goal = goal
+        if start is not None:
+            req.start = start
+        req.tolerance = float(tol)
+        return self.call(self.make_plan, req).plan
+
+    def set(self, **values) -> list:
+        """Set planner parameters; returns the SetParametersResult list."""
+        req = SetParameters.Request()
+        for k, v in values.items():
+            req.parameters.append(Parameter(name=k, value=param_value(v)))
+        return self.call(self.set_params, req).results
+
+    def set_ok(self, **values) -> None:
+        results = self.set(**values)
+        bad = [r.reason for r in results if not r.successful]
+        assert not bad, f"setting {values} refused: {bad}"
+
+    def get(self, *names: str) -> dict:
+        req = GetParameters.Request(names=list(names))
+        vals = self.call(self.get_params, req).values
+        return {n: from_param_value(v) for n, v in zip(names, vals, strict=True)}
+
+
+def param_value(v) -> ParameterValue:
+    if isinstance(v, bool):
+        return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=v)
+    if isinstance(v, int):
+        return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=v)
+    if isinstance(v, float):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+    return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(v))
+
+
+def from_param_value(v: ParameterValue):
+    return {
+        ParameterType.PARAMETER_BOOL: v.bool_value,
+        ParameterType.PARAMETER_INTEGER: v.integer_value,
+        ParameterType.PARAMETER_DOUBLE: v.double_value,
+        ParameterType.PARAMETER_STRING: v.string_value,
+    }.get(v.type)
+
+
+def pose(x: float, y: float, yaw: float = 0.0, frame: str = "map") -> PoseStamped:
+    p = PoseStamped()
+    p.header.frame_id = frame
+    p.pose.position.x = float(x)
+    p.pose.position.y = float(y)
+    p.pose.orientation.z = math.sin(yaw / 2)
+    p.pose.orientation.w = math.cos(yaw / 2)
+    return p
+
+
+# --- maps (built independently of the node's converter) -----------------------------
+
+
+@dataclass
+class GridMap:
+    """values: int8 (H, W), row 0 = first row of OccupancyGrid.data (y = origin.y)."""
+
+    values: np.ndarray
+    resolution: float = 0.1
+    origin: tuple[float, float, float] = (-2.0, -1.0, 0.0)
+    frame: str = "map"
+
+    def msg(self) -> OccupancyGrid:
+        m = OccupancyGrid()
+        m.header.frame_id = self.frame
+        h, w = self.values.shape
+        m.info.width, m.info.height = w, h
+        m.info.resolution = self.resolution
+        m.info.origin.position.x, m.info.origin.position.y = self.origin[0], self.origin[1]
+        m.info.origin.orientation.z = math.sin(self.origin[2] / 2)
+        m.info.origin.orientation.w = math.cos(self.origin[2] / 2)
+        m.data = self.values.astype(np.int8).ravel().tolist()
+        return m
+
+    def world(self, row: float, col: float) -> tuple[float, float]:
+        """Centre of cell (row, col) in the map frame."""
+        lx, ly = (col + 0.5) * self.resolution, (row + 0.5) * self.resolution
+        c, s = math.cos(self.origin[2]), math.sin(self.origin[2])
+        return self.origin[0] + c * lx - s * ly, self.origin[1] + s * lx + c * ly
+
+    def cell(self, x: float, y: float) -> tuple[int, int]:
+        dx, dy = x - self.origin[0], y - self.origin[1]
+        c, s = math.cos(self.origin[2]), math.sin(self.origin[2])
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        return math.floor(ly / self.resolution + 1e-9), math.floor(lx / self.resolution + 1e-9)
+
+    def free(self, radius_m: float = 0.0, threshold: int = 65) -> np.ndarray:
+        """Free mask with a disc inflation (independent re-implementation)."""
+        v = self.values
+        blocked = ~((v >= 0) & (v < threshold))
+        r = radius_m / self.resolution
+        out = blocked.copy()
+        h, w = v.shape
+        for dr in range(-math.floor(r), math.floor(r) + 1):
+            for dc in range(-math.floor(r), math.floor(r) + 1):
+                if dr * dr + dc * dc > r * r + 1e-9:
+                    continue
+                src = np.zeros_like(blocked)
+                src[max(0, dr) : h + min(0, dr), max(0, dc) : w + min(0, dc)] = blocked[
+                    max(0, -dr) : h + min(0, -dr), max(0, -dc) : w + min(0, -dc)
+                ]
+                out |= src
+        return ~out
+
+
+def yaw_of(q) -> float:
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def angle_diff(a: float, b: float) -> float:
+    return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
+
+
+def los_free(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    """Dense-sampling check that the segment between two cell centres stays in free cells."""
+    n = max(2, int(60 * max(abs(a[0] - b[0]), abs(a[1] - b[1]), 1)))
+    for t in np.linspace(0, 1, n):
+        r, c = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+        for rr in {math.floor(r + 0.5 - 1e-9), math.floor(r + 0.5 + 1e-9)}:
+            for cc in {math.floor(c + 0.5 - 1e-9), math.floor(c + 0.5 + 1e-9)}:
+                if not free[rr, cc]:
+                    return False
+    return True
+
+
+def check_path(
+    path: PathMsg,
+    tmap: GridMap,
+    start_xy: tuple[float, float],
+    goal_xy: tuple[float, float],
+    goal_yaw: float,
+    *,
+    radius_m: float = 0.0,
+    goal_tol_m: float = 0.0,
+    any_angle: bool = False,
+) -> list[tuple[int, int]]:
+    """Assert that `path` is a valid plan on `tmap`; return its cells."""
+    assert path.header.frame_id == tmap.frame
+    assert len(path.poses) >= 1
+    raw = tmap.free(0.0)
+    free = tmap.free(radius_m)
+    xy = [(p.pose.position.x, p.pose.position.y) for p in path.poses]
+    cells = [tmap.cell(x, y) for x, y in xy]
+    h, w = raw.shape
+    for i, c in enumerate(cells):
+        assert 0 <= c[0] < h and 0 <= c[1] < w, f"pose {i} {xy[i]} is off the map"
+        assert raw[c], f"pose {i} {xy[i]} cell {c} is not free"
+    # interior poses also keep robot_radius clearance (the start may be inside the inflation)
+    for i, c in enumerate(cells[1:], 1):
+        assert free[c] or math.dist(xy[i], xy[0]) <= radius_m + tmap.resolution * 1.5, (
+            f"pose {i} {xy[i]} is within robot_radius of an obstacle"
+        )
+    assert cells[0] == tmap.cell(*start_xy), f"first pose {xy[0]} is not at the start"
+    if goal_tol_m == 0:
+        assert cells[-1] == tmap.cell(*goal_xy), f"last pose {xy[-1]} is not at the goal"
+    else:
+        assert math.dist(xy[-1], goal_xy) <= goal_tol_m + tmap.resolution
+    assert angle_diff(yaw_of(path.poses[-1].pose.orientation), goal_yaw) < 1e-6
+    for i in range(len(cells) - 1):
+        a, b = cells[i], cells[i + 1]
+        d = max(abs(a[0] - b[0]), abs(a[1] - b[1]))
+        if any_angle:
+            assert math.dist(xy[i], xy[i + 1]) <= tmap.resolution * (1 + 1e-6)
+            assert los_free(raw, a, b), f"step {i} {a}->{b} leaves free space"
+        else:
+            assert d == 1, f"poses {i},{i + 1} cells {a}->{b} are not adjacent"
+            if a[0] != b[0] and a[1] != b[1]:
+                assert raw[a[0], b[1]] and raw[b[0], a[1]], f"step {i} {a}->{b} cuts a corner"
+            # cell centres
+            cx, cy = tmap.world(*a)
+            assert math.dist((cx, cy), xy[i]) < 1e-6
+        # tangent orientation: pose i faces pose i+1
+        dx, dy = xy[i + 1][0] - xy[i][0], xy[i + 1][1] - xy[i][1]
+        if dx or dy:
+            assert angle_diff(yaw_of(path.poses[i].pose.orientation), math.atan2(dy, dx)) < 1e-6
+    return cells

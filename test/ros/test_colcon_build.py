@@ -1,0 +1,108 @@
+"""`colcon build` of the package into a temporary workspace, and the installed executable.
+
+This is what `ros2 run ehaco_ros planner` starts: lib/ehaco_ros/planner under the
+install prefix, found through the ament resource index.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from harness import REPO, Probe, start_planner
+
+# top-level entries of the repository that are not package source
+_SKIP_TOP = {".venv", ".git", "build", "install", "log", "out", "results", "data"}
+_SKIP_ANY = {"__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis"}
+
+
+def _ignore(folder: str, names: list[str]) -> set[str]:
+    skip = {n for n in names if n in _SKIP_ANY or n.endswith((".egg-info", ".nbi", ".nbc"))}
+    if Path(folder) == REPO:
+        skip |= _SKIP_TOP & set(names)
+    return skip
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory) -> Path:
+    ws = tmp_path_factory.mktemp("colcon_ws")
+    shutil.copytree(REPO, ws / "src" / "ehaco_ros", ignore=_ignore)
+    colcon = Path(sys.executable).parent / "colcon"
+    cmd = [
+        str(colcon) if colcon.exists() else "colcon",
+        "--log-base", str(ws / "log"),
+        "build",
+        "--base-paths", str(ws / "src"),
+        "--build-base", str(ws / "build"),
+        "--install-base", str(ws / "install"),
+        "--merge-install",
+        "--event-handlers", "console_direct-",
+    ]  # fmt: skip
+    r = subprocess.run(cmd, cwd=ws, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, f"colcon build failed:\n{r.stdout}\n{r.stderr}"
+    return ws
+
+
+def _site_packages(install: Path) -> Path:
+    ver = sysconfig.get_python_version()
+    return install / "lib" / f"python{ver}" / "site-packages"
+
+
+def test_colcon_build_installs_the_executable_and_resource_marker(workspace):
+    install = workspace / "install"
+    exe = install / "lib" / "ehaco_ros" / "planner"
+    assert exe.is_file() and os.access(exe, os.X_OK)
+    assert "'console_scripts', 'planner'" in exe.read_text()
+    (entry_points,) = _site_packages(install).glob("ehaco_ros-*/entry_points.txt")
+    assert "planner = ehaco_ros.ros.node:main" in entry_points.read_text()
+    index = install / "share" / "ament_index" / "resource_index" / "packages"
+    assert (index / "ehaco_ros").is_file()
+    assert (install / "share" / "ehaco_ros" / "package.xml").is_file()
+    assert (install / "share" / "ehaco_ros" / "config" / "planner.yaml").is_file()
+    assert (install / "share" / "ehaco_ros" / "config" / "maps" / "turtlebot3_world.yaml").is_file()
+    assert (_site_packages(install) / "ehaco_ros" / "ros" / "node.py").is_file()
+
+
+def test_installed_executable_runs_with_map_yaml_from_the_install(workspace):
+    install = workspace / "install"
+    env = dict(os.environ)
+    # what `source install/setup.bash` adds for this package
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(_site_packages(install))] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+    )
+    env["AMENT_PREFIX_PATH"] = str(install)
+    where = subprocess.run(
+        [sys.executable, "-c", "import ehaco_ros; print(ehaco_ros.__file__)"],
+        env=env, cwd=workspace, capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    assert where.startswith(str(install)), f"ehaco_ros imported from {where}"
+    share = install / "share" / "ehaco_ros"
+    t = time.monotonic()
+    p = start_planner(
+        "--params-file", str(share / "config" / "planner.yaml"),
+        "-p", f"map_yaml:={share / 'config' / 'maps' / 'turtlebot3_world.yaml'}",
+        cmd=[str(install / "lib" / "ehaco_ros" / "planner")],
+        env=env,
+    )  # fmt: skip
+    try:
+        probe = Probe()
+        try:
+            m = probe.wait(lambda: [s.msg for s in probe.maps if s.t >= t], what="the map")[-1]
+            assert (m.info.width, m.info.height) == (384, 384)
+            assert m.info.resolution == pytest.approx(0.05)
+            assert (m.info.origin.position.x, m.info.origin.position.y) == (-10.0, -10.0)
+            data = np.array(m.data, dtype=np.int8)
+            assert set(np.unique(data)) <= {-1, 0, 100} and (data == 0).any()
+        finally:
+            probe.close()
+        assert p.alive()
+    finally:
+        rc = p.stop()
+    assert rc == 0, p.output()
