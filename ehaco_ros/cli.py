@@ -28,6 +28,7 @@ from typing import NoReturn
 import numpy as np
 
 from ehaco_ros.core import ColonyParams, InputError, PlanResult, plan
+from ehaco_ros.core.baselines import params_for
 from ehaco_ros.core.params import ALGORITHMS, HEURISTICS
 from ehaco_ros.maps import LoadedMap, load_map
 
@@ -119,7 +120,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _colony_params(args: argparse.Namespace) -> ColonyParams:
-    """ColonyParams from the options given; unset options keep the dataclass defaults."""
+    """ColonyParams from the options given.
+
+    `--algorithm` picks Table 4's parameters and the algorithm's strategy switches
+    (core.baselines.params_for); options given explicitly override them.
+    """
     names = ("algorithm", "ants", "iterations", "alpha", "beta", "rho", "epsilon", "q", "tau0")
     kw: dict[str, object] = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
     for opt, name in (
@@ -143,7 +148,7 @@ def _colony_params(args: argparse.Namespace) -> ColonyParams:
         kw["allow_corner_cutting"] = True
     if args.stop_at_first_success:
         kw["stop_at_first_success"] = True
-    return ColonyParams(**kw).validate()
+    return params_for(str(kw.pop("algorithm", "ehaco")), **kw)
 
 
 def parse_point(text: str, name: str) -> tuple[float, float]:

@@ -212,6 +212,23 @@ def test_defaults_are_colony_params_defaults(capsys):
     assert doc["params"] == expected
 
 
+@pytest.mark.parametrize(
+    "algorithm, alpha, beta, backtracking",
+    [("aco", 2.1, 12.0, False), ("aco-pdg", 2.1, 12.0, False), ("two-stage", 4.0, 1.5, False)],
+)
+def test_algorithm_brings_table4_parameters_and_explicit_options_win(
+    capsys, algorithm, alpha, beta, backtracking
+):
+    base = ("plan", LIU, "--start", "0,0", "--goal", "19,19", *FAST, "--algorithm", algorithm)
+    rc, doc = main_json(capsys, *base)
+    p = doc["params"]
+    assert rc in (0, 1) and p["algorithm"] == algorithm
+    assert (p["alpha"], p["beta"], p["backtracking"]) == (alpha, beta, backtracking)
+    assert not p["merging"] and not p["diffusion"]
+    _, doc = main_json(capsys, *base, "--alpha", "3")
+    assert doc["params"]["alpha"] == 3.0 and doc["params"]["beta"] == beta
+
+
 def test_seed_is_reported_and_reproducible(capsys):
     args = ("plan", LIU, "--start", "0,0", "--goal", "19,19", "--iterations", "3")
     _, first = main_json(capsys, *args)

@@ -126,6 +126,7 @@ class _Workspace:
         self.best_len = np.zeros(1, dtype=np.int64)
         self.best_cost = np.full(1, np.inf, dtype=np.float64)
         self.stats = np.zeros(6, dtype=np.int64)
+        self.iteration_best = np.full(1, np.inf, dtype=np.float64)
         self.sigma = np.ones(1, dtype=np.float64)
 
 
@@ -136,6 +137,7 @@ def _result(
     cost: float,
     iterations: int,
     history: list[float],
+    it_best: list[float],
     first: int,
     stats: np.ndarray,
     pheromone: np.ndarray,
@@ -149,6 +151,7 @@ def _result(
         cost=float(cost) if ok else math.inf,
         iterations=iterations,
         history=np.asarray(history, dtype=np.float64),
+        iteration_best=np.asarray(it_best, dtype=np.float64),
         first_success_iteration=first,
         lost_ants=int(stats[1]),
         successful_ants=int(stats[0]),
@@ -213,15 +216,16 @@ def plan(
 
     ws = _Workspace(n)
     history: list[float] = []
+    it_best: list[float] = []
     if start == goal:
         ws.sigma[0] = 1.0
         path = np.array([start], dtype=np.int64)
-        return _result(params, free, path, 0.0, 0, [], 0, ws.stats, field(), t0, "completed")
+        return _result(params, free, path, 0.0, 0, [], [], 0, ws.stats, field(), t0, "completed")
 
     reach = K.bfs_steps(free_p, wp, s_idx, allow_cut)
     if reach[g_idx] < 0:
         empty = np.empty((0, 2), dtype=np.int64)
-        return _result(params, free, empty, math.inf, 0, [], -1, ws.stats, field(), t0,
+        return _result(params, free, empty, math.inf, 0, [], [], -1, ws.stats, field(), t0,
                        "unreachable")  # fmt: skip
     rules = _Rules(params, free_p, wp, g_idx)
     # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
@@ -247,6 +251,7 @@ def plan(
     while it < params.iterations:
         a = 0
         ws.stats[4] = 0
+        ws.iteration_best[0] = np.inf
         while a < params.ants:
             b = min(params.ants, a + chunk)
             tc = time.perf_counter()
@@ -259,7 +264,7 @@ def plan(
                 ws.moves, ws.touched, ws.n_touched, ws.seen, rules.restrict,
                 rules.eta_field, rules.force_dir, rules.pdg_gamma, rules.deposit_raw,
                 ws.delta, ws.dstamp, ws.dlist, ws.n_dlist, ws.best, ws.best_len,
-                ws.best_cost, ws.stats,
+                ws.best_cost, ws.stats, ws.iteration_best,
             )  # fmt: skip
             a = b
             if chunk > 1 and time.perf_counter() - tc > _CHUNK_SECONDS:
@@ -277,6 +282,7 @@ def plan(
             ws.moves[ws.touched[: ws.n_touched[0]]] = 0
             ws.n_touched[0] = 0
             history.append(float(ws.best_cost[0]))
+            it_best.append(float(ws.iteration_best[0]))
             if first < 0 and ws.stats[4] > 0:
                 first = it
             it += 1
@@ -295,6 +301,7 @@ def plan(
                 else:
                     merged = ws.merged
                 cost = K.cell_path_cost(merged, m, wp)
+                ws.iteration_best[0] = min(ws.iteration_best[0], cost)
                 # The merged path deposits once per iteration, like an elitist ant.
                 K.diffuse_deposit(
                     free_p, wp, merged, m, params.q / cost, params.diffusion,
@@ -314,6 +321,7 @@ def plan(
             mean_ok = ws.stats[5] / ws.stats[0]
             max_steps = min(hard_steps, max(64, int(params.step_budget_factor * mean_ok)))
         history.append(float(ws.best_cost[0]))
+        it_best.append(float(ws.iteration_best[0]))
         if first < 0 and ws.stats[4] > 0:
             first = it
         it += 1
@@ -331,8 +339,9 @@ def plan(
 
     bl = int(ws.best_len[0])
     path = to_cells(ws.best[:bl], w) if bl else np.empty((0, 2), dtype=np.int64)
-    return _result(params, free, path, float(ws.best_cost[0]), it, history, first, ws.stats,
-                   field(), t0, reason)  # fmt: skip
+    cost = float(ws.best_cost[0])
+    return _result(params, free, path, cost, it, history, it_best, first, ws.stats, field(), t0,
+                   reason)  # fmt: skip
 
 
 def warmup() -> float:

@@ -484,6 +484,7 @@ def run_ants(
     force_dir: np.ndarray, pdg_gamma: float, deposit_raw: bool,
     delta: np.ndarray, dstamp: np.ndarray, dlist: np.ndarray, n_dlist: np.ndarray,
     best: np.ndarray, best_len: np.ndarray, best_cost: np.ndarray, stats: np.ndarray,
+    iteration_best: np.ndarray,
 ) -> None:  # fmt: skip
     """Ants a0..a1-1 of one iteration: walk (Steps 2-5), optimise (Step 6) and queue
     their deposits in `delta` (applied after the iteration, Step 7, so every ant of
@@ -527,6 +528,8 @@ def run_ants(
                 opt[i] = path[i]
             m = n
         cost = cell_path_cost(opt, m, wp)
+        if cost < iteration_best[0]:
+            iteration_best[0] = cost
         if m > 1:
             diffuse_deposit(
                 free, wp, opt, m, q / cost, diffusion, combine_max, delta, dstamp,

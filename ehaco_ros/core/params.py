@@ -138,7 +138,8 @@ class PlanResult:
     every step one legal 8-connected move; empty (0, 2) when `success` is False.
     `cost` is the path length in cells (1 per straight, sqrt(2) per diagonal
     move), inf when there is no path. `history[i]` is the best cost after
-    iteration i (inf before the first success).
+    iteration i (inf before the first success); `iteration_best[i]` the best cost
+    found within iteration i alone (Liu 2017's x2 needs it).
     """
 
     success: bool
@@ -146,6 +147,7 @@ class PlanResult:
     cost: float
     iterations: int
     history: np.ndarray
+    iteration_best: np.ndarray  # best cost found within iteration i (inf if none arrived)
     first_success_iteration: int  # 0-based iteration of the first arrival, -1 if none
     lost_ants: int
     successful_ants: int

@@ -256,3 +256,11 @@ def test_reachable_and_nearest_free():
     assert nearest_free(m, (2, 4), 3.0) == (2, 1)
     assert nearest_free(m, (2, 4), 2.0) is None
     assert nearest_free(m, (-3, 0), 3.0) == (0, 0)
+
+
+def test_iteration_best_is_per_iteration_and_bounds_the_running_best():
+    free = classic("aco_G20_classic")
+    r = plan(free, (0, 0), (19, 19), ColonyParams(seed=8, iterations=12, merging=False))
+    assert len(r.iteration_best) == len(r.history) == 12
+    assert np.allclose(np.minimum.accumulate(r.iteration_best), r.history)
+    assert np.all(r.iteration_best >= r.history - 1e-12)

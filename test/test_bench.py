@@ -1,0 +1,199 @@
+"""The experiment harness (ehaco_ros.bench): every experiment in --quick form writes its
+JSON, CSV and PNG files and its RESULTS.md section; helpers compute what they claim."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ehaco_ros.bench import EXPERIMENTS, main
+from ehaco_ros.bench.common import corner_cells, largest_component, summary
+from ehaco_ros.bench.compare import liu_metrics
+from ehaco_ros.bench.mapgen import MAPS, obstacle_map
+from ehaco_ros.bench.movingai import select_rows
+from ehaco_ros.bench.report import claim_row, write_report
+from ehaco_ros.core import reachable
+from ehaco_ros.maps import Scenario
+
+REPO = Path(__file__).resolve().parents[1]
+PNG = b"\x89PNG\r\n\x1a\n"
+CSV_FOR = {
+    "visibility": ["visibility"],
+    "diffusion": ["diffusion"],
+    "backtracking": ["backtracking"],
+    "merging": ["merging"],
+    "compare": ["compare"],
+    "liu": ["liu"],
+    "movingai": ["movingai"],
+    "reuse": ["reuse"],
+    "sensitivity": ["sensitivity_movingai"],
+}
+
+
+@pytest.fixture(scope="module")
+def quick_out(tmp_path_factory) -> Path:
+    """One quick run of every experiment (about 10-20 s on 2 cores)."""
+    out = tmp_path_factory.mktemp("bench")
+    assert main(["all", "--quick", "--out", str(out), "--no-progress"]) == 0
+    return out
+
+
+@pytest.mark.parametrize("name", list(EXPERIMENTS))
+def test_quick_experiment_writes_json_csv_png(quick_out, name):
+    doc = json.loads((quick_out / "results" / f"{name}.json").read_text())
+    assert doc["experiment"] == name and doc["quick"] is True
+    assert doc["command"].startswith("python -m ehaco_ros bench all --quick")
+    assert doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"]
+    for csv_name in CSV_FOR[name]:
+        lines = (quick_out / "results" / f"{csv_name}.csv").read_text().splitlines()
+        assert len(lines) >= 2  # header + at least one run
+    assert doc["figures"]
+    for fig in doc["figures"]:
+        data = (quick_out / "figures" / fig).read_bytes()
+        assert data[:8] == PNG and len(data) > 5000, fig
+
+
+def test_quick_report_has_every_section_and_existing_figures(quick_out):
+    md = (quick_out / "RESULTS.md").read_text()
+    for i in range(1, 10):
+        assert f"\n## {i}. " in md
+    assert "Not run yet" not in md
+    assert "Machine" in md and "python -m ehaco_ros bench" in md
+    assert "reconstruction" in md  # Two-stage ACO labelled as ours wherever it appears
+    links = [ln.split("](", 1)[1].rstrip(")") for ln in md.splitlines() if ln.startswith("![")]
+    assert len(links) >= 10
+    for link in links:
+        assert (quick_out / link).exists(), link
+    # the paper's numbers sit beside ours
+    for paper_number in ("44.74", "41.2132", "98 %", "43.46", "30.3848"):
+        assert paper_number in md, paper_number
+
+
+def test_quick_results_are_sane(quick_out):
+    r = lambda n: json.loads((quick_out / "results" / f"{n}.json").read_text())  # noqa: E731
+    bt = r("backtracking")["results"]
+    for size in ("25", "50", "100"):
+        assert bt[size]["on"]["rate"]["mean"] == pytest.approx(100.0)  # backtracking: all arrive
+    cmp_ = r("compare")
+    for m in cmp_["maps"]:
+        ts = m["algorithms"]["two-stage"]
+        assert ts["success_rate"] == 1.0  # reading A cannot lose an ant
+        for a in m["algorithms"].values():
+            if a["ratio_stats"]["n"]:
+                assert a["ratio_stats"]["min"] >= 1.0 - 1e-9  # never below the optimum
+    mv = r("movingai")["movingai"]["overall"]
+    assert set(mv) == {"aco", "aco-pdg", "two-stage", "ehaco"}
+    assert mv["ehaco"]["ratio"]["min"] >= 1.0 - 1e-6
+
+
+def test_report_on_an_empty_directory_lists_what_is_missing(tmp_path):
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    md = (tmp_path / "RESULTS.md").read_text()
+    assert md.count("Not run yet") == len(EXPERIMENTS)
+
+
+def test_report_md_elsewhere_links_figures_relative_to_it(quick_out, tmp_path):
+    md_path = tmp_path / "sub" / "R.md"
+    write_report(quick_out, md_path)
+    md = md_path.read_text()
+    link = next(ln.split("](", 1)[1].rstrip(")") for ln in md.splitlines() if ln.startswith("!["))
+    assert (md_path.parent / link).resolve().exists()
+
+
+def test_help_and_bad_arguments(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for name in EXPERIMENTS:
+        assert name in out
+    assert "--quick" in out and "--runs" in out and "--out" in out
+    assert main(["visibility", "--runs", "0", "--no-progress"]) == 2
+    with pytest.raises(SystemExit) as e:
+        main(["no-such-experiment"])
+    assert e.value.code == 2
+
+
+def test_python_m_ehaco_ros_bench_help():
+    try:
+        import ehaco_ros.cli  # noqa: F401
+    except ImportError:
+        pytest.skip("the CLI is not wired yet")
+    p = subprocess.run(
+        [sys.executable, "-m", "ehaco_ros", "bench", "--help"],
+        capture_output=True, text=True, cwd=REPO, timeout=120,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert "visibility" in p.stdout and "sensitivity" in p.stdout
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def test_generated_maps_are_seeded_and_connect_the_corners():
+    for spec in MAPS.values():
+        if spec.name == "large":
+            continue
+        a, b = spec.make(), spec.make()
+        assert np.array_equal(a, b), spec.name
+        h, w = a.shape
+        assert a[0, 0] and a[h - 1, w - 1] and reachable(a, (0, 0))[h - 1, w - 1], spec.name
+        assert 0.1 < 1 - a.mean() < 0.35, spec.name
+    assert not np.array_equal(obstacle_map(25, 1), obstacle_map(25, 2))
+
+
+def test_liu_metrics():
+    opt = 30.0
+    h = np.array([math.inf, 40, 35, 30, 30, 30])
+    m = liu_metrics(h, opt)
+    assert (m["x1"], m["x2"], m["x3"], m["l2"]) == (4, None, 4, 30.0)
+    m = liu_metrics(np.array([40.0, 33, 33]), opt)
+    assert (m["x1"], m["x3"], m["l2"]) == (None, 2, 33.0)
+    ib = np.array([40.0, 30, 35, 30, 30, 30])
+    m = liu_metrics(np.minimum.accumulate(ib), opt, iteration_best=ib)
+    assert (m["x1"], m["x2"], m["x3"], m["l2"]) == (2, 4, 4, 30.0)
+    assert liu_metrics(np.array([math.inf, math.inf]), opt)["l2"] is None
+
+
+def test_select_rows_spreads_over_buckets():
+    rows = [Scenario(b, "m", 10, 10, (0, 0), (1, 1), 4.0 * b) for b in range(20) for _ in range(3)]
+    picks = select_rows(rows, 5)
+    assert [r.bucket for _, r in picks] == [0, 5, 10, 14, 19]
+    assert all(rows[i] is r for i, r in picks)
+    assert [i for i, _ in picks][0] == 0  # the first row of the bucket
+
+
+def test_summary_and_components():
+    s = summary([1.0, 2.0, math.inf, 3.0])
+    assert s["n"] == 3 and s["median"] == 2.0 and s["max"] == 3.0
+    assert summary([math.inf])["median"] is None
+    free = np.zeros((6, 6), dtype=bool)
+    free[0, 0:2] = True
+    free[3:6, 3:6] = True
+    comp = largest_component(free)
+    assert comp.sum() == 9 and not comp[0, 0]
+    assert corner_cells(free) == ((3, 3), (5, 5))
+
+
+def test_claim_verdicts():
+    def alg(success, ratio, t):
+        return dict(success_rate=success, ratio_stats=dict(median=ratio),
+                    time_stats=dict(median=t))  # fmt: skip
+
+    good = dict(aco=alg(0.0, None, 0.1), **{"aco-pdg": alg(0.2, 1.5, 0.1)},
+                **{"two-stage": alg(1.0, 1.02, 0.2)}, ehaco=alg(1.0, 1.01, 0.5))  # fmt: skip
+    assert claim_row("general", "c", good)[3] == "**agrees**"
+    assert claim_row("complex", "c", good)[3] == (
+        "cost: **agrees**; slower: **agrees** (2.5 x, more than 'a little')"
+    )
+    assert claim_row("large", "c", good)[3] == "cost: **agrees**; time: **disagrees** (2.5 x)"
+    fast = dict(good, ehaco=alg(1.0, 1.01, 0.1))
+    assert claim_row("large", "c", fast)[3] == "cost: **agrees**; time: **agrees** (0.5 x)"
+    bad = dict(good, ehaco=alg(0.1, 1.0, 0.5))
+    assert claim_row("room", "c", bad)[3] == "**disagrees**"
