@@ -212,7 +212,10 @@ def plan(
         tau[use] = ip[use]
 
     def field() -> np.ndarray:
-        return tau.reshape(h + 2, w + 2)[1:-1, 1:-1] * ws.sigma[0]
+        # Scaled in place and returned as a view: no (H, W) copy while the workspace is alive.
+        np.multiply(tau, ws.sigma[0], out=tau)
+        ws.sigma[0] = 1.0
+        return tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
 
     ws = _Workspace(n)
     history: list[float] = []
@@ -222,8 +225,8 @@ def plan(
         path = np.array([start], dtype=np.int64)
         return _result(params, free, path, 0.0, 0, [], [], 0, ws.stats, field(), t0, "completed")
 
-    reach = K.bfs_steps(free_p, wp, s_idx, allow_cut)
-    if reach[g_idx] < 0:
+    # Only the goal's entry is needed: the (n,) int64 distance array is not kept alive.
+    if K.bfs_steps(free_p, wp, s_idx, allow_cut)[g_idx] < 0:
         empty = np.empty((0, 2), dtype=np.int64)
         return _result(params, free, empty, math.inf, 0, [], [], -1, ws.stats, field(), t0,
                        "unreachable")  # fmt: skip
@@ -236,6 +239,11 @@ def plan(
     seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
     octile = params.heuristic == "octile"
     deadline = t0 + params.time_budget if params.time_budget > 0 else math.inf
+    lmask = K.legal_moves(free_p, wp, allow_cut)
+    if rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9):
+        hfield = K.heuristic_field(n, wp, g_idx, octile)
+    else:
+        hfield = np.empty(0, dtype=np.float64)
     chunk = params.ants
     first = -1
     reason = "completed"
@@ -264,7 +272,7 @@ def plan(
                 ws.moves, ws.touched, ws.n_touched, ws.seen, rules.restrict,
                 rules.eta_field, rules.force_dir, rules.pdg_gamma, rules.deposit_raw,
                 ws.delta, ws.dstamp, ws.dlist, ws.n_dlist, ws.best, ws.best_len,
-                ws.best_cost, ws.stats, ws.iteration_best,
+                ws.best_cost, ws.stats, ws.iteration_best, lmask, hfield,
             )  # fmt: skip
             a = b
             if chunk > 1 and time.perf_counter() - tc > _CHUNK_SECONDS:

@@ -104,17 +104,58 @@ def legal(free: np.ndarray, cur: int, k: int, wp: int, allow_cut: bool) -> bool:
 
 
 @nb.njit(**_JIT)
+def legal_moves(free: np.ndarray, wp: int, allow_cut: bool) -> np.ndarray:
+    """Per padded cell, the bit mask of its legal moves (bit k = move k, see `legal`)."""
+    n = free.shape[0]
+    out = np.zeros(n, dtype=np.uint8)
+    for c in range(wp + 1, n - wp - 1):
+        if free[c] == 0:
+            continue
+        up = free[c - wp]
+        dn = free[c + wp]
+        lf = free[c - 1]
+        rt = free[c + 1]
+        nw = free[c - wp - 1]
+        ne = free[c - wp + 1]
+        sw = free[c + wp - 1]
+        se = free[c + wp + 1]
+        if not allow_cut:
+            nw &= up & lf
+            ne &= up & rt
+            sw &= dn & lf
+            se &= dn & rt
+        straight = up | (dn << 1) | (lf << 2) | (rt << 3)
+        out[c] = straight | (nw << 4) | (ne << 5) | (sw << 6) | (se << 7)
+    return out
+
+
+@nb.njit(**_JIT)
+def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
+    """d(c, goal) (`heuristic`) for every padded cell c, as eq (8)/(9) read it."""
+    out = np.empty(n, dtype=np.float64)
+    gr = goal // wp
+    gc = goal % wp
+    for r in range(n // wp):
+        base = r * wp
+        for c in range(wp):
+            out[base + c] = heuristic(r, c, gr, gc, octile)
+    return out
+
+
+@nb.njit(**_JIT)
 def visibility_weight(
-    vis_mode: int, k: int, r: int, c: int, h_i: float, gr: int, gc: int, octile: bool,
-    eps: float, eta_field: np.ndarray, nbr: int,
+    vis_mode: int, k: int, h_i: float, hfield: np.ndarray, eps: float, eta_field: np.ndarray,
+    nbr: int,
 ) -> float:  # fmt: skip
-    """eta_ij for move k from (r, c); eq (8), eq (9), or the baselines' rules."""
+    """eta_ij for move k to nbr; eq (8), eq (9), or the baselines' rules.
+
+    h_i = d(i, T) and hfield[nbr] = d(j, T) (`heuristic_field`, read only by eq 8/9).
+    """
     if vis_mode == VIS_EQ9:
-        h_j = heuristic(r + DR[k], c + DC[k], gr, gc, octile)
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
-        return 1.0 / (STEP[k] + h_j - h_i + eps)
+        return 1.0 / (STEP[k] + hfield[nbr] - h_i + eps)
     if vis_mode == VIS_EQ8:
-        return 1.0 / (STEP[k] + heuristic(r + DR[k], c + DC[k], gr, gc, octile))
+        return 1.0 / (STEP[k] + hfield[nbr])
     if vis_mode == VIS_FIELD:
         return eta_field[nbr]
     return 1.0 / STEP[k]
@@ -127,9 +168,13 @@ def walk_ant(
     start: int, goal: int, stamp: np.ndarray, uid: int, rng: np.ndarray, path: np.ndarray,
     record_moves: bool, moves: np.ndarray, touched: np.ndarray, n_touched: np.ndarray,
     seen: np.ndarray, restrict: np.ndarray, eta_field: np.ndarray,
-    force_dir: np.ndarray, pdg_gamma: float,
+    force_dir: np.ndarray, pdg_gamma: float, lmask: np.ndarray, hfield: np.ndarray,
 ) -> tuple:  # fmt: skip
     """One ant from start towards goal, Steps 2-5.
+
+    `lmask[c]` has bit k set when move k from c is legal (`legal_moves`), `hfield[c]`
+    is d(c, target) (`heuristic_field`, used by eq 8/9); both are per-plan constants,
+    precomputed so that a step reads them instead of re-deriving them per neighbour.
 
     The tabu list is `stamp == uid` (cells this ant has entered). Candidates are
     eq (1): legal, unvisited, free neighbours, picked by roulette on eq (3)
@@ -138,8 +183,7 @@ def walk_ant(
     move is OR-ed into `moves` (bit k at the source, OPP[k] at the target) for
     path merging. Returns (outcome, path_length, steps, new_cells).
     """
-    gr = goal // wp
-    gc = goal % wp
+    off = offsets(wp)
     cand = np.empty(8, dtype=np.int64)
     kk = np.empty(8, dtype=np.int64)
     tv = np.empty(8, dtype=np.float64)
@@ -154,34 +198,34 @@ def walk_ant(
     steps = 0
     use_restrict = restrict.shape[0] > 0
     use_pdg = pdg_gamma > 0.0 and force_dir.shape[0] > 0
+    # alpha = beta = 1 (the paper's EH-ACO setting): eq (3) weights are plain products,
+    # accumulated while the candidates are collected; roulette is scale-free.
+    unit_exp = alpha == 1.0 and beta == 1.0
     while True:
         cur = path[n - 1]
         if cur == goal:
             return WALK_ARRIVED, n, steps, new_cells
         if steps >= max_steps:
             return WALK_STEP_BUDGET, n, steps, new_cells
-        r = cur // wp
-        c = cur % wp
-        h_i = heuristic(r, c, gr, gc, octile) if vis_mode == VIS_EQ9 else 0.0
+        h_i = hfield[cur] if vis_mode == VIS_EQ9 else 0.0
         cnt = 0
-        tmax = 0.0
-        emax = 0.0
+        total = 0.0
+        lm = lmask[cur]
         for k in range(8):
-            nbr = cur + DR[k] * wp + DC[k]
-            if stamp[nbr] == uid or not legal(free, cur, k, wp, allow_cut):
+            if (lm >> k) & 1 == 0:
+                continue
+            nbr = cur + off[k]
+            if stamp[nbr] == uid:
                 continue
             if use_restrict and restrict[nbr] != restrict[cur] - 1:
                 continue
-            e = visibility_weight(vis_mode, k, r, c, h_i, gr, gc, octile, eps, eta_field, nbr)
-            t = tau[nbr]
+            e = visibility_weight(vis_mode, k, h_i, hfield, eps, eta_field, nbr)
             cand[cnt] = nbr
             kk[cnt] = k
-            tv[cnt] = t
             ev[cnt] = e
-            if t > tmax:
-                tmax = t
-            if e > emax:
-                emax = e
+            if unit_exp:
+                tv[cnt] = tau[nbr] * e
+                total += tv[cnt]
             cnt += 1
         if cnt == 0:
             if not backtracking:
@@ -191,14 +235,22 @@ def walk_ant(
             if n == 0:
                 return WALK_BACKTRACKED_OUT, 0, steps, new_cells
             continue
-        # eq (3) by roulette. Weights are taken relative to the best candidate so
-        # that large exponents (alpha = 50 in Sect. 4.1.3) neither overflow nor underflow.
-        total = 0.0
-        for j in range(cnt):
-            a = _pow(tv[j] / tmax, alpha) if tmax > 0.0 else 1.0
-            b = _pow(ev[j] / emax, beta) if emax > 0.0 else 1.0
-            tv[j] = a * b
-            total += tv[j]
+        # eq (3) by roulette. With alpha = beta = 1 the weights tau * eta are summed above
+        # (roulette is scale-free); otherwise, or if that sum is 0 or not finite, they are
+        # taken relative to the best candidate so that large exponents (alpha = 50 in
+        # Sect. 4.1.3) neither overflow nor underflow.
+        if not unit_exp or not (total > 0.0 and math.isfinite(total)):
+            tmax = 0.0
+            emax = 0.0
+            for j in range(cnt):
+                tmax = max(tmax, tau[cand[j]])
+                emax = max(emax, ev[j])
+            total = 0.0
+            for j in range(cnt):
+                a = _pow(tau[cand[j]] / tmax, alpha) if tmax > 0.0 else 1.0
+                b = _pow(ev[j] / emax, beta) if emax > 0.0 else 1.0
+                tv[j] = a * b
+                total += tv[j]
         pick = cnt - 1
         if total > 0.0 and math.isfinite(total):
             u = rand_uniform(rng) * total
@@ -324,24 +376,26 @@ def diffuse_deposit(
 
 @nb.njit(**_JIT)
 def _heap_push(hk: np.ndarray, hv: np.ndarray, size: int, key: float, val: int) -> int:
+    """Push onto a binary min-heap (keys hk, values hv), moving parents down into the hole."""
     i = size
-    hk[i] = key
-    hv[i] = val
     while i > 0:
         p = (i - 1) // 2
-        if hk[p] <= hk[i]:
+        if hk[p] <= key:
             break
-        hk[p], hk[i] = hk[i], hk[p]
-        hv[p], hv[i] = hv[i], hv[p]
+        hk[i] = hk[p]
+        hv[i] = hv[p]
         i = p
+    hk[i] = key
+    hv[i] = val
     return size + 1
 
 
 @nb.njit(**_JIT)
 def _heap_pop(hk: np.ndarray, hv: np.ndarray, size: int) -> int:
+    """Remove the minimum (hk[0], hv[0]); the same comparisons as a swapping sift-down."""
     size -= 1
-    hk[0] = hk[size]
-    hv[0] = hv[size]
+    key = hk[size]
+    val = hv[size]
     i = 0
     while True:
         a = 2 * i + 1
@@ -349,11 +403,13 @@ def _heap_pop(hk: np.ndarray, hv: np.ndarray, size: int) -> int:
             break
         b = a + 1
         m = b if (b < size and hk[b] < hk[a]) else a
-        if hk[i] <= hk[m]:
+        if key <= hk[m]:
             break
-        hk[m], hk[i] = hk[i], hk[m]
-        hv[m], hv[i] = hv[i], hv[m]
+        hk[i] = hk[m]
+        hv[i] = hv[m]
         i = m
+    hk[i] = key
+    hv[i] = val
     return size
 
 
@@ -484,7 +540,7 @@ def run_ants(
     force_dir: np.ndarray, pdg_gamma: float, deposit_raw: bool,
     delta: np.ndarray, dstamp: np.ndarray, dlist: np.ndarray, n_dlist: np.ndarray,
     best: np.ndarray, best_len: np.ndarray, best_cost: np.ndarray, stats: np.ndarray,
-    iteration_best: np.ndarray,
+    iteration_best: np.ndarray, lmask: np.ndarray, hfield: np.ndarray,
 ) -> None:  # fmt: skip
     """Ants a0..a1-1 of one iteration: walk (Steps 2-5), optimise (Step 6) and queue
     their deposits in `delta` (applied after the iteration, Step 7, so every ant of
@@ -504,7 +560,7 @@ def run_ants(
         outcome, n, steps, newc = walk_ant(
             free, wp, tau, alpha, beta, eps, vis_mode, octile, allow_cut, backtracking,
             max_steps, start, goal, stamp, uid, rng, path, record_moves, moves, touched,
-            n_touched, seen, restrict, eta_field, force_dir, pdg_gamma,
+            n_touched, seen, restrict, eta_field, force_dir, pdg_gamma, lmask, hfield,
         )  # fmt: skip
         stats[2] += steps
         stats[3] += newc
