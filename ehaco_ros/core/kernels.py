@@ -161,6 +161,22 @@ def visibility_weight(
     return 1.0 / STEP[k]
 
 
+@nb.njit(inline="always", **_JIT)
+def record_move(
+    a: int, b: int, k: int, moves: np.ndarray, touched: np.ndarray, n_touched: np.ndarray
+) -> None:
+    """Add move k (a -> b) to the move-union graph: bit k at a, OPP[k] at b; cells get
+    listed in `touched` the first time they gain an edge."""
+    if moves[a] == 0:
+        touched[n_touched[0]] = a
+        n_touched[0] += 1
+    moves[a] |= np.uint8(1 << k)
+    if moves[b] == 0:
+        touched[n_touched[0]] = b
+        n_touched[0] += 1
+    moves[b] |= np.uint8(1 << OPP[k])
+
+
 @nb.njit(**_JIT)
 def walk_ant(
     free: np.ndarray, wp: int, tau: np.ndarray, alpha: float, beta: float, eps: float,
@@ -280,15 +296,7 @@ def walk_ant(
         n += 1
         steps += 1
         if record_moves:
-            k = kk[pick]
-            if moves[cur] == 0:
-                touched[n_touched[0]] = cur
-                n_touched[0] += 1
-            moves[cur] |= np.uint8(1 << k)
-            if moves[nxt] == 0:
-                touched[n_touched[0]] = nxt
-                n_touched[0] += 1
-            moves[nxt] |= np.uint8(1 << OPP[k])
+            record_move(cur, nxt, kk[pick], moves, touched, n_touched)
 
 
 @nb.njit(**_JIT)
@@ -425,14 +433,7 @@ def add_path_moves(
         b = path[i + 1]
         for k in range(8):
             if a + off[k] == b:
-                if moves[a] == 0:
-                    touched[n_touched[0]] = a
-                    n_touched[0] += 1
-                moves[a] |= np.uint8(1 << k)
-                if moves[b] == 0:
-                    touched[n_touched[0]] = b
-                    n_touched[0] += 1
-                moves[b] |= np.uint8(1 << OPP[k])
+                record_move(a, b, k, moves, touched, n_touched)
                 break
 
 
