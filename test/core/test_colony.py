@@ -264,3 +264,20 @@ def test_iteration_best_is_per_iteration_and_bounds_the_running_best():
     assert len(r.iteration_best) == len(r.history) == 12
     assert np.allclose(np.minimum.accumulate(r.iteration_best), r.history)
     assert np.all(r.iteration_best >= r.history - 1e-12)
+
+
+@pytest.mark.parametrize("algorithm", ["ehaco", "aco-pdg"])
+def test_results_do_not_depend_on_how_ants_are_chunked(monkeypatch, algorithm):
+    # Large maps fall back to one ant per kernel call; the run must not change.
+    from ehaco_ros.core import colony
+    from ehaco_ros.core.baselines import params_for
+
+    free = classic("aco_G20_classic")
+    p = params_for(algorithm, seed=21, iterations=6)
+    whole = plan(free, (0, 0), (19, 19), p)
+    monkeypatch.setattr(colony, "_CHUNK_SECONDS", -1.0)  # every call is "slow"
+    single = plan(free, (0, 0), (19, 19), p)
+    assert np.array_equal(whole.path, single.path)
+    assert np.array_equal(whole.history, single.history)
+    assert np.array_equal(whole.pheromone, single.pheromone)
+    assert whole.ant_steps == single.ant_steps
