@@ -85,11 +85,14 @@ class MapGrid:
         return np.stack([self.origin_x + c * lx - s * ly, self.origin_y + s * lx + c * ly], 1)
 
     def same_geometry(self, other: MapGrid) -> bool:
+        # Issue #5: the yaw within 1e-12 rad, not exactly: it goes through a quaternion on the
+        # wire, and for ~18 % of yawed map_yaml origins the node's own map, echoed back on
+        # `map`, came back 1 ulp off and was taken as a map update (a spurious re-plan).
         return (
             self.shape == other.shape
             and self.resolution == other.resolution
-            and (self.origin_x, self.origin_y, self.origin_yaw)
-            == (other.origin_x, other.origin_y, other.origin_yaw)
+            and (self.origin_x, self.origin_y) == (other.origin_x, other.origin_y)
+            and abs(math.remainder(self.origin_yaw - other.origin_yaw, math.tau)) <= 1e-12
             and same_frame(self.frame_id, other.frame_id)
         )
 
@@ -182,6 +185,15 @@ def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
         raise MessageError(str(e)) from None
     if abs(q.x) > _PLANAR_TOL or abs(q.y) > _PLANAR_TOL:
         raise MessageError("map origin has roll/pitch; only a rotation about z is supported")
+    # Issue #5: far from 0, float64 cannot tell the cells apart (origin 1e15 m, 5 cm cells:
+    # half the cell centres converted back to other cells, so a published path could read
+    # as passing through obstacles). Positions must resolve a millionth of a cell.
+    extent = max(abs(o.position.x), abs(o.position.y)) + res * math.hypot(w, h)
+    if not math.ulp(extent) <= res * 1e-6:
+        raise MessageError(
+            f"map origin ({o.position.x:g}, {o.position.y:g}) is too far from 0 for "
+            f"{res:g} m cells: float64 coordinates cannot resolve them"
+        )
     if isinstance(msg.data, array.array):
         values = np.frombuffer(msg.data, dtype=np.int8).reshape(h, w).copy()
     else:
@@ -255,8 +267,12 @@ def pheromone_values(pheromone: np.ndarray, free: np.ndarray) -> np.ndarray:
     lo, hi = float(tau[free].min()), float(tau[free].max())
     if not hi - lo > 1e-12 * max(abs(hi), 1e-300):
         return out
-    scaled = np.rint((tau - lo) * (100.0 / (hi - lo)))
-    out[free] = np.clip(scaled[free], 0, 100).astype(np.int8)
+    # Issue #5: in halves, as a ratio, and only over the free (finite) cells: hi - lo
+    # overflowed for extreme finite values (-1e308 .. 1e308), 100 / (hi - lo) for subnormal
+    # ones, and the NaN that followed reached the int8 cast (undefined).
+    span = hi / 2 - lo / 2  # > 0; the ratio below is in [0, 1] (100 / span could overflow)
+    scaled = np.rint((tau[free] / 2 - lo / 2) / span * 100.0)
+    out[free] = np.clip(scaled, 0, 100).astype(np.int8)
     return out
 
 

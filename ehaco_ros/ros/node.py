@@ -59,7 +59,7 @@ from ehaco_ros.core import (
     smoothing,
     warmup,
 )
-from ehaco_ros.core.grid import disc_offsets, free_from_occupancy, inflate
+from ehaco_ros.core.grid import free_from_occupancy, inflate
 from ehaco_ros.core.params import ALGORITHMS, DIFFUSION_COMBINE, HEURISTICS
 from ehaco_ros.ros import convert
 from ehaco_ros.ros.convert import MapGrid, MessageError, Pose2D
@@ -67,6 +67,14 @@ from ehaco_ros.ros.outcomes import Outcome
 
 NODE_NAME = "ehaco_planner"
 EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
+MAKE_PLAN_QUEUE = 100  # make_plan requests DDS keeps until an executor thread takes them
+# Issue #5: the GIL switch interval of the `planner` process (CPython's default: 5 ms). The
+# workers call nogil kernels in a tight loop, re-taking the GIL at once after each one, so a
+# waiting thread (the executor, the other worker) got it only when the interval forced a
+# switch. Under a 50 Hz goal burst the executor fell behind: 44-77 % of the goals dropped
+# by DDS, make_plan answered in up to 9.4 s; one plan after another ran 9.6-11.4 plans/s.
+# With 0.2 ms: 0.1 % dropped, make_plan <= 0.16 s, 21-26 plans/s (docs/RELIABILITY.md).
+SWITCH_INTERVAL_S = 0.0002
 
 # --- parameters ------------------------------------------------------------------
 
@@ -252,6 +260,15 @@ def _radius_cells(radius_m: float, resolution: float) -> float:
     return radius_m / resolution * (1.0 + 1e-6)
 
 
+def _disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius_cells: float) -> np.ndarray:
+    """Bool mask of the cells whose centre is within radius_cells of `centre` (the core's
+    disc_offsets rule), built in O(H * W) whatever the radius (was a Python loop over
+    the disc's offsets: see core.grid.inflate)."""
+    rr, cc = np.ogrid[: shape[0], : shape[1]]
+    d2 = (rr - centre[0]) ** 2 + (cc - centre[1]) ** 2
+    return d2 <= radius_cells * radius_cells + 1e-9
+
+
 _LEVEL = {Outcome.NONE: DiagnosticStatus.OK, Outcome.CANCELLED: DiagnosticStatus.WARN}
 
 
@@ -274,6 +291,7 @@ class PlannerNode(Node):
         self._goal_seq = 0
         self._service_seq = 0
         self._pending = False
+        self._goal_taken = False  # the worker has taken self._goal (it will get an outcome)
         self._running_gen: int | None = None
         self._preempt_reason = ""
         self._mask_key: tuple | None = None
@@ -332,9 +350,20 @@ class PlannerNode(Node):
                 qos, callback_group=group, event_callbacks=self._qos_hint(
                     pose_topic, hint, ": see the parameter robot_pose_transient_local"),
             )  # fmt: skip
-        self.create_service(
-            GetPlan, "make_plan", self._on_make_plan, callback_group=ReentrantCallbackGroup()
+        # Issue #5: a deep request queue. The default service QoS keeps 10 requests, and a
+        # request is only taken from it when an executor thread is free; with more than 10
+        # calls at once (6 threads each wait for their plan) the oldest were dropped, and
+        # their callers waited forever. Now up to MAKE_PLAN_QUEUE calls are queued.
+        service_qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=MAKE_PLAN_QUEUE,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
         )
+        self.create_service(
+            GetPlan, "make_plan", self._on_make_plan, qos_profile=service_qos,
+            callback_group=ReentrantCallbackGroup(),
+        )  # fmt: skip
 
         self._service_queue: queue.Queue[_ServiceJob | None] = queue.Queue()
         self._waiting_jobs: set[_ServiceJob] = set()
@@ -379,6 +408,27 @@ class PlannerNode(Node):
         except Exception as e:  # a type the checks above did not expect
             return SetParametersResult(successful=False, reason=f"{type(e).__name__}: {e}")
         return SetParametersResult(successful=True)
+
+    def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
+        """rclpy's, plus one ERROR line and one InvalidParameters outcome per refused change.
+
+        Issue #5: a refused change was only answered to the caller (the reason in
+        SetParametersResult); the node's log and /diagnostics showed nothing. Both
+        parameter services (set_parameters, per parameter, and
+        set_parameters_atomically) come through here, and so do refusals by the
+        descriptors (range, type, read-only), which never reach the on-set callback.
+        """
+        names = ", ".join(f"{p.name}={p.value!r}" for p in parameter_list)
+        ready = getattr(self, "_diag_pub", None) is not None  # not during construction
+        try:
+            result = super().set_parameters_atomically(parameter_list)
+        except Exception as e:  # ParameterNotDeclaredException: the service answers it
+            if ready:
+                self._reject("parameters", Outcome.INVALID_PARAMETERS, f"{names}: {e}")
+            raise
+        if not result.successful and ready:
+            self._reject("parameters", Outcome.INVALID_PARAMETERS, f"{names}: {result.reason}")
+        return result
 
     def _apply_parameters(self, params: list[Parameter]) -> None:
         """Post-set: the next plan uses the new settings; a new map_yaml is loaded now."""
@@ -462,13 +512,23 @@ class PlannerNode(Node):
         except Exception as e:
             self._reject("goal_pose", Outcome.INVALID_GOAL, f"{type(e).__name__}: {e}")
             return
+        dropped = None
         with self._lock:
+            if self._goal is not None and not self._goal_taken:
+                # Issue #5: a goal replaced before the worker took it had no outcome at all
+                # (5 of 11 accepted goals of a 40-goal burst); now it is cancelled.
+                dropped = Report(Outcome.CANCELLED, "preempted by a new goal before its plan "
+                                 "started", self._goal)  # fmt: skip
+                self._publish_outcome(dropped)
             self._goal_seq += 1
             self._goal = Request("goal_pose", f"goal#{self._goal_seq}", goal, None, None)
+            self._goal_taken = False
             self._goal_gen += 1
             self._preempt_reason = "preempted by a new goal"
             self._pending = True
             self._cond.notify_all()
+        if dropped is not None:
+            self._log_outcome(dropped)
 
     def _on_start(self, msg: PoseWithCovarianceStamped, source: str) -> None:
         try:
@@ -536,6 +596,7 @@ class PlannerNode(Node):
                 self._pending = False
                 gen = self._goal_gen
                 request = self._goal
+                self._goal_taken = True
                 snap = self._snapshot()
                 self._running_gen = gen
             try:
@@ -698,11 +759,7 @@ class PlannerNode(Node):
         if not free[sc]:
             # Inside the inflation only: let the robot out through the raw-free cells
             # within robot_radius of it (NavFn clears the robot's cell the same way).
-            free = free.copy()
-            for dr, dc in disc_offsets(radius_cells):
-                r, c = sc[0] + dr, sc[1] + dc
-                if grid.contains((r, c)) and raw[r, c]:
-                    free[r, c] = True
+            free = free | (_disc_mask(grid.shape, sc, radius_cells) & raw)
             key = (*key, "escape", sc)
         report.free, report.mask_key = free, key
         tol_m = s.goal_tolerance if req.tolerance is None else req.tolerance
@@ -891,6 +948,7 @@ class PlannerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`)."""
+    sys.setswitchinterval(SWITCH_INTERVAL_S)  # process-wide, so here and not in the node
     rclpy.init(args=args)
     node = None
     try:

@@ -216,6 +216,11 @@ class Probe:
 
     def close(self) -> None:
         self.executor.shutdown(timeout_sec=2)
+        # shutdown() can return while spin() is still inside its wait. destroy_node() then
+        # leaves the node's destruction to the spin thread, which (holding the GIL) tore
+        # down the DDS participant and hung in Fast DDS for good (seen once in the issue #5
+        # test runs). So the spin thread must be gone first.
+        self._spin.join(10)
         self.node.destroy_node()
 
     # --- waiting ---------------------------------------------------------------------
