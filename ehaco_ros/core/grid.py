@@ -46,12 +46,8 @@ def disc_offsets(radius_cells: float) -> np.ndarray:
     return np.stack([dr[keep], dc[keep]], axis=1)
 
 
-def inflate(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
-    """Dilate a bool blocked mask by a disc of `radius_cells` (cell centres within the radius).
-
-    A robot of radius r (in cells) whose centre is on a free cell of the result
-    keeps at least r from every blocked cell centre.
-    """
+def _inflate_offsets(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
+    """`inflate` by OR-ing one shifted copy per disc offset: fast for small discs."""
     blocked = np.asarray(blocked, dtype=bool)
     if radius_cells <= 0 or not blocked.any():
         return blocked.copy()
@@ -67,6 +63,45 @@ def inflate(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
             continue
         out[rs + dr : re_ + dr, cs + dc : ce + dc] |= blocked[rs:re_, cs:ce]
     return out
+
+
+def inflate(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
+    """Dilate a bool blocked mask by a disc of `radius_cells` (cell centres within the radius).
+
+    A robot of radius r (in cells) whose centre is on a free cell of the result
+    keeps at least r from every blocked cell centre. Small discs OR shifted
+    copies; a disc of >= 16 cells (e.g. a 0.1 mm resolution map, or a large
+    robot_radius) is computed exactly from the squared distance to the nearest
+    blocked cell: a vertical distance per column, then the minimum over the
+    column offsets dc of V^2 + dc^2, in O(min(R, H, W) * H * W) instead of
+    O(R^2 * H * W). The radius is clamped to the map diagonal first (a longer
+    one reaches no further cell).
+    """
+    blocked = np.asarray(blocked, dtype=bool)
+    h, w = blocked.shape
+    r = min(float(radius_cells), math.hypot(h, w))
+    if r < 16.0 or not blocked.any():
+        return _inflate_offsets(blocked, r)
+    b = blocked.T if w > h else blocked  # the offset loop runs over the shorter axis
+    hh, ww = b.shape
+    big = hh + ww + 1  # "no blocked cell in this column": big^2 > H^2 + W^2 >= r^2
+    dtype = np.int32 if 2 * big * big < 2**31 - 1 else np.int64  # V^2 + dc^2 must fit
+    v = np.empty((hh, ww), dtype=dtype)  # |d_row| to the nearest blocked cell in the column
+    v[0] = np.where(b[0], 0, big)
+    for i in range(1, hh):
+        v[i] = np.where(b[i], 0, np.minimum(v[i - 1] + 1, big))
+    for i in range(hh - 2, -1, -1):
+        np.minimum(v[i], v[i + 1] + 1, out=v[i])
+    v2 = v * v
+    d2 = v2.copy()  # min over the disc's offsets of d_row^2 + d_col^2 to a blocked cell
+    limit = r * r + 1e-9  # the core's disc test: dr^2 + dc^2 <= r^2 + 1e-9
+    for dc in range(1, min(int(math.floor(r)), ww - 1) + 1):
+        if dc * dc > limit:
+            break
+        np.minimum(d2[:, dc:], v2[:, :-dc] + dc * dc, out=d2[:, dc:])
+        np.minimum(d2[:, :-dc], v2[:, dc:] + dc * dc, out=d2[:, :-dc])
+    out = d2 <= limit
+    return out.T.copy() if w > h else out
 
 
 def in_bounds(shape: tuple[int, int], cell: Cell) -> bool:
