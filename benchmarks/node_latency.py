@@ -92,13 +92,36 @@ def main(argv=None) -> int:
 
 def queries(name: str, n: int, seed: int, node_params: dict):
     """Random reachable start/goal cells at least `min_dist` m apart, on the node's free mask."""
-    sys.path.insert(0, str(REPO / "test" / "ros"))
-    from reliability import map_queries
+    import numpy as np
+
+    from ehaco_ros.core import reachable
+    from ehaco_ros.core.grid import free_from_occupancy, inflate
+    from ehaco_ros.maps import read_map_server_yaml
+    from ehaco_ros.ros import convert
 
     path, min_dist = MAPS[name]
-    return map_queries(
-        path, n, seed, node_params["robot_radius"], min_dist, node_params["occupied_threshold"]
+    m = read_map_server_yaml(path)
+    grid = convert.grid_from_msg(
+        convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
     )
+    raw = free_from_occupancy(grid.values, node_params["occupied_threshold"], False)
+    radius = node_params["robot_radius"] / grid.resolution * (1 + 1e-6)
+    free = ~inflate(~raw, radius)
+    rng = np.random.default_rng(seed)
+    cells = np.argwhere(free)
+    # the largest reachable region: flood from a few random cells, keep the biggest
+    best = None
+    for i in rng.choice(len(cells), size=min(8, len(cells)), replace=False):
+        r = reachable(free, tuple(cells[i]))
+        if best is None or r.sum() > best.sum():
+            best = r
+    region = np.argwhere(best)
+    out = []
+    while len(out) < n:
+        s, g = region[rng.integers(len(region))], region[rng.integers(len(region))]
+        if math.dist(s, g) * grid.resolution >= min_dist:
+            out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
+    return grid, free, out
 
 
 def bench_map(name: str, exe: str, args) -> None:

@@ -228,24 +228,16 @@ def run_load(
 TB3_YAML = REPO / "config" / "maps" / "turtlebot3_world.yaml"
 
 
-def map_queries(
-    yaml_path: Path | str,
-    n: int,
-    seed: int,
-    robot_radius: float,
-    min_dist_m: float = 1.0,
-    occupied_threshold: int = 65,
-):
-    """A map_server map as the node loads it (grid, free mask after robot_radius), and n
-    (start, goal) cell pairs in its largest reachable region, at least min_dist_m apart.
-    Shared by the soak and benchmarks/node_latency.py."""
+def tb3_queries(n: int, seed: int, robot_radius: float, min_dist_m: float = 1.0):
+    """The TurtleBot3 map as the node loads it, and n (start, goal) cell pairs in its
+    largest reachable region (after robot_radius), at least min_dist_m apart."""
     from ehaco_ros.maps import read_map_server_yaml
 
-    m = read_map_server_yaml(str(yaml_path))
+    m = read_map_server_yaml(str(TB3_YAML))
     grid = convert.grid_from_msg(
         convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
     )
-    raw = free_from_occupancy(grid.values, occupied_threshold)
+    raw = free_from_occupancy(grid.values)
     free = ~inflate(~raw, robot_radius / grid.resolution * (1 + 1e-6))
     rng = np.random.default_rng(seed)
     cells = np.argwhere(free)
@@ -260,7 +252,7 @@ def map_queries(
         s, g = region[rng.integers(len(region))], region[rng.integers(len(region))]
         if math.dist(s, g) * grid.resolution >= min_dist_m:
             out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
-    return grid, free, out
+    return grid, out
 
 
 @dataclass
@@ -325,7 +317,7 @@ def run_soak(
     """`plans` consecutive plans on the TurtleBot3 map (the node loads it via map_yaml):
     topic goals, a new start every 20 plans, every `every_service`-th plan a make_plan
     call with its own start. Each plan waits for its outcome before the next."""
-    grid, _free, pairs = map_queries(TB3_YAML, plans, seed, robot_radius)
+    grid, pairs = tb3_queries(plans, seed, robot_radius)
     rep = SoakReport(plans, warmup)
     pid = planner.proc.pid
     # the map the node loaded and published (latched): the tracker needs it
