@@ -52,6 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ehaco_ros.bench.common import cpu_model
+
 REPO = Path(__file__).resolve().parent.parent
 PARIS_REPO = REPO / "data" / "movingai" / "street" / "Paris_0_1024.map"
 PARIS_SHARED = Path("/work/shared/maps/movingai/street/Paris_0_1024.map")
@@ -70,16 +72,6 @@ Cell = tuple[int, int]
 
 
 # --------------------------------------------------------------------------- machine
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _mem_total_bytes() -> int | None:
@@ -141,7 +133,7 @@ def machine_info() -> dict:
         usable = os.cpu_count() or 1
     return {
         "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-        "cpu": _cpu_model(),
+        "cpu": cpu_model(),
         "cpus": os.cpu_count(),
         "cpus_usable": usable,
         "mem_total_bytes": _mem_total_bytes(),

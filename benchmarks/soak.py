@@ -31,17 +31,11 @@ sys.path.insert(0, str(REPO / "test" / "ros"))
 
 import harness  # noqa: E402  (sets ROS_DOMAIN_ID before rclpy starts)
 
+from ehaco_ros.bench.common import cpu_model  # noqa: E402
+
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
+    return f"{cpu_model()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -217,20 +217,23 @@ def reduction_pct(before: float | None, after: float | None) -> float | None:
 # --------------------------------------------------------------------------- output
 
 
-def machine_info() -> dict[str, Any]:
-    """CPU model and core count (/proc/cpuinfo), OS, Python and library versions."""
-    cpu = platform.processor() or "unknown"
+def cpu_model() -> str:
+    """The CPU model name from /proc/cpuinfo, else what `platform` knows."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+                return line.split(":", 1)[1].strip()
     except OSError:
         pass
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def machine_info() -> dict[str, Any]:
+    """CPU model and core count (/proc/cpuinfo), OS, Python and library versions."""
     import numba
 
     info = dict(
-        cpu=cpu,
+        cpu=cpu_model(),
         cores=os.cpu_count(),
         os=f"{platform.system()} {platform.release()}",
         python=platform.python_version(),
