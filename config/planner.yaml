@@ -53,10 +53,12 @@
     q: 1.0
     # initial pheromone on every free cell, > 0 [0 .. 1e+09]
     tau0: 1.0
-    # eq (9) denominator offset, > 0 [0 .. 1e+09]
-    epsilon: 0.5
-    # metric of d(., target) in eq (8)/(9) [euclidean | octile]
-    heuristic: "euclidean"
+    # eq (9) denominator offset, > 0 (the paper's 0.5 suits heuristic euclidean) [0 .. 1e+09]
+    epsilon: 0.05
+    # metric of d(., target) in eq (8)/(9): geodesic (shortest path around obstacles, computed once per map and goal), or the paper's euclidean, or octile [euclidean | octile | geodesic]
+    heuristic: "geodesic"
+    # walker threads per plan (0 = every usable core); results do not depend on it [0 .. 256]
+    threads: 0
     # eq (9) visibility (false: eq (8))
     enhanced_visibility: true
     # pheromone diffusion, eq (10)/(11) (false: eq (5))

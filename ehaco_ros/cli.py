@@ -29,7 +29,7 @@ import numpy as np
 
 from ehaco_ros.core import ColonyParams, InputError, PlanResult, plan
 from ehaco_ros.core.baselines import params_for
-from ehaco_ros.core.params import ALGORITHMS, HEURISTICS
+from ehaco_ros.core.params import ALGORITHMS, GEODESIC_EPSILON, HEURISTICS
 from ehaco_ros.maps import LoadedMap, load_map
 
 EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
@@ -80,8 +80,14 @@ def build_parser() -> argparse.ArgumentParser:
     opt("--q", float, "Q", "deposit constant Q", d.q)
     opt("--tau0", float, "T", "initial pheromone", d.tau0)
     colony.add_argument(
-        "--heuristic", choices=HEURISTICS, help=f"distance in eq (8)/(9) (default {d.heuristic})"
+        "--heuristic",
+        choices=HEURISTICS,
+        help=f"distance in eq (8)/(9) (default {d.heuristic}); geodesic is the exact "
+        f"shortest-path length around obstacles, and sets --epsilon to "
+        f"{GEODESIC_EPSILON:g} unless it is given",
     )
+    opt("--threads", int, "N", "walker threads (results do not depend on it)",
+        "0 = every usable core")  # fmt: skip
     opt("--seed", int, "S", "random seed", "random, reported in the output")
     opt("--max-steps", int, "N", "moves per ant", "0 = 2 x free cells")
     opt("--time-budget", float, "S", "wall-clock seconds for the colony", "0 = none")
@@ -127,8 +133,11 @@ def _colony_params(args: argparse.Namespace) -> ColonyParams:
     """
     names = ("algorithm", "ants", "iterations", "alpha", "beta", "rho", "epsilon", "q", "tau0")
     kw: dict[str, object] = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    if args.heuristic == "geodesic" and args.epsilon is None:
+        kw["epsilon"] = GEODESIC_EPSILON
     for opt, name in (
         ("heuristic", "heuristic"),
+        ("threads", "threads"),
         ("seed", "seed"),
         ("max_steps", "max_steps"),
         ("time_budget", "time_budget"),

@@ -8,8 +8,8 @@ import pytest
 
 from ehaco_ros.core import ColonyParams, ParamError, plan
 from ehaco_ros.core import kernels as K
-from ehaco_ros.core.baselines import SWITCHES, TABLE4, apply_rules, params_for
-from ehaco_ros.core.colony import pad, to_index
+from ehaco_ros.core.baselines import SWITCHES, TABLE4, params_for, rules_for
+from ehaco_ros.core.colony import ehaco_rules, pad, to_index
 from ehaco_ros.core.grid import path_problem
 from ehaco_ros.oracle import distances_from, optimal_cost
 from test.conftest import classic, text_grid
@@ -147,24 +147,13 @@ def test_determinism(alg):
     assert (a.lost_ants, a.ant_steps) == (b.lost_ants, b.ant_steps)
 
 
-class _Rules:
-    def __init__(self) -> None:
-        self.vis_mode = K.VIS_EQ8
-        self.restrict = np.empty(0, dtype=np.int64)
-        self.eta_field = np.empty(0, dtype=np.float64)
-        self.force_dir = np.empty(0, dtype=np.int64)
-        self.pdg_gamma = 0.0
-        self.deposit_raw = False
-
-
-def _rules_for(alg: str, free: np.ndarray, goal: tuple[int, int], **kw) -> _Rules:
-    r = _Rules()
+def _rules_for(alg: str, free: np.ndarray, goal: tuple[int, int], **kw) -> K.Rules:
+    params = params_for(alg, **kw)
     w = free.shape[1]
-    apply_rules(r, params_for(alg, **kw), pad(free), w + 2, to_index(goal, w))
-    return r
+    return rules_for(ehaco_rules(params), params, pad(free), w + 2, to_index(goal, w))
 
 
-def test_apply_rules_sets_each_baselines_hooks():
+def test_rules_for_sets_each_baselines_hooks():
     free = np.ones((12, 12), dtype=bool)
     goal = (11, 11)
     aco = _rules_for("aco", free, goal)
@@ -179,7 +168,7 @@ def test_apply_rules_sets_each_baselines_hooks():
     eta = tb.eta_field.reshape(14, 14)[1:-1, 1:-1]
     assert eta.max() == pytest.approx(eta[goal]) and eta.min() > 0 and eta.max() <= 1
     with pytest.raises(ParamError):
-        apply_rules(_Rules(), ColonyParams(), pad(free), 14, to_index(goal, 12))
+        rules_for(ehaco_rules(ColonyParams()), ColonyParams(), pad(free), 14, to_index(goal, 12))
 
 
 def _force(free: np.ndarray, goal: tuple[int, int], cell: tuple[int, int]) -> int:

@@ -96,8 +96,12 @@ def pdg_force_dir(free_p: np.ndarray, wp: int, goal: int) -> np.ndarray:
     return K.potential_force_dir(free_p, wp, goal, PDG_KA, PDG_KR, PDG_RHO0)
 
 
-def apply_rules(rules: Any, params: ColonyParams, free_p: np.ndarray, wp: int, goal: int) -> None:
-    """Fill colony._Rules for a baseline algorithm (`params.algorithm` != "ehaco").
+def rules_for(
+    base: K.Rules, params: ColonyParams, free_p: np.ndarray, wp: int, goal: int
+) -> K.Rules:
+    """The kernels' rules of a baseline algorithm (`params.algorithm` != "ehaco"): `base`
+    (EH-ACO's rules for `params`' switches) with the baseline's visibility rule, move
+    restriction and fields.
 
     `free_p` is the padded flat uint8 free mask and `goal` the goal's padded flat index.
     Called once per plan, inside its timing, so preprocessing (scent wave, potential
@@ -105,24 +109,22 @@ def apply_rules(rules: Any, params: ColonyParams, free_p: np.ndarray, wp: int, g
     """
     alg = params.algorithm
     if alg == "aco":
-        rules.vis_mode = K.VIS_EQ8
-    elif alg == "aco-pdg":
-        rules.vis_mode = K.VIS_EQ8
-        rules.force_dir = pdg_force_dir(free_p, wp, goal)
-        rules.pdg_gamma = float(params.pdg_gamma)
-        rules.deposit_raw = True
-    elif alg == "two-stage":
+        return base._replace(vis_mode=K.VIS_EQ8)
+    if alg == "aco-pdg":
+        return base._replace(
+            vis_mode=K.VIS_EQ8,
+            force_dir=pdg_force_dir(free_p, wp, goal),
+            pdg_gamma=float(params.pdg_gamma),
+            deposit_raw=True,
+        )
+    if alg == "two-stage":
         steps = scent_field(free_p, wp, goal, params.allow_corner_cutting)
         if params.two_stage_reading == "A":
             # "1-minus": only moves one pervasion step closer to the goal are allowed.
-            rules.vis_mode = K.VIS_STEP
-            rules.restrict = steps
-        else:
-            # Reading B: normalised scent S(j) = (S_max - steps_j) / S_max as eta, S_max =
-            # max steps + 1 so every reached cell has eta in (0, 1]; unreached cells 0.
-            s_max = float(steps.max()) + 1.0
-            eta = np.where(steps >= 0, (s_max - steps) / s_max, 0.0)
-            rules.vis_mode = K.VIS_FIELD
-            rules.eta_field = eta.astype(np.float64)
-    else:
-        raise ParamError(f"apply_rules: no baseline rules for algorithm {alg!r}")
+            return base._replace(vis_mode=K.VIS_STEP, restrict=steps)
+        # Reading B: normalised scent S(j) = (S_max - steps_j) / S_max as eta, S_max =
+        # max steps + 1 so every reached cell has eta in (0, 1]; unreached cells 0.
+        s_max = float(steps.max()) + 1.0
+        eta = np.where(steps >= 0, (s_max - steps) / s_max, 0.0)
+        return base._replace(vis_mode=K.VIS_FIELD, eta_field=eta.astype(np.float64))
+    raise ParamError(f"rules_for: no baseline rules for algorithm {alg!r}")

@@ -1,59 +1,69 @@
 """The EH-ACO loop (Sect. 3.5, Steps 1-8) over the kernels, plus reachability helpers.
 
-`plan` is the one entry point: a free mask in, a PlanResult out. Cells are
-(row, col). The four algorithms differ only in the rules handed to the same
-kernels (see core/baselines.py for the baselines' rules).
+`plan` is the one entry point: a free mask (or a `PreparedGrid`) in, a PlanResult out.
+Cells are (row, col). The four algorithms differ only in the `kernels.Rules` handed to
+the same kernels (see core/baselines.py for the baselines' rules).
+
+Each iteration walks its ants first (`kernels.walk_ants`: in this thread on small maps,
+otherwise spread over `params.threads` worker threads that also let the time budget and
+a cancel stop a walk within a few microseconds), then settles them in ant order
+(`kernels.settle_iteration`: best path, merging, deposits, evaporation). Every ant's
+random stream depends only on (seed, iteration, ant), so the result is the same for
+any number of threads.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+import os
 import secrets
+import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 
 import numpy as np
 
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.grid import Cell, check_endpoints
 from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
+from ehaco_ros.core.prepared import PreparedGrid, as_free, pad, to_cells, to_index
+
+__all__ = ["nearest_free", "pad", "plan", "reachable", "to_cells", "to_index", "warmup"]
 
 Callback = Callable[[int, "np.ndarray | None", float], None]
 
-# A kernel call that takes longer than this makes the loop fall back to one ant per
-# call, so cancel and the time budget are honoured between ants on large maps.
-_CHUNK_SECONDS = 0.02
+# Maps with fewer padded cells walk in the calling thread (a thread hand-off costs more
+# than their walks) until one iteration's walks take longer than _INLINE_SECONDS.
+_INLINE_CELLS = 1 << 18
+_INLINE_SECONDS = 0.02
+_POLL_SECONDS = 0.005  # how often the walk phase checks the deadline and cancel()
+
+_pool: ThreadPoolExecutor | None = None
+_pool_lock = threading.Lock()
 
 
-def pad(free: np.ndarray) -> np.ndarray:
-    """The kernels' layout: a blocked border of one cell, flattened row-major as uint8."""
-    h, w = free.shape
-    p = np.zeros((h + 2, w + 2), dtype=np.uint8)
-    p[1:-1, 1:-1] = free
-    return p.ravel()
+def available_cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
 
 
-def to_index(cell: Cell, w: int) -> int:
-    return (int(cell[0]) + 1) * (w + 2) + (int(cell[1]) + 1)
-
-
-def to_cells(idx: np.ndarray, w: int) -> np.ndarray:
-    """Padded flat indices -> (n, 2) int64 (row, col)."""
-    idx = np.asarray(idx, dtype=np.int64)
-    wp = w + 2
-    return np.stack([idx // wp - 1, idx % wp - 1], axis=1)
-
-
-def _as_free(free: np.ndarray) -> np.ndarray:
-    f = np.asarray(free)
-    if f.dtype != bool:
-        raise InputError(f"free mask must be a bool array, got dtype {f.dtype}")
-    return f
+def _walk_pool(threads: int) -> ThreadPoolExecutor:
+    """The shared walker pool, with room for two plans at once using `threads` each."""
+    global _pool
+    with _pool_lock:
+        if _pool is None or _pool._max_workers < 2 * threads:
+            _pool = ThreadPoolExecutor(max_workers=2 * threads, thread_name_prefix="ehaco-walk")
+        return _pool
 
 
 def reachable(free: np.ndarray, start: Cell, allow_corner_cutting: bool = False) -> np.ndarray:
     """Bool (H, W) mask of the cells reachable from `start` by legal moves."""
-    f = _as_free(free)
+    f = as_free(free)
     h, w = f.shape
     if not (0 <= start[0] < h and 0 <= start[1] < w) or not f[start]:
         return np.zeros_like(f)
@@ -85,54 +95,39 @@ def nearest_free(mask: np.ndarray, cell: Cell, radius_cells: float) -> Cell | No
     return int(rows[i]), int(cols[i])
 
 
-class _Rules:
-    """What distinguishes an algorithm: visibility rule, move restriction, extra fields."""
+def ehaco_rules(params: ColonyParams) -> K.Rules:
+    """The kernels' rules for EH-ACO with `params`' switches (eq 3, 8/9, 10/11)."""
+    empty_i = np.empty(0, dtype=np.int64)
+    return K.Rules(
+        vis_mode=K.VIS_EQ9 if params.enhanced_visibility else K.VIS_EQ8,
+        alpha=float(params.alpha),
+        beta=float(params.beta),
+        eps=float(params.epsilon),
+        q=float(params.q),
+        backtracking=bool(params.backtracking),
+        geometric=bool(params.geometric),
+        record_moves=bool(params.merging),
+        diffusion=bool(params.diffusion),
+        combine_max=params.diffusion_combine == "max",
+        deposit_raw=False,
+        pdg_gamma=0.0,
+        restrict=empty_i,
+        eta_field=np.empty(0, dtype=np.float64),
+        force_dir=empty_i,
+    )
 
-    def __init__(self, params: ColonyParams, free_p: np.ndarray, wp: int, goal: int) -> None:
-        empty_i = np.empty(0, dtype=np.int64)
-        self.vis_mode = K.VIS_EQ9 if params.enhanced_visibility else K.VIS_EQ8
-        self.restrict = empty_i
-        self.eta_field = np.empty(0, dtype=np.float64)
-        self.force_dir = np.empty(0, dtype=np.int64)
-        self.pdg_gamma = 0.0
-        self.deposit_raw = False
-        if params.algorithm != "ehaco":
-            from ehaco_ros.core import baselines
 
-            baselines.apply_rules(self, params, free_p, wp, goal)
+def _rules(params: ColonyParams, grid: PreparedGrid, goal: int) -> K.Rules:
+    rules = ehaco_rules(params)
+    if params.algorithm != "ehaco":
+        from ehaco_ros.core import baselines
 
-
-class _Workspace:
-    """Arrays reused across the iterations of one run (one allocation per plan)."""
-
-    def __init__(self, n: int) -> None:
-        self.stamp = np.zeros(n, dtype=np.int64)
-        self.seen = np.zeros(n, dtype=np.uint8)
-        self.path = np.empty(n, dtype=np.int64)
-        self.opt = np.empty(n, dtype=np.int64)
-        self.merged = np.empty(n, dtype=np.int64)
-        self.merged_opt = np.empty(n, dtype=np.int64)
-        self.pos = np.full(n, -1, dtype=np.int64)
-        self.moves = np.zeros(n, dtype=np.uint8)
-        self.touched = np.empty(n, dtype=np.int64)
-        self.n_touched = np.zeros(1, dtype=np.int64)
-        self.delta = np.zeros(n, dtype=np.float64)
-        self.dstamp = np.zeros(n, dtype=np.int64)
-        self.dlist = np.empty(n, dtype=np.int64)
-        self.n_dlist = np.zeros(1, dtype=np.int64)
-        self.dist = np.full(n, np.inf, dtype=np.float64)
-        self.parent = np.empty(n, dtype=np.int64)
-        self.best = np.empty(n, dtype=np.int64)
-        self.best_len = np.zeros(1, dtype=np.int64)
-        self.best_cost = np.full(1, np.inf, dtype=np.float64)
-        self.stats = np.zeros(6, dtype=np.int64)
-        self.iteration_best = np.full(1, np.inf, dtype=np.float64)
-        self.sigma = np.ones(1, dtype=np.float64)
+        rules = baselines.rules_for(rules, params, grid.free_p, grid.wp, goal)
+    return rules
 
 
 def _result(
     params: ColonyParams,
-    free: np.ndarray,
     path: np.ndarray,
     cost: float,
     iterations: int,
@@ -140,6 +135,7 @@ def _result(
     it_best: list[float],
     first: int,
     stats: np.ndarray,
+    visited: int,
     pheromone: np.ndarray,
     t0: float,
     reason: str,
@@ -155,7 +151,7 @@ def _result(
         first_success_iteration=first,
         lost_ants=int(stats[1]),
         successful_ants=int(stats[0]),
-        visited_cells=int(stats[3]),
+        visited_cells=visited,
         ant_steps=int(stats[2]),
         pheromone=pheromone,
         time_s=time.perf_counter() - t0,
@@ -164,8 +160,110 @@ def _result(
     )
 
 
+class _Walks:
+    """The walk phase of one iteration over the walker slots (see the module docstring)."""
+
+    def __init__(self, grid: PreparedGrid, rules: K.Rules, hfield: np.ndarray, tau: np.ndarray,
+                 start: int, goal: int, seed: np.uint64, ants: int, threads: int,
+                 stop_now: Callable[[], str | None]) -> None:  # fmt: skip
+        self.grid, self.rules, self.hfield, self.tau = grid, rules, hfield, tau
+        self.start, self.goal, self.seed, self.ants = start, goal, seed, ants
+        self.span = grid.free_count + 1
+        self.stop_now = stop_now
+        self.stop = np.zeros(1, dtype=np.uint8)
+        self.reason: str | None = None
+        # ACO-PDG's ants write pheromone while they walk and see the earlier ants' writes,
+        # so they walk one after another; every other rule only reads shared state.
+        self.threads = 1 if rules.pdg_gamma > 0.0 else max(1, min(threads, ants))
+        n = grid.cells
+        self.slots = [
+            K.Slot(np.zeros(n, dtype=np.int32), np.ones(1, dtype=np.int64))
+            for _ in range(self.threads)
+        ]
+        self.inline = n < _INLINE_CELLS
+
+    def _call(self, it: int, a0: int, a1: int, max_steps: int, slot: K.Slot) -> tuple:
+        return K.walk_ants(self.grid.grid, self.rules, self.hfield, self.tau, self.start,
+                           self.goal, self.seed, it, a0, a1, max_steps, self.span, slot,
+                           self.stop)  # fmt: skip
+
+    def run(self, it: int, max_steps: int) -> tuple[tuple, bool]:
+        """Walk every ant of iteration `it`; returns (walk_ants output, complete)."""
+        if self.inline:
+            t = time.perf_counter()
+            out = self._call(it, 0, self.ants, max_steps, self.slots[0])
+            if time.perf_counter() - t > _INLINE_SECONDS:
+                self.inline = False
+            return out, True
+        results: list[tuple | None] = [None] * self.ants
+        counter = itertools.count()
+
+        def worker(slot: K.Slot) -> None:
+            while self.stop[0] == 0:
+                a = next(counter)
+                if a >= self.ants:
+                    return
+                results[a] = self._call(it, a, a + 1, max_steps, slot)
+
+        pool = _walk_pool(self.threads)
+        futures = [pool.submit(worker, s) for s in self.slots]
+        pending = set(futures)
+        while pending:
+            _done, pending = wait(pending, timeout=_POLL_SECONDS, return_when=FIRST_EXCEPTION)
+            if pending and self.stop[0] == 0:
+                why = self.stop_now()
+                if why:
+                    self.reason = why
+                    self.stop[0] = 1
+        for f in futures:
+            f.result()
+        return _concat(results), all(
+            r is not None and not (r[0][:, K.REC_OUTCOME] == K.WALK_STOPPED).any() for r in results
+        )
+
+    def visited(self) -> int:
+        """Cells entered by any ant of the run (a stamp is never reset to 0)."""
+        v = self.slots[0].stamp != 0
+        for s in self.slots[1:]:
+            v |= s.stamp != 0
+        return int(np.count_nonzero(v))
+
+
+def _concat(results: list[tuple | None]) -> tuple:
+    """One walk_ants output from per-ant outputs (ants not started count as stopped)."""
+    recs, costs, raw, paths, logs = [], [], [], [], []
+    p_off = 0
+    l_off = 0
+    for r in results:
+        if r is None:
+            rec = np.zeros((1, K.N_REC), dtype=np.int64)
+            rec[0, K.REC_OUTCOME] = K.WALK_STOPPED
+            recs.append(rec)
+            costs.append(np.full(1, np.inf))
+            raw.append(np.full(1, np.inf))
+            continue
+        rec = r[0].copy()
+        rec[:, K.REC_RAW_OFF] += p_off
+        rec[:, K.REC_OPT_OFF] += p_off
+        rec[:, K.REC_LOG_OFF] += l_off
+        recs.append(rec)
+        costs.append(r[1])
+        raw.append(r[2])
+        paths.append(r[3])
+        logs.append(r[4])
+        p_off += len(r[3])
+        l_off += len(r[4])
+    return (
+        np.concatenate(recs),
+        np.concatenate(costs),
+        np.concatenate(raw),
+        np.concatenate(paths) if paths else np.empty(0, dtype=np.int32),
+        np.concatenate(logs) if logs else np.empty(0, dtype=np.int64),
+    )
+
+
 def plan(
-    free: np.ndarray,
+    free: np.ndarray | PreparedGrid,
     start: Cell,
     goal: Cell,
     params: ColonyParams | None = None,
@@ -176,78 +274,33 @@ def plan(
 ) -> PlanResult:
     """Plan a path from `start` to `goal` (both (row, col)) on a bool free mask.
 
-    Runs `params.iterations` iterations of `params.ants` ants (Steps 2-8), or
-    fewer if the time budget runs out, `cancel()` returns True, or the first
-    ant arrives with `stop_at_first_success`. `callback(iteration, best_path,
-    best_cost)` is called after every iteration with the best (row, col) path so
-    far (None before the first success). `initial_pheromone` (H, W) warm-starts
-    the field instead of tau0 (free cells with a non-positive or non-finite value
-    get tau0). Raises InputError / ParamError on bad input.
+    `free` may be a `PreparedGrid` of the mask, which keeps the per-map work and the
+    geodesic fields between plans (its move rule must be `params`'; otherwise the mask
+    is prepared again). Runs `params.iterations` iterations of `params.ants` ants
+    (Steps 2-8), or fewer if the time budget runs out, `cancel()` returns True, or the
+    first ant arrives with `stop_at_first_success`. `callback(iteration, best_path,
+    best_cost)` is called after every iteration with the best (row, col) path so far
+    (None before the first success). `initial_pheromone` (H, W) warm-starts the field
+    instead of tau0 (free cells with a non-positive or non-finite value get tau0).
+    Raises InputError / ParamError on bad input.
     """
     t0 = time.perf_counter()
     params = (params or ColonyParams()).validate()
-    free = _as_free(free)
+    allow_cut = params.allow_corner_cutting
+    if isinstance(free, PreparedGrid) and free.allow_corner_cutting == allow_cut:
+        grid = free
+    else:
+        grid = PreparedGrid(free.free if isinstance(free, PreparedGrid) else free, allow_cut)
     start = (int(start[0]), int(start[1]))
     goal = (int(goal[0]), int(goal[1]))
-    check_endpoints(free, start, goal)
+    check_endpoints(grid.free, start, goal)
     if params.seed is None:
         params = params.replace(seed=secrets.randbits(63))
-    h, w = free.shape
-    wp = w + 2
-    free_p = pad(free)
-    n = free_p.shape[0]
-    s_idx, g_idx = to_index(start, w), to_index(goal, w)
-    allow_cut = params.allow_corner_cutting
-
-    tau = np.zeros(n, dtype=np.float64)
-    tau[free_p != 0] = params.tau0
-    if initial_pheromone is not None:
-        init = np.asarray(initial_pheromone, dtype=np.float64)
-        if init.shape != free.shape:
-            raise InputError(f"initial pheromone has shape {init.shape}, the map is {free.shape}")
-        ip = np.zeros((h + 2, w + 2))
-        ip[1:-1, 1:-1] = init
-        ip = ip.ravel()
-        use = (free_p != 0) & np.isfinite(ip) & (ip > 0)
-        tau[use] = ip[use]
-
-    def field() -> np.ndarray:
-        # Scaled in place and returned as a view: no (H, W) copy while the workspace is alive.
-        np.multiply(tau, ws.sigma[0], out=tau)
-        ws.sigma[0] = 1.0
-        return tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
-
-    ws = _Workspace(n)
-    history: list[float] = []
-    it_best: list[float] = []
-    if start == goal:
-        ws.sigma[0] = 1.0
-        path = np.array([start], dtype=np.int64)
-        return _result(params, free, path, 0.0, 0, [], [], 0, ws.stats, field(), t0, "completed")
-
-    # Only the goal's entry is needed: the (n,) int64 distance array is not kept alive.
-    if K.bfs_steps(free_p, wp, s_idx, allow_cut)[g_idx] < 0:
-        empty = np.empty((0, 2), dtype=np.int64)
-        return _result(params, free, empty, math.inf, 0, [], [], -1, ws.stats, field(), t0,
-                       "unreachable")  # fmt: skip
-    rules = _Rules(params, free_p, wp, g_idx)
-    # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
-    # bounds every walk; max_steps can only lower that.
-    natural = 2 * int(np.count_nonzero(free_p))
-    hard_steps = min(params.max_steps, natural) if params.max_steps > 0 else natural
-    max_steps = hard_steps
-    seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
-    octile = params.heuristic == "octile"
+    h, w = grid.shape
+    free_p = grid.free_p
+    n = grid.cells
+    s_idx, g_idx = grid.index(start), grid.index(goal)
     deadline = t0 + params.time_budget if params.time_budget > 0 else math.inf
-    lmask = K.legal_moves(free_p, wp, allow_cut)
-    if rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9):
-        hfield = K.heuristic_field(n, wp, g_idx, octile)
-    else:
-        hfield = np.empty(0, dtype=np.float64)
-    chunk = params.ants
-    first = -1
-    reason = "completed"
-    it = 0
 
     def stop_now() -> str | None:
         if cancel is not None and cancel():
@@ -256,86 +309,102 @@ def plan(
             return "time_budget"
         return None
 
+    tau = np.zeros(n, dtype=np.float64)
+    tau[free_p != 0] = params.tau0
+    if initial_pheromone is not None:
+        init = np.asarray(initial_pheromone, dtype=np.float64)
+        if init.shape != grid.shape:
+            raise InputError(f"initial pheromone has shape {init.shape}, the map is {grid.shape}")
+        ip = np.zeros((h + 2, w + 2))
+        ip[1:-1, 1:-1] = init
+        ip = ip.ravel()
+        use = (free_p != 0) & np.isfinite(ip) & (ip > 0)
+        tau[use] = ip[use]
+        del ip, use
+    sigma = np.ones(1, dtype=np.float64)
+
+    def field() -> np.ndarray:
+        # Scaled in place and returned as a view: no (H, W) copy while the colony is alive.
+        np.multiply(tau, sigma[0], out=tau)
+        sigma[0] = 1.0
+        return tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
+
+    stats = np.zeros(6, dtype=np.int64)
+    empty = np.empty((0, 2), dtype=np.int64)
+    if start == goal:
+        path = np.array([start], dtype=np.int64)
+        return _result(params, path, 0.0, 0, [], [], 0, stats, 1, field(), t0, "completed")
+
+    rules = _rules(params, grid, g_idx)
+    if rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic":
+        hfield = grid.geodesic_field(g_idx)
+        reach = bool(np.isfinite(hfield[s_idx]))
+    else:
+        if rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9):
+            hfield = K.heuristic_field(n, grid.wp, g_idx, params.heuristic == "octile")
+        else:
+            hfield = np.empty(0, dtype=np.float64)
+        reach = K.reaches(grid.lmask, grid.wp, s_idx, g_idx)
+    if not reach:
+        return _result(params, empty, math.inf, 0, [], [], -1, stats, 0, field(), t0,
+                       "unreachable")  # fmt: skip
+
+    threads = params.threads if params.threads > 0 else available_cores()
+    seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
+    walks = _Walks(grid, rules, hfield, tau, s_idx, g_idx, seed, params.ants, threads, stop_now)
+    col = K.Colony(
+        tau=tau,
+        sigma=sigma,
+        delta=np.zeros(n, dtype=np.float64),
+        dstamp=np.zeros(n if rules.combine_max else 0, dtype=np.int64),
+        moves=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
+        parent=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
+        best_cost=np.full(1, np.inf, dtype=np.float64),
+        best_len=np.zeros(1, dtype=np.int64),
+        stats=stats,
+        iteration_best=np.full(1, np.inf, dtype=np.float64),
+    )
+    best = np.empty(0, dtype=np.int32)
+    buf = np.empty(0, dtype=np.int32)
+    dlist = np.empty(0, dtype=np.int32)
+    touched = np.empty(0, dtype=np.int32)
+    # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
+    # bounds every walk; max_steps can only lower that.
+    natural = 2 * grid.free_count
+    hard_steps = min(params.max_steps, natural) if params.max_steps > 0 else natural
+    max_steps = hard_steps
+    history: list[float] = []
+    it_best: list[float] = []
+    first = -1
+    reason = "completed"
+    it = 0
     while it < params.iterations:
-        a = 0
-        ws.stats[4] = 0
-        ws.iteration_best[0] = np.inf
-        while a < params.ants:
-            b = min(params.ants, a + chunk)
-            tc = time.perf_counter()
-            K.run_ants(
-                a, b, it, seed, free_p, wp, tau, float(params.alpha), float(params.beta),
-                float(params.epsilon), rules.vis_mode, octile, allow_cut,
-                params.backtracking, max_steps, params.geometric, params.diffusion,
-                params.diffusion_combine == "max", float(params.q), params.merging,
-                s_idx, g_idx, ws.stamp, 1 + it * params.ants, ws.path, ws.opt, ws.pos,
-                ws.moves, ws.touched, ws.n_touched, ws.seen, rules.restrict,
-                rules.eta_field, rules.force_dir, rules.pdg_gamma, rules.deposit_raw,
-                ws.delta, ws.dstamp, ws.dlist, ws.n_dlist, ws.best, ws.best_len,
-                ws.best_cost, ws.stats, ws.iteration_best, lmask, hfield,
-            )  # fmt: skip
-            a = b
-            if chunk > 1 and time.perf_counter() - tc > _CHUNK_SECONDS:
-                chunk = 1
-            if a < params.ants:
-                why = stop_now()
-                if why:
-                    reason = why
-                    break
-        if reason != "completed":
+        stats[4] = 0
+        col.iteration_best[0] = np.inf
+        walked, complete = walks.run(it, max_steps)
+        best, buf, dlist, touched = K.settle_iteration(
+            grid.grid, rules, col, walks.slots[0], *walked, 1 + it * params.ants, it, s_idx,
+            g_idx, complete, float(params.rho), best, buf, dlist, touched,
+        )  # fmt: skip
+        history.append(float(col.best_cost[0]))
+        it_best.append(float(col.iteration_best[0]))
+        if first < 0 and stats[4] > 0:
+            first = it
+        it += 1
+        if not complete:
             # An interrupted iteration still counts for the paths it found, but its
-            # half-built deposits and move graph are dropped.
-            ws.delta[ws.dlist[: ws.n_dlist[0]]] = 0.0
-            ws.n_dlist[0] = 0
-            ws.moves[ws.touched[: ws.n_touched[0]]] = 0
-            ws.n_touched[0] = 0
-            history.append(float(ws.best_cost[0]))
-            it_best.append(float(ws.iteration_best[0]))
-            if first < 0 and ws.stats[4] > 0:
-                first = it
-            it += 1
+            # deposits and merging are skipped.
+            reason = walks.reason or "cancelled"
             break
-        if params.merging:
-            if ws.best_len[0] > 0:
-                K.add_path_moves(ws.best, ws.best_len[0], wp, ws.moves, ws.touched, ws.n_touched)
-            m = K.merge_paths(
-                wp, ws.moves, ws.touched, ws.n_touched, s_idx, g_idx, ws.dist, ws.parent,
-                ws.merged,
-            )  # fmt: skip
-            if m > 0:
-                if params.geometric:
-                    m = K.shortcut(free_p, wp, allow_cut, ws.merged, m, ws.pos, ws.merged_opt)
-                    merged = ws.merged_opt
-                else:
-                    merged = ws.merged
-                cost = K.cell_path_cost(merged, m, wp)
-                ws.iteration_best[0] = min(ws.iteration_best[0], cost)
-                # The merged path deposits once per iteration, like an elitist ant.
-                K.diffuse_deposit(
-                    free_p, wp, merged, m, params.q / cost, params.diffusion,
-                    params.diffusion_combine == "max", ws.delta, ws.dstamp,
-                    -(it + 1), ws.dlist, ws.n_dlist,
-                )  # fmt: skip
-                if cost < ws.best_cost[0] - 1e-12:
-                    ws.best_cost[0] = cost
-                    ws.best_len[0] = m
-                    ws.best[:m] = merged[:m]
-        K.apply_pheromone(tau, ws.sigma, float(params.rho), ws.delta, ws.dlist, ws.n_dlist,
-                          free_p)  # fmt: skip
-        if params.step_budget_factor > 0 and ws.stats[0] > 0:
+        if params.step_budget_factor > 0 and stats[0] > 0:
             # Adaptive step budget: once ants have arrived, a later ant that needs many
             # times the mean walk of the arrived ants is exhausting a pocket (a
             # backtracking DFS of a large dead-end region); it is counted as lost.
-            mean_ok = ws.stats[5] / ws.stats[0]
+            mean_ok = stats[5] / stats[0]
             max_steps = min(hard_steps, max(64, int(params.step_budget_factor * mean_ok)))
-        history.append(float(ws.best_cost[0]))
-        it_best.append(float(ws.iteration_best[0]))
-        if first < 0 and ws.stats[4] > 0:
-            first = it
-        it += 1
         if callback is not None:
-            bl = int(ws.best_len[0])
-            callback(it - 1, to_cells(ws.best[:bl], w) if bl else None, float(ws.best_cost[0]))
+            bl = int(col.best_len[0])
+            callback(it - 1, to_cells(best[:bl], w) if bl else None, float(col.best_cost[0]))
         if params.stop_at_first_success and first >= 0:
             reason = "first_success"
             break
@@ -345,10 +414,12 @@ def plan(
                 reason = why
                 break
 
-    bl = int(ws.best_len[0])
-    path = to_cells(ws.best[:bl], w) if bl else np.empty((0, 2), dtype=np.int64)
-    cost = float(ws.best_cost[0])
-    return _result(params, free, path, cost, it, history, it_best, first, ws.stats, field(), t0,
+    bl = int(col.best_len[0])
+    path = to_cells(best[:bl], w) if bl else empty
+    cost = float(col.best_cost[0])
+    visited = walks.visited()
+    del walks, col  # the per-cell scratch goes before the result is built
+    return _result(params, path, cost, it, history, it_best, first, stats, visited, field(), t0,
                    reason)  # fmt: skip
 
 
@@ -359,6 +430,7 @@ def warmup() -> float:
     free[2, 1:4] = False
     for p in (
         ColonyParams(ants=2, iterations=2, seed=1),
+        ColonyParams(ants=2, iterations=2, seed=1, heuristic="geodesic"),
         ColonyParams(ants=2, iterations=2, seed=1, diffusion_combine="max", alpha=2.0),
         ColonyParams.traditional(ants=2, iterations=2, seed=1),
     ):

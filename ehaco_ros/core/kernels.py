@@ -9,11 +9,25 @@ index + OFF[k] with no bounds check. Move k follows grid.MOVES: 0-3 straight
 Pheromone is stored as `tau` with a global scale `sigma` (true tau = sigma*tau):
 evaporation, eq (4), multiplies sigma only, which is O(1) instead of O(H*W)
 per iteration; the scale cancels in the transition rule, eq (3).
+
+One iteration runs in two phases, so that its ants can walk in parallel and still
+give the same result for any number of threads:
+
+* `walk_ants` (Steps 2-6 of each ant, read-only on the shared arrays): each walker has
+  its own `Slot` (tabu stamps); an ant's outcome, its optimised path and the moves it
+  made are returned as records, never written to shared state.
+* `settle_iteration` (Steps 6-7, one call, ants in index order): best path, move-union
+  graph, merging, deposits and evaporation.
+
+Kernels take a few named structures instead of long argument lists: `Grid` (the map
+and its legal moves), `Rules` (what distinguishes the algorithms, plus the constants of
+eq 3-11), `Slot` (one walker's scratch) and `Colony` (pheromone, deposits, best path).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -35,8 +49,74 @@ WALK_ARRIVED = 0
 WALK_DEAD_END = 1  # blocked and not allowed to backtrack (traditional ACO: the ant dies)
 WALK_BACKTRACKED_OUT = 2  # backtracked past the start
 WALK_STEP_BUDGET = 3
+WALK_STOPPED = 4  # the caller raised the stop flag (time budget or cancel)
+
+# Columns of the per-ant records `walk_ants` returns.
+REC_OUTCOME, REC_STEPS, REC_RAW_OFF, REC_RAW_LEN, REC_OPT_OFF, REC_OPT_LEN = 0, 1, 2, 3, 4, 5
+REC_LOG_OFF, REC_LOG_LEN = 6, 7
+N_REC = 8
+
+STOP_CHECK_STEPS = 1024  # a walk polls the stop flag once per this many steps
+INT32_MAX = 2**31 - 1
 
 _JIT = dict(nogil=True, cache=True)
+
+
+class Grid(NamedTuple):
+    """The map as the kernels see it (padded flat layout, see the module docstring)."""
+
+    free: np.ndarray  # uint8 (n,): 1 = traversable
+    lmask: np.ndarray  # uint8 (n,): bit k set when move k from the cell is legal
+    wp: int  # padded width W + 2
+
+
+class Rules(NamedTuple):
+    """What an algorithm hands the kernels: its visibility rule, switches and constants."""
+
+    vis_mode: int  # VIS_*
+    alpha: float  # pheromone exponent, eq (3)
+    beta: float  # visibility exponent, eq (3)
+    eps: float  # eq (9) offset
+    q: float  # deposit constant Q, eq (5)/(11)
+    backtracking: bool  # Step 5
+    geometric: bool  # Step 6 shortcutting
+    record_moves: bool  # keep the ants' moves for path merging (Step 6, eq 12-13)
+    diffusion: bool  # eq (10)/(11) deposit instead of eq (5)
+    combine_max: bool  # overlapping eq (10) kernels of one ant: max instead of sum
+    deposit_raw: bool  # ACO-PDG: the raw path deposits too
+    pdg_gamma: float  # ACO-PDG in-walk diffusion coefficient (0 = off)
+    restrict: np.ndarray  # int64 (n,) or empty: only moves to restrict[cur] - 1 (Two-stage A)
+    eta_field: np.ndarray  # float64 (n,) or empty: eta per cell (Two-stage B)
+    force_dir: np.ndarray  # int64 (n,) or empty: ACO-PDG force direction per cell
+
+
+class Slot(NamedTuple):
+    """One walker's scratch, reused by all the ants it walks.
+
+    `stamp` is the tabu list and the path index at once: an ant with base b that enters a
+    cell as its i-th path cell writes b + i, so "stamp >= b" is "visited by this ant"
+    and a path cell's index is stamp - b. The next ant starts above every stamp written.
+    """
+
+    stamp: np.ndarray  # int32 (n,)
+    base: np.ndarray  # int64 (1,): the next ant's base
+
+
+class Colony(NamedTuple):
+    """Per-plan state that `settle_iteration` updates (fixed-size arrays only)."""
+
+    tau: np.ndarray  # float64 (n,): pheromone / sigma
+    sigma: np.ndarray  # float64 (1,): global evaporation scale, eq (4)
+    delta: np.ndarray  # float64 (n,): this iteration's deposits (and the merge's distances)
+    dstamp: np.ndarray  # int64 (n,) with combine_max, else empty
+    moves: np.ndarray  # uint8 (n,): the move-union graph of merging
+    parent: np.ndarray  # uint8 (n,): the merge search's move into each cell
+    best_cost: np.ndarray  # float64 (1,)
+    best_len: np.ndarray  # int64 (1,)
+    stats: (
+        np.ndarray
+    )  # int64: successes, lost, steps, -, arrivals this iteration, steps of successes
+    iteration_best: np.ndarray  # float64 (1,)
 
 
 @nb.njit(**_JIT)
@@ -45,6 +125,16 @@ def offsets(wp: int) -> np.ndarray:
     for k in range(8):
         off[k] = DR[k] * wp + DC[k]
     return off
+
+
+@nb.njit(**_JIT)
+def grow(buf: np.ndarray, need: int) -> np.ndarray:
+    """`buf` if it holds `need` items, else a copy at least twice as large."""
+    if need <= buf.shape[0]:
+        return buf
+    out = np.empty(max(need, 2 * buf.shape[0], 64), dtype=buf.dtype)
+    out[: buf.shape[0]] = buf
+    return out
 
 
 @nb.njit(**_JIT)
@@ -57,16 +147,21 @@ def splitmix64(x: np.uint64) -> np.uint64:
     return z ^ (z >> np.uint64(31))
 
 
-@nb.njit(**_JIT)
-def rand_uniform(state: np.ndarray) -> float:
-    """xorshift64* in a 1-element uint64 array; returns a float in [0, 1)."""
-    x = state[0]
+@nb.njit(inline="always", **_JIT)
+def next_uniform(x: np.uint64) -> tuple:
+    """xorshift64*: the next state and a float in [0, 1). The state stays in a register."""
     x ^= x >> np.uint64(12)
     x ^= x << np.uint64(25)
     x ^= x >> np.uint64(27)
-    state[0] = x
     r = (x * np.uint64(2685821657736338717)) >> np.uint64(11)
-    return float(r) * (1.0 / 9007199254740992.0)
+    return x, float(r) * (1.0 / 9007199254740992.0)
+
+
+@nb.njit(**_JIT)
+def ant_stream(seed: np.uint64, iteration: int, ant: int) -> np.uint64:
+    """The seed of ant `ant` in `iteration`: depends on nothing else (not chunks, threads)."""
+    s = splitmix64(seed ^ splitmix64(np.uint64(iteration) * np.uint64(1000003) + np.uint64(ant)))
+    return s if s != np.uint64(0) else np.uint64(1)
 
 
 @nb.njit(**_JIT)
@@ -143,13 +238,68 @@ def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
 
 
 @nb.njit(**_JIT)
+def geodesic_distances(lmask: np.ndarray, wp: int, source: int, stop: np.ndarray) -> tuple:
+    """Exact shortest-path length from `source` to every cell over the legal moves of
+    `lmask` (costs 1 and sqrt 2), +inf where unreachable; float64 (n,).
+
+    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (the smallest move
+    cost), no cell of a bucket can improve another of the same bucket, so each bucket is
+    final once reached and needs no ordering inside. A move reaches at most 2.42 units
+    further, so three buckets in a ring suffice. Legal moves are symmetric, so this is
+    also the distance from every cell to `source`. Returns (dist, completed); completed
+    is False if `stop[0]` was raised (checked every 65536 cells).
+    """
+    n = lmask.shape[0]
+    dist = np.full(n, np.inf, dtype=np.float64)
+    off = offsets(wp)
+    ring = [np.empty(1024, dtype=np.int64) for _ in range(3)]
+    size = np.zeros(3, dtype=np.int64)
+    dist[source] = 0.0
+    ring[0][0] = source
+    size[0] = 1
+    bucket = 0
+    pending = 1
+    done = 0
+    while pending > 0:
+        b = bucket % 3
+        i = 0
+        while i < size[b]:
+            u = ring[b][i]
+            i += 1
+            du = dist[u]
+            if int(du) != bucket:
+                continue  # a stale entry: u improved into an earlier bucket
+            done += 1
+            if (done & 65535) == 0 and stop[0] != 0:
+                return dist, False
+            bits = lmask[u]
+            for k in range(8):
+                if (bits >> k) & 1 == 0:
+                    continue
+                v = u + off[k]
+                nd = du + STEP[k]
+                if nd < dist[v]:
+                    dist[v] = nd
+                    t = int(nd) % 3
+                    if size[t] == ring[t].shape[0]:
+                        ring[t] = grow(ring[t], size[t] + 1)
+                    ring[t][size[t]] = v
+                    size[t] += 1
+                    pending += 1
+        pending -= size[b]
+        size[b] = 0
+        bucket += 1
+    return dist, True
+
+
+@nb.njit(inline="always", **_JIT)
 def visibility_weight(
     vis_mode: int, k: int, h_i: float, hfield: np.ndarray, eps: float, eta_field: np.ndarray,
     nbr: int,
 ) -> float:  # fmt: skip
     """eta_ij for move k to nbr; eq (8), eq (9), or the baselines' rules.
 
-    h_i = d(i, T) and hfield[nbr] = d(j, T) (`heuristic_field`, read only by eq 8/9).
+    h_i = d(i, T) and hfield[nbr] = d(j, T) (read only by eq 8/9).
     """
     if vis_mode == VIS_EQ9:
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
@@ -162,68 +312,73 @@ def visibility_weight(
 
 
 @nb.njit(inline="always", **_JIT)
-def record_move(
-    a: int, b: int, k: int, moves: np.ndarray, touched: np.ndarray, n_touched: np.ndarray
-) -> None:
-    """Add move k (a -> b) to the move-union graph: bit k at a, OPP[k] at b; cells get
-    listed in `touched` the first time they gain an edge."""
-    if moves[a] == 0:
-        touched[n_touched[0]] = a
-        n_touched[0] += 1
-    moves[a] |= np.uint8(1 << k)
-    if moves[b] == 0:
-        touched[n_touched[0]] = b
-        n_touched[0] += 1
-    moves[b] |= np.uint8(1 << OPP[k])
+def roulette(weights: np.ndarray, cnt: int, total: float, x: np.uint64) -> tuple:
+    """eq (3) by roulette: candidate j with probability weights[j] / total, or uniformly
+    if the weights are all 0 or not finite. Returns (pick, next random state)."""
+    if total > 0.0 and math.isfinite(total):
+        x, u = next_uniform(x)
+        u *= total
+        acc = 0.0
+        for j in range(cnt):
+            acc += weights[j]
+            if u < acc:
+                return j, x
+        return cnt - 1, x
+    x, u = next_uniform(x)
+    return min(int(u * cnt), cnt - 1), x
 
 
 @nb.njit(**_JIT)
-def walk_ant(
-    free: np.ndarray, wp: int, tau: np.ndarray, alpha: float, beta: float, eps: float,
-    vis_mode: int, octile: bool, allow_cut: bool, backtracking: bool, max_steps: int,
-    start: int, goal: int, stamp: np.ndarray, uid: int, rng: np.ndarray, path: np.ndarray,
-    record_moves: bool, moves: np.ndarray, touched: np.ndarray, n_touched: np.ndarray,
-    seen: np.ndarray, restrict: np.ndarray, eta_field: np.ndarray,
-    force_dir: np.ndarray, pdg_gamma: float, lmask: np.ndarray, hfield: np.ndarray,
+def walk(
+    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, start: int, goal: int,
+    max_steps: int, x: np.uint64, stamp: np.ndarray, b: int, path: np.ndarray,
+    log: np.ndarray, n_log: int, stop: np.ndarray,
 ) -> tuple:  # fmt: skip
-    """One ant from start towards goal, Steps 2-5.
+    """One ant from start towards goal, Steps 2-5, with tabu base `b` (see `Slot`).
 
-    `lmask[c]` has bit k set when move k from c is legal (`legal_moves`), `hfield[c]`
-    is d(c, target) (`heuristic_field`, used by eq 8/9); both are per-plan constants,
-    precomputed so that a step reads them instead of re-deriving them per neighbour.
+    Candidates are eq (1): legal, unvisited neighbours, picked by `roulette` on the eq (3)
+    weights tau^alpha * eta^beta. A blocked ant backtracks (Step 5): it pops its path;
+    the popped cell stays tabu, so it is a proven dead end. With `rules.record_moves`,
+    every forward move is logged as cur * 8 + k for path merging.
 
-    The tabu list is `stamp == uid` (cells this ant has entered). Candidates are
-    eq (1): legal, unvisited, free neighbours, picked by roulette on eq (3)
-    weights tau^alpha * eta^beta. Blocked ants backtrack (Step 5): they pop their
-    path; the popped cell stays tabu, so it is a proven dead end. Every forward
-    move is OR-ed into `moves` (bit k at the source, OPP[k] at the target) for
-    path merging. Returns (outcome, path_length, steps, new_cells).
+    Returns (outcome, path_length, steps, cells_entered, path, log, n_log); `path` and
+    `log` are the buffers passed in, or larger copies.
     """
-    off = offsets(wp)
+    off = offsets(grid.wp)
     cand = np.empty(8, dtype=np.int64)
     kk = np.empty(8, dtype=np.int64)
     tv = np.empty(8, dtype=np.float64)
     ev = np.empty(8, dtype=np.float64)
+    free = grid.free
+    lmask = grid.lmask
     path[0] = start
     n = 1
-    stamp[start] = uid
-    new_cells = 0
-    if seen[start] == 0:
-        seen[start] = 1
-        new_cells += 1
+    entered = 1
+    stamp[start] = b
     steps = 0
-    use_restrict = restrict.shape[0] > 0
-    use_pdg = pdg_gamma > 0.0 and force_dir.shape[0] > 0
+    use_restrict = rules.restrict.shape[0] > 0
+    use_pdg = rules.pdg_gamma > 0.0 and rules.force_dir.shape[0] > 0
     # alpha = beta = 1 (the paper's EH-ACO setting): eq (3) weights are plain products,
     # accumulated while the candidates are collected; roulette is scale-free.
-    unit_exp = alpha == 1.0 and beta == 1.0
+    unit_exp = rules.alpha == 1.0 and rules.beta == 1.0
+    eq9 = rules.vis_mode == VIS_EQ9
+    # Fields of a NamedTuple holding arrays are unpacked once: reading them inside the loop
+    # (or passing the tuple on) costs reference counting on every step.
+    vis_mode = rules.vis_mode
+    eps = rules.eps
+    backtracking = rules.backtracking
+    record = rules.record_moves
+    eta_field = rules.eta_field
+    restrict = rules.restrict
     while True:
         cur = path[n - 1]
         if cur == goal:
-            return WALK_ARRIVED, n, steps, new_cells
+            return WALK_ARRIVED, n, steps, entered, path, log, n_log
         if steps >= max_steps:
-            return WALK_STEP_BUDGET, n, steps, new_cells
-        h_i = hfield[cur] if vis_mode == VIS_EQ9 else 0.0
+            return WALK_STEP_BUDGET, n, steps, entered, path, log, n_log
+        if steps % STOP_CHECK_STEPS == 0 and stop[0] != 0:
+            return WALK_STOPPED, n, steps, entered, path, log, n_log
+        h_i = hfield[cur] if eq9 else 0.0
         cnt = 0
         total = 0.0
         lm = lmask[cur]
@@ -231,8 +386,8 @@ def walk_ant(
             if (lm >> k) & 1 == 0:
                 continue
             nbr = cur + off[k]
-            if stamp[nbr] == uid:
-                continue
+            if stamp[nbr] >= b:
+                continue  # tabu: entered by this ant
             if use_restrict and restrict[nbr] != restrict[cur] - 1:
                 continue
             e = visibility_weight(vis_mode, k, h_i, hfield, eps, eta_field, nbr)
@@ -245,16 +400,15 @@ def walk_ant(
             cnt += 1
         if cnt == 0:
             if not backtracking:
-                return WALK_DEAD_END, n, steps, new_cells
+                return WALK_DEAD_END, n, steps, entered, path, log, n_log
             n -= 1  # Step 5: step back; the dead cell stays in the tabu list
             steps += 1
             if n == 0:
-                return WALK_BACKTRACKED_OUT, 0, steps, new_cells
+                return WALK_BACKTRACKED_OUT, 0, steps, entered, path, log, n_log
             continue
-        # eq (3) by roulette. With alpha = beta = 1 the weights tau * eta are summed above
-        # (roulette is scale-free); otherwise, or if that sum is 0 or not finite, they are
-        # taken relative to the best candidate so that large exponents (alpha = 50 in
-        # Sect. 4.1.3) neither overflow nor underflow.
+        # Otherwise, or if the sum is 0 or not finite, the weights are taken relative to
+        # the best candidate so that large exponents (alpha = 50 in Sect. 4.1.3) neither
+        # overflow nor underflow.
         if not unit_exp or not (total > 0.0 and math.isfinite(total)):
             tmax = 0.0
             emax = 0.0
@@ -263,40 +417,33 @@ def walk_ant(
                 emax = max(emax, ev[j])
             total = 0.0
             for j in range(cnt):
-                a = _pow(tau[cand[j]] / tmax, alpha) if tmax > 0.0 else 1.0
-                b = _pow(ev[j] / emax, beta) if emax > 0.0 else 1.0
-                tv[j] = a * b
+                a = _pow(tau[cand[j]] / tmax, rules.alpha) if tmax > 0.0 else 1.0
+                e = _pow(ev[j] / emax, rules.beta) if emax > 0.0 else 1.0
+                tv[j] = a * e
                 total += tv[j]
-        pick = cnt - 1
-        if total > 0.0 and math.isfinite(total):
-            u = rand_uniform(rng) * total
-            acc = 0.0
-            for j in range(cnt):
-                acc += tv[j]
-                if u < acc:
-                    pick = j
-                    break
-        else:
-            pick = min(int(rand_uniform(rng) * cnt), cnt - 1)
+        pick, x = roulette(tv, cnt, total, x)
         nxt = cand[pick]
         if use_pdg:
             # ACO-PDG (Liu 2017, Sect. 3.2): the current cell's pheromone spreads to the
             # neighbour in the potential-field force direction, cone weight (r - xi) / r.
-            fd = force_dir[cur]
+            fd = rules.force_dir[cur]
             if fd >= 0:
-                tgt = cur + DR[fd] * wp + DC[fd]
+                tgt = cur + off[fd]
                 if free[tgt] != 0:
                     radius = 1.5 * SQRT2
-                    tau[tgt] += pdg_gamma * tau[cur] * (radius - STEP[fd]) / radius
-        stamp[nxt] = uid
-        if seen[nxt] == 0:
-            seen[nxt] = 1
-            new_cells += 1
+                    tau[tgt] += rules.pdg_gamma * tau[cur] * (radius - STEP[fd]) / radius
+        if n == path.shape[0]:
+            path = grow(path, n + 1)
+        stamp[nxt] = b + n
         path[n] = nxt
         n += 1
+        entered += 1
         steps += 1
-        if record_moves:
-            record_move(cur, nxt, kk[pick], moves, touched, n_touched)
+        if record:
+            if n_log == log.shape[0]:
+                log = grow(log, n_log + 1)
+            log[n_log] = cur * 8 + kk[pick]
+            n_log += 1
 
 
 @nb.njit(**_JIT)
@@ -311,44 +458,117 @@ def cell_path_cost(path: np.ndarray, n: int, wp: int) -> float:
 
 @nb.njit(**_JIT)
 def shortcut(
-    free: np.ndarray, wp: int, allow_cut: bool, path: np.ndarray, n: int,
-    pos: np.ndarray, out: np.ndarray,
-) -> int:  # fmt: skip
+    grid: Grid, path: np.ndarray, n: int, stamp: np.ndarray, b: int, out: np.ndarray, o: int
+) -> int:
     """Geometric optimisation (Step 6): from each cell jump to the farthest later path
     cell one legal move away. Never lengthens a path: a jump replaces >= 2 moves
     (length >= 2) by one move (length <= sqrt(2)). One greedy pass is a fixed point:
     every later cell of the result was a candidate when its predecessor jumped.
 
-    `pos` is an all -1 int64 scratch array of grid size, restored on return.
-    `path[:n]` must be a simple path. Writes the result to out, returns its length.
+    `path[:n]` must be a simple path whose i-th cell has stamp b + i (see `Slot`).
+    Writes the result to out[o:], which must have room for n cells; returns its length.
     """
-    for i in range(n):
-        pos[path[i]] = i
-    out[0] = path[0]
+    off = offsets(grid.wp)
+    lmask = grid.lmask
+    out[o] = path[0]
     m = 1
     i = 0
     while i < n - 1:
         cur = path[i]
         best = i + 1
+        lm = lmask[cur]
         for k in range(8):
-            j = pos[cur + DR[k] * wp + DC[k]]
-            if j > best and legal(free, cur, k, wp, allow_cut):
+            if (lm >> k) & 1 == 0:
+                continue
+            nbr = cur + off[k]
+            j = stamp[nbr] - b
+            if j > best and j < n and path[j] == nbr:
                 best = j
-        out[m] = path[best]
+        out[o + m] = path[best]
         m += 1
         i = best
-    for i in range(n):
-        pos[path[i]] = -1
     return m
 
 
 @nb.njit(**_JIT)
+def claim_base(slot: Slot, span: int) -> int:
+    """The tabu base for the next ant of `slot`, able to stamp `span` cells; when the int32
+    stamps would overflow, they restart (cells ever entered keep a non-zero stamp)."""
+    b = slot.base[0]
+    if b + span + 1 > INT32_MAX:
+        st = slot.stamp
+        for c in range(st.shape[0]):
+            if st[c] != 0:
+                st[c] = 1
+        b = 2
+    return b
+
+
+@nb.njit(**_JIT)
+def walk_ants(
+    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, start: int, goal: int,
+    seed: np.uint64, iteration: int, a0: int, a1: int, max_steps: int, span: int,
+    slot: Slot, stop: np.ndarray,
+) -> tuple:  # fmt: skip
+    """Ants a0..a1-1 of one iteration: walk (Steps 2-5) and optimise (Step 6), writing
+    nothing shared (ACO-PDG's in-walk diffusion aside, which is why it walks alone).
+
+    `span` bounds the cells one ant can enter (the free cells + 1). Returns
+    (records, costs, raw_costs, paths, log): records[i] holds the REC_* columns of ant
+    a0 + i; its optimised path is paths[opt_off:opt_off + opt_len] (and its raw path
+    at raw_off when `rules.deposit_raw`), its logged moves log[log_off:...]; costs are
+    eq (7) lengths of those paths.
+    """
+    m = a1 - a0
+    recs = np.zeros((m, N_REC), dtype=np.int64)
+    costs = np.full(m, np.inf, dtype=np.float64)
+    raw_costs = np.full(m, np.inf, dtype=np.float64)
+    path = np.empty(min(span, 1024), dtype=np.int32)
+    paths = np.empty(min(span, 1024), dtype=np.int32)
+    n_paths = 0
+    log = np.empty(1024 if rules.record_moves else 0, dtype=np.int64)
+    n_log = 0
+    for i in range(m):
+        a = a0 + i
+        b = claim_base(slot, span)
+        log0 = n_log
+        outcome, n, steps, entered, path, log, n_log = walk(
+            grid, rules, hfield, tau, start, goal, max_steps, ant_stream(seed, iteration, a),
+            slot.stamp, b, path, log, n_log, stop,
+        )  # fmt: skip
+        slot.base[0] = b + entered
+        recs[i, REC_OUTCOME] = outcome
+        recs[i, REC_STEPS] = steps
+        recs[i, REC_LOG_OFF] = log0
+        recs[i, REC_LOG_LEN] = n_log - log0
+        if outcome != WALK_ARRIVED:
+            continue
+        if rules.deposit_raw:
+            paths = grow(paths, n_paths + n)
+            paths[n_paths : n_paths + n] = path[:n]
+            recs[i, REC_RAW_OFF] = n_paths
+            recs[i, REC_RAW_LEN] = n
+            raw_costs[i] = cell_path_cost(path, n, grid.wp)
+            n_paths += n
+        paths = grow(paths, n_paths + n)
+        if rules.geometric:
+            k = shortcut(grid, path, n, slot.stamp, b, paths, n_paths)
+        else:
+            paths[n_paths : n_paths + n] = path[:n]
+            k = n
+        recs[i, REC_OPT_OFF] = n_paths
+        recs[i, REC_OPT_LEN] = k
+        costs[i] = cell_path_cost(paths[n_paths : n_paths + k], k, grid.wp)
+        n_paths += k
+    return recs, costs, raw_costs, paths[:n_paths], log[:n_log]
+
+
+@nb.njit(**_JIT)
 def diffuse_deposit(
-    free: np.ndarray, wp: int, path: np.ndarray, n: int, amount: float, diffusion: bool,
-    combine_max: bool, delta: np.ndarray, dstamp: np.ndarray, duid: int,
-    dlist: np.ndarray, n_dlist: np.ndarray,
-) -> None:  # fmt: skip
-    """Add one ant's deposit to `delta`.
+    grid: Grid, rules: Rules, col: Colony, path: np.ndarray, n: int, amount: float, duid: int,
+    dlist: np.ndarray, n_dlist: int,
+) -> tuple:  # fmt: skip
+    """Add one ant's deposit to `col.delta`; returns (dlist, n_dlist), the cells touched.
 
     Without diffusion: eq (5), `amount` = Q/L on each path cell. With diffusion:
     eq (11), the path convolved with the kernel of eq (10): 1 on the cell and 0.5
@@ -356,30 +576,38 @@ def diffuse_deposit(
     written (a cell next to two path cells gets 2 x 0.5); combine_max=True takes,
     per ant, the max instead (path cells 1, other touched free cells 0.5).
     """
+    delta = col.delta
+    dstamp = col.dstamp
+    cm = rules.combine_max
+    dlist = grow(dlist, n_dlist + (9 * n if rules.diffusion else n))
     for i in range(n):
         c = path[i]
         if delta[c] == 0.0:
-            dlist[n_dlist[0]] = c
-            n_dlist[0] += 1
+            dlist[n_dlist] = c
+            n_dlist += 1
         delta[c] += amount
-        dstamp[c] = 2 * duid
-    if not diffusion:
-        return
+        if cm:
+            dstamp[c] = 2 * duid
+    if not rules.diffusion:
+        return dlist, n_dlist
+    off = offsets(grid.wp)
+    free = grid.free
     half = 0.5 * amount
     for i in range(n):
         c = path[i]
         for k in range(8):
-            nbr = c + DR[k] * wp + DC[k]
+            nbr = c + off[k]
             if free[nbr] == 0:
                 continue
-            if combine_max and (dstamp[nbr] == 2 * duid or dstamp[nbr] == 2 * duid + 1):
+            if cm and (dstamp[nbr] == 2 * duid or dstamp[nbr] == 2 * duid + 1):
                 continue
             if delta[nbr] == 0.0:
-                dlist[n_dlist[0]] = nbr
-                n_dlist[0] += 1
+                dlist[n_dlist] = nbr
+                n_dlist += 1
             delta[nbr] += half
-            if combine_max:
+            if cm:
                 dstamp[nbr] = 2 * duid + 1
+    return dlist, n_dlist
 
 
 @nb.njit(**_JIT)
@@ -421,26 +649,43 @@ def _heap_pop(hk: np.ndarray, hv: np.ndarray, size: int) -> int:
     return size
 
 
+@nb.njit(inline="always", **_JIT)
+def add_move(moves: np.ndarray, a: int, k: int, wp: int, touched: np.ndarray, nt: int) -> int:
+    """Add move k from a to the move-union graph (bit k at a, OPP[k] at its target); cells
+    are listed in `touched` the first time they gain an edge. Returns the new count."""
+    b = a + DR[k] * wp + DC[k]
+    if moves[a] == 0:
+        touched[nt] = a
+        nt += 1
+    moves[a] |= np.uint8(1 << k)
+    if moves[b] == 0:
+        touched[nt] = b
+        nt += 1
+    moves[b] |= np.uint8(1 << OPP[k])
+    return nt
+
+
 @nb.njit(**_JIT)
 def add_path_moves(
-    path: np.ndarray, n: int, wp: int, moves: np.ndarray, touched: np.ndarray,
-    n_touched: np.ndarray,
-) -> None:  # fmt: skip
-    """OR the moves of a path into the move-union graph."""
-    off = offsets(wp)
+    grid: Grid, moves: np.ndarray, path: np.ndarray, n: int, touched: np.ndarray, nt: int
+) -> tuple:
+    """OR the moves of path[:n] into the move-union graph; returns (touched, nt)."""
+    off = offsets(grid.wp)
+    touched = grow(touched, nt + 2 * n)
     for i in range(n - 1):
         a = path[i]
-        b = path[i + 1]
+        d = path[i + 1] - a
         for k in range(8):
-            if a + off[k] == b:
-                record_move(a, b, k, moves, touched, n_touched)
+            if off[k] == d:
+                nt = add_move(moves, a, k, grid.wp, touched, nt)
                 break
+    return touched, nt
 
 
 @nb.njit(**_JIT)
 def merge_paths(
-    wp: int, moves: np.ndarray, touched: np.ndarray, n_touched: np.ndarray, start: int,
-    goal: int, dist: np.ndarray, parent: np.ndarray, out: np.ndarray,
+    grid: Grid, col: Colony, touched: np.ndarray, nt: int, start: int, goal: int,
+    out: np.ndarray,
 ) -> int:  # fmt: skip
     """Path merging (Step 6, eq 12-13): the shortest path over the union of every move
     the iteration's ants made (dead-end branches included) and the best path so far.
@@ -448,21 +693,27 @@ def merge_paths(
     Any exchange of segments between common cells, eq (13), is a path in this
     graph, so the result is at least as short as every pairwise merge. Searched
     with A* and the octile distance, which is admissible and consistent for 8-connected
-    moves, so the result is the exact shortest path of the graph. Clears the graph
-    (`moves`, `touched`) and restores `dist` to +inf. Returns the length of the path
-    written to `out`, 0 if the goal is not in the graph.
+    moves, so the result is the exact shortest path of the graph. Distances live in
+    `col.delta` (all 0 before the iteration's deposits) on the graph's cells only, and
+    are reset to 0. Clears the graph. Returns the length of the path written to `out`
+    (room for every graph cell), 0 if the goal is not in the graph.
     """
-    nt = n_touched[0]
+    wp = grid.wp
+    off = offsets(wp)
+    dist = col.delta
+    moves = col.moves
+    parent = col.parent
     m = 0
     gr = goal // wp
     gc = goal % wp
     if nt > 0 and moves[start] != 0 and moves[goal] != 0:
-        cap = 8 * nt + 8
+        for i in range(nt):
+            dist[touched[i]] = np.inf
+        cap = 2 * nt + 16
         hk = np.empty(cap, dtype=np.float64)
         hv = np.empty(cap, dtype=np.int64)
         size = 0
         dist[start] = 0.0
-        parent[start] = -1
         size = _heap_push(hk, hv, size, heuristic(start // wp, start % wp, gr, gc, True), start)
         while size > 0:
             f = hk[0]
@@ -476,36 +727,197 @@ def merge_paths(
             bits = moves[u]
             for k in range(8):
                 if bits & (1 << k):
-                    v = u + DR[k] * wp + DC[k]
+                    v = u + off[k]
                     nd = d + STEP[k]
                     if nd < dist[v] - 1e-12:
                         dist[v] = nd
-                        parent[v] = u
+                        parent[v] = k
+                        if size == hk.shape[0]:
+                            hk = grow(hk, size + 1)
+                            hv = grow(hv, size + 1)
                         fv = nd + heuristic(v // wp, v % wp, gr, gc, True)
                         size = _heap_push(hk, hv, size, fv, v)
         if dist[goal] < np.inf:
             v = goal
-            while v != -1:
+            while v != start:
                 out[m] = v
                 m += 1
-                v = parent[v]
+                v -= off[parent[v]]
+            out[m] = start
+            m += 1
             for i in range(m // 2):
                 out[i], out[m - 1 - i] = out[m - 1 - i], out[i]
+        for i in range(nt):
+            dist[touched[i]] = 0.0
     for i in range(nt):
-        c = touched[i]
-        moves[c] = 0
-        dist[c] = np.inf
-    dist[start] = np.inf
-    n_touched[0] = 0
+        moves[touched[i]] = 0
     return m
+
+
+@nb.njit(**_JIT)
+def apply_pheromone(
+    col: Colony, rho: float, dlist: np.ndarray, n_dlist: int, free: np.ndarray
+) -> None:
+    """eq (4): tau <- (1 - rho) tau + sum of deposits; evaporation through the scale sigma."""
+    tau = col.tau
+    delta = col.delta
+    sigma = col.sigma
+    sigma[0] *= 1.0 - rho
+    inv = 1.0 / sigma[0]
+    for i in range(n_dlist):
+        c = dlist[i]
+        tau[c] += delta[c] * inv
+        delta[c] = 0.0
+    if sigma[0] < 1e-200:  # renormalise long before the stored values could overflow
+        s = sigma[0]
+        for c in range(tau.shape[0]):
+            if free[c] != 0:
+                tau[c] *= s
+        sigma[0] = 1.0
+
+
+@nb.njit(**_JIT)
+def settle_iteration(
+    grid: Grid, rules: Rules, col: Colony, slot: Slot, recs: np.ndarray, costs: np.ndarray,
+    raw_costs: np.ndarray, paths: np.ndarray, log: np.ndarray, uid_base: int,
+    iteration: int, start: int, goal: int, complete: bool, rho: float, best: np.ndarray,
+    buf: np.ndarray, dlist: np.ndarray, touched: np.ndarray,
+) -> tuple:  # fmt: skip
+    """The rest of one iteration after its walks, ants in index order (Steps 6-7).
+
+    Every arrived ant may improve the best path; then, if the iteration is `complete`
+    (not cut short by the time budget or a cancel): the ants' moves and the best path
+    form the merge graph, the merged path is searched (Step 6), every arrived ant
+    deposits on its optimised path (ACO-PDG: on its raw path first), the merged path
+    deposits once more like an elitist ant, and eq (4) evaporates and applies the
+    deposits (Step 7). Ant a0 + i deposits with stamp id 2 * (uid_base + i) (+1 for the
+    optimised path), the merged path with -(iteration + 1). `slot` (idle between walks)
+    is the scratch of the merged path's shortcut. Returns the (possibly grown) buffers
+    (best, buf, dlist, touched).
+    """
+    wp = grid.wp
+    stats = col.stats
+    moves = col.moves
+    m_ants = recs.shape[0]
+    nt = 0
+    for i in range(m_ants):
+        stats[2] += recs[i, REC_STEPS]
+        outcome = recs[i, REC_OUTCOME]
+        if outcome == WALK_STOPPED:
+            continue
+        if outcome != WALK_ARRIVED:
+            stats[1] += 1
+        else:
+            stats[0] += 1
+            stats[4] += 1
+            stats[5] += recs[i, REC_STEPS]
+            cost = costs[i]
+            if cost < col.iteration_best[0]:
+                col.iteration_best[0] = cost
+            if cost < col.best_cost[0]:
+                k = recs[i, REC_OPT_LEN]
+                o = recs[i, REC_OPT_OFF]
+                best = grow(best, k)
+                best[:k] = paths[o : o + k]
+                col.best_cost[0] = cost
+                col.best_len[0] = k
+        if complete and rules.record_moves:
+            o = recs[i, REC_LOG_OFF]
+            k = recs[i, REC_LOG_LEN]
+            touched = grow(touched, nt + 2 * k)
+            for j in range(o, o + k):
+                nt = add_move(moves, log[j] >> 3, log[j] & 7, wp, touched, nt)
+    if not complete:
+        return best, buf, dlist, touched
+    m = 0
+    if rules.record_moves:
+        if col.best_len[0] > 0:
+            touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
+        buf = grow(buf, 2 * nt + 2)
+        m = merge_paths(grid, col, touched, nt, start, goal, buf)
+    n_dl = 0
+    for i in range(m_ants):
+        if recs[i, REC_OUTCOME] != WALK_ARRIVED:
+            continue
+        uid = uid_base + i
+        if rules.deposit_raw:
+            # ACO-PDG's first update: the raw path deposits Q/L as well (Liu 2017 Step 8).
+            o = recs[i, REC_RAW_OFF]
+            k = recs[i, REC_RAW_LEN]
+            dlist, n_dl = diffuse_deposit(
+                grid, rules, col, paths[o : o + k], k, rules.q / raw_costs[i], 2 * uid, dlist,
+                n_dl,
+            )  # fmt: skip
+        k = recs[i, REC_OPT_LEN]
+        if k > 1:
+            o = recs[i, REC_OPT_OFF]
+            dlist, n_dl = diffuse_deposit(
+                grid, rules, col, paths[o : o + k], k, rules.q / costs[i], 2 * uid + 1, dlist,
+                n_dl,
+            )  # fmt: skip
+    if m > 0:
+        merged = buf[:m]
+        if rules.geometric:
+            # the merged path is shortcut like an ant's: stamped as a pseudo-ant of `slot`
+            b = claim_base(slot, m + 1)
+            for i in range(m):
+                slot.stamp[buf[i]] = b + i
+            slot.base[0] = b + m
+            k = shortcut(grid, buf, m, slot.stamp, b, buf, m)
+            merged = buf[m : m + k]
+        cost = cell_path_cost(merged, merged.shape[0], wp)
+        if cost < col.iteration_best[0]:
+            col.iteration_best[0] = cost
+        # The merged path deposits once per iteration, like an elitist ant.
+        dlist, n_dl = diffuse_deposit(
+            grid, rules, col, merged, merged.shape[0], rules.q / cost, -(iteration + 1), dlist,
+            n_dl,
+        )  # fmt: skip
+        if cost < col.best_cost[0] - 1e-12:
+            k = merged.shape[0]
+            best = grow(best, k)
+            best[:k] = merged
+            col.best_cost[0] = cost
+            col.best_len[0] = k
+    apply_pheromone(col, rho, dlist, n_dl, grid.free)
+    return best, buf, dlist, touched
+
+
+@nb.njit(**_JIT)
+def reaches(lmask: np.ndarray, wp: int, source: int, target: int) -> bool:
+    """Whether `target` can be reached from `source` by legal moves (a flood fill that
+    stops at the target; 5 bytes a cell of scratch)."""
+    if source == target:
+        return True
+    n = lmask.shape[0]
+    seen = np.zeros(n, dtype=np.uint8)
+    queue = np.empty(n, dtype=np.int32)
+    off = offsets(wp)
+    seen[source] = 1
+    queue[0] = source
+    head = 0
+    tail = 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        bits = lmask[u]
+        for k in range(8):
+            if (bits >> k) & 1:
+                v = u + off[k]
+                if seen[v] == 0:
+                    if v == target:
+                        return True
+                    seen[v] = 1
+                    queue[tail] = v
+                    tail += 1
+    return False
 
 
 @nb.njit(**_JIT)
 def bfs_steps(free: np.ndarray, wp: int, source: int, allow_cut: bool) -> np.ndarray:
     """Move count from `source` to every cell over legal moves (-1 = unreachable).
 
-    Used for the reachability pre-check, goal tolerance, and as the Two-stage
-    ACO scent field (its "1-minus" rule: one unit less per pervasion step).
+    The Two-stage ACO scent field (its "1-minus" rule: one unit less per pervasion step).
     """
     n = free.shape[0]
     dist = np.full(n, -1, dtype=np.int64)
@@ -527,97 +939,6 @@ def bfs_steps(free: np.ndarray, wp: int, source: int, allow_cut: bool) -> np.nda
                 queue[tail] = v
                 tail += 1
     return dist
-
-
-@nb.njit(**_JIT)
-def run_ants(
-    a0: int, a1: int, iteration: int, seed: np.uint64,
-    free: np.ndarray, wp: int, tau: np.ndarray, alpha: float, beta: float, eps: float,
-    vis_mode: int, octile: bool, allow_cut: bool, backtracking: bool, max_steps: int,
-    geometric: bool, diffusion: bool, combine_max: bool, q: float, record_moves: bool,
-    start: int, goal: int, stamp: np.ndarray, uid_base: int, path: np.ndarray,
-    opt: np.ndarray, pos: np.ndarray, moves: np.ndarray, touched: np.ndarray,
-    n_touched: np.ndarray, seen: np.ndarray, restrict: np.ndarray, eta_field: np.ndarray,
-    force_dir: np.ndarray, pdg_gamma: float, deposit_raw: bool,
-    delta: np.ndarray, dstamp: np.ndarray, dlist: np.ndarray, n_dlist: np.ndarray,
-    best: np.ndarray, best_len: np.ndarray, best_cost: np.ndarray, stats: np.ndarray,
-    iteration_best: np.ndarray, lmask: np.ndarray, hfield: np.ndarray,
-) -> None:  # fmt: skip
-    """Ants a0..a1-1 of one iteration: walk (Steps 2-5), optimise (Step 6) and queue
-    their deposits in `delta` (applied after the iteration, Step 7, so every ant of
-    an iteration sees the same pheromone).
-
-    stats: [successes, lost, steps, new_cells, arrivals_this_iteration,
-    steps_of_successes]. Ant streams are seeded from (seed, iteration, ant) only, so
-    results do not depend on how the ants are chunked or on threads.
-    """
-    rng = np.empty(1, dtype=np.uint64)
-    for a in range(a0, a1):
-        s = splitmix64(seed ^ splitmix64(np.uint64(iteration) * np.uint64(1000003) + np.uint64(a)))
-        if s == np.uint64(0):
-            s = np.uint64(1)
-        rng[0] = s
-        uid = uid_base + a
-        outcome, n, steps, newc = walk_ant(
-            free, wp, tau, alpha, beta, eps, vis_mode, octile, allow_cut, backtracking,
-            max_steps, start, goal, stamp, uid, rng, path, record_moves, moves, touched,
-            n_touched, seen, restrict, eta_field, force_dir, pdg_gamma, lmask, hfield,
-        )  # fmt: skip
-        stats[2] += steps
-        stats[3] += newc
-        if outcome != WALK_ARRIVED:
-            stats[1] += 1
-            continue
-        stats[0] += 1
-        stats[4] += 1
-        stats[5] += steps
-        if deposit_raw:
-            # ACO-PDG's first update: the raw path deposits Q/L as well (Liu 2017 Step 8).
-            raw_cost = cell_path_cost(path, n, wp)
-            diffuse_deposit(
-                free, wp, path, n, q / raw_cost, diffusion, combine_max, delta, dstamp,
-                2 * uid, dlist, n_dlist,
-            )  # fmt: skip
-        if geometric:
-            m = shortcut(free, wp, allow_cut, path, n, pos, opt)
-        else:
-            for i in range(n):
-                opt[i] = path[i]
-            m = n
-        cost = cell_path_cost(opt, m, wp)
-        if cost < iteration_best[0]:
-            iteration_best[0] = cost
-        if m > 1:
-            diffuse_deposit(
-                free, wp, opt, m, q / cost, diffusion, combine_max, delta, dstamp,
-                2 * uid + 1, dlist, n_dlist,
-            )  # fmt: skip
-        if cost < best_cost[0]:
-            best_cost[0] = cost
-            best_len[0] = m
-            for i in range(m):
-                best[i] = opt[i]
-
-
-@nb.njit(**_JIT)
-def apply_pheromone(
-    tau: np.ndarray, sigma: np.ndarray, rho: float, delta: np.ndarray, dlist: np.ndarray,
-    n_dlist: np.ndarray, free: np.ndarray,
-) -> None:  # fmt: skip
-    """eq (4): tau <- (1 - rho) tau + sum of deposits; evaporation through the scale sigma."""
-    sigma[0] *= 1.0 - rho
-    inv = 1.0 / sigma[0]
-    for i in range(n_dlist[0]):
-        c = dlist[i]
-        tau[c] += delta[c] * inv
-        delta[c] = 0.0
-    n_dlist[0] = 0
-    if sigma[0] < 1e-200:  # renormalise long before the stored values could overflow
-        s = sigma[0]
-        for c in range(tau.shape[0]):
-            if free[c] != 0:
-                tau[c] *= s
-        sigma[0] = 1.0
 
 
 # --------------------------------------------------------------------------- baselines

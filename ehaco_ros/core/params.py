@@ -14,7 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 ALGORITHMS = ("ehaco", "aco", "aco-pdg", "two-stage")
-HEURISTICS = ("euclidean", "octile")
+HEURISTICS = ("euclidean", "octile", "geodesic")
+# eq (9)'s epsilon with the geodesic d: every move of an optimal path then has
+# d(i,j) + d(j,T) - d(i,T) = 0, and a small epsilon makes the ants prefer those moves
+# strongly (eta 20 against about 1 for a sideways move). Measured in docs/RESULTS.md.
+GEODESIC_EPSILON = 0.05
+MAX_THREADS = 256
 DIFFUSION_COMBINE = ("sum", "max")
 
 
@@ -44,7 +49,10 @@ class ColonyParams:
     q: float = 1.0  # deposit constant Q, eq (5)/(11)
     tau0: float = 1.0  # initial pheromone on every free cell
     epsilon: float = 0.5  # eq (9) denominator offset
-    heuristic: str = "euclidean"  # metric of d(., target) in eq (8)/(9)
+    # Metric of d(., target) in eq (8)/(9): the paper's straight-line "euclidean", "octile",
+    # or "geodesic", the exact shortest-path length around obstacles (computed once per
+    # map and goal; the node's default).
+    heuristic: str = "euclidean"
     enhanced_visibility: bool = True  # eq (9) if True, eq (8) if False
     diffusion: bool = True  # eq (10)/(11) if True, eq (5) if False
     diffusion_combine: str = "sum"  # how overlapping eq (10) kernels of one ant combine
@@ -57,6 +65,7 @@ class ColonyParams:
     time_budget: float = 0.0  # wall-clock seconds for the colony; 0 = no budget
     stop_at_first_success: bool = False  # end the run as soon as one ant arrives
     seed: int | None = None
+    threads: int = 0  # walker threads for the ants of an iteration; 0 = every usable core
     # Baseline-specific knobs (ignored by ehaco), see core/baselines.py.
     pdg_gamma: float = 0.01  # ACO-PDG diffusion coefficient (Liu 2017: 0.01)
     two_stage_reading: str = "A"  # Two-stage ACO: "A" hard 1-minus restriction, "B" scent as eta
@@ -101,6 +110,10 @@ class ColonyParams:
             raise bad("two_stage_reading", "must be 'A' or 'B'")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, (int, np.integer)):
             raise bad("max_steps", "must be an integer")
+        if isinstance(self.threads, bool) or not isinstance(self.threads, (int, np.integer)):
+            raise bad("threads", "must be an integer")
+        if not 0 <= self.threads <= MAX_THREADS:
+            raise bad("threads", f"must be in [0, {MAX_THREADS}] (0 = every usable core)")
         if self.max_steps < 0:
             raise bad("max_steps", "must be >= 0 (0 = automatic)")
         if self.seed is not None and (
@@ -123,6 +136,13 @@ class ColonyParams:
             merging=False,
             geometric=False,
         )
+        base.update(changes)
+        return cls(**base).validate()
+
+    @classmethod
+    def geodesic(cls, **changes: object) -> ColonyParams:
+        """EH-ACO with the geodesic d of eq (8)/(9) and its epsilon (the node's defaults)."""
+        base: dict[str, object] = dict(heuristic="geodesic", epsilon=GEODESIC_EPSILON)
         base.update(changes)
         return cls(**base).validate()
 

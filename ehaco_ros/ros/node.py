@@ -60,7 +60,14 @@ from ehaco_ros.core import (
     warmup,
 )
 from ehaco_ros.core.grid import free_from_occupancy, inflate
-from ehaco_ros.core.params import ALGORITHMS, DIFFUSION_COMBINE, HEURISTICS
+from ehaco_ros.core.params import (
+    ALGORITHMS,
+    DIFFUSION_COMBINE,
+    GEODESIC_EPSILON,
+    HEURISTICS,
+    MAX_THREADS,
+)
+from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.ros import convert
 from ehaco_ros.ros.convert import MapGrid, MessageError, Pose2D
 from ehaco_ros.ros.outcomes import Outcome
@@ -130,9 +137,15 @@ PARAMETERS: tuple[Spec, ...] = (
     Spec("rho", 0.1, "evaporation rate, eq (4), in [0, 1)", 0.0, 1.0, colony=True),
     Spec("q", 1.0, "deposit constant Q, eq (5)/(11), > 0", 0.0, 1e9, colony=True),
     Spec("tau0", 1.0, "initial pheromone on every free cell, > 0", 0.0, 1e9, colony=True),
-    Spec("epsilon", 0.5, "eq (9) denominator offset, > 0", 0.0, 1e9, colony=True),
-    Spec("heuristic", "euclidean", "metric of d(., target) in eq (8)/(9)", choices=HEURISTICS,
+    Spec("epsilon", GEODESIC_EPSILON,
+         "eq (9) denominator offset, > 0 (the paper's 0.5 suits heuristic euclidean)", 0.0, 1e9,
          colony=True),
+    Spec("heuristic", "geodesic",
+         "metric of d(., target) in eq (8)/(9): geodesic (shortest path around obstacles, "
+         "computed once per map and goal), or the paper's euclidean, or octile",
+         choices=HEURISTICS, colony=True),
+    Spec("threads", 0, "walker threads per plan (0 = every usable core); results do not "
+         "depend on it", 0, MAX_THREADS, colony=True),
     Spec("enhanced_visibility", True, "eq (9) visibility (false: eq (8))", colony=True),
     Spec("diffusion", True, "pheromone diffusion, eq (10)/(11) (false: eq (5))", colony=True),
     Spec("diffusion_combine", "sum", "how overlapping diffusion kernels of one ant combine",
@@ -296,6 +309,8 @@ class PlannerNode(Node):
         self._preempt_reason = ""
         self._mask_key: tuple | None = None
         self._mask_val: tuple[np.ndarray, np.ndarray] | None = None
+        self._prepared_key: tuple | None = None
+        self._prepared_grid: PreparedGrid | None = None
         self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
         self._map_yaml_loaded: tuple[str, MapGrid] | None = None
         self._map_pub = None
@@ -487,6 +502,9 @@ class PlannerNode(Node):
                 return
             self._map = grid
             self._map_gen += 1
+            # the previous map's masks and prepared grid go now, not at the next plan
+            self._mask_key = self._mask_val = None
+            self._prepared_key = self._prepared_grid = None
             in_progress = self._running_gen is not None or self._pending
             self._goal_gen += 1
             self._preempt_reason = "superseded by a map update"
@@ -826,8 +844,21 @@ class PlannerNode(Node):
                 if path is not None:
                     improved(report, path, cost)
 
-        return plan(free, sc, target, s.colony, callback=cb, cancel=cancel,
+        prepared = self._prepared(report.mask_key, free, s.colony.allow_corner_cutting)
+        return plan(prepared, sc, target, s.colony, callback=cb, cancel=cancel,
                     initial_pheromone=initial)  # fmt: skip
+
+    def _prepared(self, key: tuple, free: np.ndarray, allow_cut: bool) -> PreparedGrid:
+        """The prepared grid of a mask, kept while the mask is current, so that re-plans
+        on the same map reuse its legal moves and geodesic fields."""
+        key = (*key, allow_cut)
+        with self._lock:
+            if self._prepared_key == key and self._prepared_grid is not None:
+                return self._prepared_grid
+        prepared = PreparedGrid(free, allow_cut)
+        with self._lock:
+            self._prepared_key, self._prepared_grid = key, prepared
+        return prepared
 
     def _path_msg(self, report: Report, cells: np.ndarray, s: Settings) -> Path:
         if s.smoothing and len(cells) > 2:

@@ -266,18 +266,41 @@ def test_iteration_best_is_per_iteration_and_bounds_the_running_best():
     assert np.all(r.iteration_best >= r.history - 1e-12)
 
 
-@pytest.mark.parametrize("algorithm", ["ehaco", "aco-pdg"])
-def test_results_do_not_depend_on_how_ants_are_chunked(monkeypatch, algorithm):
-    # Large maps fall back to one ant per kernel call; the run must not change.
+def _same_run(a, b) -> None:
+    assert np.array_equal(a.path, b.path)
+    assert np.array_equal(a.history, b.history)
+    assert np.array_equal(a.iteration_best, b.iteration_best)
+    assert np.array_equal(a.pheromone, b.pheromone)
+    assert (a.ant_steps, a.lost_ants, a.successful_ants, a.visited_cells) == (
+        b.ant_steps,
+        b.lost_ants,
+        b.successful_ants,
+        b.visited_cells,
+    )
+
+
+@pytest.mark.parametrize(
+    "algorithm, extra",
+    [
+        ("ehaco", {}),
+        ("ehaco", {"heuristic": "geodesic"}),
+        ("ehaco", {"diffusion_combine": "max", "alpha": 2.0}),
+        ("aco", {}),
+        ("aco-pdg", {}),
+        ("two-stage", {}),
+        ("two-stage", {"two_stage_reading": "B"}),
+    ],
+)
+def test_results_are_identical_for_every_thread_count(monkeypatch, algorithm, extra):
+    # Small maps walk in the calling thread; with the threshold at 0 every iteration uses
+    # the walker threads, ants handed out one at a time in whatever order threads ask.
     from ehaco_ros.core import colony
     from ehaco_ros.core.baselines import params_for
 
     free = classic("aco_G20_classic")
-    p = params_for(algorithm, seed=21, iterations=6)
-    whole = plan(free, (0, 0), (19, 19), p)
-    monkeypatch.setattr(colony, "_CHUNK_SECONDS", -1.0)  # every call is "slow"
-    single = plan(free, (0, 0), (19, 19), p)
-    assert np.array_equal(whole.path, single.path)
-    assert np.array_equal(whole.history, single.history)
-    assert np.array_equal(whole.pheromone, single.pheromone)
-    assert whole.ant_steps == single.ant_steps
+    p = params_for(algorithm, seed=21, iterations=8, **extra)
+    inline = plan(free, (0, 0), (19, 19), p)
+    assert inline.successful_ants > 0 or algorithm != "ehaco"
+    monkeypatch.setattr(colony, "_INLINE_CELLS", 0)
+    for threads in (1, 2, 3, 8):
+        _same_run(inline, plan(free, (0, 0), (19, 19), p.replace(threads=threads)))

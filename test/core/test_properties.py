@@ -9,8 +9,8 @@ from hypothesis.extra.numpy import arrays
 
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core import kernels as K
-from ehaco_ros.core.colony import pad, to_index
 from ehaco_ros.core.grid import path_cost, path_problem
+from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.oracle import optimal_cost
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -68,18 +68,24 @@ def test_shortcut_never_lengthens_and_stays_legal(problem, seed, cut):
     raw = plan(free, start, goal,
                ColonyParams(seed=seed, ants=1, iterations=1, merging=False, geometric=False,
                             allow_corner_cutting=cut))  # fmt: skip
+    grid = PreparedGrid(free, cut)
     w = free.shape[1]
-    fp = pad(free)
-    idx = np.array([to_index(tuple(c), w) for c in raw.path], dtype=np.int64)
-    out = np.empty(len(fp), dtype=np.int64)
-    pos = np.full(len(fp), -1, dtype=np.int64)
-    m = K.shortcut(fp, w + 2, cut, idx, len(idx), pos, out)
-    assert np.all(pos == -1), "scratch restored"
     wp = w + 2
-    cells = np.stack([out[:m] // wp - 1, out[:m] % wp - 1], axis=1)
+    idx = np.array([grid.index(tuple(c)) for c in raw.path], dtype=np.int32)
+
+    def shortcut(path: np.ndarray, b: int) -> np.ndarray:
+        # the kernels' tabu stamps: the i-th path cell of an ant with base b holds b + i
+        stamp = np.zeros(grid.cells, dtype=np.int32)
+        stamp[path] = b + np.arange(len(path))
+        out = np.empty(len(path), dtype=np.int32)
+        return out[: K.shortcut(grid.grid, path, len(path), stamp, b, out, 0)]
+
+    out = shortcut(idx, 5)
+    m = len(out)
+    cells = np.stack([out // wp - 1, out % wp - 1], axis=1)
     assert path_problem(free, cells, start, goal, cut) is None
     assert path_cost(cells) <= path_cost(raw.path) + 1e-9
-    again = K.shortcut(fp, wp, cut, out[:m].copy(), m, pos, np.empty(len(fp), dtype=np.int64))
+    again = len(shortcut(out.copy(), 1))
     assert again == m, "one pass is a fixed point"
 
 

@@ -233,8 +233,9 @@ def test_defaults_are_in_range_and_valid():
             assert spec.lo <= spec.default <= spec.hi, spec.name
         if spec.choices:
             assert spec.default in spec.choices
-    # the colony defaults are ColonyParams' (seed -1 = None; the node has a time budget)
-    core = ColonyParams()
+    # the colony defaults are ColonyParams.geodesic()'s (seed -1 = None; the node has a time
+    # budget)
+    core = ColonyParams.geodesic()
     for f in dataclasses.fields(ColonyParams):
         if f.name in ("seed", "time_budget"):
             continue

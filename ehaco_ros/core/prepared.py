@@ -1,0 +1,118 @@
+"""A free mask prepared once for planning: the kernels' padded layout, the legal-move
+masks of the move rule and a small cache of geodesic distance fields.
+
+Cells are (row, col). The padded layout (one blocked cell around the map, flattened
+row-major) is described in core/kernels.py; `to_index` and `to_cells` convert.
+Preparing costs a few bytes per cell and one pass over the map, so a caller that plans
+many times on one map (the node, a moving robot re-planning to the same goal) prepares
+it once and passes the `PreparedGrid` to `colony.plan` instead of the bool mask.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+
+import numpy as np
+
+from ehaco_ros.core import kernels as K
+from ehaco_ros.core.grid import Cell
+from ehaco_ros.core.params import InputError
+
+# Geodesic fields kept per prepared grid (one per goal; 4 bytes per cell each).
+FIELD_CACHE_SIZE = 2
+
+
+def as_free(free: np.ndarray) -> np.ndarray:
+    """`free` as a bool array, or InputError."""
+    f = np.asarray(free)
+    if f.dtype != bool:
+        raise InputError(f"free mask must be a bool array, got dtype {f.dtype}")
+    if f.ndim != 2:
+        raise InputError(f"free mask must be 2-D, got shape {f.shape}")
+    return f
+
+
+def pad(free: np.ndarray) -> np.ndarray:
+    """The kernels' layout: a blocked border of one cell, flattened row-major as uint8."""
+    h, w = free.shape
+    p = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    p[1:-1, 1:-1] = free
+    return p.ravel()
+
+
+def to_index(cell: Cell, w: int) -> int:
+    """(row, col) -> padded flat index on a map of width w."""
+    return (int(cell[0]) + 1) * (w + 2) + (int(cell[1]) + 1)
+
+
+def to_cells(idx: np.ndarray, w: int) -> np.ndarray:
+    """Padded flat indices -> (n, 2) int64 (row, col)."""
+    idx = np.asarray(idx, dtype=np.int64)
+    wp = w + 2
+    return np.stack([idx // wp - 1, idx % wp - 1], axis=1)
+
+
+class PreparedGrid:
+    """A bool (H, W) free mask (True = traversable) with what every plan on it needs.
+
+    `allow_corner_cutting` fixes the move rule (see core/grid.py). The mask must not
+    be changed afterwards; prepare a new grid for a new map. Thread-safe: plans on one
+    prepared grid may run concurrently.
+    """
+
+    def __init__(self, free: np.ndarray, allow_corner_cutting: bool = False) -> None:
+        self.free = as_free(free)
+        self.shape = self.free.shape
+        h, w = self.shape
+        self.allow_corner_cutting = bool(allow_corner_cutting)
+        self.wp = w + 2
+        self.free_p = pad(self.free)
+        self.lmask = K.legal_moves(self.free_p, self.wp, self.allow_corner_cutting)
+        self.free_count = int(np.count_nonzero(self.free))
+        self.grid = K.Grid(self.free_p, self.lmask, int(self.wp))
+        self.field_computations = 0  # geodesic fields computed (not served from the cache)
+        self._fields: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._lock = threading.Lock()
+
+    @property
+    def cells(self) -> int:
+        """Cells of the padded layout (the length of every per-cell kernel array)."""
+        return int(self.free_p.shape[0])
+
+    def index(self, cell: Cell) -> int:
+        return to_index(cell, self.shape[1])
+
+    def geodesic_field(self, goal: int, stop: np.ndarray | None = None) -> np.ndarray | None:
+        """d(c, goal) for every padded cell c: the exact shortest-path length in cells
+        under this grid's move rule (float32, +inf where unreachable), eq (8)/(9)'s d
+        read geodesically. `goal` is a padded index. Cached per goal; None if `stop[0]`
+        was raised before the field was complete (nothing is cached then)."""
+        with self._lock:
+            f = self._fields.get(goal)
+            if f is not None:
+                self._fields.move_to_end(goal)
+                return f
+        flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
+        dist, complete = K.geodesic_distances(self.lmask, self.wp, goal, flag)
+        if not complete:
+            return None
+        field = dist.astype(np.float32)
+        del dist
+        with self._lock:
+            self.field_computations += 1
+            self._fields[goal] = field
+            while len(self._fields) > FIELD_CACHE_SIZE:
+                self._fields.popitem(last=False)
+        return field
+
+
+def geodesic_distances(
+    free: np.ndarray, goal: Cell, allow_corner_cutting: bool = False
+) -> np.ndarray:
+    """(H, W) float64: the exact shortest-path length in cells from every cell to `goal`
+    over legal 8-connected moves (costs 1 and sqrt 2), +inf where unreachable."""
+    g = PreparedGrid(free, allow_corner_cutting)
+    h, w = g.shape
+    dist, _ = K.geodesic_distances(g.lmask, g.wp, g.index(goal), np.zeros(1, dtype=np.uint8))
+    return dist.reshape(h + 2, w + 2)[1:-1, 1:-1].copy()
