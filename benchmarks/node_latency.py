@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Latency of the ROS 2 node (issue 3, "Speed"): goal received -> first / final path.
 
-    .venv/bin/python benchmarks/node_latency.py               # both bundled maps, 15 goals each
+    .venv/bin/python benchmarks/node_latency.py               # the bundled maps, 15 goals each
+    .venv/bin/python benchmarks/node_latency.py --maps warehouse -p robot_radius:=0.0
     .venv/bin/python benchmarks/node_latency.py --pairs 5 --maps turtlebot3_world
 
 For each map the installed `planner` executable (or --exe) runs as a subprocess
@@ -22,8 +23,9 @@ same queries, as references:
 * scipy.sparse.csgraph.dijkstra on the same 8-connected graph (single source,
   full tree; the graph build is not timed), whose optimum gives cost / optimum.
 
-Medians are printed with min and max, and the issue's targets (TurtleBot3 map:
-first <= 50 ms, final <= 500 ms) with PASS or MISS. Nothing is asserted.
+Medians are printed with min and max, and the targets (TurtleBot3 map: first <= 50 ms,
+final <= 500 ms; warehouse map with robot_radius 0: first <= 0.5 s, final <= 1.5 s,
+cost <= 1.02 x optimum) with PASS or MISS. Nothing is asserted.
 """
 
 from __future__ import annotations
@@ -43,8 +45,10 @@ REPO = Path(__file__).resolve().parents[1]
 MAPS = {
     "turtlebot3_world": (REPO / "config/maps/turtlebot3_world.yaml", 2.0),
     "willow": (REPO / "config/maps/willow-2010-02-18-0.10.yaml", 15.0),
+    "warehouse": (REPO / "config/maps/warehouse.yaml", 40.0),
 }
-TARGETS = {"turtlebot3_world": (0.050, 0.500)}  # (first, final) seconds
+# (first, final) seconds, and the largest final cost / optimum (None = no target)
+TARGETS = {"turtlebot3_world": (0.050, 0.500, None), "warehouse": (0.500, 1.500, 1.02)}
 
 
 def parse_args(argv):
@@ -237,12 +241,15 @@ def bench_map(name: str, exe: str, args) -> None:
         over = [final_t[k] - core_total[i] for k, i in enumerate(succ)]
         print(f"  {'node overhead: final path - core plan, per query':<48} {fmt(over)}")
     if name in TARGETS and first_t:
-        tf, tt = TARGETS[name]
+        tf, tt, tc = TARGETS[name]
         mf, mt = statistics.median(first_t), statistics.median(final_t)
         print(f"  target first path <= {tf * 1e3:.0f} ms: {mf * 1e3:.1f} ms "
               f"{'PASS' if mf <= tf else 'MISS'}")  # fmt: skip
         print(f"  target final path <= {tt * 1e3:.0f} ms: {mt * 1e3:.1f} ms "
               f"{'PASS' if mt <= tt else 'MISS'}")  # fmt: skip
+        if tc is not None and ratio:
+            print(f"  target final cost <= {tc:g} x optimum: max {max(ratio):.4f} "
+                  f"{'PASS' if max(ratio) <= tc else 'MISS'}")  # fmt: skip
 
 
 def fmt(v) -> str:

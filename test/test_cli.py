@@ -14,6 +14,7 @@ import pytest
 
 from ehaco_ros import cli
 from ehaco_ros.core.grid import is_legal_move, path_cost
+from ehaco_ros.core.params import GEODESIC_EPSILON
 from ehaco_ros.maps import load_map, read_map_server_yaml, read_scen
 
 REPO = Path(__file__).resolve().parents[1]
@@ -276,6 +277,10 @@ def test_lost_ants_give_null_history_and_exit_1(capsys):
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--ants", "0"], "ants"),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--ants", "x"], "--ants"),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--algorithm", "x"], "--algorithm"),
+        (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--heuristic", "x"], "--heuristic"),
+        (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--threads", "-1"], "threads"),
+        (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--threads", "300"], "threads"),
+        (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--threads", "two"], "--threads"),
         (["plan", LIU, "--start", "0", "--goal", "19,19"], "--start must be X,Y"),
         (["plan", LIU, "--start", "0,0", "--goal", "a,b"], "--goal must be X,Y"),
         (["plan", LIU, "--start", "0,0,0", "--goal", "19,19"], "--start must be X,Y"),
@@ -430,3 +435,14 @@ def test_bench_missing_is_exit_2(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert_one_line_error(err)
     assert "bench" in err
+
+
+def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):
+    rc, doc = main_json(capsys, "plan", LIU, "--start", "0,0", "--goal", "19,19", "--seed", "3",
+                        "--heuristic", "geodesic", "--threads", "2")  # fmt: skip
+    assert rc == 0 and doc["success"] is True
+    assert doc["params"]["heuristic"] == "geodesic" and doc["params"]["threads"] == 2
+    assert doc["params"]["epsilon"] == GEODESIC_EPSILON  # geodesic's own epsilon unless given
+    rc, doc = main_json(capsys, "plan", LIU, "--start", "0,0", "--goal", "19,19", "--seed", "3",
+                        "--heuristic", "geodesic", "--epsilon", "0.3")  # fmt: skip
+    assert rc == 0 and doc["params"]["epsilon"] == 0.3

@@ -358,6 +358,10 @@ register("param_occupied_threshold_0", "InvalidParameters",
 register("param_algorithm_unknown", "InvalidParameters",
          bad_param("algorithm", "dijkstra", "one of"))  # fmt: skip
 register("param_wrong_type", "InvalidParameters", bad_param("ants", "ten", "type"))
+register("param_heuristic_unknown", "InvalidParameters",
+         bad_param("heuristic", "manhattan", "one of"))  # fmt: skip
+register("param_threads_negative", "InvalidParameters", bad_param("threads", -1, "range"))
+register("param_threads_too_many", "InvalidParameters", bad_param("threads", 1000, "range"))
 register("param_read_only", "InvalidParameters",
          bad_param("robot_pose_topic", "odom", "read-only"))  # fmt: skip
 
