@@ -16,7 +16,6 @@ blocked, bad parameter, malformed X,Y, usage error) with a one-line ``error: ...
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import re
@@ -27,10 +26,18 @@ from typing import NoReturn
 
 import numpy as np
 
-from ehaco_ros.core import ColonyParams, InputError, PlanResult, plan
+from ehaco_ros.core import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.baselines import params_for
 from ehaco_ros.core.params import ALGORITHMS, GEODESIC_EPSILON, HEURISTICS
 from ehaco_ros.maps import LoadedMap, load_map
+from ehaco_ros.pipeline import (
+    GoalOutsideMapBounds,
+    MaskOptions,
+    NoValidPathCouldBeFound,
+    Pipeline,
+    PlannerTimedOut,
+    StartOutsideMapBounds,
+)
 
 EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
 _NEG_POINT = re.compile(r"^-\.?\d")  # a value such as "-2,3" or "-.5,1", not an option name
@@ -109,11 +116,32 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="diagonal moves past a blocked corner (default: forbidden, the Moving AI rule)",
     )
-    p.add_argument(
+    masks = p.add_argument_group(
+        "map and robot (the node's parameters; distances in metres for YAML maps, cells for "
+        "grid files)"
+    )
+    masks.add_argument(
         "--allow-unknown",
         action="store_true",
         help="YAML maps: treat unknown (-1) cells as free (default: blocked)",
     )
+    masks.add_argument(
+        "--occupied-threshold",
+        type=int,
+        default=65,
+        metavar="T",
+        help="a cell with value >= T (percent) is an obstacle (default 65)",
+    )
+    masks.add_argument(
+        "--robot-radius",
+        type=float,
+        default=0.0,
+        metavar="R",
+        help="inflate obstacles by this disc (default 0)",
+    )
+    masks.add_argument("--goal-tolerance", type=float, default=0.0, metavar="D",
+                       help="a blocked or unreachable goal moves to the nearest reachable free "
+                       "cell within D (default 0)")  # fmt: skip
     out = p.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--png", metavar="FILE", help="draw map, pheromone and path (matplotlib)")
@@ -178,30 +206,26 @@ def _fmt_point(m: LoadedMap, xy: tuple[float, float]) -> str:
     return f"({xy[0]:g}, {xy[1]:g}) m" if m.is_metric else f"({xy[0]:g},{xy[1]:g})"
 
 
-def _endpoint(m: LoadedMap, xy: tuple[float, float], name: str) -> tuple[int, int]:
-    """(row, col) of a user point, checked against the map with messages in user terms."""
-    cell = m.point_to_cell(*xy)
+def _bounds(m: LoadedMap) -> str:
+    """The map's extent in user terms, for an 'outside the map' error."""
     h, w = m.shape
-    if not m.in_map(cell):
-        if m.is_metric:
-            (x0, y0), (x1, y1) = m.cell_to_point((h - 1, 0)), m.cell_to_point((0, w - 1))
-            half = m.resolution / 2
-            raise InputError(
-                f"{name} {_fmt_point(m, xy)} is outside the map "
-                f"(x {x0 - half:g}..{x1 + half:g}, y {y0 - half:g}..{y1 + half:g} m)"
-            )
-        raise InputError(
-            f"{name} {_fmt_point(m, xy)} is outside the {w}x{h} map (X 0..{w - 1}, Y 0..{h - 1})"
-        )
-    if not m.free[cell]:
-        what = "blocked"
-        if m.map_server is not None:
-            value = int(m.map_server.occupancy[cell])
-            what = "in unknown space (see --allow-unknown)" if value < 0 else f"occupied ({value})"
-        raise InputError(
-            f"{name} {_fmt_point(m, xy)} (cell col {cell[1]}, row {cell[0]}) is {what}"
-        )
-    return cell
+    if m.is_metric:
+        corners = m.cells_to_world(np.array([[0, 0], [0, w - 1], [h - 1, 0], [h - 1, w - 1]]))
+        (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
+        half = m.resolution / 2
+        return f"x {x0 - half:g}..{x1 + half:g}, y {y0 - half:g}..{y1 + half:g} m"
+    return f"{w}x{h} cells, X 0..{w - 1}, Y 0..{h - 1}"
+
+
+def mask_options(args: argparse.Namespace) -> MaskOptions:
+    """The pipeline's mask options from the CLI's map and robot options, checked."""
+    for name in ("robot_radius", "goal_tolerance"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and v >= 0):
+            raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+    if not 1 <= args.occupied_threshold <= 101:
+        raise InputError(f"--occupied-threshold must be in 1..101, got {args.occupied_threshold}")
+    return MaskOptions(args.occupied_threshold, args.allow_unknown, args.robot_radius)
 
 
 def _user_point(m: LoadedMap, xy: tuple[float, float]) -> list:
@@ -220,8 +244,13 @@ def result_json(
     goal: tuple[int, int],
     start_xy: tuple[float, float],
     goal_xy: tuple[float, float],
+    target: tuple[int, int] | None = None,
 ) -> dict:
-    """The JSON object printed by ``plan --json`` (strict JSON: inf and nan become null)."""
+    """The JSON object printed by ``plan --json`` (strict JSON: inf and nan become null).
+
+    Cells are [X, Y] = [col, row] of the planned grid: for grid files row 0 is the first
+    line, for YAML maps the origin row (the OccupancyGrid order).
+    """
     path = np.asarray(result.path, dtype=np.int64).reshape(-1, 2)
     d: dict[str, object] = {
         "success": bool(result.success),
@@ -247,6 +276,8 @@ def result_json(
         "start_cell": [start[1], start[0]],
         "goal_cell": [goal[1], goal[0]],
     }
+    if target is not None and tuple(target) != tuple(goal):
+        d["planned_goal_cell"] = [target[1], target[0]]
     if m.is_metric:
         d["cost_m"] = _finite_or_none(result.cost * m.resolution)
         d["path_world"] = m.cells_to_world(path).tolist() if len(path) else []
@@ -311,6 +342,8 @@ def write_png(
     from matplotlib.ticker import MaxNLocator
 
     h, w = m.shape
+    # Metric maps (rows in OccupancyGrid order, row 0 at the bottom) are drawn in metres
+    # when unrotated; grid files, and rotated maps, in cells with row 0 at the top.
     metric = m.is_metric and m.origin[2] == 0.0
     if metric:
         ox, oy, _ = m.origin
@@ -327,6 +360,7 @@ def write_png(
             c = np.asarray(cells).reshape(-1, 2)
             return c[:, 1], c[:, 0]
 
+    image_origin = "lower" if metric else "upper"
     tau = np.asarray(result.pheromone, dtype=np.float64)
     shown = np.ma.masked_where(~m.free | ~np.isfinite(tau) | (tau <= 0), tau)
     lo, hi = (float(shown.min()), float(shown.max())) if shown.count() else (1.0, 1.0)
@@ -346,16 +380,18 @@ def write_png(
 
     # Background: free white, unknown (map_server -1) mid grey, blocked dark grey.
     background = np.where(m.free, 1.0, 0.2)
-    if m.map_server is not None:
-        background[(m.map_server.occupancy < 0) & ~m.free] = 0.55
+    if m.is_metric:
+        background[(m.grid.values < 0) & ~m.free] = 0.55
     fig_w = 7.0
     fig, ax = plt.subplots(
         figsize=(fig_w, min(max(fig_w * aspect * 0.9 + 1.2, 3.5), 12.0)),
         dpi=120,
         layout="constrained",
     )
-    ax.imshow(background, cmap="gray", vmin=0.0, vmax=1.0, extent=extent, interpolation="nearest")
-    im = ax.imshow(shown, cmap="viridis", norm=norm, extent=extent, interpolation="nearest")
+    ax.imshow(background, cmap="gray", vmin=0.0, vmax=1.0, extent=extent, origin=image_origin,
+              interpolation="nearest")  # fmt: skip
+    im = ax.imshow(shown, cmap="viridis", norm=norm, extent=extent, origin=image_origin,
+                   interpolation="nearest")  # fmt: skip
     fig.colorbar(im, ax=ax, shrink=0.7, label="pheromone (free cells)")
     if len(cells):
         px, py = xy(cells)
@@ -363,9 +399,9 @@ def write_png(
     for cell, colour, label in ((start, "#00e0ff", "start"), (goal, "#ff00d0", "goal")):
         cx, cy = xy(np.array([cell]))
         ax.plot(cx, cy, "o", ms=8, mec="black", mfc=colour, label=label)
-    (xa, ya), (xb, yb) = (
-        (v[0][0], v[1][0]) for v in (xy(np.array([[r1, c0]])), xy(np.array([[r0, c1]])))
-    )
+    # the lower-left and upper-right corners of the crop, as drawn
+    low, high = ([[r0, c0]], [[r1, c1]]) if metric else ([[r1, c0]], [[r0, c1]])
+    (xa, ya), (xb, yb) = ((v[0][0], v[1][0]) for v in (xy(np.array(low)), xy(np.array(high))))
     half = m.resolution / 2 if metric else 0.5
     ax.set_xlim(xa - half, xb + half)
     ax.set_ylim((ya - half, yb + half) if metric else (ya + half, yb - half))
@@ -387,20 +423,11 @@ def write_png(
 
 
 def _bench(argv: list[str]) -> int:
-    """Dispatch ``bench ...`` to ehaco_ros.bench.main(argv) when that module exists."""
+    """``bench ...``: ehaco_ros.bench.main(argv), always as an exit status."""
+    from ehaco_ros.bench import main as bench_main
+
     try:
-        module = importlib.import_module("ehaco_ros.bench")
-    except ImportError as e:
-        print(f"error: the bench command is not available ({e})", file=sys.stderr)
-        return EXIT_INPUT
-    main_fn = getattr(module, "main", None)
-    if not callable(main_fn):
-        print(
-            "error: the bench command is not available (no ehaco_ros.bench.main)", file=sys.stderr
-        )
-        return EXIT_INPUT
-    try:
-        rc = main_fn(argv)
+        rc = bench_main(argv)
     except SystemExit as e:  # an argparse inside bench: keep main() returning an int
         rc = e.code if isinstance(e.code, int) else (0 if e.code is None else EXIT_INPUT)
     return int(rc or 0)
@@ -410,19 +437,33 @@ def _plan(args: argparse.Namespace) -> int:
     params = _colony_params(args)
     start_xy = parse_point(args.start, "start")
     goal_xy = parse_point(args.goal, "goal")
+    options = mask_options(args)
     if args.png:
         _require_matplotlib()
-    m = load_map(args.map, allow_unknown=args.allow_unknown)
-    start = _endpoint(m, start_xy, "start")
-    goal = _endpoint(m, goal_xy, "goal")
-    result = plan(m.free, start, goal, params)
+    m = load_map(args.map, args.allow_unknown, args.occupied_threshold)
+    pipeline = Pipeline(m.grid)
+    try:
+        if m.is_metric:
+            planned = pipeline.plan_world(start_xy, goal_xy, params, options, args.goal_tolerance)
+        else:
+            planned = pipeline.plan_cells(
+                m.point_to_cell(*start_xy), m.point_to_cell(*goal_xy), params, options,
+                args.goal_tolerance, start_label=_fmt_point(m, start_xy),
+                goal_label=_fmt_point(m, goal_xy),
+            )  # fmt: skip
+    except (StartOutsideMapBounds, GoalOutsideMapBounds) as e:
+        raise InputError(f"{e} ({_bounds(m)})") from None
+    except (PlannerTimedOut, NoValidPathCouldBeFound) as e:
+        planned = e.planned  # a run without a path: reported, exit 1
+    result = planned.result
+    start, goal = planned.start_cell, planned.goal_cell
     if args.png:
         try:
             write_png(args.png, m, result, start, goal)
         except OSError as e:
             raise InputError(f"cannot write {args.png}: {e.strerror or e}") from None
     if args.json:
-        doc = result_json(m, result, start, goal, start_xy, goal_xy)
+        doc = result_json(m, result, start, goal, start_xy, goal_xy, planned.target_cell)
         print(json.dumps(doc, allow_nan=False))
     else:
         print(_summary(m, result, start_xy, goal_xy))

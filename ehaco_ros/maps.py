@@ -9,22 +9,19 @@ Supported files (`load_map` dispatches on the extension):
 
 Conventions
 -----------
-Every array here is indexed (row, col) with row 0 the first line of a text file or the TOP row
-of an image, as in the planning core. Two "point" conventions sit on top of that:
+The readers return arrays indexed (row, col) with row 0 the first line of a text file or the
+TOP row of an image. `load_map` turns every file into the package's one map model,
+`ehaco_ros.mapgrid.MapGrid`, on which the CLI and the node plan alike:
 
-* Grid files (.map, .txt, .npy): a point (X, Y) is (column, row), zero-based, (0, 0) the
-  upper-left cell -- the Moving AI convention, also used by the CLI.
-* map_server YAML maps: a point (x, y) is in metres in the map frame: x right, y up, `origin`
-  (ox, oy, yaw) the pose of the lower-left corner of the lower-left pixel. With image row 0 at
-  the top of an H-row image, the centre of cell (row, col) is at
+* Grid files (.map, .txt, .npy): a non-metric MapGrid with rows in file order; a point
+  (X, Y) is (column, row), zero-based, (0, 0) the upper-left cell -- the Moving AI
+  convention, also used by the CLI.
+* map_server YAML maps: the image flipped once (`MapGrid.from_image`), so row 0 is the
+  origin row as in an OccupancyGrid; a point (x, y) is in metres in the map frame, `origin`
+  (ox, oy, yaw) the pose of the lower-left corner of the lower-left pixel, and
+  `MapGrid.world_to_cell` / `cells_to_world` are the transforms.
 
-      x = ox + (col + 0.5) * res,   y = oy + (H - 1 - row + 0.5) * res        (yaw = 0)
-
-  rotated by yaw about (ox, oy) when yaw != 0. A point maps to the cell that contains it
-  (`world_to_cell`), so a cell centre maps back to its own cell.
-
-`MapServerMap.occupancy` keeps image row order (row 0 = top). nav2's OccupancyGrid.data has row
-0 at the bottom, so a converter to/from ROS messages must flip rows (`np.flipud`).
+`MapServerMap.occupancy` keeps image row order (row 0 = top).
 
 Every unreadable or malformed file raises `InputError` with a one-line message naming the file
 and the problem.
@@ -34,7 +31,6 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,12 +40,12 @@ from PIL import Image
 
 from ehaco_ros.core.grid import free_from_occupancy
 from ehaco_ros.core.params import InputError
+from ehaco_ros.mapgrid import MapGrid
 
 __all__ = [
     "LoadedMap",
     "MapServerMap",
     "Scenario",
-    "cell_to_world",
     "load_map",
     "occupancy_from_image",
     "read_map_server_yaml",
@@ -57,7 +53,6 @@ __all__ = [
     "read_npy_grid",
     "read_scen",
     "read_text_grid",
-    "world_to_cell",
 ]
 
 MOVINGAI_FREE = b".GS"  # passable from normal ground (hog2 terrain classes)
@@ -463,54 +458,6 @@ def read_map_server_yaml(path: str | Path) -> MapServerMap:
     )
 
 
-# --------------------------------------------------------------------------- metres <-> cells
-
-
-def cell_to_world(
-    rows: np.ndarray | Sequence[int] | int,
-    cols: np.ndarray | Sequence[int] | int,
-    height: int,
-    resolution: float,
-    origin: Sequence[float],
-) -> tuple[np.ndarray, np.ndarray]:
-    """Map-frame centre (x, y) in metres of cells (row, col); row 0 = image top, H = height.
-
-    x = ox + (col + 0.5) * res, y = oy + (height - 1 - row + 0.5) * res, then rotated by the
-    origin yaw about (ox, oy). Vectorised; returns float64 arrays (0-d for scalars).
-    """
-    ox, oy, yaw = (float(v) for v in origin)
-    lx = (np.asarray(cols, dtype=np.float64) + 0.5) * resolution
-    ly = (height - 1 - np.asarray(rows, dtype=np.float64) + 0.5) * resolution
-    if yaw == 0.0:
-        return ox + lx, oy + ly
-    c, s = math.cos(yaw), math.sin(yaw)
-    return ox + c * lx - s * ly, oy + s * lx + c * ly
-
-
-def world_to_cell(
-    x: np.ndarray | Sequence[float] | float,
-    y: np.ndarray | Sequence[float] | float,
-    height: int,
-    resolution: float,
-    origin: Sequence[float],
-) -> tuple[np.ndarray, np.ndarray]:
-    """The (row, col) int64 cells containing map-frame points (x, y) in metres.
-
-    Inverse of `cell_to_world`: col = floor(lx / res), row = height - 1 - floor(ly / res) with
-    (lx, ly) the point relative to the origin, unrotated by yaw. Points off the map give
-    out-of-range indices; check them with `in_map`.
-    """
-    ox, oy, yaw = (float(v) for v in origin)
-    dx = np.asarray(x, dtype=np.float64) - ox
-    dy = np.asarray(y, dtype=np.float64) - oy
-    if yaw != 0.0:
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy = c * dx + s * dy, -s * dx + c * dy
-    col = np.floor(dx / resolution).astype(np.int64)
-    row = height - 1 - np.floor(dy / resolution).astype(np.int64)
-    return row, col
-
-
 # --------------------------------------------------------------------------- load_map
 
 MAP_KINDS = ("movingai", "text", "yaml", "npy")
@@ -518,18 +465,18 @@ MAP_KINDS = ("movingai", "text", "yaml", "npy")
 
 @dataclass(frozen=True)
 class LoadedMap:
-    """A map ready for the planner.
+    """A map ready for the planner: the file's `MapGrid` and its free mask.
 
-    `free` is bool (H, W), True = traversable, indexed (row, col), row 0 = top. For YAML maps
-    `resolution` (m/cell), `origin` (x, y, yaw of the lower-left pixel corner, map frame) and
-    `map_server` (the full reading, incl. int8 occupancy) are set; they are None otherwise.
+    `free` is bool (H, W), True = traversable, indexed (row, col) as `grid.values`: for
+    YAML maps row 0 is the origin row (the OccupancyGrid order, the image flipped once),
+    for grid files row 0 is the first line of the file. For YAML maps `map_server` holds
+    the full reading.
     """
 
     path: Path
     kind: str  # one of MAP_KINDS
+    grid: MapGrid = field(repr=False)
     free: np.ndarray = field(repr=False)
-    resolution: float | None = None
-    origin: tuple[float, float, float] | None = None
     map_server: MapServerMap | None = field(default=None, repr=False)
 
     @property
@@ -539,10 +486,19 @@ class LoadedMap:
     @property
     def is_metric(self) -> bool:
         """True for YAML maps, whose points are metres in the map frame."""
-        return self.resolution is not None
+        return self.grid.metric
+
+    @property
+    def resolution(self) -> float | None:
+        return self.grid.resolution if self.is_metric else None
+
+    @property
+    def origin(self) -> tuple[float, float, float] | None:
+        g = self.grid
+        return (g.origin_x, g.origin_y, g.origin_yaw) if self.is_metric else None
 
     def in_map(self, cell: tuple[int, int]) -> bool:
-        return 0 <= cell[0] < self.free.shape[0] and 0 <= cell[1] < self.free.shape[1]
+        return self.grid.contains(cell)
 
     def point_to_cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of a user point: metres in the map frame for YAML maps, else (X=col, Y=row).
@@ -551,8 +507,7 @@ class LoadedMap:
         outside the map (check with `in_map`).
         """
         if self.is_metric:
-            row, col = world_to_cell(x, y, self.free.shape[0], self.resolution, self.origin)
-            return int(row), int(col)
+            return self.grid.world_to_cell(x, y)
         if not (float(x).is_integer() and float(y).is_integer()):
             raise InputError(f"grid coordinates must be whole cell numbers, got {x:g},{y:g}")
         return int(y), int(x)
@@ -560,7 +515,7 @@ class LoadedMap:
     def cell_to_point(self, cell: tuple[int, int]) -> tuple[float, float]:
         """Inverse of `point_to_cell`: the cell centre in metres, or (col, row) for grids."""
         if self.is_metric:
-            x, y = cell_to_world(cell[0], cell[1], self.free.shape[0], self.resolution, self.origin)
+            x, y = self.grid.cells_to_world(np.array([cell]))[0]
             return float(x), float(y)
         return float(cell[1]), float(cell[0])
 
@@ -568,9 +523,7 @@ class LoadedMap:
         """(n, 2) [x, y] metres of the centres of (n, 2) (row, col) cells (YAML maps only)."""
         if not self.is_metric:
             raise InputError(f"{self.path} is a grid map without a metric frame")
-        p = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-        x, y = cell_to_world(p[:, 0], p[:, 1], self.free.shape[0], self.resolution, self.origin)
-        return np.stack([x, y], axis=1)
+        return self.grid.cells_to_world(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
 
 
 def load_map(
@@ -583,21 +536,17 @@ def load_map(
     """
     path = Path(path)
     ext = path.suffix.lower()
-    if ext == ".map":
-        return LoadedMap(path, "movingai", read_movingai_map(path))
-    if ext == ".txt":
-        return LoadedMap(path, "text", read_text_grid(path))
-    if ext == ".npy":
-        return LoadedMap(path, "npy", read_npy_grid(path))
+    readers = {".map": ("movingai", read_movingai_map), ".txt": ("text", read_text_grid),
+               ".npy": ("npy", read_npy_grid)}  # fmt: skip
+    if ext in readers:
+        kind, read = readers[ext]
+        free = read(path)
+        return LoadedMap(path, kind, MapGrid.from_free(free), free)
     if ext in (".yaml", ".yml"):
         m = read_map_server_yaml(path)
+        grid = MapGrid.from_image(m.occupancy, m.resolution, m.origin, "map")
         return LoadedMap(
-            path,
-            "yaml",
-            m.free_mask(allow_unknown, occupied_threshold),
-            resolution=m.resolution,
-            origin=m.origin,
-            map_server=m,
+            path, "yaml", grid, grid.free_mask(occupied_threshold, allow_unknown), map_server=m
         )
     raise InputError(
         f"map file {path}: unsupported extension {ext or '(none)'!r} "

@@ -270,9 +270,21 @@ def test_lost_ants_give_null_history_and_exit_1(capsys):
     [
         (["plan", "nope.map", "--start", "0,0", "--goal", "1,1"], "no such file"),
         (["plan", "data/movingai/game/den312d.map.scen", "--start", "0,0", "--goal", "1,1"], "ext"),
-        (["plan", LIU, "--start", "0,0", "--goal", "20,19"], "outside the 20x20 map"),
+        (["plan", LIU, "--start", "0,0", "--goal", "20,19"], "outside the map (20x20 cells"),
         (["plan", LIU, "--start", "-1,0", "--goal", "19,19"], "outside"),
-        (["plan", LIU, "--start", "0,0", "--goal", "2,2"], "blocked"),
+        (["plan", LIU, "--start", "0,0", "--goal", "2,2"], "in an obstacle"),
+        (
+            ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--robot-radius", "-1"],
+            "--robot-radius",
+        ),
+        (
+            ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--goal-tolerance", "nan"],
+            "--goal-tolerance",
+        ),
+        (
+            ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--occupied-threshold", "0"],
+            "--occupied-threshold",
+        ),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--rho", "1.5"], "rho"),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--ants", "0"], "ants"),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--ants", "x"], "--ants"),
@@ -335,10 +347,11 @@ def test_yaml_map_metres_subprocess():
     assert doc["start"] == [-2.0, -0.5] and doc["goal"] == [1.8, 0.5]
     assert len(doc["path_world"]) == len(doc["path"])
     ox, oy, _ = m.origin
-    res, h = m.resolution, m.shape[0]
+    res = m.resolution
     for (col, row), (x, y) in zip(doc["path"], doc["path_world"], strict=True):
+        # cells are (col, row) of the OccupancyGrid order: row 0 is the origin row
         assert x == pytest.approx(ox + (col + 0.5) * res)
-        assert y == pytest.approx(oy + (h - 1 - row + 0.5) * res)
+        assert y == pytest.approx(oy + (row + 0.5) * res)
     start_xy = doc["path"][0]
     assert_valid_xy_path(m.free, doc["path"], start_xy, doc["path"][-1])
     # The start cell is the one containing (-2, -0.5): its centre is within half a cell.
@@ -367,7 +380,8 @@ def test_yaml_allow_unknown(tmp_path, capsys):
     assert cli.main([str(a) for a in args]) == 2  # goal is in the unknown part
     assert "unknown" in capsys.readouterr().err
     rc, doc = main_json(capsys, *args, "--allow-unknown")
-    assert rc == 0 and doc["path"][0] == [0, 0] and doc["path"][-1] == [5, 5]
+    # (col, row) with row 0 the origin (bottom) row: the start (0.5, 5.5) is in the top row
+    assert rc == 0 and doc["path"][0] == [0, 5] and doc["path"][-1] == [5, 0]
 
 
 # --------------------------------------------------------------------------- --png
@@ -427,14 +441,6 @@ def test_bench_dispatches_to_bench_main(monkeypatch):
     monkeypatch.setitem(sys.modules, "ehaco_ros.bench", fake)
     assert cli.main(["bench", "--maps", "x", "--plan"]) == 3
     assert seen == [["--maps", "x", "--plan"]]
-
-
-def test_bench_missing_is_exit_2(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "ehaco_ros.bench", None)  # import raises ImportError
-    assert cli.main(["bench", "run"]) == 2
-    err = capsys.readouterr().err
-    assert_one_line_error(err)
-    assert "bench" in err
 
 
 def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):

@@ -4,7 +4,7 @@ Inputs are random and hostile: NaN, infinities, huge and negative numbers,
 zero-size and mis-sized maps, random bytes for cells, start/goal cells off the
 map or blocked, invalid colony parameters. The properties:
 
-* the only exceptions are the documented input errors (`convert.MessageError`,
+* the only exceptions are the documented input errors (`InputError`,
   `core.InputError` / `core.ParamError`), each with a one-line message;
 * whatever is returned is consistent: a converted map has the declared shape
   and cell values, a pose is finite with a unit quaternion, a world point
@@ -36,9 +36,10 @@ pytest.importorskip("nav_msgs.msg", reason="the ROS message packages are not ins
 from geometry_msgs.msg import Pose, Quaternion  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
 
+from ehaco_ros.mapgrid import MapGrid  # noqa: E402
+from ehaco_ros.pipeline import disc_mask  # noqa: E402
 from ehaco_ros.ros import convert  # noqa: E402
-from ehaco_ros.ros.convert import MapGrid, MessageError  # noqa: E402
-from ehaco_ros.ros.node import PARAMETERS, Settings, _disc_mask  # noqa: E402
+from ehaco_ros.ros.node import PARAMETERS, Settings  # noqa: E402
 
 SCALE = float(os.environ.get("FUZZ_EXAMPLES", "1"))
 
@@ -121,7 +122,7 @@ def test_any_occupancy_grid_converts_exactly_or_is_refused(arg) -> None:
     m, n = arg
     try:
         g = convert.grid_from_msg(m)
-    except MessageError as e:
+    except InputError as e:
         one_line(e)
         return
     w, h = m.info.width, m.info.height
@@ -150,7 +151,7 @@ def test_any_pose_converts_to_a_finite_planar_pose_or_is_refused(pos, quat, fram
     p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = quat
     try:
         q = convert.pose2d(p, frame, "goal")
-    except MessageError as e:
+    except InputError as e:
         one_line(e)
         assert "goal" in str(e)
         return
@@ -165,7 +166,7 @@ def test_any_pose_converts_to_a_finite_planar_pose_or_is_refused(pos, quat, fram
 def test_normalized_gives_a_unit_quaternion_or_refuses(quat) -> None:
     try:
         q = convert.normalized(Quaternion(x=quat[0], y=quat[1], z=quat[2], w=quat[3]), "q")
-    except MessageError as e:
+    except InputError as e:
         one_line(e)
         return
     assert math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) == pytest.approx(1.0, abs=1e-12)
@@ -261,7 +262,7 @@ def test_inflation_equals_the_offset_disc_for_any_radius(h, w, density, radius, 
         r, c = centre[0] + dr, centre[1] + dc
         if 0 <= r < h and 0 <= c < w:
             disc[r, c] = True
-    assert np.array_equal(_disc_mask((h, w), centre, radius), disc)
+    assert np.array_equal(disc_mask((h, w), centre, radius), disc)
 
 
 def _param_value(spec, draw):

@@ -12,15 +12,14 @@ import pytest
 from PIL import Image
 
 from ehaco_ros.core.params import InputError
+from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.maps import (
     LoadedMap,
-    cell_to_world,
     load_map,
     read_map_server_yaml,
     read_movingai_map,
     read_scen,
     read_text_grid,
-    world_to_cell,
 )
 
 REPO = Path(__file__).resolve().parents[1]
@@ -334,7 +333,7 @@ def test_load_map_yaml_unknown_cells(tmp_path):
     open_ = load_map(MAPS / "tb3_sandbox.yaml", allow_unknown=True)
     assert blocked.free.sum() == (m.occupancy == 0).sum() == 7903
     assert open_.free.sum() == 7903 + 138683
-    assert not (open_.free & (m.occupancy == 100)).any()
+    assert not (open_.free & (np.flipud(m.occupancy) == 100)).any()  # rows: origin row first
 
 
 # --------------------------------------------------------------------------- map_server YAML
@@ -479,15 +478,19 @@ def test_yaml_16bit_png(tmp_path):
     assert read_map_server_yaml(p).occupancy.tolist() == [[100, 0]]
 
 
-def test_yaml_rows_are_image_rows(tmp_path):
+def test_yaml_rows_are_image_rows_and_load_map_flips_them_once(tmp_path):
     px = np.full((3, 2), 255, dtype=np.uint8)
     px[0] = 0  # top image row black
     m = read_map_server_yaml(_yaml_map(tmp_path, px))
     assert m.occupancy.tolist() == [[100, 100], [0, 0], [0, 0]]
     lm = load_map(tmp_path / "m.yaml")
+    # The MapGrid keeps the OccupancyGrid order: row 0 is the origin (bottom) row.
+    assert lm.grid.values.tolist() == [[0, 0], [0, 0], [100, 100]]
+    assert lm.free.tolist() == [[True, True], [True, True], [False, False]]
     # The top row is the largest y: origin y 2.0 + 3 rows * 0.5 m; its centre is 0.25 below.
-    assert lm.cell_to_point((0, 0)) == (1.25, 3.25)
-    assert lm.point_to_cell(1.25, 3.25) == (0, 0)
+    assert lm.cell_to_point((2, 0)) == (1.25, 3.25)
+    assert lm.point_to_cell(1.25, 3.25) == (2, 0)
+    assert lm.cell_to_point((0, 0)) == (1.25, 2.25)
     assert not lm.free[lm.point_to_cell(1.9, 3.4)]
     assert lm.free[lm.point_to_cell(1.9, 2.1)]
 
@@ -556,33 +559,32 @@ def test_yaml_syntax_and_shape_errors(tmp_path):
 
 
 def test_cell_to_world_formula_tb3():
-    h, res, origin = 384, 0.05, (-10.0, -10.0, 0.0)
-    x, y = cell_to_world(383, 0, h, res, origin)  # bottom-left cell
-    assert (float(x), float(y)) == pytest.approx((-9.975, -9.975))
-    x, y = cell_to_world(0, 383, h, res, origin)  # top-right cell
-    assert (float(x), float(y)) == pytest.approx((9.175, 9.175))
-    assert tuple(int(v) for v in world_to_cell(-10.0, -10.0, h, res, origin)) == (383, 0)
-    assert tuple(int(v) for v in world_to_cell(9.21, 9.21, h, res, origin)) == (-1, 384)
+    g = load_map(MAPS / "tb3_sandbox.yaml").grid
+    assert g.shape == (384, 384) and (g.resolution, g.origin_x, g.origin_y) == (0.05, -10, -10)
+    (x, y), (x2, y2) = g.cells_to_world(np.array([[0, 0], [383, 383]]))
+    assert (x, y) == pytest.approx((-9.975, -9.975))  # bottom-left cell: row 0 = origin row
+    assert (x2, y2) == pytest.approx((9.175, 9.175))  # top-right cell
+    assert g.world_to_cell(-10.0, -10.0) == (0, 0)
+    assert g.world_to_cell(9.21, 9.21) == (384, 384)
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.3, -2.0])
 def test_world_cell_round_trip(yaw):
     rng = np.random.default_rng(5)
-    h, w, res, origin = 37, 53, 0.07, (-1.3, 4.2, yaw)
-    rows = rng.integers(0, h, 200)
-    cols = rng.integers(0, w, 200)
-    x, y = cell_to_world(rows, cols, h, res, origin)
-    r2, c2 = world_to_cell(x, y, h, res, origin)
-    assert np.array_equal(r2, rows) and np.array_equal(c2, cols)
+    g = MapGrid(np.zeros((37, 53), dtype=np.int8), 0.07, -1.3, 4.2, yaw, "map")
+    cells = np.stack([rng.integers(0, 37, 200), rng.integers(0, 53, 200)], axis=1)
+    pts = g.cells_to_world(cells)
+    assert [g.world_to_cell(x, y) for x, y in pts] == [tuple(c) for c in cells]
     # Any point strictly inside a cell maps to that cell.
-    off = rng.uniform(-0.49, 0.49, (2, 200)) * res
+    off = rng.uniform(-0.49, 0.49, (200, 2)) * g.resolution
     c, s = math.cos(yaw), math.sin(yaw)
-    r3, c3 = world_to_cell(x + c * off[0] - s * off[1], y + s * off[0] + c * off[1], h, res, origin)
-    assert np.array_equal(r3, rows) and np.array_equal(c3, cols)
+    moved = pts + np.stack([c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]], 1)
+    assert [g.world_to_cell(x, y) for x, y in moved] == [tuple(c) for c in cells]
 
 
 def test_loaded_map_point_conventions():
-    grid = LoadedMap(Path("g.txt"), "text", np.ones((3, 5), dtype=bool))
+    free = np.ones((3, 5), dtype=bool)
+    grid = LoadedMap(Path("g.txt"), "text", MapGrid.from_free(free), free)
     assert grid.point_to_cell(4, 1) == (1, 4)  # X = column, Y = row
     assert grid.cell_to_point((1, 4)) == (4.0, 1.0)
     assert grid.point_to_cell(4.0, 2.0) == (2, 4)
@@ -590,7 +592,7 @@ def test_loaded_map_point_conventions():
     raises_one_line(grid.point_to_cell, 1.5, 0, match="whole cell numbers")
     raises_one_line(grid.cells_to_world, np.zeros((1, 2)), match="without a metric frame")
     y = load_map(MAPS / "tb3_sandbox.yaml")
-    cells = np.array([[383, 0], [0, 383], [200, 100]])
+    cells = np.array([[383, 0], [0, 383], [200, 100]])  # rows from the origin row
     pts = y.cells_to_world(cells)
     assert pts.shape == (3, 2)
     assert [y.point_to_cell(px, py) for px, py in pts] == [tuple(c) for c in cells]

@@ -1,21 +1,12 @@
 """Every message <-> grid conversion of the node, plus message validation.
 
-Conventions, kept through the whole node:
+The map model and its conventions (row 0 = the origin row, cell centres, the one
+pair of cell <-> world transforms) are `ehaco_ros.mapgrid.MapGrid`'s; messages are
+converted to and from it here, with no flip between a message and the core.
 
-* A `MapGrid` holds the OccupancyGrid values as an int8 (H, W) array whose row 0
-  is the *first row of OccupancyGrid.data*, i.e. the row at the map origin
-  (the bottom row in RViz, y = origin.y for an unrotated map). Row index = y
-  direction, column index = x direction of the map's own frame. No flip happens
-  between a message and the core; map_server images (row 0 = top of the
-  picture) are flipped once, in `grid_from_image`.
-* A cell (row, col) covers [col, col+1) x [row, row+1) * resolution in the
-  map's own frame (the frame of `info.origin`); its centre is at
-  ((col + 0.5) * res, (row + 0.5) * res). The world point is
-  origin + R(origin_yaw) * that local point, so a yawed origin is supported
-  (rotation about z only; roll/pitch in the origin are rejected).
-* Float points (r, c) in *cell coordinates* are cell centres at integer values,
-  as in ehaco_ros.core.smoothing.
-* Every validator returns or raises one-line reasons (`MessageError`).
+Float points (r, c) in *cell coordinates* are cell centres at integer values,
+as in ehaco_ros.core.smoothing. Every validator returns or raises one-line reasons
+(`InputError`).
 """
 
 from __future__ import annotations
@@ -28,77 +19,10 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
 from nav_msgs.msg import OccupancyGrid, Path
 
+from ehaco_ros.core.params import InputError
+from ehaco_ros.mapgrid import MapGrid, same_frame
+
 _PLANAR_TOL = 1e-4  # max |x|, |y| of a unit quaternion still taken as a pure yaw
-
-
-class MessageError(ValueError):
-    """A message the node cannot use; the text is one line naming the problem."""
-
-
-@dataclass(frozen=True)
-class MapGrid:
-    """An occupancy map in the node's convention (see the module docstring).
-
-    `values`: int8 (H, W), -1 unknown, 0..100 occupancy in percent (other values
-    are kept: < 0 reads as unknown, > 100 as occupied). `resolution` in m/cell,
-    origin in m and rad in frame `frame_id`.
-    """
-
-    values: np.ndarray
-    resolution: float
-    origin_x: float
-    origin_y: float
-    origin_yaw: float
-    frame_id: str
-
-    @property
-    def height(self) -> int:
-        return int(self.values.shape[0])
-
-    @property
-    def width(self) -> int:
-        return int(self.values.shape[1])
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.height, self.width
-
-    def contains(self, cell: tuple[int, int]) -> bool:
-        return 0 <= cell[0] < self.height and 0 <= cell[1] < self.width
-
-    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
-        """(row, col) of the cell containing world point (x, y); may lie off the map."""
-        dx, dy = x - self.origin_x, y - self.origin_y
-        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
-        lx, ly = c * dx + s * dy, -s * dx + c * dy
-        r, q = ly / self.resolution, lx / self.resolution
-        if not (math.isfinite(r) and math.isfinite(q)):  # overflow of huge coordinates
-            return -1, -1
-        return math.floor(r), math.floor(q)
-
-    def cells_to_world(self, points: np.ndarray) -> np.ndarray:
-        """(k, 2) cell coordinates (row, col) -> (k, 2) world (x, y) in metres."""
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        lx = (p[:, 1] + 0.5) * self.resolution
-        ly = (p[:, 0] + 0.5) * self.resolution
-        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
-        return np.stack([self.origin_x + c * lx - s * ly, self.origin_y + s * lx + c * ly], 1)
-
-    def same_geometry(self, other: MapGrid) -> bool:
-        # Issue #5: the yaw within 1e-12 rad, not exactly: it goes through a quaternion on the
-        # wire, and for ~18 % of yawed map_yaml origins the node's own map, echoed back on
-        # `map`, came back 1 ulp off and was taken as a map update (a spurious re-plan).
-        return (
-            self.shape == other.shape
-            and self.resolution == other.resolution
-            and (self.origin_x, self.origin_y) == (other.origin_x, other.origin_y)
-            and abs(math.remainder(self.origin_yaw - other.origin_yaw, math.tau)) <= 1e-12
-            and same_frame(self.frame_id, other.frame_id)
-        )
-
-    def same_map(self, other: MapGrid) -> bool:
-        """Same geometry, frame and values."""
-        return self.same_geometry(other) and np.array_equal(self.values, other.values)
 
 
 # --- quaternions and poses -------------------------------------------------------
@@ -114,13 +38,13 @@ def yaw_from_quaternion(q: Quaternion) -> float:
 
 
 def normalized(q: Quaternion, what: str) -> Quaternion:
-    """`q` scaled to unit length; MessageError if non-finite or (near) zero."""
+    """`q` scaled to unit length; InputError if non-finite or (near) zero."""
     v = (q.x, q.y, q.z, q.w)
     if not all(math.isfinite(t) for t in v):
-        raise MessageError(f"{what} orientation is not finite {v}")
+        raise InputError(f"{what} orientation is not finite {v}")
     big = max(abs(t) for t in v)
     if big < 1e-9:
-        raise MessageError(f"{what} orientation is a zero quaternion")
+        raise InputError(f"{what} orientation is a zero quaternion")
     v = tuple(t / big for t in v)  # scaled first, so huge components cannot overflow
     n = math.sqrt(sum(t * t for t in v))
     return Quaternion(x=v[0] / n, y=v[1] / n, z=v[2] / n, w=v[3] / n)
@@ -141,14 +65,9 @@ def pose2d(pose: Pose, frame_id: str, what: str) -> Pose2D:
     """Validate a geometry_msgs/Pose (finite position, usable quaternion) -> Pose2D."""
     p = pose.position
     if not all(math.isfinite(t) for t in (p.x, p.y, p.z)):
-        raise MessageError(f"{what} position is not finite ({p.x}, {p.y}, {p.z})")
+        raise InputError(f"{what} position is not finite ({p.x}, {p.y}, {p.z})")
     q = normalized(pose.orientation, what)
     return Pose2D(float(p.x), float(p.y), yaw_from_quaternion(q), q, frame_id)
-
-
-def same_frame(a: str, b: str) -> bool:
-    """Frame ids compare equal ignoring a leading '/' (as tf2 does)."""
-    return a.lstrip("/") == b.lstrip("/")
 
 
 def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
@@ -165,32 +84,32 @@ def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
 
 
 def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
-    """Validate an OccupancyGrid and convert it; MessageError with a one-line reason."""
+    """Validate an OccupancyGrid and convert it; InputError with a one-line reason."""
     info = msg.info
     # resolution is float32 on the wire; round a locally built message the same way
     w, h, res = int(info.width), int(info.height), float(np.float32(info.resolution))
     if w <= 0 or h <= 0:
-        raise MessageError(f"map is empty ({w}x{h} cells)")
+        raise InputError(f"map is empty ({w}x{h} cells)")
     if not (math.isfinite(res) and res > 0.0):
-        raise MessageError(f"map resolution must be a positive number, got {res}")
+        raise InputError(f"map resolution must be a positive number, got {res}")
     n = len(msg.data)
     if n != w * h:
-        raise MessageError(f"map data has {n} values but width*height = {w}*{h} = {w * h}")
+        raise InputError(f"map data has {n} values but width*height = {w}*{h} = {w * h}")
     o = info.origin
     if not all(math.isfinite(t) for t in (o.position.x, o.position.y, o.position.z)):
-        raise MessageError("map origin position is not finite")
+        raise InputError("map origin position is not finite")
     try:
         q = normalized(o.orientation, "map origin")
-    except MessageError as e:
-        raise MessageError(str(e)) from None
+    except InputError as e:
+        raise InputError(str(e)) from None
     if abs(q.x) > _PLANAR_TOL or abs(q.y) > _PLANAR_TOL:
-        raise MessageError("map origin has roll/pitch; only a rotation about z is supported")
+        raise InputError("map origin has roll/pitch; only a rotation about z is supported")
     # Issue #5: far from 0, float64 cannot tell the cells apart (origin 1e15 m, 5 cm cells:
     # half the cell centres converted back to other cells, so a published path could read
     # as passing through obstacles). Positions must resolve a millionth of a cell.
     extent = max(abs(o.position.x), abs(o.position.y)) + res * math.hypot(w, h)
     if not math.ulp(extent) <= res * 1e-6:
-        raise MessageError(
+        raise InputError(
             f"map origin ({o.position.x:g}, {o.position.y:g}) is too far from 0 for "
             f"{res:g} m cells: float64 coordinates cannot resolve them"
         )
@@ -214,22 +133,8 @@ def grid_from_image(
     origin: tuple[float, float, float],
     frame_id: str = "map",
 ) -> MapGrid:
-    """A map_server-style array (row 0 = top of the image) -> MapGrid (row 0 = origin row)."""
-    v = np.asarray(occupancy_top_first)
-    if v.ndim != 2 or v.size == 0:
-        raise MessageError(f"map image must be a non-empty 2-D array, got shape {v.shape}")
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise MessageError(f"map resolution must be a positive number, got {resolution}")
-    if not all(math.isfinite(t) for t in origin):
-        raise MessageError(f"map origin is not finite {tuple(origin)}")
-    return MapGrid(
-        values=np.ascontiguousarray(np.flipud(v).astype(np.int8)),
-        resolution=float(resolution),
-        origin_x=float(origin[0]),
-        origin_y=float(origin[1]),
-        origin_yaw=float(origin[2]),
-        frame_id=frame_id,
-    )
+    """A map_server-style array (row 0 = top of the image) -> MapGrid (`MapGrid.from_image`)."""
+    return MapGrid.from_image(occupancy_top_first, resolution, origin, frame_id)
 
 
 def _grid_msg(grid: MapGrid, values: np.ndarray, stamp) -> OccupancyGrid:

@@ -48,18 +48,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ehaco_ros.core import (
-    ColonyParams,
-    InputError,
-    ParamError,
-    PlanResult,
-    nearest_free,
-    plan,
-    reachable,
-    smoothing,
-    warmup,
-)
-from ehaco_ros.core.grid import free_from_occupancy, inflate
+from ehaco_ros.core import ColonyParams, InputError, ParamError, PlanResult, smoothing, warmup
 from ehaco_ros.core.params import (
     ALGORITHMS,
     DIFFUSION_COMBINE,
@@ -67,10 +56,11 @@ from ehaco_ros.core.params import (
     HEURISTICS,
     MAX_THREADS,
 )
-from ehaco_ros.core.prepared import PreparedGrid
+from ehaco_ros.mapgrid import MapGrid
+from ehaco_ros.outcomes import Outcome
+from ehaco_ros.pipeline import MaskOptions, Pipeline, Planned, PlannerCancelled, PlanningError
 from ehaco_ros.ros import convert
-from ehaco_ros.ros.convert import MapGrid, MessageError, Pose2D
-from ehaco_ros.ros.outcomes import Outcome
+from ehaco_ros.ros.convert import Pose2D
 
 NODE_NAME = "ehaco_planner"
 EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
@@ -238,6 +228,7 @@ class Snapshot:
     map_gen: int
     start: Pose2D | None
     settings: Settings
+    pipeline: Pipeline | None
 
 
 @dataclass
@@ -247,13 +238,13 @@ class Report:
     request: Request
     time_s: float = 0.0
     path: Path | None = None
-    result: PlanResult | None = None
-    free: np.ndarray | None = None
-    mask_key: tuple | None = None
-    start_cell: tuple[int, int] | None = None
-    goal_cell: tuple[int, int] | None = None
-    planned_goal_cell: tuple[int, int] | None = None
+    planned: Planned | None = None  # what the pipeline computed (masks, result)
+    map_gen: int = 0
     grid: MapGrid | None = None
+
+    @property
+    def result(self) -> PlanResult | None:
+        return self.planned.result if self.planned is not None else None
 
 
 @dataclass(eq=False)
@@ -265,21 +256,6 @@ class _ServiceJob:
 
 class _Cancelled(Exception):
     pass
-
-
-def _radius_cells(radius_m: float, resolution: float) -> float:
-    """Metres -> cells. OccupancyGrid resolution is float32 (0.1 arrives as 0.10000000149),
-    so a radius of exactly k cells would otherwise lose its outer ring."""
-    return radius_m / resolution * (1.0 + 1e-6)
-
-
-def _disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius_cells: float) -> np.ndarray:
-    """Bool mask of the cells whose centre is within radius_cells of `centre` (the core's
-    disc_offsets rule), built in O(H * W) whatever the radius (was a Python loop over
-    the disc's offsets: see core.grid.inflate)."""
-    rr, cc = np.ogrid[: shape[0], : shape[1]]
-    d2 = (rr - centre[0]) ** 2 + (cc - centre[1]) ** 2
-    return d2 <= radius_cells * radius_cells + 1e-9
 
 
 _LEVEL = {Outcome.NONE: DiagnosticStatus.OK, Outcome.CANCELLED: DiagnosticStatus.WARN}
@@ -307,10 +283,7 @@ class PlannerNode(Node):
         self._goal_taken = False  # the worker has taken self._goal (it will get an outcome)
         self._running_gen: int | None = None
         self._preempt_reason = ""
-        self._mask_key: tuple | None = None
-        self._mask_val: tuple[np.ndarray, np.ndarray] | None = None
-        self._prepared_key: tuple | None = None
-        self._prepared_grid: PreparedGrid | None = None
+        self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
         self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
         self._map_yaml_loaded: tuple[str, MapGrid] | None = None
         self._map_pub = None
@@ -392,7 +365,7 @@ class PlannerNode(Node):
         if self._settings.map_yaml:
             try:
                 self._install_map(self._load_map_yaml(self._settings.map_yaml), "map_yaml")
-            except MessageError as e:
+            except InputError as e:
                 self._reject("map_yaml", Outcome.INVALID_MAP, str(e))
         self.get_logger().info(
             f"ready: planning on '{self.resolve_topic_name('map')}', goals on "
@@ -418,7 +391,7 @@ class PlannerNode(Node):
             for p in params:
                 if p.name == "map_yaml" and p.value:
                     self._map_yaml_loaded = (str(p.value), self._load_map_yaml(str(p.value)))
-        except (InputError, MessageError) as e:
+        except InputError as e:
             return SetParametersResult(successful=False, reason=str(e))
         except Exception as e:  # a type the checks above did not expect
             return SetParametersResult(successful=False, reason=f"{type(e).__name__}: {e}")
@@ -476,10 +449,7 @@ class PlannerNode(Node):
     def _load_map_yaml(self, path: str) -> MapGrid:
         from ehaco_ros.maps import read_map_server_yaml
 
-        try:
-            m = read_map_server_yaml(path)
-        except InputError as e:
-            raise MessageError(str(e)) from None
+        m = read_map_server_yaml(path)
         grid = convert.grid_from_image(m.occupancy, m.resolution, m.origin, "map")
         # What subscribers will see (float32 resolution), so our own echo is recognised.
         return convert.grid_from_msg(convert.grid_to_msg(grid, self._now()))
@@ -487,7 +457,7 @@ class PlannerNode(Node):
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:
             grid = convert.grid_from_msg(msg)
-        except MessageError as e:
+        except InputError as e:
             self._reject("map", Outcome.INVALID_MAP, str(e))
             return
         except Exception as e:
@@ -502,9 +472,7 @@ class PlannerNode(Node):
                 return
             self._map = grid
             self._map_gen += 1
-            # the previous map's masks and prepared grid go now, not at the next plan
-            self._mask_key = self._mask_val = None
-            self._prepared_key = self._prepared_grid = None
+            self._pipeline = Pipeline(grid)  # the previous map's masks go now
             in_progress = self._running_gen is not None or self._pending
             self._goal_gen += 1
             self._preempt_reason = "superseded by a map update"
@@ -524,7 +492,7 @@ class PlannerNode(Node):
     def _on_goal(self, msg: PoseStamped) -> None:
         try:
             goal = convert.pose2d(msg.pose, msg.header.frame_id, "goal")
-        except MessageError as e:
+        except InputError as e:
             self._reject("goal_pose", Outcome.INVALID_GOAL, str(e))
             return
         except Exception as e:
@@ -551,7 +519,7 @@ class PlannerNode(Node):
     def _on_start(self, msg: PoseWithCovarianceStamped, source: str) -> None:
         try:
             start = convert.pose2d(msg.pose.pose, msg.header.frame_id, "start")
-        except MessageError as e:
+        except InputError as e:
             self._reject(source, Outcome.INVALID_START, str(e))
             return
         except Exception as e:
@@ -575,14 +543,14 @@ class PlannerNode(Node):
         empty = convert.empty_path(self._map_frame(), self._now())
         try:
             goal = convert.pose2d(req.goal.pose, req.goal.header.frame_id, "goal")
-        except MessageError as e:
+        except InputError as e:
             self._reject("make_plan", Outcome.INVALID_GOAL, str(e), rid)
             return empty
         start = None
         if req.start.header.frame_id:
             try:
                 start = convert.pose2d(req.start.pose, req.start.header.frame_id, "start")
-            except MessageError as e:
+            except InputError as e:
                 self._reject("make_plan", Outcome.INVALID_START, str(e), rid)
                 return empty
         tol = float(req.tolerance)
@@ -602,7 +570,7 @@ class PlannerNode(Node):
     # --- workers ------------------------------------------------------------------
 
     def _snapshot(self) -> Snapshot:
-        return Snapshot(self._map, self._map_gen, self._start, self._settings)
+        return Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
 
     def _goal_loop(self) -> None:
         while True:
@@ -653,12 +621,13 @@ class PlannerNode(Node):
             if current and report.path is not None:
                 self._plan_pub.publish(report.path)
             r = report.result
-            if current and r is not None and report.free is not None:
+            if current and r is not None:
+                free = report.planned.free
                 if settings.publish_pheromone:
                     self._pheromone_pub.publish(
-                        convert.pheromone_msg(report.grid, r.pheromone, report.free, self._now())
+                        convert.pheromone_msg(report.grid, r.pheromone, free, self._now())
                     )
-                self._last_field = (report.mask_key, r.pheromone)
+                self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone)
             self._publish_outcome(report)
         self._log_outcome(report)
 
@@ -697,19 +666,6 @@ class PlannerNode(Node):
 
     # --- planning -----------------------------------------------------------------
 
-    def _masks(self, snap: Snapshot) -> tuple[tuple, np.ndarray, np.ndarray]:
-        """(key, raw free, inflated free) for the snapshot's map and occupancy settings."""
-        s = snap.settings
-        key = (snap.map_gen, s.occupied_threshold, s.allow_unknown, s.robot_radius)
-        with self._lock:
-            if self._mask_key == key and self._mask_val is not None:
-                return key, *self._mask_val
-        raw = free_from_occupancy(snap.grid.values, s.occupied_threshold, s.allow_unknown)
-        free = ~inflate(~raw, _radius_cells(s.robot_radius, snap.grid.resolution))
-        with self._lock:
-            self._mask_key, self._mask_val = key, (raw, free)
-        return key, raw, free
-
     def _plan_request(self, request: Request, snap: Snapshot, cancel, improved) -> Report:
         """Validate, convert, plan. Pure apart from calling `improved` and reading state."""
         t0 = time.perf_counter()
@@ -739,11 +695,12 @@ class PlannerNode(Node):
         return report
 
     def _plan_into(self, report: Report, snap: Snapshot, cancel, improved) -> None:
+        """The node's own checks (map, start, frames), then the planning pipeline."""
         req, grid, s = report.request, snap.grid, snap.settings
         if grid is None:
             report.outcome, report.detail = Outcome.NO_MAP, "no valid map received yet"
             return
-        report.grid = grid
+        report.grid, report.map_gen = grid, snap.map_gen
         start = req.start if req.start is not None else snap.start
         if start is None:
             report.outcome = Outcome.NO_START
@@ -757,124 +714,44 @@ class PlannerNode(Node):
             if problem:
                 report.outcome, report.detail = code, problem
                 return
-        sc = grid.world_to_cell(start.x, start.y)
-        gc = grid.world_to_cell(req.goal.x, req.goal.y)
-        report.start_cell, report.goal_cell = sc, gc
-        if not grid.contains(sc):
-            report.outcome = Outcome.START_OUTSIDE_MAP
-            report.detail = f"start ({start.x:.3f}, {start.y:.3f}) is outside the map"
+
+        def warm_start(key: tuple) -> np.ndarray | None:
+            if s.reuse_pheromone and self._last_field is not None:
+                last_key, prev = self._last_field
+                if last_key == (snap.map_gen, key) and prev.shape == grid.shape:
+                    d = s.pheromone_decay
+                    return (1.0 - d) * prev + d * s.colony.tau0
+            return None
+
+        def on_iteration(planned: Planned, _it: int, path: np.ndarray | None, cost: float) -> None:
+            if path is not None:
+                report.planned = planned
+                improved(report, path, cost)
+
+        try:
+            planned = snap.pipeline.plan_world(
+                (start.x, start.y), (req.goal.x, req.goal.y), s.colony,
+                MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius),
+                s.goal_tolerance if req.tolerance is None else req.tolerance,
+                cancel=cancel, callback=on_iteration if improved is not None else None,
+                initial_pheromone=warm_start,
+            )  # fmt: skip
+        except PlannerCancelled:
+            raise _Cancelled from None
+        except PlanningError as e:
+            report.outcome, report.detail, report.planned = e.outcome, str(e), e.planned
             return
-        if not grid.contains(gc):  # as Nav2: no tolerance search for a goal off the map
-            report.outcome = Outcome.GOAL_OUTSIDE_MAP
-            report.detail = f"goal ({req.goal.x:.3f}, {req.goal.y:.3f}) is outside the map"
-            return
-        key, raw, free = self._masks(snap)
-        radius_cells = _radius_cells(s.robot_radius, grid.resolution)
-        if not raw[sc]:
-            report.outcome = Outcome.START_OCCUPIED
-            report.detail = f"start ({start.x:.3f}, {start.y:.3f}) {self._why_blocked(grid, sc, s)}"
-            return
-        if not free[sc]:
-            # Inside the inflation only: let the robot out through the raw-free cells
-            # within robot_radius of it (NavFn clears the robot's cell the same way).
-            free = free | (_disc_mask(grid.shape, sc, radius_cells) & raw)
-            key = (*key, "escape", sc)
-        report.free, report.mask_key = free, key
-        tol_m = s.goal_tolerance if req.tolerance is None else req.tolerance
-        tol_cells = tol_m / grid.resolution
-        target = gc
-        if not free[gc]:
-            reach = reachable(free, sc, s.colony.allow_corner_cutting)
-            near = nearest_free(reach, gc, tol_cells)
-            if near is None:
-                report.outcome = Outcome.GOAL_OCCUPIED
-                report.detail = (
-                    f"goal ({req.goal.x:.3f}, {req.goal.y:.3f}) "
-                    f"{self._why_blocked(grid, gc, s, raw)}"
-                    f" and no reachable free cell is within {tol_m:g} m"
-                )
-                return
-            target = near
-        if cancel():
-            raise _Cancelled
-        result = self._colony(report, free, sc, target, s, cancel, improved)
-        if result.stop_reason == "unreachable" and tol_cells > 0:
-            reach = reachable(free, sc, s.colony.allow_corner_cutting)
-            near = nearest_free(reach, gc, tol_cells)
-            if near is not None:
-                target = near
-                result = self._colony(report, free, sc, target, s, cancel, improved)
-        report.result, report.planned_goal_cell = result, target
-        if result.stop_reason == "cancelled":
-            raise _Cancelled
-        if result.success:
-            report.outcome = Outcome.NONE
-            report.path = self._path_msg(report, result.path, s)
-            shifted = "" if target == gc else f", goal moved to the nearest free cell {target}"
-            report.detail = (
-                f"cost {result.cost * grid.resolution:.2f} m{shifted} ({result.stop_reason})"
-            )
-        elif result.stop_reason == "time_budget":
-            report.outcome = Outcome.TIMEOUT
-            report.detail = (
-                f"no path within the time budget of {s.colony.time_budget:g} s "
-                f"({result.iterations} iterations)"
-            )
-        elif result.stop_reason == "unreachable":
-            report.outcome = Outcome.NO_VALID_PATH
-            report.detail = "the goal is not reachable from the start"
-        else:
-            report.outcome = Outcome.NO_VALID_PATH
-            report.detail = (
-                f"no ant reached the goal in {result.iterations} iterations "
-                f"({result.lost_ants} lost ants)"
-            )
-
-    def _colony(self, report, free, sc, target, s: Settings, cancel, improved) -> PlanResult:
-        initial = None
-        if s.reuse_pheromone and self._last_field is not None:
-            key, prev = self._last_field
-            if key == report.mask_key and prev.shape == free.shape:
-                d = s.pheromone_decay
-                initial = (1.0 - d) * prev + d * s.colony.tau0
-        cb = None
-        if improved is not None:
-
-            def cb(iteration: int, path: np.ndarray | None, cost: float) -> None:
-                if path is not None:
-                    improved(report, path, cost)
-
-        prepared = self._prepared(report.mask_key, free, s.colony.allow_corner_cutting)
-        return plan(prepared, sc, target, s.colony, callback=cb, cancel=cancel,
-                    initial_pheromone=initial)  # fmt: skip
-
-    def _prepared(self, key: tuple, free: np.ndarray, allow_cut: bool) -> PreparedGrid:
-        """The prepared grid of a mask, kept while the mask is current, so that re-plans
-        on the same map reuse its legal moves and geodesic fields."""
-        key = (*key, allow_cut)
-        with self._lock:
-            if self._prepared_key == key and self._prepared_grid is not None:
-                return self._prepared_grid
-        prepared = PreparedGrid(free, allow_cut)
-        with self._lock:
-            self._prepared_key, self._prepared_grid = key, prepared
-        return prepared
+        report.planned = planned
+        report.outcome, report.detail = Outcome.NONE, planned.detail
+        report.path = self._path_msg(report, planned.result.path, s)
 
     def _path_msg(self, report: Report, cells: np.ndarray, s: Settings) -> Path:
         if s.smoothing and len(cells) > 2:
-            points = smoothing.resample(smoothing.smooth_path(report.free, cells), 1.0)
+            free = report.planned.free
+            points = smoothing.resample(smoothing.smooth_path(free, cells), 1.0)
         else:
             points = np.asarray(cells, dtype=np.float64)
         return convert.path_msg(report.grid, points, report.request.goal.orientation, self._now())
-
-    @staticmethod
-    def _why_blocked(grid: MapGrid, cell, s: Settings, raw=None) -> str:
-        v = int(grid.values[cell])
-        if v < 0 and not s.allow_unknown:
-            return "is in unknown space (allow_unknown is false)"
-        if raw is not None and raw[cell]:
-            return f"is within robot_radius {s.robot_radius:g} m of an obstacle"
-        return f"is in an obstacle (value {v} >= occupied_threshold {s.occupied_threshold})"
 
     # --- outputs ------------------------------------------------------------------
 

@@ -48,8 +48,10 @@ from nav_msgs.msg import Path as PathMsg
 
 from ehaco_ros.core import reachable
 from ehaco_ros.core.grid import free_from_occupancy, inflate, path_problem
+from ehaco_ros.core.params import InputError
+from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.ros import convert
-from ehaco_ros.ros.convert import MapGrid, MessageError, Pose2D
+from ehaco_ros.ros.convert import Pose2D
 
 #: the parameters that change which paths are valid (the node's defaults)
 GEOMETRY_DEFAULTS: dict[str, object] = {
@@ -101,7 +103,7 @@ def to_pose2d(p, frame: str, what: str) -> Pose2D | None:
     """A geometry_msgs/Pose as the node reads it, or None when the node refuses it."""
     try:
         return convert.pose2d(p, frame, what)
-    except MessageError:
+    except InputError:
         return None
 
 
@@ -129,7 +131,7 @@ class Tracker:
         """A map: recorded when the node will accept it and it differs from the last one."""
         try:
             grid = convert.grid_from_msg(msg)
-        except MessageError:
+        except InputError:
             return  # refused: the node keeps its map
         if self.maps and self.maps[-1].value.same_map(grid):
             return  # the node ignores an identical re-publication

@@ -39,7 +39,7 @@ from invariants import (
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetPlan
 
-from ehaco_ros.ros.outcomes import Outcome
+from ehaco_ros.outcomes import Outcome
 
 RADIUS = 0.1
 BASE = GridMap(scenario_values())

@@ -15,10 +15,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ehaco_ros.core import ColonyParams
+from ehaco_ros.core.params import InputError
+from ehaco_ros.mapgrid import MapGrid
+from ehaco_ros.outcomes import Outcome, from_label
 from ehaco_ros.ros import convert
-from ehaco_ros.ros.convert import MapGrid, MessageError
 from ehaco_ros.ros.node import PARAMETERS, SPECS, Settings
-from ehaco_ros.ros.outcomes import Outcome, from_label
 
 
 def grid(h=4, w=6, res=0.5, origin=(1.0, -2.0, 0.0), frame="map") -> MapGrid:
@@ -72,7 +73,7 @@ def test_map_image_is_flipped_once():
 def test_bad_maps_give_one_line_reasons(mutate, words):
     m = GridMap(np.zeros((3, 4), dtype=np.int8)).msg()
     mutate(m)
-    with pytest.raises(MessageError) as e:
+    with pytest.raises(InputError) as e:
         convert.grid_from_msg(m)
     assert words in str(e.value) and "\n" not in str(e.value)
 
@@ -148,14 +149,14 @@ def test_pose_validation_and_normalisation():
         b = Pose()
         for k, v in bad.items():
             setattr(b.position, k, v)
-        with pytest.raises(MessageError, match=words):
+        with pytest.raises(InputError, match=words):
             convert.pose2d(b, "map", "goal")
     b = Pose()
     b.orientation.w = 0.0
-    with pytest.raises(MessageError, match="zero quaternion"):
+    with pytest.raises(InputError, match="zero quaternion"):
         convert.pose2d(b, "map", "goal")
     b.orientation.w = float("nan")
-    with pytest.raises(MessageError, match="not finite"):
+    with pytest.raises(InputError, match="not finite"):
         convert.pose2d(b, "map", "start")
 
 
@@ -254,7 +255,7 @@ def test_settings_refuse_bad_values(name, value):
         Settings.from_values(values)
 
 
-# --- fuzz: any message is either converted or refused with a one-line MessageError ---------
+# --- fuzz: any message is either converted or refused with a one-line InputError ---------
 
 weird = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=32), st.sampled_from([0.0, -0.0, 1e-30])
@@ -282,7 +283,7 @@ def test_any_occupancy_grid_converts_or_is_refused(w, h, n, res, pos, quat, fill
     m.data = [fill] * n
     try:
         g = convert.grid_from_msg(m)
-    except MessageError as e:
+    except InputError as e:
         assert str(e) and "\n" not in str(e)
         return
     assert g.shape == (h, w) and g.resolution > 0 and math.isfinite(g.resolution)
@@ -297,7 +298,7 @@ def test_any_pose_converts_or_is_refused(pos, quat):
     p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = quat
     try:
         q = convert.pose2d(p, "map", "goal")
-    except MessageError as e:
+    except InputError as e:
         assert str(e) and "\n" not in str(e)
         return
     assert math.isfinite(q.x + q.y + q.yaw)

@@ -36,10 +36,6 @@ class Outcome(enum.IntEnum):
     def label(self) -> str:
         return _LABELS[self]
 
-    @property
-    def ok(self) -> bool:
-        return self is Outcome.NONE
-
 
 _LABELS = {
     Outcome.NONE: "Success",

@@ -1,0 +1,148 @@
+"""The one map model of the package: `MapGrid`, an occupancy grid with its geometry.
+
+Numpy only (no ROS). The map readers (`ehaco_ros.maps`) produce it, the node's message
+conversions (`ehaco_ros.ros.convert`) convert OccupancyGrid messages to and from it,
+and the planning pipeline (`ehaco_ros.pipeline`) plans on it, so the file CLI and the
+node see the same cells.
+
+Conventions:
+
+* `values` is int8 (H, W): -1 unknown, 0..100 occupancy in percent (other values are
+  kept: < 0 reads as unknown, > 100 as occupied). Row 0 is the *first row of
+  OccupancyGrid.data*, i.e. the row at the map origin (the bottom row in RViz, y =
+  origin.y for an unrotated map); row index = y direction, column index = x
+  direction of the map's own frame. map_server images (row 0 = top of the picture)
+  are flipped once, in `MapGrid.from_image`.
+* A cell (row, col) covers [col, col+1) x [row, row+1) * resolution in the map's own
+  frame (the frame of the origin); its centre is at ((col + 0.5) * res, (row + 0.5) *
+  res). The world point is origin + R(origin_yaw) * that local point (rotation about
+  z only). `world_to_cell` and `cells_to_world` are the one pair of transforms.
+* Grid files without a metric frame (Moving AI, text, .npy) become a MapGrid with
+  `metric` False: resolution 1, origin 0, rows in file order, and their user points
+  are cells (X = column, Y = row) rather than world points.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ehaco_ros.core.params import InputError
+
+
+def same_frame(a: str, b: str) -> bool:
+    """Frame ids compare equal ignoring a leading '/' (as tf2 does)."""
+    return a.lstrip("/") == b.lstrip("/")
+
+
+@dataclass(frozen=True)
+class MapGrid:
+    """An occupancy map and its geometry (see the module docstring).
+
+    `resolution` in m/cell, origin in m and rad in frame `frame_id`; `metric` is False
+    for grid files, whose "world" is the cells themselves.
+    """
+
+    values: np.ndarray
+    resolution: float
+    origin_x: float
+    origin_y: float
+    origin_yaw: float
+    frame_id: str
+    metric: bool = True
+
+    @classmethod
+    def from_image(
+        cls,
+        occupancy_top_first: np.ndarray,
+        resolution: float,
+        origin: tuple[float, float, float],
+        frame_id: str = "map",
+    ) -> MapGrid:
+        """A map_server-style array (row 0 = top of the image) -> MapGrid (row 0 = origin row)."""
+        v = np.asarray(occupancy_top_first)
+        if v.ndim != 2 or v.size == 0:
+            raise InputError(f"map image must be a non-empty 2-D array, got shape {v.shape}")
+        if not (math.isfinite(resolution) and resolution > 0):
+            raise InputError(f"map resolution must be a positive number, got {resolution}")
+        if not all(math.isfinite(t) for t in origin):
+            raise InputError(f"map origin is not finite {tuple(origin)}")
+        return cls(
+            values=np.ascontiguousarray(np.flipud(v).astype(np.int8)),
+            resolution=float(resolution),
+            origin_x=float(origin[0]),
+            origin_y=float(origin[1]),
+            origin_yaw=float(origin[2]),
+            frame_id=frame_id,
+        )
+
+    @classmethod
+    def from_free(cls, free: np.ndarray) -> MapGrid:
+        """A grid file's bool free mask (rows in file order) -> a non-metric MapGrid."""
+        f = np.asarray(free, dtype=bool)
+        values = np.where(f, 0, 100).astype(np.int8)
+        return cls(values, 1.0, 0.0, 0.0, 0.0, "", metric=False)
+
+    @property
+    def height(self) -> int:
+        return int(self.values.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.values.shape[1])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.height, self.width
+
+    @property
+    def unit(self) -> str:
+        """The unit of distances on this map: 'm', or 'cells' for grid files."""
+        return "m" if self.metric else "cells"
+
+    def contains(self, cell: tuple[int, int]) -> bool:
+        return 0 <= cell[0] < self.height and 0 <= cell[1] < self.width
+
+    def free_mask(self, occupied_threshold: int = 65, allow_unknown: bool = False) -> np.ndarray:
+        """Bool (H, W): 0 <= value < occupied_threshold, or unknown (< 0) if allowed."""
+        v = self.values
+        free = (v >= 0) & (v < occupied_threshold)
+        if allow_unknown:
+            free |= v < 0
+        return free
+
+    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of the cell containing world point (x, y); may lie off the map."""
+        dx, dy = x - self.origin_x, y - self.origin_y
+        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        r, q = ly / self.resolution, lx / self.resolution
+        if not (math.isfinite(r) and math.isfinite(q)):  # overflow of huge coordinates
+            return -1, -1
+        return math.floor(r), math.floor(q)
+
+    def cells_to_world(self, points: np.ndarray) -> np.ndarray:
+        """(k, 2) cell coordinates (row, col) -> (k, 2) world (x, y) in metres."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        lx = (p[:, 1] + 0.5) * self.resolution
+        ly = (p[:, 0] + 0.5) * self.resolution
+        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
+        return np.stack([self.origin_x + c * lx - s * ly, self.origin_y + s * lx + c * ly], 1)
+
+    def same_geometry(self, other: MapGrid) -> bool:
+        # The yaw within 1e-12 rad, not exactly: it goes through a quaternion on the wire,
+        # and for ~18 % of yawed map_yaml origins the node's own map, echoed back on `map`,
+        # came back 1 ulp off and was taken as a map update (a spurious re-plan).
+        return (
+            self.shape == other.shape
+            and self.resolution == other.resolution
+            and (self.origin_x, self.origin_y) == (other.origin_x, other.origin_y)
+            and abs(math.remainder(self.origin_yaw - other.origin_yaw, math.tau)) <= 1e-12
+            and same_frame(self.frame_id, other.frame_id)
+        )
+
+    def same_map(self, other: MapGrid) -> bool:
+        """Same geometry, frame and values."""
+        return self.same_geometry(other) and np.array_equal(self.values, other.values)

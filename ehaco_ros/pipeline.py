@@ -1,0 +1,277 @@
+"""The planning pipeline: a MapGrid, a start, a goal and plain options in; a path out, or
+a Nav2-style typed error. No ROS: the node and the file CLI both call it, so the same
+map, query, options and seed give the same path from either.
+
+Steps (`Pipeline.plan_cells`): the start and goal are checked against the map bounds;
+the masks are built from the occupancy (threshold, unknown policy, inflation by the
+robot radius; cached per option set); a start inside the inflation only may escape
+through the raw-free cells within the robot radius; a blocked or unreachable goal moves
+to the nearest reachable free cell within the goal tolerance; the colony runs on a
+`PreparedGrid` kept per mask (so geodesic fields are reused by re-plans); its result
+becomes a `Planned` value or a typed error.
+
+Units: distances (robot radius, goal tolerance) are in the map's unit: metres for a
+metric map, cells for a grid file. Cells are (row, col) of `MapGrid.values`.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ehaco_ros.core import ColonyParams, InputError, PlanResult, nearest_free, plan, reachable
+from ehaco_ros.core.grid import inflate
+from ehaco_ros.core.prepared import PreparedGrid
+from ehaco_ros.mapgrid import MapGrid
+from ehaco_ros.outcomes import Outcome
+
+Cell = tuple[int, int]
+
+
+# --------------------------------------------------------------------------- typed errors
+
+
+class PlanningError(InputError):
+    """A request the pipeline cannot turn into a path; `outcome` is its Nav2-style code.
+
+    `planned` holds what was computed before the failure (the masks, and the colony's
+    result for PlannerTimedOut and NoValidPathCouldBeFound), else None.
+    """
+
+    outcome = Outcome.UNKNOWN
+
+    def __init__(self, message: str, planned: Planned | None = None) -> None:
+        super().__init__(message)
+        self.planned = planned
+
+
+class StartOutsideMapBounds(PlanningError):
+    outcome = Outcome.START_OUTSIDE_MAP
+
+
+class GoalOutsideMapBounds(PlanningError):
+    outcome = Outcome.GOAL_OUTSIDE_MAP
+
+
+class StartOccupied(PlanningError):
+    outcome = Outcome.START_OCCUPIED
+
+
+class GoalOccupied(PlanningError):
+    outcome = Outcome.GOAL_OCCUPIED
+
+
+class PlannerTimedOut(PlanningError):
+    outcome = Outcome.TIMEOUT
+
+
+class NoValidPathCouldBeFound(PlanningError):
+    outcome = Outcome.NO_VALID_PATH
+
+
+class PlannerCancelled(PlanningError):
+    outcome = Outcome.CANCELLED
+
+
+# --------------------------------------------------------------------------- values
+
+
+@dataclass(frozen=True)
+class MaskOptions:
+    """How occupancy becomes the free mask (the node's names and defaults)."""
+
+    occupied_threshold: int = 65  # a cell with value >= this (percent) is an obstacle
+    allow_unknown: bool = False  # plan through unknown (-1) cells
+    robot_radius: float = 0.0  # obstacles are inflated by this disc, in the map's unit
+
+
+@dataclass
+class Planned:
+    """What the pipeline computed for one request."""
+
+    start_cell: Cell
+    goal_cell: Cell
+    free: np.ndarray  # bool (H, W): the mask the colony planned on
+    mask_key: tuple  # identifies `free` on this pipeline's map
+    target_cell: Cell | None = None  # the goal planned to (moved by the tolerance)
+    result: PlanResult | None = None
+    detail: str = ""
+
+
+def radius_cells(radius: float, resolution: float) -> float:
+    """Map units -> cells. OccupancyGrid resolution is float32 (0.1 arrives as
+    0.10000000149), so a radius of exactly k cells would otherwise lose its outer ring."""
+    return radius / resolution * (1.0 + 1e-6)
+
+
+def disc_mask(shape: tuple[int, int], centre: Cell, radius: float) -> np.ndarray:
+    """Bool mask of the cells whose centre is within `radius` cells of `centre` (the core's
+    disc_offsets rule), in O(H * W) whatever the radius."""
+    rr, cc = np.ogrid[: shape[0], : shape[1]]
+    d2 = (rr - centre[0]) ** 2 + (cc - centre[1]) ** 2
+    return d2 <= radius * radius + 1e-9
+
+
+# --------------------------------------------------------------------------- the pipeline
+
+
+class Pipeline:
+    """Plans on one map. Thread-safe; masks and prepared grids are cached per options."""
+
+    _PREPARED_KEPT = 2  # prepared grids kept (the usual mask and one with a start escape)
+
+    def __init__(self, grid: MapGrid) -> None:
+        self.grid = grid
+        self._lock = threading.Lock()
+        self._mask_key: tuple | None = None
+        self._mask_val: tuple[np.ndarray, np.ndarray] | None = None
+        self._prepared: OrderedDict[tuple, PreparedGrid] = OrderedDict()
+
+    def masks(self, options: MaskOptions) -> tuple[tuple, np.ndarray, np.ndarray]:
+        """(key, raw free, inflated free) for these options."""
+        key = (options.occupied_threshold, options.allow_unknown, options.robot_radius)
+        with self._lock:
+            if self._mask_key == key and self._mask_val is not None:
+                return key, *self._mask_val
+        raw = self.grid.free_mask(options.occupied_threshold, options.allow_unknown)
+        free = ~inflate(~raw, radius_cells(options.robot_radius, self.grid.resolution))
+        with self._lock:
+            self._mask_key, self._mask_val = key, (raw, free)
+        return key, raw, free
+
+    def prepared(self, key: tuple, free: np.ndarray, allow_cut: bool) -> PreparedGrid:
+        """The prepared grid of a mask, kept while it is in use, so that re-plans reuse its
+        legal moves and geodesic fields."""
+        key = (*key, allow_cut)
+        with self._lock:
+            grid = self._prepared.get(key)
+            if grid is not None:
+                self._prepared.move_to_end(key)
+                return grid
+        grid = PreparedGrid(free, allow_cut)
+        with self._lock:
+            self._prepared[key] = grid
+            while len(self._prepared) > self._PREPARED_KEPT:
+                self._prepared.popitem(last=False)
+        return grid
+
+    def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
+        v = int(self.grid.values[cell])
+        if v < 0 and not options.allow_unknown:
+            return "is in unknown space (allow_unknown is false)"
+        if raw is not None and raw[cell]:
+            return (
+                f"is within robot_radius {options.robot_radius:g} {self.grid.unit} of an obstacle"
+            )
+        return f"is in an obstacle (value {v} >= occupied_threshold {options.occupied_threshold})"
+
+    def plan_world(
+        self, start: tuple[float, float], goal: tuple[float, float], params: ColonyParams,
+        options: MaskOptions = MaskOptions(), goal_tolerance: float = 0.0, **kw,
+    ) -> Planned:  # fmt: skip
+        """`plan_cells` for world points (x, y) in the map frame."""
+        return self.plan_cells(
+            self.grid.world_to_cell(*start), self.grid.world_to_cell(*goal), params, options,
+            goal_tolerance, start_label=f"({start[0]:.3f}, {start[1]:.3f})",
+            goal_label=f"({goal[0]:.3f}, {goal[1]:.3f})", **kw,
+        )  # fmt: skip
+
+    def plan_cells(
+        self,
+        start: Cell,
+        goal: Cell,
+        params: ColonyParams,
+        options: MaskOptions = MaskOptions(),
+        goal_tolerance: float = 0.0,
+        *,
+        start_label: str | None = None,
+        goal_label: str | None = None,
+        cancel: Callable[[], bool] | None = None,
+        callback: Callable[[Planned, int, np.ndarray | None, float], None] | None = None,
+        initial_pheromone: Callable[[tuple], np.ndarray | None] | None = None,
+    ) -> Planned:
+        """Plan from `start` to `goal` (cells); a `Planned` with a path, or a PlanningError.
+
+        `goal_tolerance` (map units): a goal that is blocked, or unreachable, moves to the
+        nearest reachable free cell within it. `callback(planned, iteration, path, cost)` is
+        the colony's per-iteration callback; `initial_pheromone(mask_key)` may return a
+        warm-start field for the mask. Labels name the points in messages (default: cells).
+        """
+        g = self.grid
+        start = (int(start[0]), int(start[1]))
+        goal = (int(goal[0]), int(goal[1]))
+        s_name = f"start {start_label or start}"
+        g_name = f"goal {goal_label or goal}"
+        if not g.contains(start):
+            raise StartOutsideMapBounds(f"{s_name} is outside the map")
+        if not g.contains(goal):  # as Nav2: no tolerance search for a goal off the map
+            raise GoalOutsideMapBounds(f"{g_name} is outside the map")
+        key, raw, free = self.masks(options)
+        if not raw[start]:
+            raise StartOccupied(f"{s_name} {self.why_blocked(start, options)}")
+        if not free[start]:
+            # Inside the inflation only: let the robot out through the raw-free cells
+            # within robot_radius of it (NavFn clears the robot's cell the same way).
+            r = radius_cells(options.robot_radius, g.resolution)
+            free = free | (disc_mask(g.shape, start, r) & raw)
+            key = (*key, "escape", start)
+        planned = Planned(start, goal, free, key)
+        allow_cut = params.allow_corner_cutting
+        tol_cells = goal_tolerance / g.resolution
+        target = goal
+        if not free[goal]:
+            near = nearest_free(reachable(free, start, allow_cut), goal, tol_cells)
+            if near is None:
+                raise GoalOccupied(
+                    f"{g_name} {self.why_blocked(goal, options, raw)}"
+                    f" and no reachable free cell is within {goal_tolerance:g} {g.unit}",
+                    planned,
+                )
+            target = near
+        if cancel is not None and cancel():
+            raise PlannerCancelled("cancelled before the colony started", planned)
+        prepared = self.prepared(key, free, allow_cut)
+        initial = initial_pheromone(key) if initial_pheromone is not None else None
+        cb = None
+        if callback is not None:
+
+            def cb(iteration: int, path: np.ndarray | None, cost: float) -> None:
+                callback(planned, iteration, path, cost)
+
+        result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
+                      initial_pheromone=initial)  # fmt: skip
+        if result.stop_reason == "unreachable" and tol_cells > 0:
+            near = nearest_free(reachable(free, start, allow_cut), goal, tol_cells)
+            if near is not None:
+                target = near
+                result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
+                              initial_pheromone=initial)  # fmt: skip
+        planned.result, planned.target_cell = result, target
+        return self._outcome(planned, params)
+
+    def _outcome(self, planned: Planned, params: ColonyParams) -> Planned:
+        r, g = planned.result, self.grid
+        if r.stop_reason == "cancelled":
+            raise PlannerCancelled("cancelled", planned)
+        if r.success:
+            shifted = ""
+            if planned.target_cell != planned.goal_cell:
+                shifted = f", goal moved to the nearest free cell {planned.target_cell}"
+            planned.detail = f"cost {r.cost * g.resolution:.2f} {g.unit}{shifted} ({r.stop_reason})"
+            return planned
+        if r.stop_reason == "time_budget":
+            raise PlannerTimedOut(
+                f"no path within the time budget of {params.time_budget:g} s "
+                f"({r.iterations} iterations)",
+                planned,
+            )
+        if r.stop_reason == "unreachable":
+            raise NoValidPathCouldBeFound("the goal is not reachable from the start", planned)
+        raise NoValidPathCouldBeFound(
+            f"no ant reached the goal in {r.iterations} iterations ({r.lost_ants} lost ants)",
+            planned,
+        )
