@@ -16,7 +16,7 @@ from ehaco_ros.bench import EXPERIMENTS, main
 from ehaco_ros.bench.common import corner_cells, largest_component, summary
 from ehaco_ros.bench.compare import liu_metrics
 from ehaco_ros.bench.mapgen import MAPS, obstacle_map
-from ehaco_ros.bench.movingai import select_rows
+from ehaco_ros.bench.movingai import ROS_MAP_INDEX, ros_problems, select_rows
 from ehaco_ros.bench.report import claim_row, write_report
 from ehaco_ros.core import reachable
 from ehaco_ros.maps import Scenario
@@ -33,12 +33,13 @@ CSV_FOR = {
     "movingai": ["movingai"],
     "reuse": ["reuse"],
     "sensitivity": ["sensitivity_movingai"],
+    "scaling": ["scaling"],
 }
 
 
 @pytest.fixture(scope="module")
 def quick_out(tmp_path_factory) -> Path:
-    """One quick run of every experiment (about 10-20 s on 2 cores)."""
+    """One quick run of every experiment (about 15-25 s on 2 cores)."""
     out = tmp_path_factory.mktemp("bench")
     assert main(["all", "--quick", "--out", str(out), "--no-progress"]) == 0
     return out
@@ -61,8 +62,9 @@ def test_quick_experiment_writes_json_csv_png(quick_out, name):
 
 def test_quick_report_has_every_section_and_existing_figures(quick_out):
     md = (quick_out / "RESULTS.md").read_text()
-    for i in range(1, 10):
+    for i in range(1, 11):
         assert f"\n## {i}. " in md
+    assert "EH-ACO (geodesic)" in md and "EH-ACO (paper, Euclidean)" in md
     assert "Not run yet" not in md
     assert "Machine" in md and "python -m ehaco_ros bench" in md
     assert "reconstruction" in md  # Two-stage ACO labelled as ours wherever it appears
@@ -88,8 +90,77 @@ def test_quick_results_are_sane(quick_out):
             if a["ratio_stats"]["n"]:
                 assert a["ratio_stats"]["min"] >= 1.0 - 1e-9  # never below the optimum
     mv = r("movingai")["movingai"]["overall"]
-    assert set(mv) == {"aco", "aco-pdg", "two-stage", "ehaco"}
+    assert set(mv) == {"aco", "aco-pdg", "two-stage", "ehaco", "ehaco-geodesic"}
     assert mv["ehaco"]["ratio"]["min"] >= 1.0 - 1e-6
+
+
+def test_quick_geodesic_rows(quick_out):
+    r = lambda n: json.loads((quick_out / "results" / f"{n}.json").read_text())  # noqa: E731
+    for m in r("compare")["maps"]:
+        geo = m["algorithms"]["ehaco-geodesic"]
+        assert geo["params"]["heuristic"] == "geodesic" and geo["params"]["epsilon"] == 0.05
+        assert m["algorithms"]["ehaco"]["params"]["heuristic"] == "euclidean"
+        assert all(c is not None and math.isfinite(c) for c in geo["cost"]), m["name"]
+        assert len(geo["cost"]) == len(m["algorithms"]["ehaco"]["cost"])
+        assert geo["ratio_stats"]["min"] >= 1.0 - 1e-9
+    doc = r("movingai")
+    for key in ("movingai", "ros"):
+        geo = doc[key]["overall"]["ehaco-geodesic"]
+        assert geo["success_rate"] == 1.0, key
+        assert geo["ratio"]["min"] >= 1.0 - 1e-6, key
+        for per in doc[key]["per_map"].values():
+            assert "ehaco-geodesic" in per
+    md = (quick_out / "RESULTS.md").read_text()
+    sec5 = md.split("\n## 5. ", 1)[1].split("\n## 6. ", 1)[0]
+    sec7 = md.split("\n## 7. ", 1)[1].split("\n## 8. ", 1)[0]
+    assert sec5.count("| EH-ACO (geodesic) |") == 4  # one row per map
+    # a row of the Moving AI and the ROS overall tables, a column of both per-map tables
+    assert sec7.count("| EH-ACO (geodesic) |") == 4
+
+
+def test_quick_scaling(quick_out):
+    doc = json.loads((quick_out / "results" / "scaling.json").read_text())
+    pts = {(p["kind"], p["side"]): p for p in doc["points"]}
+    assert set(pts) == {(k, n) for k in ("obstacle", "trap") for n in (64, 128)}
+    for p in pts.values():
+        assert set(p["algorithms"]) == {"ehaco", "ehaco-geodesic", "two-stage"}
+        assert p["optimum"] > 0 and p["dijkstra_s"] >= 0 and p["graph_build_s"] >= 0
+        for name, a in p["algorithms"].items():
+            assert len(a["cost"]) == 1
+            assert a["ratio_stats"]["n"] == 1, name  # finite cost
+            assert a["ratio_stats"]["min"] >= 1.0 - 1e-9, name
+    md = (quick_out / "RESULTS.md").read_text()
+    sec = md.split("\n## 10. ", 1)[1]
+    assert "scaling.png" in sec and "Dijkstra" in sec and "python -m ehaco_ros bench" in sec
+    assert sec.count("\n| obstacle |") == 2 and sec.count("\n| trap |") == 2
+
+
+def test_scaling_dijkstra_is_the_optimum():
+    from ehaco_ros.bench.common import optimal_cost
+    from ehaco_ros.bench.scaling import dijkstra_timed
+
+    free = MAPS["general"].make()
+    start, goal = corner_cells(free)
+    dist, build_s, solve_s = dijkstra_timed(free, start)
+    assert dist[goal] == pytest.approx(optimal_cost(free, start, goal))
+    assert build_s >= 0 and solve_s >= 0 and np.isinf(dist[~free]).all()
+
+
+def test_warehouse_is_a_ros_map_with_far_apart_pairs():
+    assert ROS_MAP_INDEX["warehouse"] == 4
+    assert ROS_MAP_INDEX["willow-2010-02-18-0.10"] == 3  # earlier maps keep their pairs
+    probs = ros_problems(2, ("warehouse",))
+    assert len(probs) == 2
+    from ehaco_ros.maps import load_map
+
+    free = load_map(REPO / "config" / "maps" / "warehouse.yaml").free
+    assert free.shape == (1674, 1006)  # rows x columns
+    comp = largest_component(free)
+    for p in probs:
+        assert p.map_name == "warehouse" and p.large
+        assert comp[p.start] and comp[p.goal]
+        assert math.isfinite(p.optimum) and p.optimum > 0
+        assert np.hypot(p.start[0] - p.goal[0], p.start[1] - p.goal[1]) >= 1006 / 3 - 1
 
 
 def test_report_on_an_empty_directory_lists_what_is_missing(tmp_path):

@@ -28,12 +28,16 @@ from ehaco_ros.core import ColonyParams, PlanResult, plan
 from ehaco_ros.core.grid import path_problem
 
 ALGORITHMS = ("aco", "aco-pdg", "two-stage", "ehaco")
+# EH-ACO with the geodesic d of eq (8)/(9) and epsilon GEODESIC_EPSILON (the node's
+# default, `ColonyParams.geodesic`); not the paper's algorithm, shown beside it.
+GEODESIC = "ehaco-geodesic"
 LABELS = {
     "aco": "Traditional ACO",
     "aco-pdg": "ACO-PDG",
     "two-stage": "Two-stage ACO*",
-    "ehaco": "EH-ACO",
+    "ehaco": "EH-ACO (paper, Euclidean)",
     "ehaco-unbounded": "EH-ACO, unbounded backtracking",
+    GEODESIC: "EH-ACO (geodesic)",
 }
 COLORS = {
     "aco": "tab:gray",
@@ -41,6 +45,7 @@ COLORS = {
     "two-stage": "tab:green",
     "ehaco": "tab:blue",
     "ehaco-unbounded": "tab:purple",
+    GEODESIC: "tab:red",
 }
 RECONSTRUCTION_NOTE = (
     "*Two-stage ACO is our reconstruction from the abstract of Chen et al. 2013 "
@@ -87,6 +92,22 @@ def progress(it: Iterable, cfg: BenchConfig, desc: str, total: int | None = None
     from tqdm import tqdm
 
     return tqdm(it, desc=desc, total=total, leave=False, dynamic_ncols=True, file=sys.stderr)
+
+
+def algorithm_params(name: str, seed: int | None = None, **changes: Any) -> ColonyParams:
+    """Table 4 parameters for an algorithm of ALGORITHMS, or for GEODESIC (EH-ACO with
+    heuristic "geodesic" and epsilon GEODESIC_EPSILON). EH-ACO is pinned to the paper's
+    Euclidean heuristic."""
+    from ehaco_ros.core.baselines import params_for
+    from ehaco_ros.core.params import GEODESIC_EPSILON
+
+    if name == GEODESIC:
+        return params_for(
+            "ehaco", heuristic="geodesic", epsilon=GEODESIC_EPSILON, seed=seed, **changes
+        )
+    if name == "ehaco":
+        return params_for("ehaco", heuristic="euclidean", seed=seed, **changes)
+    return params_for(name, seed=seed, **changes)
 
 
 # --------------------------------------------------------------------------- optimum oracle

@@ -18,8 +18,10 @@ from ehaco_ros.bench import plots
 from ehaco_ros.bench.common import (
     ALGORITHMS,
     COLORS,
+    GEODESIC,
     LABELS,
     BenchConfig,
+    algorithm_params,
     optimal_cost,
     params_dict,
     progress,
@@ -49,7 +51,7 @@ PAPER_CLAIMS = {
     "large": "EH-ACO beats two-stage ACO in both path cost and time",
 }
 UNBOUNDED = "ehaco-unbounded"
-VARIANTS = (*ALGORITHMS, UNBOUNDED)
+VARIANTS = (*ALGORITHMS, GEODESIC, UNBOUNDED)
 QUICK_LARGE = MapSpec(
     "large",
     "(quick form) 200x200 obstacle map, fill 0.25, blocks up to 8, seed 5004",
@@ -60,10 +62,11 @@ QUICK_LARGE = MapSpec(
 def variant_params(name: str, seed: int | None = None) -> ColonyParams:
     """Table 4 parameters for an algorithm, or for `ehaco-unbounded`: EH-ACO with the
     paper's unbounded backtracking (`step_budget_factor=0`) instead of the core's
-    adaptive step budget."""
+    adaptive step budget; or `ehaco-geodesic` (`common.algorithm_params`). Every EH-ACO
+    row except the geodesic one uses the paper's Euclidean d."""
     if name == UNBOUNDED:
-        return params_for("ehaco", seed=seed, step_budget_factor=0.0)
-    return params_for(name, seed=seed)
+        return algorithm_params("ehaco", seed=seed, step_budget_factor=0.0)
+    return algorithm_params(name, seed=seed)
 
 
 def _one_map(
@@ -129,7 +132,7 @@ def exp_compare(cfg: BenchConfig) -> dict[str, Any]:
     maps = []
     for spec in specs:
         if spec.name == "large":
-            m = _one_map(cfg, spec, large_runs, ALGORITHMS)
+            m = _one_map(cfg, spec, large_runs, (*ALGORITHMS, GEODESIC))
             m["algorithms"].update(_one_map(cfg, spec, unb_runs, (UNBOUNDED,))["algorithms"])
         else:
             m = _one_map(cfg, spec, runs)
@@ -138,7 +141,7 @@ def exp_compare(cfg: BenchConfig) -> dict[str, Any]:
     fig, axes = plots.new(1, 4, size=(4.2, 4.2))
     for ax, m in zip(axes[0], maps, strict=True):
         plots.draw_map(ax, m["_free"], m["start"], m["goal"])
-        for alg in ("two-stage", "ehaco"):
+        for alg in ("two-stage", "ehaco", GEODESIC):
             p = m["_example"].get(alg)
             if p is not None and len(p):
                 plots.draw_path(ax, p, color=COLORS[alg], lw=1.3, label=LABELS[alg])

@@ -7,7 +7,8 @@ are sorted and `k` of them taken evenly spaced from the shortest to the longest
 most 256 cells get `k_small` rows and `seeds_small` seeds per row, larger ones `k_large`
 rows and `seeds_large` seeds. ROS maps: `ros_pairs` start/goal pairs drawn uniformly from
 the largest connected free component (unknown cells blocked, no inflation) with
-`numpy.random.default_rng(7001 + map index)`, kept if the two cells are at least a third
+`numpy.random.default_rng(7001 + map index)` (the index is fixed per map in `ROS_MAP_INDEX`,
+so adding a map does not change the pairs of the others), kept if the two cells are at least a third
 of the smaller side of the component's bounding box apart.
 """
 
@@ -25,8 +26,10 @@ from ehaco_ros.bench import plots
 from ehaco_ros.bench.common import (
     ALGORITHMS,
     COLORS,
+    GEODESIC,
     LABELS,
     BenchConfig,
+    algorithm_params,
     dijkstra_field,
     largest_component,
     progress,
@@ -36,12 +39,22 @@ from ehaco_ros.bench.common import (
     write_result,
 )
 from ehaco_ros.core import ColonyParams
-from ehaco_ros.core.baselines import params_for
 
 ROOT = Path(__file__).resolve().parents[2]
 MOVINGAI = ROOT / "data" / "movingai"
 ROS_MAPS = ROOT / "config" / "maps"
 ROS_PAIR_SEED = 7001
+# The ROS maps of config/maps and their pair-seed index (depot..willow: their order in the
+# runs before the warehouse map was added; warehouse: Nav2's 1674x1006 warehouse map).
+ROS_MAP_INDEX = {
+    "depot": 0,
+    "tb3_sandbox": 1,
+    "turtlebot3_world": 2,
+    "willow-2010-02-18-0.10": 3,
+    "warehouse": 4,
+}
+# The rows of the tables: the paper's four algorithms, then EH-ACO with the geodesic d.
+VARIANTS = (*ALGORITHMS, GEODESIC)
 
 
 @dataclass(frozen=True)
@@ -117,8 +130,9 @@ def ros_problems(pairs: int, names: tuple[str, ...] | None = None) -> list[Probl
     from ehaco_ros.maps import load_map
 
     probs = []
-    for idx, yp in enumerate(sorted(ROS_MAPS.glob("*.yaml"))):
-        if names is not None and yp.stem not in names:
+    for stem, idx in ROS_MAP_INDEX.items():
+        yp = ROS_MAPS / f"{stem}.yaml"
+        if names is not None and stem not in names:
             continue
         free = load_map(yp).free
         comp = largest_component(free)
@@ -240,7 +254,7 @@ def exp_movingai(cfg: BenchConfig) -> dict[str, Any]:
     probs = movingai_problems(k_small, max(k_large, 1), names=names)
     if k_large == 0:
         probs = [p for p in probs if not p.large]
-    variants = {alg: (lambda s, a=alg: params_for(a, seed=s)) for alg in ALGORITHMS}
+    variants = {alg: (lambda s, a=alg: algorithm_params(a, seed=s)) for alg in VARIANTS}
     recs = run_suite(cfg, probs, variants, s_small, s_large, "movingai")
     rprobs = ros_problems(ros_pairs, ros_names)
     rrecs = run_suite(cfg, rprobs, variants, s_small, max(s_large, 1), "ros maps")
@@ -267,7 +281,7 @@ def exp_movingai(cfg: BenchConfig) -> dict[str, Any]:
 def _figure(cfg: BenchConfig, recs: list[dict], rrecs: list[dict]) -> None:
     fig, axes = plots.new(1, 3, size=(5.2, 4.4))
     for ax, rs, title in ((axes[0, 0], recs, "Moving AI"), (axes[0, 1], rrecs, "ROS maps")):
-        for alg in ALGORITHMS:
+        for alg in VARIANTS:
             ok = [r for r in rs if r["variant"] == alg and r["success"]]
             ax.scatter(
                 [r["optimum"] for r in ok],
@@ -283,22 +297,21 @@ def _figure(cfg: BenchConfig, recs: list[dict], rrecs: list[dict]) -> None:
         ax.set_title(title, fontsize=10)
         ax.legend(fontsize=7)
     ax = axes[0, 2]
-    x = np.arange(len(ALGORITHMS))
+    x = np.arange(len(VARIANTS))
     for off, rs, lab, hatch in ((-0.2, recs, "Moving AI", ""), (0.2, rrecs, "ROS", "//")):
         rates = [
-            100 * np.mean([r["success"] for r in rs if r["variant"] == a] or [0])
-            for a in ALGORITHMS
+            100 * np.mean([r["success"] for r in rs if r["variant"] == a] or [0]) for a in VARIANTS
         ]
         ax.bar(
             x + off,
             rates,
             0.4,
-            color=[COLORS[a] for a in ALGORITHMS],
+            color=[COLORS[a] for a in VARIANTS],
             hatch=hatch,
             edgecolor="k",
             label=lab,
         )
-    ax.set_xticks(x, [LABELS[a] for a in ALGORITHMS], rotation=15, fontsize=8)
+    ax.set_xticks(x, [LABELS[a] for a in VARIANTS], rotation=15, fontsize=8)
     ax.set_ylabel("success rate [%]")
     ax.legend(fontsize=8)
     plots.save(fig, cfg.figures_dir / "movingai.png")

@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ehaco_ros.bench.common import ALGORITHMS, LABELS, RECONSTRUCTION_NOTE
+from ehaco_ros.bench.common import ALGORITHMS, GEODESIC, LABELS, RECONSTRUCTION_NOTE
 
 UNBOUNDED = "ehaco-unbounded"
 BASELINES_MD = Path(__file__).resolve().parents[2] / "docs" / "BASELINES.md"
@@ -26,6 +26,14 @@ ORDER = (
     "movingai",
     "reuse",
     "sensitivity",
+    "scaling",
+)
+MOVINGAI_ROWS = (*ALGORITHMS, GEODESIC)
+GEODESIC_NOTE = (
+    "*EH-ACO (geodesic)* is not the paper's algorithm: EH-ACO with the d(g, target) of eq "
+    "(8)/(9) replaced by the exact shortest-path distance around obstacles and epsilon "
+    "0.05 (`ColonyParams.geodesic()`, the ROS node's default), same seeds as the other rows; "
+    "every row labelled *EH-ACO (paper, Euclidean)* uses the paper's Euclidean d."
 )
 
 
@@ -355,11 +363,11 @@ class Report:
             f"that walks more than 4 x the mean walk of the arrived ants counts as lost); "
             f"*EH-ACO, unbounded backtracking* is the paper's algorithm without that budget "
             f"({d.get('large_runs_unbounded', '–')} runs on the large map). "
-            f"{RECONSTRUCTION_NOTE}"
+            f"{GEODESIC_NOTE} {RECONSTRUCTION_NOTE}"
         ]
         for m in d["maps"]:
             rows = []
-            for alg in (a for a in (*ALGORITHMS, UNBOUNDED) if a in m["algorithms"]):
+            for alg in (a for a in (*ALGORITHMS, GEODESIC, UNBOUNDED) if a in m["algorithms"]):
                 a = m["algorithms"][alg]
                 rows.append(
                     [
@@ -502,11 +510,11 @@ class Report:
             f"ROS maps (`config/maps`): {st['ros_pairs']} random start/goal pairs per map "
             f"(seed {st['ros_pair_seed']} + map index, largest component, no inflation), "
             f"optimum = Dijkstra. Table 4 parameters for every algorithm. Cost/opt "
-            f"statistics are over solved runs only. {RECONSTRUCTION_NOTE}"
+            f"statistics are over solved runs only. {GEODESIC_NOTE} {RECONSTRUCTION_NOTE}"
         ]
         for key, title in (("movingai", "Moving AI, all maps"), ("ros", "ROS map_server maps")):
             rows = []
-            for alg in ALGORITHMS:
+            for alg in MOVINGAI_ROWS:
                 a = d[key]["overall"].get(alg)
                 if a is None:
                     continue
@@ -549,7 +557,7 @@ class Report:
             rows = []
             for mname, per in d[key]["per_map"].items():
                 cells = [mname]
-                for alg in ALGORITHMS:
+                for alg in MOVINGAI_ROWS:
                     a = per.get(alg)
                     cells.append(
                         "–"
@@ -560,7 +568,7 @@ class Report:
                 rows.append(cells)
             s.append(
                 f"Per map ({title}): success / median cost/opt / median time\n\n"
-                + table(["map", *(LABELS[a] for a in ALGORITHMS)], rows)
+                + table(["map", *(LABELS[a] for a in MOVINGAI_ROWS)], rows)
             )
         s.append(self.fig("movingai.png"))
         return "\n\n".join(s)
@@ -679,6 +687,53 @@ class Report:
         s.append(self.fig("sensitivity.png"))
         return "\n\n".join(s)
 
+    def scaling(self, d: dict[str, Any]) -> str:
+        algs = d["algorithms"]
+        s = [
+            f"Square generated maps, sides {', '.join(str(x) for x in d['sides'])}; kinds: "
+            + "; ".join(f"*{k}* `mapgen.{v}`" for k, v in d["kinds"].items())
+            + ". Start/goal: the free cells nearest the opposite corners "
+            "(`common.corner_cells`). Table 4 parameters (10 ants, 50 iterations) for "
+            f"{', '.join(LABELS[a] for a in algs)}; {d['seeds_full']} seeds per point up to "
+            f"side 1000, {d['seeds_huge']} above; every colony run capped with `time_budget` "
+            f"= {d['time_budget_s']:g} s (a capped run reports its best path so far; the "
+            "*capped* column counts them). *Dijkstra* is one scipy "
+            "`csgraph.dijkstra` call computing the full single-source tree from the start on "
+            "`ehaco_ros.oracle.grid_graph` (the same move graph); building that graph is "
+            "timed separately (*graph build*) and not included. Times are wall-clock "
+            f"seconds on a shared machine (medians over seeds). {GEODESIC_NOTE} "
+            f"{RECONSTRUCTION_NOTE}"
+        ]
+        rows = []
+        for p in d["points"]:
+            cells = [p["kind"], p["side"], f"{p['cells']:,}", f(p["optimum"], 1)]
+            cells += [f(p["graph_build_s"], 3), f(p["dijkstra_s"], 3)]
+            capped: dict[str, int] = {}
+            for alg in algs:
+                a = p["algorithms"][alg]
+                n_cap = sum(1 for r in a["stop_reason"] if r == "time_budget")
+                if n_cap:
+                    capped[LABELS[alg]] = n_cap
+                cells += [f(a["time_stats"]["median"], 3), f(a["ratio_stats"]["median"], 4)]
+            cells.append(
+                f"{sum(capped.values())}/{p['seeds'] * len(algs)}"
+                + "".join(f" ({n} {lab})" for lab, n in capped.items())
+            )
+            rows.append(cells)
+            for lab, n in capped.items():
+                self.summary.append(
+                    f"Exp. 10 ({p['kind']} {p['side']}x{p['side']}, no paper claim): {n} of "
+                    f"{p['seeds']} {lab} runs stopped at the {d['time_budget_s']:g} s time "
+                    "budget; their time and cost/opt are the capped run's"
+                )
+        header = ["kind", "side", "cells", "optimum", "graph build [s]", "Dijkstra [s]"]
+        for alg in algs:
+            header += [f"{LABELS[alg]} time [s]", f"{LABELS[alg]} cost/opt"]
+        header.append("capped runs")
+        s.append(table(header, rows))
+        s.append(self.fig("scaling.png"))
+        return "\n\n".join(s)
+
     # ------------------------------------------------------------------ document
 
     def render(self) -> str:
@@ -692,6 +747,7 @@ class Report:
             "movingai": "7. Moving AI and ROS maps against the optimum",
             "reuse": "8. Pheromone reuse when re-planning",
             "sensitivity": "9. Sensitivity to epsilon and the metric",
+            "scaling": "10. Scaling with the map size",
         }
         any_d = next(iter(self.data.values()), None)
         mach = any_d["machine"] if any_d else {}
@@ -706,8 +762,9 @@ class Report:
             "corner cutting, for every algorithm and for the optimum (Dijkstra, "
             "`scipy.sparse.csgraph`, or the Moving AI .scen optimum, which uses the same "
             "rule). *cost/opt* = path length / optimum (1.000 = optimal). Times are wall-clock "
-            "seconds per run on the machine above (2 cores shared with other jobs, so treat "
-            "them as +-20 %), including each algorithm's preprocessing. The paper's maps are "
+            "seconds per run on the machine above, taken on a shared machine (2 cores shared "
+            "with other jobs, including other benchmarks, so treat them as +-20 %), including "
+            "each algorithm's preprocessing. The paper's maps are "
             "not public: ours are generated with documented seeds "
             "(`ehaco_ros/bench/mapgen.py`) or bundled with attribution. Every choice where "
             f"the sources are silent is in [BASELINES.md]({self.rel(BASELINES_MD)}). "
