@@ -1,33 +1,35 @@
 #!/usr/bin/env python3
-"""Speed benchmark of the planning core (issue 2, "Speed"), rerunnable by anyone.
+"""Speed, quality and memory benchmark of the planning core (the large-maps issue).
 
 Run from the repository root with the project's virtualenv:
 
-    .venv/bin/python benchmarks/core.py            # full run, about a minute
+    .venv/bin/python benchmarks/core.py            # full run, a few minutes
     .venv/bin/python benchmarks/core.py --quick    # CI smoke, < 60 s with a warm cache
     .venv/bin/python benchmarks/core.py --json results.json
 
-On the same maps and queries it measures
+Every figure is printed next to a reference measured in the same run, and every target
+with PASS or MISS (nothing is asserted; the exit status is 0 unless the benchmark fails):
 
-* the EH-ACO colony (`ehaco_ros.core.plan`, ColonyParams defaults: 10 ants x 50 iterations),
-  one plan per seed: wall time, ant-steps per second (the run's `ant_steps` / its wall time,
-  one thread), cost / optimum, and where the time goes (numba kernels vs the Python loop);
-* the reference shortest-path search `scipy.sparse.csgraph.dijkstra` on the same
-  8-connected graph (no corner cutting, costs 1 and sqrt 2): the CSR graph build (numpy)
-  and the dijkstra call are timed separately;
-* in fresh subprocesses: import + first plan with a warm compile cache, the cold compile
-  (NUMBA_CACHE_DIR pointing to an empty directory), and the peak RSS of one plan on a
-  4096 x 4096 generated map next to the same process's RSS before planning.
+1. the geodesic default colony (`ColonyParams.geodesic(seed=s)`, threads default) on the
+   warehouse map's far queries, the longest Paris_0_1024 scenario rows and generated
+   1000^2 trap maps: cost / optimum (median <= 1.005, max <= 1.01) and each plan's
+   time against scipy's `dijkstra` call on the same map and start (<= 3x);
+2. paper mode (`ColonyParams(seed=s)`, Euclidean d) on the warehouse far query and on
+   Paris: time and cost / optimum (reported);
+3. ant-steps/s inside the walk (`kernels.walk_ants`, one thread, >= 20 M per core) and
+   of the whole colony;
+4. thread scaling: the same plans with threads=1 and threads=2 (identical results;
+   speed-up of the walk phase, the wall time of `colony._Walks.run`, >= 1.7x, and of
+   the whole plan);
+5. in fresh subprocesses: the peak memory (VmHWM) of the CLI planning on a generated
+   4096^2 Moving AI map, geodesic (<= 1000 MB) and paper mode; import + first plan
+   with a warm cache (<= 3 s) and the cold compile (reported).
 
-Maps: a 1000 x 1000 generated obstacle map (`generate_obstacle_map`, documented seed,
-~25 % blocked, start and goal at opposite corners, connectivity checked with
-`core.reachable`) and Moving AI ``street/Paris_0_1024.map`` with the longest rows of its
-``.scen`` (their optimal length is the reference cost).
-
-Every target is printed next to its figure with PASS or MISS; nothing is asserted, the
-exit status is 0 unless the benchmark itself fails. Timings are medians over repeats
-(seeds), with min and max. Other processes on the machine skew them: the load average
-and the share of the CPUs other processes used during the run are printed.
+Reference: `ehaco_ros.oracle.grid_graph` (8-connected, no corner cutting, costs 1 and
+sqrt 2) and `scipy.sparse.csgraph.dijkstra(directed=False, indices=start)`, the full
+single-source tree (scipy has no goal early exit); the graph build is timed separately.
+Timings are medians with (min..max). Other processes skew them: the load average and
+the share of the CPUs other processes used during the run are printed.
 """
 
 from __future__ import annotations
@@ -45,9 +47,10 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -55,18 +58,24 @@ import numpy as np
 from ehaco_ros.bench.common import cpu_model
 
 REPO = Path(__file__).resolve().parent.parent
-PARIS_REPO = REPO / "data" / "movingai" / "street" / "Paris_0_1024.map"
-PARIS_SHARED = Path("/work/shared/maps/movingai/street/Paris_0_1024.map")
 
-MAP_SEED = 20240602  # seed of the generated obstacle maps (1000^2 and 4096^2)
-BLOCKED_FRACTION = 0.25
-SQRT2 = math.sqrt(2.0)
+WAREHOUSE = REPO / "config" / "maps" / "warehouse.yaml"
+PARIS = REPO / "data" / "movingai" / "street" / "Paris_0_1024.map"
 
-# Targets of issue 2 on the 2-core reference machine.
-TARGET_STEPS_PER_S = 10e6  # ant-steps per second per core
-TARGET_COLONY_S = 1.0  # 10 ants x 50 iterations on a 1024^2 street map, compiled
-TARGET_PEAK_BYTES = 2e9  # one plan on a 4096^2 map (SI: 2 GB = 2000 MB)
+MAP_SEED = 20240602  # seed of the generated obstacle maps (generate_obstacle_map)
+BLOCKED_FRACTION = 0.25  # generate_obstacle_map's default
+MEMORY_BLOCKED = 0.2  # the 4096^2 memory-test map
+TRAP_SEEDS = (1, 2, 3)  # ehaco_ros.bench.mapgen.complex_map(1000, seed)
+
+# Targets of the large-maps issue (2-core reference machine).
+TARGET_RATIO_MEDIAN = 1.005  # geodesic colony cost / optimum, median
+TARGET_RATIO_MAX = 1.01  # ... and max
+TARGET_TIME_VS_DIJKSTRA = 3.0  # each geodesic plan <= 3 x scipy's dijkstra call
+TARGET_WALK_STEPS_PER_S = 20e6  # ant-steps/s inside walk_ants, one thread
+TARGET_WALK_SPEEDUP = 1.7  # walk phase with 2 threads vs 1
+TARGET_PEAK_BYTES = 1e9  # CLI geodesic plan on a 4096^2 map (1 GB = 1000 MB)
 TARGET_IMPORT_PLAN_S = 3.0  # import ehaco_ros.core + first plan, warm compile cache
+TARGET_PARIS_PAPER_S = 1.0  # issue 2: 10 x 50 paper colony on a 1024^2 street map
 
 Cell = tuple[int, int]
 
@@ -154,12 +163,14 @@ def machine_info() -> dict:
 
 @dataclass
 class Query:
-    """One start/goal pair on a map; `optimum` is the reference cost (scen or dijkstra)."""
+    """One start/goal pair; `optimum` is the reference cost (scen row or dijkstra)."""
 
     name: str
     start: Cell
     goal: Cell
     optimum: float = math.nan
+    dijkstra_s: dict = field(default_factory=dict)  # _stats of the dijkstra call from start
+    dijkstra_cost: float = math.nan
 
 
 @dataclass
@@ -170,6 +181,7 @@ class BenchMap:
     free: np.ndarray = field(repr=False)
     queries: list[Query]
     source: str
+    build_s: dict = field(default_factory=dict)
 
 
 def map_digest(free: np.ndarray) -> str:
@@ -223,86 +235,81 @@ def generate_obstacle_map(
     raise RuntimeError(f"no connected {size}^2 map in 100 attempts (seed {seed})")
 
 
-def _parse_movingai_fallback(path: Path) -> np.ndarray:
-    """Minimal Moving AI .map parser ('.', 'G', 'S' free), used only without ehaco_ros.maps."""
-    lines = path.read_text().splitlines()
-    body = lines[lines.index("map") + 1 :]
-    rows = [line for line in body if line.strip()]
-    grid = np.array([list(r) for r in rows])
-    return np.isin(grid, list(".GS"))
+def _farthest(free: np.ndarray, graph, cell: Cell) -> tuple[Cell, float]:
+    """The reachable cell farthest from `cell` by shortest-path length (first in row-major
+    order on ties) and that length."""
+    from scipy.sparse.csgraph import dijkstra
+
+    w = free.shape[1]
+    d = dijkstra(graph, directed=False, indices=cell[0] * w + cell[1])
+    d = np.where(np.isfinite(d), d, -1.0)
+    i = int(np.argmax(d))
+    return (i // w, i % w), float(d[i])
 
 
-def _parse_scen_fallback(path: Path) -> list[tuple[int, int, int, int, float]]:
-    """Minimal .scen parser: (start_x, start_y, goal_x, goal_y, optimal_length) per row."""
-    out = []
-    for line in path.read_text().splitlines()[1:]:
-        f = line.split("\t") if "\t" in line else line.split()
-        if len(f) == 9:
-            out.append((int(f[4]), int(f[5]), int(f[6]), int(f[7]), float(f[8])))
-    return out
+def load_warehouse(n_queries: int) -> BenchMap:
+    """The Nav2 warehouse map and up to 3 far queries in its largest component.
 
-
-def load_paris(path: Path | None, n_rows: int) -> BenchMap:
-    """Paris_0_1024 with the `n_rows` scen rows of longest optimal length (ties: file order).
-
-    Prefers the repository copy and reader (`ehaco_ros.maps`); falls back to the shared
-    copy and the tiny local parser above, and says so in `source`.
+    a, b = `corner_cells(free)` (the component's cells nearest the top-left and the
+    bottom-right corner); queries: a -> far(a), b -> far(b), far(a) -> far(far(a)), where
+    far(x) is the cell farthest from x by shortest-path length (ties: row-major order).
     """
-    candidates = [path] if path is not None else [PARIS_REPO, PARIS_SHARED]
-    found = next((p for p in candidates if p is not None and p.is_file()), None)
-    if found is None:
-        raise FileNotFoundError(f"Paris_0_1024.map not found in {', '.join(map(str, candidates))}")
-    scen_path = found.with_name(found.name + ".scen")
-    try:
-        from ehaco_ros.maps import read_movingai_map, read_scen
+    from ehaco_ros.bench.common import corner_cells
+    from ehaco_ros.maps import load_map
+    from ehaco_ros.oracle import grid_graph
 
-        free = read_movingai_map(found)
-        rows = [(*s.start_xy, *s.goal_xy, s.optimal_length) for s in read_scen(scen_path)]
-        reader = "ehaco_ros.maps"
-    except ImportError:
-        free = _parse_movingai_fallback(found)
-        rows = _parse_scen_fallback(scen_path)
-        reader = "local fallback parser (ehaco_ros.maps not importable)"
-    order = sorted(range(len(rows)), key=lambda i: (-rows[i][4], i))[:n_rows]
-    queries = []
-    for i in order:
-        sx, sy, gx, gy, opt = rows[i]
-        queries.append(Query(f"scen row {i + 1}", (sy, sx), (gy, gx), opt))
-    return BenchMap("Paris_0_1024", free, queries, f"{found} [{reader}]")
+    free = load_map(WAREHOUSE).free
+    graph = grid_graph(free)
+    a, b = corner_cells(free)
+    fa, _ = _farthest(free, graph, a)
+    queries = [Query("corner a -> farthest", a, fa)]
+    if n_queries >= 2:
+        queries.append(Query("corner b -> farthest", b, _farthest(free, graph, b)[0]))
+    if n_queries >= 3:
+        queries.append(Query("double sweep", fa, _farthest(free, graph, fa)[0]))
+    return BenchMap("warehouse", free, queries[:n_queries], f"{WAREHOUSE.relative_to(REPO)}")
+
+
+def load_paris(path: Path, n_rows: int) -> BenchMap:
+    """Paris_0_1024 with the `n_rows` scen rows of longest optimal length (ties: file order)."""
+    from ehaco_ros.maps import read_movingai_map, read_scen
+
+    free = read_movingai_map(path)
+    rows = read_scen(path.with_name(path.name + ".scen"))
+    order = sorted(range(len(rows)), key=lambda i: (-rows[i].optimal_length, i))[:n_rows]
+    queries = [
+        Query(f"scen row {i + 1}", rows[i].start_cell, rows[i].goal_cell, rows[i].optimal_length)
+        for i in order
+    ]
+    try:
+        src = str(path.relative_to(REPO))
+    except ValueError:
+        src = str(path)
+    return BenchMap("Paris_0_1024", free, queries, f"{src} (+ .scen, ehaco_ros.maps)")
+
+
+def load_trap(seed: int) -> BenchMap:
+    """`complex_map(1000, seed)` (concave traps), start/goal = `corner_cells`."""
+    from ehaco_ros.bench.common import corner_cells
+    from ehaco_ros.bench.mapgen import complex_map
+
+    free = complex_map(1000, seed)
+    s, g = corner_cells(free)
+    return BenchMap(f"trap 1000x1000 seed {seed}", free, [Query("corner to corner", s, g)],
+                    f"ehaco_ros.bench.mapgen.complex_map(1000, {seed})")  # fmt: skip
+
+
+def write_movingai(free: np.ndarray, path: Path) -> None:
+    """`free` as a Moving AI .map file ('.' free, '@' blocked)."""
+    h, w = free.shape
+    body = np.full((h, w + 1), ord("\n"), dtype=np.uint8)
+    body[:, :w] = np.where(free, ord("."), ord("@"))
+    with open(path, "wb") as f:
+        f.write(f"type octile\nheight {h}\nwidth {w}\nmap\n".encode())
+        f.write(body.tobytes())
 
 
 # --------------------------------------------------------------------------- reference
-
-
-def build_csr(free: np.ndarray, allow_corner_cutting: bool = False):
-    """The 8-connected move graph of `free` as a scipy CSR matrix, node = row * W + col.
-
-    Built directly in CSR order with numpy: for each of the 8 moves a bool (H, W) layer of
-    legal moves (both cells free; for a diagonal without corner cutting also both side
-    cells), stacked to (H, W, 8) so that `nonzero` lists edges sorted by source node.
-    Edge weights are 1 (straight) and sqrt 2 (diagonal).
-    """
-    from scipy.sparse import csr_matrix
-
-    from ehaco_ros.core.grid import MOVES
-
-    h, w = free.shape
-    ok = np.zeros((h, w, 8), dtype=bool)
-    for k, (dr, dc) in enumerate(MOVES):
-        r0, r1 = max(0, -dr), h - max(0, dr)
-        c0, c1 = max(0, -dc), w - max(0, dc)
-        layer = free[r0:r1, c0:c1] & free[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
-        if dr and dc and not allow_corner_cutting:
-            layer &= free[r0 + dr : r1 + dr, c0:c1] & free[r0:r1, c0 + dc : c1 + dc]
-        ok[r0:r1, c0:c1, k] = layer
-    rr, cc, kk = np.nonzero(ok)
-    drs = np.array([m[0] for m in MOVES], dtype=np.int64)
-    dcs = np.array([m[1] for m in MOVES], dtype=np.int64)
-    indices = ((rr + drs[kk]) * w + (cc + dcs[kk])).astype(np.int32)
-    data = np.where(kk >= 4, SQRT2, 1.0)
-    indptr = np.zeros(h * w + 1, dtype=np.int32)
-    np.cumsum(ok.sum(axis=2, dtype=np.int32).ravel(), out=indptr[1:])
-    return csr_matrix((data, indices, indptr), shape=(h * w, h * w))
 
 
 def _stats(values: Sequence[float]) -> dict:
@@ -310,113 +317,187 @@ def _stats(values: Sequence[float]) -> dict:
     return {"median": statistics.median(v), "min": min(v), "max": max(v), "n": len(v)}
 
 
-def time_reference(bm: BenchMap, repeats: int) -> dict:
-    """Median times of the CSR build and of single-source dijkstra per query.
+def time_reference(bm: BenchMap, repeats: int) -> None:
+    """Graph build and single-source dijkstra from each query's start, `repeats` times.
 
-    `dijkstra(graph, directed=True, indices=start)` computes the full single-source tree
-    (scipy has no goal early exit). A query without a scen optimum takes dijkstra's cost.
+    Fills bm.build_s and each query's dijkstra_s / dijkstra_cost; a query without a
+    scen optimum takes dijkstra's cost as its optimum.
     """
     from scipy.sparse.csgraph import dijkstra
+
+    from ehaco_ros.oracle import grid_graph
 
     w = bm.free.shape[1]
     builds = []
     graph = None
     for _ in range(repeats):
         t = time.perf_counter()
-        graph = build_csr(bm.free)
+        graph = grid_graph(bm.free)
         builds.append(time.perf_counter() - t)
-    out = {"build_s": _stats(builds), "edges": int(graph.nnz), "queries": []}
+    bm.build_s = _stats(builds)
     for q in bm.queries:
         calls = []
         dist = None
         for _ in range(repeats):
             t = time.perf_counter()
-            dist = dijkstra(graph, directed=True, indices=q.start[0] * w + q.start[1])
+            dist = dijkstra(graph, directed=False, indices=q.start[0] * w + q.start[1])
             calls.append(time.perf_counter() - t)
-        cost = float(dist[q.goal[0] * w + q.goal[1]])
+        q.dijkstra_s = _stats(calls)
+        q.dijkstra_cost = float(dist[q.goal[0] * w + q.goal[1]])
         if math.isnan(q.optimum):
-            q.optimum = cost
-        out["queries"].append(
-            {"query": q.name, "dijkstra_s": _stats(calls), "cost": cost, "optimum": q.optimum}
-        )
-    return out
+            q.optimum = q.dijkstra_cost
+    del graph
 
 
 # --------------------------------------------------------------------------- colony
 
 
 @contextlib.contextmanager
-def kernel_timers(module: object | None = None) -> Iterator[dict[str, float]]:
-    """Time every kernel the colony loop calls (wrapping the attributes of core.kernels).
+def phase_timers() -> Iterator[dict]:
+    """Time the walk phase while a plan runs, by wrapping what the colony loop calls.
 
-    The loop calls `K.<kernel>(...)` through the module, so wrapping the attribute is
-    enough; the wrapper costs ~1 us per call (a few hundred calls per plan). Restored on
-    exit. Kernels calling kernels (run_ants -> walk_ant) are compiled calls, not seen here.
-    `module` replaces core.kernels (for timing experimental kernel modules).
+    * `kernels.walk_ants` (called as `K.walk_ants` through the module, so wrapping the
+      attribute is enough): summed call time, calls, and the steps the walks returned
+      (column REC_STEPS of their records). With several threads the calls overlap, so
+      this sum is CPU-like time, not wall time.
+    * `colony._Walks.run` (one call per iteration, all its ants on the worker threads):
+      summed wall time of the walk phase.
+    The wrappers cost ~1 us per call. Restored on exit.
     """
-    if module is None:
-        from ehaco_ros.core import kernels as module
-    K = module
+    from ehaco_ros.core import colony
+    from ehaco_ros.core import kernels as K
 
-    names = ("run_ants", "merge_paths", "add_path_moves", "shortcut", "diffuse_deposit",
-             "cell_path_cost", "apply_pheromone", "bfs_steps", "legal_moves",
-             "heuristic_field")  # fmt: skip
-    spent: dict[str, float] = dict.fromkeys(names, 0.0)
-    originals = {n: getattr(K, n) for n in names if hasattr(K, n)}
+    acc = {"walk_ants_s": 0.0, "walk_ants_calls": 0, "walk_steps": 0,
+           "walks_run_s": 0.0, "walks_run_calls": 0}  # fmt: skip
+    lock = threading.Lock()
+    walk_ants, run = K.walk_ants, colony._Walks.run
 
-    def wrap(name: str, fn: Callable) -> Callable:
-        def timed(*args: object) -> object:
-            t = time.perf_counter()
-            try:
-                return fn(*args)
-            finally:
-                spent[name] += time.perf_counter() - t
+    def timed_walk_ants(*args: object) -> tuple:
+        t = time.perf_counter()
+        out = walk_ants(*args)
+        dt = time.perf_counter() - t
+        steps = int(out[0][:, K.REC_STEPS].sum())
+        with lock:
+            acc["walk_ants_s"] += dt
+            acc["walk_ants_calls"] += 1
+            acc["walk_steps"] += steps
+        return out
 
-        return timed
+    def timed_run(self: object, *args: object) -> tuple:
+        t = time.perf_counter()
+        try:
+            return run(self, *args)
+        finally:
+            acc["walks_run_s"] += time.perf_counter() - t
+            acc["walks_run_calls"] += 1
 
-    for n, fn in originals.items():
-        setattr(K, n, wrap(n, fn))
+    K.walk_ants, colony._Walks.run = timed_walk_ants, timed_run
     try:
-        yield spent
+        yield acc
     finally:
-        for n, fn in originals.items():
-            setattr(K, n, fn)
+        K.walk_ants, colony._Walks.run = walk_ants, run
 
 
-def run_colony(bm: BenchMap, seeds: Sequence[int]) -> dict:
-    """One default-parameter plan per (query, seed): time, steps/s, cost/optimum, breakdown."""
-    from ehaco_ros.core import ColonyParams, plan
+def one_plan(free: np.ndarray, q: Query, params: object) -> tuple[dict, object]:
+    """One plan on the bool mask (so its time includes preparing the grid and, geodesic,
+    the field), with the phase timers; returns (figures, PlanResult)."""
+    from ehaco_ros.core import plan
 
+    with phase_timers() as acc:
+        c = time.process_time()
+        t = time.perf_counter()
+        r = plan(free, q.start, q.goal, params)
+        wall = time.perf_counter() - t
+        cpu = time.process_time() - c
+    dj = q.dijkstra_s.get("median", math.nan)
+    return {
+        "query": q.name, "seed": params.seed, "threads": params.threads,
+        "heuristic": params.heuristic, "success": bool(r.success), "wall_s": wall,
+        "cpu_s": cpu, "cost": r.cost, "optimum": q.optimum, "cost_ratio": r.cost / q.optimum,
+        "dijkstra_s": dj, "time_vs_dijkstra": wall / dj, "iterations": r.iterations,
+        "ant_steps": r.ant_steps, "lost_ants": r.lost_ants, "stop_reason": r.stop_reason,
+        "steps_per_s": r.ant_steps / wall, **acc,
+        "walk_steps_per_s": acc["walk_steps"] / max(acc["walk_ants_s"], 1e-12),
+    }, r  # fmt: skip
+
+
+def run_colonies(bm: BenchMap, make: Callable[[int], object], seeds: Sequence[int],
+                 queries: Sequence[Query] | None = None) -> list[dict]:  # fmt: skip
+    """One plan per (query, seed) with params `make(seed)`; prints a line per plan."""
     runs = []
-    for q in bm.queries:
+    for q in queries if queries is not None else bm.queries:
         for seed in seeds:
-            with kernel_timers() as spent:
-                c = time.process_time()
-                t = time.perf_counter()
-                r = plan(bm.free, q.start, q.goal, ColonyParams(seed=seed))
-                wall = time.perf_counter() - t
-                cpu = time.process_time() - c
-            kernels = sum(spent.values())
-            runs.append({
-                "query": q.name, "seed": seed, "wall_s": wall, "success": r.success,
-                "cost": r.cost, "optimum": q.optimum, "cost_ratio": r.cost / q.optimum,
-                "iterations": r.iterations, "ant_steps": r.ant_steps,
-                "steps_per_s": r.ant_steps / wall, "lost_ants": r.lost_ants, "cpu_s": cpu,
-                "steps_per_cpu_s": r.ant_steps / max(cpu, 1e-12),
-                "wall_per_cpu": wall / max(cpu, 1e-12),
-                "stop_reason": r.stop_reason,
-                "run_ants_s": spent["run_ants"], "merge_paths_s": spent["merge_paths"],
-                "other_kernels_s": kernels - spent["run_ants"] - spent["merge_paths"],
-                "python_s": wall - kernels,
-                "run_ants_steps_per_s": r.ant_steps / max(spent["run_ants"], 1e-12),
-            })  # fmt: skip
-    keys = ("wall_s", "cpu_s", "wall_per_cpu", "steps_per_s", "steps_per_cpu_s", "cost_ratio",
-            "ant_steps", "run_ants_s", "merge_paths_s",
-            "other_kernels_s", "python_s", "run_ants_steps_per_s")  # fmt: skip
-    return {"runs": runs, "summary": {k: _stats([r[k] for r in runs]) for k in keys}}
+            run, _ = one_plan(bm.free, q, make(seed))
+            run["map"] = bm.name
+            runs.append(run)
+            print(f"     {q.name} seed {seed}: {run['wall_s']:.3f} s = "
+                  f"{run['time_vs_dijkstra']:.2f} x dijkstra ({run['dijkstra_s']:.3f} s), "
+                  f"cost/optimum {run['cost_ratio']:.5f}, {run['ant_steps'] / 1e6:.2f} M steps, "
+                  f"{run['lost_ants']} lost, {run['stop_reason']}")  # fmt: skip
+    return runs
+
+
+def _result_digest(r: object) -> str:
+    h = hashlib.sha1(np.ascontiguousarray(r.path).tobytes())
+    h.update(np.ascontiguousarray(r.pheromone).tobytes())
+    return h.hexdigest()[:12]
+
+
+def machine_scaling(n: int = 200_000_000) -> float:
+    """How much faster two threads run a pure-compute nogil numba loop than one: the most
+    any parallel code can gain on this machine at this moment (vCPUs may share a core)."""
+    import threading
+
+    import numba as nb
+
+    @nb.njit(nogil=True)
+    def spin(k: int) -> float:
+        x = 0.0
+        for i in range(k):
+            x += (i % 7) * 1e-9
+        return x
+
+    spin(10)
+    t = time.perf_counter()
+    spin(n)
+    one = time.perf_counter() - t
+    workers = [threading.Thread(target=spin, args=(n,)) for _ in range(2)]
+    t = time.perf_counter()
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    two = time.perf_counter() - t
+    return 2 * one / two
+
+
+def thread_case(name: str, free: np.ndarray, q: Query, params: object) -> dict:
+    """The same plan with threads=1 and threads=2: identical results, walk/plan speed-up."""
+    runs = {}
+    results = {}
+    for th in (1, 2):
+        run, r = one_plan(free, q, params.replace(threads=th))
+        run["digest"] = _result_digest(r)
+        runs[th], results[th] = run, r
+        del r
+    a, b = results[1], results[2]
+    identical = bool(
+        np.array_equal(a.path, b.path) and a.cost == b.cost and a.ant_steps == b.ant_steps
+        and runs[1]["digest"] == runs[2]["digest"]
+    )  # fmt: skip
+    del results, a, b
+    one, two = runs[1], runs[2]
+    return {
+        "case": name, "query": q.name, "heuristic": params.heuristic, "runs": [one, two],
+        "identical": identical,
+        "walk_share_1": one["walks_run_s"] / one["wall_s"],
+        "walk_speedup": one["walks_run_s"] / max(two["walks_run_s"], 1e-12),
+        "plan_speedup": one["wall_s"] / two["wall_s"],
+    }  # fmt: skip
 
 
 # --------------------------------------------------------------------------- subprocesses
+
 
 _FIRST_PLAN_CHILD = """
 import time
@@ -433,8 +514,8 @@ t2 = time.perf_counter()
 print(json.dumps({"import_s": t1 - t0, "plan_s": t2 - t1, "success": bool(r.success)}))
 """
 
-_MEMORY_CHILD = """
-import json, sys, time
+_CLI_CHILD = """
+import contextlib, io, json, sys, time
 
 def status():
     out = {}
@@ -445,24 +526,18 @@ def status():
                 out[key] = int(value.split()[0]) * 1024
     return out
 
-import numpy as np
-import ehaco_ros.core as core
-after_import = status()
-core.warmup()
-after_warmup = status()
-free = np.load(sys.argv[1])
-after_map = status()
-h, w = free.shape
 t = time.perf_counter()
-r = core.plan(free, (0, 0), (h - 1, w - 1),
-              core.ColonyParams(seed=1, iterations=int(sys.argv[2])))
+from ehaco_ros.cli import main
+after_import = status()
+buf = io.StringIO()
+with contextlib.redirect_stdout(buf):
+    rc = main(sys.argv[1:])
 wall = time.perf_counter() - t
-after_plan = status()
-print(json.dumps({
-    "after_import": after_import, "after_warmup": after_warmup, "after_map": after_map,
-    "after_plan": after_plan, "plan_s": wall, "success": bool(r.success), "cost": r.cost,
-    "ant_steps": r.ant_steps, "iterations": r.iterations,
-}))
+peak = status()
+res = json.loads(buf.getvalue())
+keep = ("success", "cost", "time_s", "iterations", "ant_steps", "lost_ants", "stop_reason")
+print(json.dumps({"rc": rc, "cli_wall_s": wall, "after_import": after_import, "end": peak,
+                  **{k: res.get(k) for k in keep}}))
 """
 
 
@@ -535,22 +610,30 @@ def measure_cold_compile(repeats: int) -> dict:
     }
 
 
-def measure_memory(size: int, iterations: int) -> dict:
-    """Peak RSS of a fresh process planning once on a size^2 generated map (seed MAP_SEED).
+def measure_memory(size: int, heuristics: Sequence[str]) -> dict:
+    """Peak memory (VmHWM) of a fresh process running the CLI on a size^2 generated map.
 
-    The parent generates the map and saves it as .npy, so the child's peak is imports +
-    kernels + the map + the plan, with no generator temporaries.
+    The parent generates `generate_obstacle_map(size, blocked_fraction=MEMORY_BLOCKED)`
+    and writes it as a Moving AI .map file in a temp directory; the child runs
+    `ehaco_ros.cli.main(["plan", MAP, "--start", "0,0", "--goal", "N-1,N-1",
+    "--heuristic", H, "--seed", "1", "--json"])` in-process and then reads its own
+    /proc/self/status (VmHWM = peak RSS of the process, imports and map reading included).
     """
-    free, attempts = generate_obstacle_map(size)
+    free, attempts = generate_obstacle_map(size, blocked_fraction=MEMORY_BLOCKED)
+    out = {"size": size, "digest": map_digest(free), "attempts": attempts,
+           "blocked": float(1 - free.mean()), "runs": {}}  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="ehaco-bench-") as tmp:
-        path = os.path.join(tmp, "map.npy")
-        np.save(path, free)
-        res = run_child(_MEMORY_CHILD, [path, str(iterations)])
-    res.update(size=size, iterations_requested=iterations, digest=map_digest(free),
-               attempts=attempts, blocked=float(1 - free.mean()))  # fmt: skip
-    res["peak_bytes"] = max(res["after_plan"]["VmHWM"], res["ru_maxrss_bytes"])
-    res["plan_own_bytes"] = res["after_plan"]["VmHWM"] - res["after_map"]["VmRSS"]
-    return res
+        path = Path(tmp) / f"generated_{size}.map"
+        write_movingai(free, path)
+        del free
+        out["file_bytes"] = path.stat().st_size
+        for h in heuristics:
+            g = f"{size - 1},{size - 1}"
+            res = run_child(_CLI_CHILD, ["plan", str(path), "--start", "0,0", "--goal", g,
+                                         "--heuristic", h, "--seed", "1", "--json"])  # fmt: skip
+            res["peak_bytes"] = res["end"]["VmHWM"]
+            out["runs"][h] = res
+    return out
 
 
 # --------------------------------------------------------------------------- report
@@ -570,23 +653,33 @@ def _mb(b: float) -> str:
     return f"{b / 1e6:,.0f} MB"
 
 
+def _print_map(bm: BenchMap) -> None:
+    h, w = bm.free.shape
+    print(f"\n   {bm.name}: {h}x{w}, {1 - bm.free.mean():.1%} blocked, digest "
+          f"{map_digest(bm.free)}, {bm.source}; graph build {_mmm(bm.build_s)} s")  # fmt: skip
+    for q in bm.queries:
+        agree = "" if q.optimum == q.dijkstra_cost else (
+            f", dijkstra cost/optimum {q.dijkstra_cost / q.optimum:.6f}")  # fmt: skip
+        print(f"     {q.name}: {q.start} -> {q.goal}, optimum {q.optimum:.3f}, dijkstra call "
+              f"{_mmm(q.dijkstra_s)} s{agree}")  # fmt: skip
+
+
+def _ratio_summary(runs: Sequence[dict]) -> tuple[dict, dict]:
+    return _stats([r["cost_ratio"] for r in runs]), _stats([r["time_vs_dijkstra"] for r in runs])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
         "--quick",
         action="store_true",
-        help="few seeds/rows, 1-iteration memory plan: < 60 s with a warm cache",
+        help="1 seed, 1 query per map, small thread cases: < 60 s, warm cache",
     )
     ap.add_argument("--json", metavar="FILE", help="also write every figure to FILE")
-    ap.add_argument("--seeds", type=int, help="colony seeds per query (default 5, quick 2)")
+    ap.add_argument("--seeds", type=int, help="colony seeds per query (default 3, quick 1)")
     ap.add_argument("--scen-rows", type=int, help="Paris scen rows (default 3, quick 1)")
-    ap.add_argument("--paris", type=Path, help="path of Paris_0_1024.map (default: repo copy)")
+    ap.add_argument("--paris", type=Path, default=PARIS, help="Paris_0_1024.map (+ .scen)")
     ap.add_argument("--memory-size", type=int, default=4096, help="side of the memory-test map")
-    ap.add_argument(
-        "--memory-iterations",
-        type=int,
-        help="iterations of the memory-test plan (default 50, quick 1)",
-    )
     ap.add_argument(
         "--skip-subprocess",
         action="store_true",
@@ -594,15 +687,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)  # fmt: skip
 
-    try:
-        import ehaco_ros  # noqa: F401
-    except ImportError:  # not installed: use the checkout this script lives in
-        sys.path.insert(0, str(REPO))
     quick = args.quick
-    n_seeds = args.seeds or (2 if quick else 5)
+    n_seeds = args.seeds or (1 if quick else 3)
     n_rows = args.scen_rows or (1 if quick else 3)
-    repeats = 2 if quick else 5
-    mem_iters = args.memory_iterations or (1 if quick else 50)
+    n_far = 1 if quick else 3
+    traps = TRAP_SEEDS[:1] if quick else TRAP_SEEDS
+    repeats = 1 if quick else 3
     seeds = list(range(1, n_seeds + 1))
     t_start = time.perf_counter()
     ticks0, own0 = cpu_ticks(), own_cpu_s()
@@ -621,84 +711,136 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"scipy {info['scipy']}; commit {info['commit']}"
     )
     load = " ".join(f"{x:.2f}" for x in info["loadavg_start"])
-    print(f"  ehaco_ros from {info['package']}; numba cache {info['numba_cache_dir']}")
+    print(f"  numba cache {info['numba_cache_dir']}")
     print(f"  load average at start {load} (other processes skew the timings)")
 
     import ehaco_ros.core as core
+    from ehaco_ros.core import ColonyParams
+    from ehaco_ros.core.colony import available_cores
 
     warm = core.warmup()
     out["warmup_s"] = warm
-    print(f"  in-process core.warmup() (compile or cache load): {warm:.2f} s")
-    print(f"  colony: ColonyParams() defaults (EH-ACO, 10 ants x 50 iterations), seeds {seeds}, "
-          f"one thread; timings are median (min..max)")  # fmt: skip
+    print(f"  in-process core.warmup() (compile or cache load): {warm:.2f} s; "
+          f"threads default = {available_cores()} usable cores")  # fmt: skip
 
-    maps = []
+    # ---- maps and references
+    print(f"\n== maps and reference (scipy dijkstra, full single-source tree, median of "
+          f"{repeats})")  # fmt: skip
     t = time.perf_counter()
-    free, attempts = generate_obstacle_map(1000)
-    gen_s = time.perf_counter() - t
-    maps.append(BenchMap(
-        "generated 1000x1000", free, [Query("corner to corner", (0, 0), (999, 999))],
-        f"generate_obstacle_map(1000, seed={MAP_SEED}, blocked_fraction={BLOCKED_FRACTION}), "
-        f"attempt {attempts}, {gen_s:.2f} s",
-    ))  # fmt: skip
-    maps.append(load_paris(args.paris, n_rows))
-
-    out["maps"] = []
+    maps = [load_warehouse(n_far), load_paris(args.paris, n_rows)]
+    maps += [load_trap(s) for s in traps]
     for bm in maps:
-        h, w = bm.free.shape
-        blocked = 1.0 - float(bm.free.mean())
-        print(f"\n== {bm.name}: {h}x{w}, {blocked:.1%} blocked, digest {map_digest(bm.free)}")
-        print(f"   source: {bm.source}")
-        ref = time_reference(bm, repeats)
-        print(f"   reference scipy dijkstra, {ref['edges']:,} directed edges; graph build "
-              f"(numpy -> CSR) {_mmm(ref['build_s'])} s")  # fmt: skip
-        for q, rq in zip(bm.queries, ref["queries"], strict=True):
-            print(f"   {q.name}: start {q.start} goal {q.goal}  optimum {q.optimum:.3f}  "
-                  f"dijkstra call {_mmm(rq['dijkstra_s'])} s, cost/optimum "
-                  f"{rq['cost'] / q.optimum:.6f}")  # fmt: skip
-        col = run_colony(bm, seeds)
-        for r in col["runs"]:
-            print(f"   colony {r['query']} seed {r['seed']}: {r['wall_s']:.3f} s "
-                  f"(CPU {r['cpu_s']:.3f} s), "
-                  f"{r['ant_steps'] / 1e6:.1f} M steps, {r['steps_per_s'] / 1e6:.2f} M steps/s, "
-                  f"cost/optimum {r['cost_ratio']:.4f}, {r['stop_reason']}")  # fmt: skip
-        s = col["summary"]
-        dj = statistics.median(rq["dijkstra_s"]["median"] for rq in ref["queries"])
-        print(
-            f"   colony wall        {_mmm(s['wall_s'])} s  "
-            f"(= {s['wall_s']['median'] / dj:.0f}x the dijkstra call, "
-            f"{s['wall_s']['median'] / (dj + ref['build_s']['median']):.1f}x build + call)"
-        )
-        print(
-            f"   colony CPU time    {_mmm(s['cpu_s'])} s  (wall / CPU "
-            f"{_mmm(s['wall_per_cpu'], fmt='{:.2f}')}; > 1 = the process waited for a core)"
-        )
-        print(
-            f"   ant-steps/s        {_mmm(s['steps_per_s'], 1e-6, '{:.2f}')} M "
-            f"[target >= {TARGET_STEPS_PER_S / 1e6:.0f} M per core: "
-            f"{_verdict(s['steps_per_s']['median'] >= TARGET_STEPS_PER_S)}]"
-        )
-        print(
-            f"   per CPU-second     {_mmm(s['steps_per_cpu_s'], 1e-6, '{:.2f}')} M "
-            f"[{_verdict(s['steps_per_cpu_s']['median'] >= TARGET_STEPS_PER_S)} on CPU time]"
-        )
-        print(f"   cost / optimum     {_mmm(s['cost_ratio'], fmt='{:.4f}')}")
-        print(
-            f"   time split (median s): run_ants {s['run_ants_s']['median']:.3f}, merge_paths "
-            f"{s['merge_paths_s']['median']:.3f}, other kernels "
-            f"{s['other_kernels_s']['median']:.3f}, Python loop {s['python_s']['median']:.3f}; "
-            f"inside run_ants {s['run_ants_steps_per_s']['median'] / 1e6:.2f} M steps/s"
-        )
-        out["maps"].append({
-            "name": bm.name, "shape": [h, w], "blocked": blocked, "digest": map_digest(bm.free),
-            "source": bm.source, "queries": [asdict(q) for q in bm.queries],
-            "reference": ref, "colony": col,
-        })  # fmt: skip
+        time_reference(bm, repeats)
+        _print_map(bm)
+    print(f"   (maps, queries and references: {time.perf_counter() - t:.1f} s)")
+    out["maps"] = [{
+        "name": bm.name, "shape": list(bm.free.shape), "blocked": float(1 - bm.free.mean()),
+        "digest": map_digest(bm.free), "source": bm.source, "build_s": bm.build_s,
+        "queries": [{"name": q.name, "start": q.start, "goal": q.goal, "optimum": q.optimum,
+                     "dijkstra_s": q.dijkstra_s, "dijkstra_cost": q.dijkstra_cost}
+                    for q in bm.queries],
+    } for bm in maps]  # fmt: skip
+    by_name = {bm.name: bm for bm in maps}
+    wh, paris = by_name["warehouse"], by_name["Paris_0_1024"]
 
+    # ---- 1. geodesic default colony
+    print(f"\n== 1. geodesic default colony: ColonyParams.geodesic(seed=s) (epsilon "
+          f"{ColonyParams.geodesic().epsilon:g}, threads default), seeds {seeds}; plan time "
+          f"includes preparing the grid and the geodesic field")  # fmt: skip
+    geo: list[dict] = []
+    for bm in maps:
+        print(f"   {bm.name}")
+        geo += run_colonies(bm, lambda s: ColonyParams.geodesic(seed=s), seeds)
+    cr, tr = _ratio_summary(geo)
+    geo_ok = cr["median"] <= TARGET_RATIO_MEDIAN and cr["max"] <= TARGET_RATIO_MAX
+    time_ok = tr["max"] <= TARGET_TIME_VS_DIJKSTRA
+    print(f"   all {cr['n']} plans: cost/optimum {_mmm(cr, fmt='{:.5f}')} [target median <= "
+          f"{TARGET_RATIO_MEDIAN}, max <= {TARGET_RATIO_MAX}: {_verdict(geo_ok)}]")  # fmt: skip
+    print(f"   plan time / dijkstra call {_mmm(tr, fmt='{:.2f}')} [target every plan <= "
+          f"{TARGET_TIME_VS_DIJKSTRA:g}x: {_verdict(time_ok)}]")  # fmt: skip
+    out["geodesic"] = {"runs": geo, "cost_ratio": cr, "time_vs_dijkstra": tr}
+
+    # ---- 2. paper mode
+    print(f"\n== 2. paper mode: ColonyParams(seed=s) (Euclidean d, epsilon "
+          f"{ColonyParams().epsilon:g}, threads default), seeds {seeds}")  # fmt: skip
+    paper: dict[str, list[dict]] = {}
+    if not quick:  # 1.5 to 2 minutes a plan: one seed
+        print(f"   {wh.name} (far query only, seed {seeds[0]})")
+        paper["warehouse"] = run_colonies(
+            wh, lambda s: ColonyParams(seed=s), seeds[:1], wh.queries[:1]
+        )
+    print(f"   {paris.name}")
+    paper["paris"] = run_colonies(paris, lambda s: ColonyParams(seed=s), seeds)
+    for key, runs in paper.items():
+        c, tt = _ratio_summary(runs)
+        w_ = _stats([r["wall_s"] for r in runs])
+        print(f"   {key}: time {_mmm(w_)} s = {_mmm(tt, fmt='{:.1f}')} x dijkstra, "
+              f"cost/optimum {_mmm(c, fmt='{:.4f}')} (report only)")  # fmt: skip
+    out["paper"] = paper
+
+    # ---- 3 + 4. steps/s and thread scaling
+    print(
+        "\n== 3./4. walk speed and thread scaling: each plan with threads=1 and threads=2 "
+        "(walk = wall time of colony._Walks.run calls; steps/s in walk_ants at threads=1)"
+    )
+    ceiling = machine_scaling()
+    print(f"   machine ceiling, same run: a pure-compute numba loop (no memory traffic) runs "
+          f"{ceiling:.2f}x as fast on 2 threads as on 1 (2.00 = two full cores)")  # fmt: skip
+    cases = [("paper, Paris longest row", paris.free, paris.queries[0], ColonyParams(seed=1))]
+    big = 1024 if quick else 4096
+    free_big, _ = generate_obstacle_map(big, blocked_fraction=MEMORY_BLOCKED)
+    q_big = Query("corner to corner", (0, 0), (big - 1, big - 1))
+    time_reference(BenchMap(f"generated {big}", free_big, [q_big], ""), 1)
+    cases.append((f"geodesic, generated {big}^2 (blocked {MEMORY_BLOCKED:.0%}, seed {MAP_SEED})",
+                  free_big, q_big, ColonyParams.geodesic(seed=1)))  # fmt: skip
+    scaling = []
+    for name, free, q, params in cases:
+        c = thread_case(name, free, q, params)
+        scaling.append(c)
+        one, two = c["runs"]
+        print(f"   {name}: cost/optimum {one['cost_ratio']:.4f}, {one['ant_steps'] / 1e6:.1f} M "
+              f"steps, dijkstra call {one['dijkstra_s']:.3f} s")  # fmt: skip
+        for r in (one, two):
+            print(f"     threads={r['threads']}: plan {r['wall_s']:.3f} s "
+                  f"({r['steps_per_s'] / 1e6:.2f} M steps/s whole colony), walk phase "
+                  f"{r['walks_run_s']:.3f} s ({r['walks_run_s'] / r['wall_s']:.0%} of the plan), "
+                  f"walk_ants {r['walk_ants_s']:.3f} s summed over {r['walk_ants_calls']} calls "
+                  f"= {r['walk_steps_per_s'] / 1e6:.2f} M steps/s")  # fmt: skip
+        print(f"     identical results (path, cost, ant_steps, pheromone): "
+              f"{'yes' if c['identical'] else 'NO'}; speed-up walk "
+              f"{c['walk_speedup']:.2f}x [target >= {TARGET_WALK_SPEEDUP}: "
+              f"{_verdict(c['walk_speedup'] >= TARGET_WALK_SPEEDUP)}], whole plan "
+              f"{c['plan_speedup']:.2f}x")  # fmt: skip
+    del free_big
+    out["scaling"] = scaling
+    out["machine_ceiling_2_threads"] = ceiling
+    walk1 = [c["runs"][0] for c in scaling]
+    walk_sps = statistics.median(r["walk_steps_per_s"] for r in walk1)
+    colony_sps = statistics.median(r["steps_per_s"] for r in walk1)
+    dominated = [c for c in scaling if c["walk_share_1"] >= 0.5]
+    speedups = [c["walk_speedup"] for c in (dominated or scaling)]
+    print(f"   inside walk_ants, threads=1, median over the cases: {walk_sps / 1e6:.2f} M "
+          f"steps/s [target >= {TARGET_WALK_STEPS_PER_S / 1e6:.0f} M: "
+          f"{_verdict(walk_sps >= TARGET_WALK_STEPS_PER_S)}]; whole colony "
+          f"{colony_sps / 1e6:.2f} M steps/s")  # fmt: skip
+
+    # ---- 5 + 6. fresh subprocesses
     sub: dict = {}
     if not args.skip_subprocess:
-        print("\n== fresh subprocesses")
-        fp = measure_first_plan(repeats)
+        print("\n== 5./6. fresh subprocesses")
+        hs = ("geodesic",) if quick else ("geodesic", "euclidean")
+        mem = measure_memory(args.memory_size, hs)
+        sub["memory"] = mem
+        n = mem["size"]
+        print(f"   CLI plan on generated {n}^2 (seed {MAP_SEED}, {mem['blocked']:.1%} blocked, "
+              f"digest {mem['digest']}, .map file {_mb(mem['file_bytes'])}), (0,0) -> "
+              f"({n - 1},{n - 1}), --seed 1:")  # fmt: skip
+        for h, r in mem["runs"].items():
+            print(f"     --heuristic {h}: plan {r['time_s']:.2f} s (CLI {r['cli_wall_s']:.2f} s), "
+                  f"cost {r['cost']:.1f}, {r['ant_steps'] / 1e6:.1f} M steps; RSS after "
+                  f"import {_mb(r['after_import']['VmRSS'])}, peak VmHWM "
+                  f"{_mb(r['peak_bytes'])}")  # fmt: skip
+        fp = measure_first_plan(2 if quick else 5)
         sub["first_plan_warm"] = fp
         print(f"   warm cache: import ehaco_ros.core {_mmm(fp['import_s'])} s + first plan "
               f"(64x64) {_mmm(fp['plan_s'])} s = {_mmm(fp['import_plus_plan_s'])} s; "
@@ -708,40 +850,50 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"   cold cache (empty NUMBA_CACHE_DIR): import + first plan "
               f"{_mmm(cold['import_plus_plan_s'])} s, whole process "
               f"{_mmm(cold['process_wall_s'])} s")  # fmt: skip
-        mem = measure_memory(args.memory_size, mem_iters)
-        sub["memory"] = mem
-        print(f"   {mem['size']}^2 generated map (seed {MAP_SEED}, {mem['blocked']:.1%} blocked, "
-              f"digest {mem['digest']}), ColonyParams(seed=1, iterations={mem_iters}): "
-              f"{mem['plan_s']:.1f} s, {mem['ant_steps'] / 1e6:.0f} M steps, cost "
-              f"{mem['cost']:.1f}")  # fmt: skip
-        print(
-            f"   RSS after imports {_mb(mem['after_import']['VmRSS'])}, after warmup "
-            f"{_mb(mem['after_warmup']['VmRSS'])}, with map {_mb(mem['after_map']['VmRSS'])}; "
-            f"peak {_mb(mem['peak_bytes'])} (plan's own {_mb(mem['plan_own_bytes'])})"
-        )
     out["subprocess"] = sub
 
-    paris = next(m for m in out["maps"] if m["name"] == "Paris_0_1024")["colony"]["summary"]
-    runs = [r for m in out["maps"] for r in m["colony"]["runs"]]
-    sps = statistics.median(r["steps_per_s"] for r in runs)
-    sps_cpu = statistics.median(r["steps_per_cpu_s"] for r in runs)
+    paris_paper = statistics.median(r["wall_s"] for r in paper["paris"])
     targets = [
-        ("ant-steps/s per core, all colony runs (M)", sps / 1e6,
-         f">= {TARGET_STEPS_PER_S / 1e6:.0f}", sps >= TARGET_STEPS_PER_S),
-        ("  same, per CPU-second (M)", sps_cpu / 1e6, f">= {TARGET_STEPS_PER_S / 1e6:.0f}",
-         sps_cpu >= TARGET_STEPS_PER_S),
-        ("10x50 colony on Paris_0_1024 (s, median)", paris["wall_s"]["median"],
-         f"<= {TARGET_COLONY_S:.0f}", paris["wall_s"]["median"] <= TARGET_COLONY_S),
-        ("  same, CPU time (s)", paris["cpu_s"]["median"], f"<= {TARGET_COLONY_S:.0f}",
-         paris["cpu_s"]["median"] <= TARGET_COLONY_S),
+        ("geodesic cost/optimum, median", cr["median"], f"<= {TARGET_RATIO_MEDIAN}",
+         cr["median"] <= TARGET_RATIO_MEDIAN),
+        ("geodesic cost/optimum, max", cr["max"], f"<= {TARGET_RATIO_MAX}",
+         cr["max"] <= TARGET_RATIO_MAX),
+        ("geodesic plan time / dijkstra call, max", tr["max"],
+         f"<= {TARGET_TIME_VS_DIJKSTRA:g}", time_ok),
+        ("M ant-steps/s inside walk_ants, 1 thread", walk_sps / 1e6,
+         f">= {TARGET_WALK_STEPS_PER_S / 1e6:.0f}", walk_sps >= TARGET_WALK_STEPS_PER_S),
+        ("  whole colony, 1 thread (M/s)", colony_sps / 1e6, "(report only)", None),
+        ("walk speed-up, 2 threads (min, walk-bound)", min(speedups),
+         f">= {TARGET_WALK_SPEEDUP}", min(speedups) >= TARGET_WALK_SPEEDUP),
+        ("  machine ceiling, pure compute, 2 threads", ceiling, "(reference)", None),
+        ("threads=1 and 2 give identical results", float(all(c["identical"] for c in scaling)),
+         "= 1", all(c["identical"] for c in scaling)),
+        ("paper 10x50 colony on Paris (s, median)", paris_paper,
+         f"<= {TARGET_PARIS_PAPER_S:g}", paris_paper <= TARGET_PARIS_PAPER_S),
     ]  # fmt: skip
     if sub:
         mem = sub["memory"]
+        peak = mem["runs"]["geodesic"]["peak_bytes"]
         fp = sub["first_plan_warm"]["import_plus_plan_s"]["median"]
+        targets.append(
+            (
+                f"CLI {mem['size']}^2 geodesic peak VmHWM (MB)",
+                peak / 1e6,
+                f"<= {TARGET_PEAK_BYTES / 1e6:.0f}",
+                peak <= TARGET_PEAK_BYTES,
+            )
+        )
+        if "euclidean" in mem["runs"]:
+            targets.append(
+                (
+                    "  same, paper mode (MB)",
+                    mem["runs"]["euclidean"]["peak_bytes"] / 1e6,
+                    "(report only)",
+                    None,
+                )
+            )
         targets += [
-            (f"{mem['size']}^2 plan peak RSS (MB, {mem_iters} it.)", mem["peak_bytes"] / 1e6,
-             f"<= {TARGET_PEAK_BYTES / 1e6:.0f}", mem["peak_bytes"] <= TARGET_PEAK_BYTES),
-            ("import + first plan, warm cache (s)", fp, f"<= {TARGET_IMPORT_PLAN_S:.0f}",
+            ("import + first plan, warm cache (s)", fp, f"<= {TARGET_IMPORT_PLAN_S:g}",
              fp <= TARGET_IMPORT_PLAN_S),
             ("cold compile: import + first plan (s)",
              sub["cold_compile"]["import_plus_plan_s"]["median"], "(report only)", None),
@@ -749,7 +901,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("\n== targets")
     for name, value, target, ok in targets:
         verdict = "" if ok is None else _verdict(ok)
-        print(f"   {name:<44} {value:>10.2f}   {target:<14} {verdict}")
+        print(f"   {name:<46} {value:>10.3f}   {target:<14} {verdict}")
     out["targets"] = [{"name": n, "value": v, "target": t, "pass": ok} for n, v, t, ok in targets]
     out["machine"]["loadavg_end"] = list(os.getloadavg())
     out["total_s"] = time.perf_counter() - t_start

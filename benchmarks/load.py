@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
-"""Load (issue #5, long form): goals at 50 Hz for 20 s while the map changes at 2 Hz.
+"""Load (long form): goals at 50 Hz for 20 s while the map changes at 2 Hz.
 
     .venv/bin/python benchmarks/load.py                   # 20 s, 50 Hz goals, 2 Hz maps
     .venv/bin/python benchmarks/load.py --seconds 60 --goal-hz 100
 
-The installed `planner` runs as a subprocess (test/ros/harness.py: private
+The installed `planner` runs as a subprocess (ehaco_ros.testing.dds: private
 ROS_DOMAIN_ID, localhost only) on the 40 x 60 test map of the bad-input
 catalogue, with a fast colony (30 iterations x 10 ants) unless -p says
-otherwise. The client (test/ros/reliability.py `run_load`) publishes a goal
+otherwise. The client (ehaco_ros.testing.reliability `run_load`) publishes a goal
 every 1/goal_hz s, cycling through 8 goals (the last one a goal of its own), a
 new map every 1/map_hz s (alternating two versions, so each one is an update
 that preempts the plan in progress), and calls make_plan every 0.5 s with an
@@ -15,7 +15,7 @@ explicit start while the burst lasts. Printed: goals sent, plans received,
 outcomes, GetPlan latency (max, median) during the burst, the node's thread
 count (min, max; /proc/PID/status), whether the last goal got its plan, and
 exception lines in the node's log. Every path passes the shared invariants
-(test/ros/invariants.py). Exit code 0 if all of that held (responsiveness
+(ehaco_ros.testing.invariants). Exit code 0 if all of that held (responsiveness
 bound: --bound s per GetPlan), else 1.
 """
 
@@ -26,13 +26,6 @@ import datetime
 import os
 import sys
 from pathlib import Path
-
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "test" / "ros"))
-sys.path.insert(0, str(REPO / "benchmarks"))
-
-import harness  # noqa: E402  (sets ROS_DOMAIN_ID before rclpy starts)
-from soak import machine  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -50,8 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)  # fmt: skip
 
     import rclpy
-    from invariants import FAST, Geometry, TrackedProbe
-    from reliability import run_load
+
+    from ehaco_ros.testing import dds
+    from ehaco_ros.testing.invariants import FAST, Geometry, TrackedProbe
+    from ehaco_ros.testing.reliability import machine, run_load
 
     ros_args = ["-p", "robot_radius:=0.1"]
     for k in ("iterations", "ants", "time_budget"):
@@ -62,8 +57,9 @@ def main(argv: list[str] | None = None) -> int:
           f"load average {os.getloadavg()[0]:.2f}")  # fmt: skip
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
     print(f"planner parameters: {' '.join(ros_args)}")
+    dds.isolate_dds()  # before rclpy.init: private domain, localhost only
     rclpy.init(args=[sys.argv[0]])
-    planner = harness.start_planner(*ros_args)
+    planner = dds.start_planner(*ros_args)
     probe = None
     try:
         probe = TrackedProbe(Geometry(robot_radius=0.1))

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Latency of the ROS 2 node (issue 3, "Speed"): goal received -> first / final path.
+"""Latency of the ROS 2 node: goal received -> first / final path.
 
     .venv/bin/python benchmarks/node_latency.py               # the bundled maps, 15 goals each
     .venv/bin/python benchmarks/node_latency.py --maps warehouse -p robot_radius:=0.0
@@ -77,9 +77,12 @@ def parse_args(argv):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 200))
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     import rclpy
+
+    from ehaco_ros.testing.dds import isolate_dds
+
+    # a ROS_DOMAIN_ID already set is kept; otherwise a private one (pid based)
+    isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
 
     exe = args.exe or str(Path(sys.executable).parent / "planner")
     print(f"planner: {exe}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}; "
@@ -94,47 +97,14 @@ def main(argv=None) -> int:
     return 0
 
 
-def queries(name: str, n: int, seed: int, node_params: dict):
-    """Random reachable start/goal cells at least `min_dist` m apart, on the node's free mask."""
-    import numpy as np
-
-    from ehaco_ros.core import reachable
-    from ehaco_ros.core.grid import free_from_occupancy, inflate
-    from ehaco_ros.maps import read_map_server_yaml
-    from ehaco_ros.ros import convert
-
-    path, min_dist = MAPS[name]
-    m = read_map_server_yaml(path)
-    grid = convert.grid_from_msg(
-        convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
-    )
-    raw = free_from_occupancy(grid.values, node_params["occupied_threshold"], False)
-    radius = node_params["robot_radius"] / grid.resolution * (1 + 1e-6)
-    free = ~inflate(~raw, radius)
-    rng = np.random.default_rng(seed)
-    cells = np.argwhere(free)
-    # the largest reachable region: flood from a few random cells, keep the biggest
-    best = None
-    for i in rng.choice(len(cells), size=min(8, len(cells)), replace=False):
-        r = reachable(free, tuple(cells[i]))
-        if best is None or r.sum() > best.sum():
-            best = r
-    region = np.argwhere(best)
-    out = []
-    while len(out) < n:
-        s, g = region[rng.integers(len(region))], region[rng.integers(len(region))]
-        if math.dist(s, g) * grid.resolution >= min_dist:
-            out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
-    return grid, free, out
-
-
 def bench_map(name: str, exe: str, args) -> None:
     import numpy as np
     from scipy.sparse.csgraph import dijkstra
 
     from ehaco_ros.core import plan, warmup
     from ehaco_ros.oracle import grid_graph
-    from ehaco_ros.ros.node import PARAMETERS, Settings
+    from ehaco_ros.ros.parameters import PARAMETERS, Settings
+    from ehaco_ros.testing.dds import map_queries
 
     defaults = {s.name: s.default for s in PARAMETERS}
     # one fixed colony seed for the node and the in-process reference: the same work per query
@@ -144,7 +114,9 @@ def bench_map(name: str, exe: str, args) -> None:
         d = defaults[k]
         defaults[k] = (v.lower() == "true") if isinstance(d, bool) else type(d)(v)
     settings = Settings.from_values(defaults)
-    grid, free, pairs = queries(name, args.pairs, args.seed, defaults)
+    path, min_dist = MAPS[name]
+    grid, free, pairs = map_queries(path, args.pairs, args.seed, defaults["robot_radius"],
+                                    min_dist, defaults["occupied_threshold"])  # fmt: skip
     print(f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
           f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
           f"{len(pairs)} goals >= {MAPS[name][1]:g} m apart; colony {settings.colony.ants} ants"

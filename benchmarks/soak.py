@@ -1,18 +1,18 @@
 #!/usr/bin/env python3
-"""Soak (issue #5, long form): 1000 consecutive plans on the TurtleBot3 map, memory growth.
+"""Soak (long form): 1000 consecutive plans on the TurtleBot3 map, memory growth.
 
     .venv/bin/python benchmarks/soak.py                  # 1000 plans, node defaults
     .venv/bin/python benchmarks/soak.py --plans 200 -p iterations:=10
 
-The installed `planner` runs as a subprocess (test/ros/harness.py: private
+The installed `planner` runs as a subprocess (ehaco_ros.testing.dds: private
 ROS_DOMAIN_ID, localhost only) with `map_yaml:=config/maps/turtlebot3_world.yaml`
 and its default parameters unless -p says otherwise. One client sends the plans
-one after the other (test/ros/reliability.py `run_soak`): topic goals between
+one after the other (ehaco_ros.testing.reliability `run_soak`): topic goals between
 random reachable cells, a new start every 20 plans, every 10th plan a
-make_plan call; every path passes the shared invariants (test/ros/invariants.py).
+make_plan call; every path passes the shared invariants (ehaco_ros.testing.invariants).
 The node's VmRSS (/proc/PID/status) is read every 10 plans; the figures are
 the RSS after the warm-up (plan 50) and at the end, the growth against the
-issue's 20 MB target, the trend (least squares over the post-warm-up samples)
+20 MB target, the trend (least squares over the post-warm-up samples)
 and plans/s. Exit code 0 when every plan succeeded, the invariants held and
 the growth is below the target, else 1.
 """
@@ -22,20 +22,8 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
-import platform
 import sys
 from pathlib import Path
-
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "test" / "ros"))
-
-import harness  # noqa: E402  (sets ROS_DOMAIN_ID before rclpy starts)
-
-from ehaco_ros.bench.common import cpu_model  # noqa: E402
-
-
-def machine() -> str:
-    return f"{cpu_model()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,8 +37,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     import rclpy
-    from invariants import Geometry, TrackedProbe
-    from reliability import TB3_YAML, run_soak
+
+    from ehaco_ros.testing import dds
+    from ehaco_ros.testing.invariants import Geometry, TrackedProbe
+    from ehaco_ros.testing.reliability import TB3_YAML, machine, run_soak
 
     ros_args = ["-p", f"map_yaml:={TB3_YAML}"]
     for p in args.param:
@@ -59,8 +49,9 @@ def main(argv: list[str] | None = None) -> int:
           f"load average {os.getloadavg()[0]:.2f}")  # fmt: skip
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
     print(f"planner parameters: {' '.join(ros_args)}")
+    dds.isolate_dds()  # before rclpy.init: private domain, localhost only
     rclpy.init(args=[sys.argv[0]])
-    planner = harness.start_planner(*ros_args)
+    planner = dds.start_planner(*ros_args)
     probe = None
     try:
         radius = next((float(p.split(":=")[1]) for p in args.param

@@ -36,7 +36,7 @@
     # reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse) [0 .. 1]
     pheromone_decay: 0.5
 
-    # --- EH-ACO colony (ehaco_ros.core.ColonyParams) ---
+    # --- EH-ACO colony (ehaco_ros.core.ColonyParams; the node's defaults) ---
     # colony algorithm [ehaco | aco | aco-pdg | two-stage]
     algorithm: "ehaco"
     # ants per iteration [1 .. 100000]
@@ -49,16 +49,14 @@
     beta: 1.0
     # evaporation rate, eq (4), in [0, 1) [0 .. 1]
     rho: 0.1
-    # deposit constant Q, eq (5)/(11), > 0 [0 .. 1e+09]
+    # deposit constant Q, eq (5)/(11), in (0, 1e+09] [0 .. 1e+09]
     q: 1.0
-    # initial pheromone on every free cell, > 0 [0 .. 1e+09]
+    # initial pheromone on every free cell, in (0, 1e+09] [0 .. 1e+09]
     tau0: 1.0
-    # eq (9) denominator offset, > 0 (the paper's 0.5 suits heuristic euclidean) [0 .. 1e+09]
+    # eq (9) denominator offset, in (0, 1e+09] [0 .. 1e+09]
     epsilon: 0.05
-    # metric of d(., target) in eq (8)/(9): geodesic (shortest path around obstacles, computed once per map and goal), or the paper's euclidean, or octile [euclidean | octile | geodesic]
+    # metric of d(., target) in eq (8)/(9) [euclidean | octile | geodesic]
     heuristic: "geodesic"
-    # walker threads per plan (0 = every usable core); results do not depend on it [0 .. 256]
-    threads: 0
     # eq (9) visibility (false: eq (8))
     enhanced_visibility: true
     # pheromone diffusion, eq (10)/(11) (false: eq (5))
@@ -73,17 +71,19 @@
     geometric: true
     # diagonal moves past a blocked side cell
     allow_corner_cutting: false
-    # per-ant step budget (0 = 2 x free cells) [0 .. 2.14748e+09]
+    # per-ant step budget, forward + backward moves (0 = 2 x free cells) [0 .. 2.14748e+09]
     max_steps: 0
-    # after the first arrivals, cap ant walks at this x their mean length (0 = off) [0 .. 1e+06]
+    # after the first arrivals, cap ant walks at this x their mean (0 = off) [0 .. 1e+06]
     step_budget_factor: 4.0
-    # s per plan; the best path so far is final when it ends (0 = none) [0 .. 3600]
+    # wall-clock seconds per plan; the best path so far is final when it ends (0 = none) [0 .. 3600]
     time_budget: 2.0
-    # end a plan as soon as one ant arrives
+    # end the run as soon as one ant arrives
     stop_at_first_success: false
     # random seed (-1 = a new random seed per plan) [-1 .. 2.14748e+09]
     seed: -1
+    # walker threads per plan (0 = every usable core); results do not depend on it [0 .. 256]
+    threads: 0
     # ACO-PDG diffusion coefficient (algorithm aco-pdg) [0 .. 1e+09]
     pdg_gamma: 0.01
-    # Two-stage ACO reading (algorithm two-stage) [A | B]
+    # Two-stage ACO reading (algorithm two-stage): A hard 1-minus restriction, B scent as eta [A | B]
     two_stage_reading: "A"

@@ -16,6 +16,7 @@ blocked, bad parameter, malformed X,Y, usage error) with a one-line ``error: ...
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import re
@@ -28,7 +29,7 @@ import numpy as np
 
 from ehaco_ros.core import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.baselines import params_for
-from ehaco_ros.core.params import ALGORITHMS, GEODESIC_EPSILON, HEURISTICS
+from ehaco_ros.core.params import GEODESIC_EPSILON, kind_of, range_text
 from ehaco_ros.maps import LoadedMap, load_map
 from ehaco_ros.pipeline import (
     GoalOutsideMapBounds,
@@ -69,53 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("map", metavar="MAP", help="map file: .map, .txt, .yaml/.yml or .npy")
     p.add_argument("--start", required=True, metavar="X,Y", help="start point")
     p.add_argument("--goal", required=True, metavar="X,Y", help="goal point")
-    colony = p.add_argument_group("colony parameters")
-    d = ColonyParams()
-
-    def opt(flag: str, kind: type, meta: str, what: str, default: object) -> None:
-        colony.add_argument(flag, type=kind, metavar=meta, help=f"{what} (default {default})")
-
-    colony.add_argument(
-        "--algorithm", choices=ALGORITHMS, help=f"planner variant (default {d.algorithm})"
-    )
-    opt("--ants", int, "N", "ants per iteration", d.ants)
-    opt("--iterations", int, "K", "iterations", d.iterations)
-    opt("--alpha", float, "A", "pheromone exponent, eq (3)", d.alpha)
-    opt("--beta", float, "B", "visibility exponent, eq (3)", d.beta)
-    opt("--rho", float, "R", "evaporation rate in [0, 1)", d.rho)
-    opt("--epsilon", float, "E", "eq (9) denominator offset", d.epsilon)
-    opt("--q", float, "Q", "deposit constant Q", d.q)
-    opt("--tau0", float, "T", "initial pheromone", d.tau0)
-    colony.add_argument(
-        "--heuristic",
-        choices=HEURISTICS,
-        help=f"distance in eq (8)/(9) (default {d.heuristic}); geodesic is the exact "
-        f"shortest-path length around obstacles, and sets --epsilon to "
-        f"{GEODESIC_EPSILON:g} unless it is given",
-    )
-    opt("--threads", int, "N", "walker threads (results do not depend on it)",
-        "0 = every usable core")  # fmt: skip
-    opt("--seed", int, "S", "random seed", "random, reported in the output")
-    opt("--max-steps", int, "N", "moves per ant", "0 = 2 x free cells")
-    opt("--time-budget", float, "S", "wall-clock seconds for the colony", "0 = none")
-    colony.add_argument(
-        "--stop-at-first-success", action="store_true", help="stop when the first ant arrives"
-    )
-    switches = p.add_argument_group("strategy switches")
-    switches.add_argument(
-        "--no-visibility",
-        action="store_true",
-        help="original visibility, eq (8), instead of the enhanced eq (9)",
-    )
-    switches.add_argument("--no-diffusion", action="store_true", help="plain deposit, eq (5)")
-    switches.add_argument("--no-backtracking", action="store_true", help="no Step 5")
-    switches.add_argument("--no-merging", action="store_true", help="no path merging, Step 6")
-    switches.add_argument("--no-geometric", action="store_true", help="no grid shortcutting")
-    switches.add_argument(
-        "--allow-corner-cutting",
-        action="store_true",
-        help="diagonal moves past a blocked corner (default: forbidden, the Moving AI rule)",
-    )
+    add_colony_options(p)
     masks = p.add_argument_group(
         "map and robot (the node's parameters; distances in metres for YAML maps, cells for "
         "grid files)"
@@ -153,38 +108,56 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def colony_flag(f: dataclasses.Field) -> str:
+    """The CLI flag of a ColonyParams field: its declared `cli` name, else --name for
+    values, --no-name for switches that default on and --name for those that default off."""
+    if f.metadata["cli"]:
+        return f.metadata["cli"]
+    name = f.name.replace("_", "-")
+    return f"--no-{name}" if kind_of(f) == "bool" and f.default else f"--{name}"
+
+
+def add_colony_options(p: argparse.ArgumentParser) -> None:
+    """One option per ColonyParams field, from its declaration (help, range, choices)."""
+    values = p.add_argument_group("colony parameters (ehaco_ros.core.ColonyParams)")
+    switches = p.add_argument_group("strategy switches")
+    types = {"int": int, "int?": int, "float": float}
+    for f in ColonyParams.fields_info():
+        m, kind, flag = f.metadata, kind_of(f), colony_flag(f)
+        if kind == "bool":
+            text = f"switch off: {m['help']}" if f.default else m["help"]
+            switches.add_argument(flag, dest=f.name, action="store_true", help=text)
+            continue
+        default = "random, reported in the output" if f.name == "seed" else f.default
+        text = f"{m['help']} (default {default}"
+        if m["lo"] is not None:
+            text += f"; {range_text(m)}"
+        if f.name == "heuristic":
+            text += f"; geodesic sets --epsilon {GEODESIC_EPSILON:g} unless it is given"
+        if m["choices"]:
+            values.add_argument(flag, dest=f.name, choices=m["choices"], help=text + ")")
+        else:
+            values.add_argument(flag, dest=f.name, type=types[kind], metavar=f.name.upper(),
+                                help=text + ")")  # fmt: skip
+
+
 def _colony_params(args: argparse.Namespace) -> ColonyParams:
     """ColonyParams from the options given.
 
     `--algorithm` picks Table 4's parameters and the algorithm's strategy switches
-    (core.baselines.params_for); options given explicitly override them.
+    (core.baselines.params_for); options given explicitly override them, and a switch
+    given flips its field's default.
     """
-    names = ("algorithm", "ants", "iterations", "alpha", "beta", "rho", "epsilon", "q", "tau0")
-    kw: dict[str, object] = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
-    if args.heuristic == "geodesic" and args.epsilon is None:
+    kw: dict[str, object] = {}
+    for f in ColonyParams.fields_info():
+        v = getattr(args, f.name)
+        if kind_of(f) == "bool":
+            if v:
+                kw[f.name] = not f.default
+        elif v is not None:
+            kw[f.name] = v
+    if kw.get("heuristic") == "geodesic" and "epsilon" not in kw:
         kw["epsilon"] = GEODESIC_EPSILON
-    for opt, name in (
-        ("heuristic", "heuristic"),
-        ("threads", "threads"),
-        ("seed", "seed"),
-        ("max_steps", "max_steps"),
-        ("time_budget", "time_budget"),
-    ):
-        if getattr(args, opt) is not None:
-            kw[name] = getattr(args, opt)
-    for flag, name in (
-        ("no_visibility", "enhanced_visibility"),
-        ("no_diffusion", "diffusion"),
-        ("no_backtracking", "backtracking"),
-        ("no_merging", "merging"),
-        ("no_geometric", "geometric"),
-    ):
-        if getattr(args, flag):
-            kw[name] = False
-    if args.allow_corner_cutting:
-        kw["allow_corner_cutting"] = True
-    if args.stop_at_first_success:
-        kw["stop_at_first_success"] = True
     return params_for(str(kw.pop("algorithm", "ehaco")), **kw)
 
 

@@ -79,13 +79,16 @@ def planner_exe(arg: str | None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 200))
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
     import matplotlib
 
     matplotlib.use("Agg")
     import rclpy
+
+    from ehaco_ros.testing.dds import isolate_dds
+
+    # a ROS_DOMAIN_ID already set is kept; otherwise a private one (pid based)
+    isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
 
     map_yaml = str(Path(args.map).resolve())
     cmd = [planner_exe(args.exe), "--ros-args", "-p", f"map_yaml:={map_yaml}"]

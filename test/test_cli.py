@@ -452,3 +452,42 @@ def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):
     rc, doc = main_json(capsys, "plan", LIU, "--start", "0,0", "--goal", "19,19", "--seed", "3",
                         "--heuristic", "geodesic", "--epsilon", "0.3")  # fmt: skip
     assert rc == 0 and doc["params"]["epsilon"] == 0.3
+
+
+def _valid_non_default(f) -> tuple[list[str], object]:
+    """CLI words setting field f to a valid value other than its default, and the value."""
+    from ehaco_ros.core.params import kind_of
+
+    m, kind, flag = f.metadata, kind_of(f), cli.colony_flag(f)
+    if kind == "bool":
+        return [flag], not f.default
+    if m["choices"]:
+        v = next(c for c in reversed(m["choices"]) if c != f.default)
+        return [flag, v], v
+    if kind in ("int", "int?"):
+        v = 42 if m["lo"] is None else int(m["lo"]) + 2
+        return [flag, str(v)], v
+    v = 0.3 if m["lo"] is None else m["lo"] + 0.3
+    return [flag, repr(v)], v
+
+
+def test_every_colony_field_has_a_cli_option_from_its_declaration():
+    from ehaco_ros.core import ColonyParams
+
+    parser = cli.build_parser()
+    for f in ColonyParams.fields_info():
+        words, value = _valid_non_default(f)
+        args = parser.parse_args(["plan", "m.map", "--start", "0,0", "--goal", "1,1", *words])
+        assert getattr(cli._colony_params(args), f.name) == value, f.name
+
+
+@pytest.mark.parametrize(
+    "flag, value",
+    [("--rho", "1"), ("--q", "0"), ("--ants", "100001"), ("--time-budget", "4000"),
+     ("--pdg-gamma", "-1")],
+)  # fmt: skip
+def test_values_outside_the_declared_range_exit_2(flag, value, capsys):
+    rc = cli.main(["plan", str(LIU), "--start", "0,0", "--goal", "19,19", f"{flag}={value}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "must be in" in err and flag[2:].replace("-", "_") in err
+    assert_one_line_error(err)

@@ -262,6 +262,131 @@ def _concat(results: list[tuple | None]) -> tuple:
     )
 
 
+class _Run:
+    """One colony run after its checks: the state of Steps 1-8 and the named steps."""
+
+    def __init__(self, params: ColonyParams, grid: PreparedGrid, start: int, goal: int,
+                 tau: np.ndarray, rules: K.Rules, hfield: np.ndarray,
+                 stop_now: Callable[[], str | None]) -> None:  # fmt: skip
+        self.params, self.grid, self.start, self.goal = params, grid, start, goal
+        self.rules, self.stop_now = rules, stop_now
+        n = grid.cells
+        threads = params.threads if params.threads > 0 else available_cores()
+        seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
+        self.walks = _Walks(grid, rules, hfield, tau, start, goal, seed, params.ants, threads,
+                            stop_now)  # fmt: skip
+        self.col = K.Colony(
+            tau=tau,
+            sigma=np.ones(1, dtype=np.float64),
+            delta=np.zeros(n, dtype=np.float64),
+            dstamp=np.zeros(n if rules.combine_max else 0, dtype=np.int64),
+            moves=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
+            parent=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
+            best_cost=np.full(1, np.inf, dtype=np.float64),
+            best_len=np.zeros(1, dtype=np.int64),
+            stats=np.zeros(6, dtype=np.int64),
+            iteration_best=np.full(1, np.inf, dtype=np.float64),
+        )
+        # growable buffers of settle_iteration: best path, merge output, deposit and graph lists
+        self.best = np.empty(0, dtype=np.int32)
+        self.buffers = (np.empty(0, dtype=np.int32),) * 3
+        # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
+        # bounds every walk; max_steps can only lower that.
+        natural = 2 * grid.free_count
+        self.hard_steps = min(params.max_steps, natural) if params.max_steps > 0 else natural
+        self.max_steps = self.hard_steps
+        self.history: list[float] = []
+        self.it_best: list[float] = []
+        self.first = -1
+        self.it = 0
+
+    def iterate(self) -> bool:
+        """One iteration: the ants walk (Steps 2-5), then settle in ant order (Steps 6-7).
+        False if it was cut short by the time budget or a cancel."""
+        col, p = self.col, self.params
+        col.stats[4] = 0
+        col.iteration_best[0] = np.inf
+        walked, complete = self.walks.run(self.it, self.max_steps)
+        self.best, *rest = K.settle_iteration(
+            self.grid.grid, self.rules, col, self.walks.slots[0], *walked,
+            1 + self.it * p.ants, self.it, self.start, self.goal, complete, float(p.rho),
+            self.best, *self.buffers,
+        )  # fmt: skip
+        self.buffers = tuple(rest)
+        self.history.append(float(col.best_cost[0]))
+        self.it_best.append(float(col.iteration_best[0]))
+        if self.first < 0 and col.stats[4] > 0:
+            self.first = self.it
+        self.it += 1
+        return complete
+
+    def adapt_step_budget(self) -> None:
+        """Adaptive step budget: once ants have arrived, a later ant that needs many times
+        the mean walk of the arrived ants is exhausting a pocket (a backtracking DFS of a
+        large dead-end region); it is counted as lost."""
+        stats, factor = self.col.stats, self.params.step_budget_factor
+        if factor > 0 and stats[0] > 0:
+            mean_ok = stats[5] / stats[0]
+            self.max_steps = min(self.hard_steps, max(64, int(factor * mean_ok)))
+
+    def best_path(self) -> np.ndarray | None:
+        bl = int(self.col.best_len[0])
+        return to_cells(self.best[:bl], self.grid.shape[1]) if bl else None
+
+    def loop(self, callback: Callback | None) -> str:
+        """Steps 2-8 until the iterations, the time budget, a cancel or the first success
+        end the run; returns the stop reason."""
+        p = self.params
+        while self.it < p.iterations:
+            if not self.iterate():
+                # An interrupted iteration still counts for the paths it found, but its
+                # deposits and merging are skipped.
+                return self.walks.reason or "cancelled"
+            self.adapt_step_budget()
+            if callback is not None:
+                callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
+            if p.stop_at_first_success and self.first >= 0:
+                return "first_success"
+            if self.it < p.iterations:
+                why = self.stop_now()
+                if why:
+                    return why
+        return "completed"
+
+
+def _initial_tau(grid: PreparedGrid, tau0: float, initial: np.ndarray | None) -> np.ndarray:
+    """Step 1: tau0 on every free cell, or a warm-start field where it is positive."""
+    h, w = grid.shape
+    tau = np.zeros(grid.cells, dtype=np.float64)
+    tau[grid.free_p != 0] = tau0
+    if initial is not None:
+        init = np.asarray(initial, dtype=np.float64)
+        if init.shape != grid.shape:
+            raise InputError(f"initial pheromone has shape {init.shape}, the map is {grid.shape}")
+        ip = np.zeros((h + 2, w + 2))
+        ip[1:-1, 1:-1] = init
+        ip = ip.ravel()
+        use = (grid.free_p != 0) & np.isfinite(ip) & (ip > 0)
+        tau[use] = ip[use]
+    return tau
+
+
+def _visibility_field(
+    params: ColonyParams, rules: K.Rules, grid: PreparedGrid, start: int, goal: int
+) -> tuple[np.ndarray, bool]:
+    """d(., target) of eq (8)/(9) per cell (empty for the other rules), and whether the
+    goal is reachable from the start (the geodesic field answers that too)."""
+    eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
+    if eq8_9 and params.heuristic == "geodesic":
+        field = grid.geodesic_field(goal)
+        return field, bool(np.isfinite(field[start]))
+    if eq8_9:
+        field = K.heuristic_field(grid.cells, grid.wp, goal, params.heuristic == "octile")
+    else:
+        field = np.empty(0, dtype=np.float64)
+    return field, K.reaches(grid.lmask, grid.wp, start, goal)
+
+
 def plan(
     free: np.ndarray | PreparedGrid,
     start: Cell,
@@ -296,10 +421,6 @@ def plan(
     check_endpoints(grid.free, start, goal)
     if params.seed is None:
         params = params.replace(seed=secrets.randbits(63))
-    h, w = grid.shape
-    free_p = grid.free_p
-    n = grid.cells
-    s_idx, g_idx = grid.index(start), grid.index(goal)
     deadline = t0 + params.time_budget if params.time_budget > 0 else math.inf
 
     def stop_now() -> str | None:
@@ -309,118 +430,34 @@ def plan(
             return "time_budget"
         return None
 
-    tau = np.zeros(n, dtype=np.float64)
-    tau[free_p != 0] = params.tau0
-    if initial_pheromone is not None:
-        init = np.asarray(initial_pheromone, dtype=np.float64)
-        if init.shape != grid.shape:
-            raise InputError(f"initial pheromone has shape {init.shape}, the map is {grid.shape}")
-        ip = np.zeros((h + 2, w + 2))
-        ip[1:-1, 1:-1] = init
-        ip = ip.ravel()
-        use = (free_p != 0) & np.isfinite(ip) & (ip > 0)
-        tau[use] = ip[use]
-        del ip, use
-    sigma = np.ones(1, dtype=np.float64)
+    tau = _initial_tau(grid, params.tau0, initial_pheromone)
+    h, w = grid.shape
 
-    def field() -> np.ndarray:
-        # Scaled in place and returned as a view: no (H, W) copy while the colony is alive.
-        np.multiply(tau, sigma[0], out=tau)
-        sigma[0] = 1.0
-        return tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
+    def done(path: np.ndarray, cost: float, run: _Run | None, reason: str, visited: int,
+             stats: np.ndarray) -> PlanResult:  # fmt: skip
+        sigma = run.col.sigma[0] if run is not None else 1.0
+        np.multiply(tau, sigma, out=tau)  # in place: no (H, W) copy of the pheromone
+        pheromone = tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
+        it, hist, it_best, first = (run.it, run.history, run.it_best, run.first) if run else (
+            0, [], [], 0 if len(path) else -1)  # fmt: skip
+        return _result(params, path, cost, it, hist, it_best, first, stats, visited, pheromone,
+                       t0, reason)  # fmt: skip
 
-    stats = np.zeros(6, dtype=np.int64)
-    empty = np.empty((0, 2), dtype=np.int64)
+    s_idx, g_idx = grid.index(start), grid.index(goal)
+    no_stats = np.zeros(6, dtype=np.int64)
     if start == goal:
-        path = np.array([start], dtype=np.int64)
-        return _result(params, path, 0.0, 0, [], [], 0, stats, 1, field(), t0, "completed")
-
+        return done(np.array([start], dtype=np.int64), 0.0, None, "completed", 1, no_stats)
     rules = _rules(params, grid, g_idx)
-    if rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic":
-        hfield = grid.geodesic_field(g_idx)
-        reach = bool(np.isfinite(hfield[s_idx]))
-    else:
-        if rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9):
-            hfield = K.heuristic_field(n, grid.wp, g_idx, params.heuristic == "octile")
-        else:
-            hfield = np.empty(0, dtype=np.float64)
-        reach = K.reaches(grid.lmask, grid.wp, s_idx, g_idx)
+    hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx)
     if not reach:
-        return _result(params, empty, math.inf, 0, [], [], -1, stats, 0, field(), t0,
-                       "unreachable")  # fmt: skip
-
-    threads = params.threads if params.threads > 0 else available_cores()
-    seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
-    walks = _Walks(grid, rules, hfield, tau, s_idx, g_idx, seed, params.ants, threads, stop_now)
-    col = K.Colony(
-        tau=tau,
-        sigma=sigma,
-        delta=np.zeros(n, dtype=np.float64),
-        dstamp=np.zeros(n if rules.combine_max else 0, dtype=np.int64),
-        moves=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
-        parent=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
-        best_cost=np.full(1, np.inf, dtype=np.float64),
-        best_len=np.zeros(1, dtype=np.int64),
-        stats=stats,
-        iteration_best=np.full(1, np.inf, dtype=np.float64),
-    )
-    best = np.empty(0, dtype=np.int32)
-    buf = np.empty(0, dtype=np.int32)
-    dlist = np.empty(0, dtype=np.int32)
-    touched = np.empty(0, dtype=np.int32)
-    # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
-    # bounds every walk; max_steps can only lower that.
-    natural = 2 * grid.free_count
-    hard_steps = min(params.max_steps, natural) if params.max_steps > 0 else natural
-    max_steps = hard_steps
-    history: list[float] = []
-    it_best: list[float] = []
-    first = -1
-    reason = "completed"
-    it = 0
-    while it < params.iterations:
-        stats[4] = 0
-        col.iteration_best[0] = np.inf
-        walked, complete = walks.run(it, max_steps)
-        best, buf, dlist, touched = K.settle_iteration(
-            grid.grid, rules, col, walks.slots[0], *walked, 1 + it * params.ants, it, s_idx,
-            g_idx, complete, float(params.rho), best, buf, dlist, touched,
-        )  # fmt: skip
-        history.append(float(col.best_cost[0]))
-        it_best.append(float(col.iteration_best[0]))
-        if first < 0 and stats[4] > 0:
-            first = it
-        it += 1
-        if not complete:
-            # An interrupted iteration still counts for the paths it found, but its
-            # deposits and merging are skipped.
-            reason = walks.reason or "cancelled"
-            break
-        if params.step_budget_factor > 0 and stats[0] > 0:
-            # Adaptive step budget: once ants have arrived, a later ant that needs many
-            # times the mean walk of the arrived ants is exhausting a pocket (a
-            # backtracking DFS of a large dead-end region); it is counted as lost.
-            mean_ok = stats[5] / stats[0]
-            max_steps = min(hard_steps, max(64, int(params.step_budget_factor * mean_ok)))
-        if callback is not None:
-            bl = int(col.best_len[0])
-            callback(it - 1, to_cells(best[:bl], w) if bl else None, float(col.best_cost[0]))
-        if params.stop_at_first_success and first >= 0:
-            reason = "first_success"
-            break
-        if it < params.iterations:
-            why = stop_now()
-            if why:
-                reason = why
-                break
-
-    bl = int(col.best_len[0])
-    path = to_cells(best[:bl], w) if bl else empty
-    cost = float(col.best_cost[0])
-    visited = walks.visited()
-    del walks, col  # the per-cell scratch goes before the result is built
-    return _result(params, path, cost, it, history, it_best, first, stats, visited, field(), t0,
-                   reason)  # fmt: skip
+        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, "unreachable", 0, no_stats)
+    run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now)
+    reason = run.loop(callback)
+    path = run.best_path()
+    visited = run.walks.visited()
+    run.walks = None  # the walkers' per-cell stamps go before the result is built
+    path = path if path is not None else np.empty((0, 2), dtype=np.int64)
+    return done(path, float(run.col.best_cost[0]), run, reason, visited, run.col.stats)
 
 
 def warmup() -> float:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -31,95 +32,129 @@ class ParamError(InputError):
     """An invalid colony parameter."""
 
 
+def kind_of(f: dataclasses.Field) -> str:
+    """'bool', 'int', 'float', 'str' or 'int?' (an int or None) for a ColonyParams field."""
+    t = str(f.type).replace(" ", "")
+    return {"int|None": "int?", "Optional[int]": "int?"}.get(t, t)
+
+
+def range_text(m: dict) -> str:
+    """A field's range in interval notation, e.g. [0, 1)."""
+    left = "(" if m["lo_open"] else "["
+    right = ")" if m["hi_open"] else "]"
+    return f"{left}{m['lo']:g}, {m['hi']:g}{right}"
+
+
+def check_value(f: dataclasses.Field, v: object) -> str | None:
+    """Why `v` is not a valid value of field `f` (None if it is), from its declaration."""
+    m, kind = f.metadata, kind_of(f)
+    if kind == "bool":
+        return None if isinstance(v, (bool, np.bool_)) else "must be true or false"
+    if kind == "str":
+        return None if v in m["choices"] else f"must be one of {', '.join(m['choices'])}"
+    if kind == "int?" and v is None:
+        return None
+    if kind in ("int", "int?"):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            return "must be an integer" + (" or None" if kind == "int?" else "")
+    elif isinstance(v, (bool, np.bool_)) or not isinstance(
+        v, (int, float, np.floating, np.integer)
+    ):
+        return "must be a number"
+    elif not math.isfinite(v):
+        return "must be finite"
+    lo, hi = m["lo"], m["hi"]
+    if lo is not None and (v < lo or (m["lo_open"] and v == lo)):
+        return f"must be in {range_text(m)}"
+    if hi is not None and (v > hi or (m["hi_open"] and v == hi)):
+        return f"must be in {range_text(m)}"
+    return None
+
+
+def param(
+    default: object,
+    help: str,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: tuple[str, ...] = (),
+    cli: str | None = None,
+) -> Any:
+    """A ColonyParams field with its declaration: default, range (closed unless `lo_open`
+    / `hi_open`) or choices, and help text (with the paper's equation where one applies).
+    `validate()`, the node's parameter descriptors, the CLI options and the check of
+    config/planner.yaml all derive from it. `cli` overrides the CLI flag ('' = none)."""
+    meta = dict(help=help, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
+                cli=cli)  # fmt: skip
+    return field(default=default, metadata=meta)
+
+
 @dataclass(frozen=True)
 class ColonyParams:
     """Parameters of one colony run.
 
     Units: cells for distances and step budgets, seconds for `time_budget`.
     Every strategy of the paper has its own switch, so "traditional ACO" is the
-    same engine with all four off (see `ColonyParams.traditional`).
+    same engine with all four off (see `ColonyParams.traditional`). Each field's
+    declaration (`param`) gives its range and help; `fields_info()` lists them.
     """
 
-    algorithm: str = "ehaco"
-    ants: int = 10
-    iterations: int = 50
-    alpha: float = 1.0  # pheromone exponent, eq (3)
-    beta: float = 1.0  # visibility exponent, eq (3)
-    rho: float = 0.1  # evaporation rate, eq (4)
-    q: float = 1.0  # deposit constant Q, eq (5)/(11)
-    tau0: float = 1.0  # initial pheromone on every free cell
-    epsilon: float = 0.5  # eq (9) denominator offset
-    # Metric of d(., target) in eq (8)/(9): the paper's straight-line "euclidean", "octile",
-    # or "geodesic", the exact shortest-path length around obstacles (computed once per
-    # map and goal; the node's default).
-    heuristic: str = "euclidean"
-    enhanced_visibility: bool = True  # eq (9) if True, eq (8) if False
-    diffusion: bool = True  # eq (10)/(11) if True, eq (5) if False
-    diffusion_combine: str = "sum"  # how overlapping eq (10) kernels of one ant combine
-    backtracking: bool = True  # Step 5
-    merging: bool = True  # Step 6, eq (12)-(13)
-    geometric: bool = True  # Step 6, grid shortcutting
-    allow_corner_cutting: bool = False
-    max_steps: int = 0  # per ant, forward + backward moves; 0 = auto (2 x free cells)
-    step_budget_factor: float = 4.0  # after arrivals, cap walks at this x their mean; 0 = off
-    time_budget: float = 0.0  # wall-clock seconds for the colony; 0 = no budget
-    stop_at_first_success: bool = False  # end the run as soon as one ant arrives
-    seed: int | None = None
-    threads: int = 0  # walker threads for the ants of an iteration; 0 = every usable core
+    algorithm: str = param("ehaco", "colony algorithm", choices=ALGORITHMS)
+    ants: int = param(10, "ants per iteration", lo=1, hi=100_000)
+    iterations: int = param(50, "colony iterations", lo=1, hi=10_000_000)
+    alpha: float = param(1.0, "pheromone exponent, eq (3)", lo=0.0, hi=100.0)
+    beta: float = param(1.0, "visibility exponent, eq (3)", lo=0.0, hi=100.0)
+    rho: float = param(0.1, "evaporation rate, eq (4)", lo=0.0, hi=1.0, hi_open=True)
+    q: float = param(1.0, "deposit constant Q, eq (5)/(11)", lo=0.0, hi=1e9, lo_open=True)
+    tau0: float = param(1.0, "initial pheromone on every free cell", lo=0.0, hi=1e9,
+                        lo_open=True)  # fmt: skip
+    epsilon: float = param(0.5, "eq (9) denominator offset", lo=0.0, hi=1e9, lo_open=True)
+    # The paper's straight-line "euclidean", "octile", or "geodesic": the exact shortest-path
+    # length around obstacles (computed once per map and goal; the node's default).
+    heuristic: str = param("euclidean", "metric of d(., target) in eq (8)/(9)",
+                           choices=HEURISTICS)  # fmt: skip
+    enhanced_visibility: bool = param(True, "eq (9) visibility (false: eq (8))",
+                                      cli="--no-visibility")  # fmt: skip
+    diffusion: bool = param(True, "pheromone diffusion, eq (10)/(11) (false: eq (5))")
+    diffusion_combine: str = param("sum", "how overlapping diffusion kernels of one ant combine",
+                                   choices=DIFFUSION_COMBINE)  # fmt: skip
+    backtracking: bool = param(True, "backtracking strategy (Step 5)")
+    merging: bool = param(True, "path merging strategy (Step 6, eq (12)-(13))")
+    geometric: bool = param(True, "geometric shortcutting of ant paths (Step 6)")
+    allow_corner_cutting: bool = param(False, "diagonal moves past a blocked side cell")
+    max_steps: int = param(0, "per-ant step budget, forward + backward moves (0 = 2 x free cells)",
+                           lo=0, hi=2**31 - 1)  # fmt: skip
+    step_budget_factor: float = param(
+        4.0, "after the first arrivals, cap ant walks at this x their mean (0 = off)",
+        lo=0.0, hi=1e6,
+    )  # fmt: skip
+    time_budget: float = param(0.0, "wall-clock seconds per plan; the best path so far is final "
+                               "when it ends (0 = none)", lo=0.0, hi=3600.0)  # fmt: skip
+    stop_at_first_success: bool = param(False, "end the run as soon as one ant arrives")
+    seed: int | None = param(None, "random seed (None = a new random seed per plan)")
+    threads: int = param(0, "walker threads per plan (0 = every usable core); results do not "
+                         "depend on it", lo=0, hi=MAX_THREADS)  # fmt: skip
     # Baseline-specific knobs (ignored by ehaco), see core/baselines.py.
-    pdg_gamma: float = 0.01  # ACO-PDG diffusion coefficient (Liu 2017: 0.01)
-    two_stage_reading: str = "A"  # Two-stage ACO: "A" hard 1-minus restriction, "B" scent as eta
+    pdg_gamma: float = param(0.01, "ACO-PDG diffusion coefficient (algorithm aco-pdg)", lo=0.0,
+                             hi=1e9)  # fmt: skip
+    two_stage_reading: str = param(
+        "A", "Two-stage ACO reading (algorithm two-stage): A hard 1-minus restriction, B scent "
+        "as eta", choices=("A", "B"),
+    )  # fmt: skip
+
+    @staticmethod
+    def fields_info() -> tuple[dataclasses.Field, ...]:
+        """Every field with its declaration (`field.metadata`: help, lo, hi, choices, ...)."""
+        return dataclasses.fields(ColonyParams)
 
     def validate(self) -> ColonyParams:
         """Return self if every field is valid, else raise ParamError naming the field."""
-
-        def bad(name: str, why: str) -> ParamError:
-            return ParamError(f"invalid parameter {name}={getattr(self, name)!r}: {why}")
-
-        if self.algorithm not in ALGORITHMS:
-            raise bad("algorithm", f"must be one of {', '.join(ALGORITHMS)}")
-        for name in ("ants", "iterations"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise bad(name, "must be an integer >= 1")
-        if self.ants > 100_000 or self.iterations > 10_000_000:
-            raise bad("ants" if self.ants > 100_000 else "iterations", "is unreasonably large")
-        numbers = ("alpha", "beta", "q", "tau0", "epsilon", "time_budget", "pdg_gamma", "rho",
-                   "step_budget_factor")  # fmt: skip
-        for name in numbers:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-                raise bad(name, "must be a number")
-            if not math.isfinite(v):
-                raise bad(name, "must be finite")
-        for name in ("alpha", "beta", "time_budget", "pdg_gamma", "step_budget_factor"):
-            if getattr(self, name) < 0:
-                raise bad(name, "must be >= 0")
-        for name in ("q", "tau0", "epsilon"):
-            if getattr(self, name) <= 0:
-                raise bad(name, "must be > 0")
-        if not 0.0 <= self.rho < 1.0:
-            raise bad("rho", "must be in [0, 1)")
-        if self.alpha > 100 or self.beta > 100:
-            raise bad("alpha" if self.alpha > 100 else "beta", "must be <= 100")
-        if self.heuristic not in HEURISTICS:
-            raise bad("heuristic", f"must be one of {', '.join(HEURISTICS)}")
-        if self.diffusion_combine not in DIFFUSION_COMBINE:
-            raise bad("diffusion_combine", f"must be one of {', '.join(DIFFUSION_COMBINE)}")
-        if self.two_stage_reading not in ("A", "B"):
-            raise bad("two_stage_reading", "must be 'A' or 'B'")
-        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, (int, np.integer)):
-            raise bad("max_steps", "must be an integer")
-        if isinstance(self.threads, bool) or not isinstance(self.threads, (int, np.integer)):
-            raise bad("threads", "must be an integer")
-        if not 0 <= self.threads <= MAX_THREADS:
-            raise bad("threads", f"must be in [0, {MAX_THREADS}] (0 = every usable core)")
-        if self.max_steps < 0:
-            raise bad("max_steps", "must be >= 0 (0 = automatic)")
-        if self.seed is not None and (
-            isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer))
-        ):
-            raise bad("seed", "must be an integer or None")
+        for f in dataclasses.fields(self):
+            why = check_value(f, getattr(self, f.name))
+            if why:
+                raise ParamError(f"invalid parameter {f.name}={getattr(self, f.name)!r}: {why}")
         return self
 
     def replace(self, **changes: object) -> ColonyParams:

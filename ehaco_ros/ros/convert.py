@@ -104,9 +104,9 @@ def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
         raise InputError(str(e)) from None
     if abs(q.x) > _PLANAR_TOL or abs(q.y) > _PLANAR_TOL:
         raise InputError("map origin has roll/pitch; only a rotation about z is supported")
-    # Issue #5: far from 0, float64 cannot tell the cells apart (origin 1e15 m, 5 cm cells:
-    # half the cell centres converted back to other cells, so a published path could read
-    # as passing through obstacles). Positions must resolve a millionth of a cell.
+    # Far from 0, float64 cannot tell the cells apart (origin 1e15 m, 5 cm cells: half the
+    # cell centres would convert back to other cells, so a published path could read as
+    # passing through obstacles). Positions must resolve a millionth of a cell.
     extent = max(abs(o.position.x), abs(o.position.y)) + res * math.hypot(w, h)
     if not math.ulp(extent) <= res * 1e-6:
         raise InputError(
@@ -172,9 +172,9 @@ def pheromone_values(pheromone: np.ndarray, free: np.ndarray) -> np.ndarray:
     lo, hi = float(tau[free].min()), float(tau[free].max())
     if not hi - lo > 1e-12 * max(abs(hi), 1e-300):
         return out
-    # Issue #5: in halves, as a ratio, and only over the free (finite) cells: hi - lo
-    # overflowed for extreme finite values (-1e308 .. 1e308), 100 / (hi - lo) for subnormal
-    # ones, and the NaN that followed reached the int8 cast (undefined).
+    # In halves, as a ratio, and only over the free (finite) cells: hi - lo overflows for
+    # extreme finite values (-1e308 .. 1e308), 100 / (hi - lo) for subnormal ones, and the
+    # NaN that would follow must not reach the int8 cast (undefined).
     span = hi / 2 - lo / 2  # > 0; the ratio below is in [0, 1] (100 / span could overflow)
     scaled = np.rint((tau[free] / 2 - lo / 2) / span * 100.0)
     out[free] = np.clip(scaled, 0, 100).astype(np.int8)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import queue
+import signal
 import sys
 import threading
 import time
@@ -31,14 +32,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
     SetParametersResult,
 )
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -47,20 +45,15 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
-from ehaco_ros.core import ColonyParams, InputError, ParamError, PlanResult, smoothing, warmup
-from ehaco_ros.core.params import (
-    ALGORITHMS,
-    DIFFUSION_COMBINE,
-    GEODESIC_EPSILON,
-    HEURISTICS,
-    MAX_THREADS,
-)
+from ehaco_ros.core import InputError, ParamError, PlanResult, smoothing, warmup
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import MaskOptions, Pipeline, Planned, PlannerCancelled, PlanningError
-from ehaco_ros.ros import convert
+from ehaco_ros.ros import convert, diagnostics
 from ehaco_ros.ros.convert import Pose2D
+from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
 
 NODE_NAME = "ehaco_planner"
 EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
@@ -72,141 +65,6 @@ MAKE_PLAN_QUEUE = 100  # make_plan requests DDS keeps until an executor thread t
 # by DDS, make_plan answered in up to 9.4 s; one plan after another ran 9.6-11.4 plans/s.
 # With 0.2 ms: 0.1 % dropped, make_plan <= 0.16 s, 21-26 plans/s (docs/RELIABILITY.md).
 SWITCH_INTERVAL_S = 0.0002
-
-# --- parameters ------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Spec:
-    """One ROS parameter: default, range (closed) or choices, and whether the colony uses it."""
-
-    name: str
-    default: bool | int | float | str
-    description: str
-    lo: float | None = None
-    hi: float | None = None
-    choices: tuple[str, ...] = ()
-    read_only: bool = False
-    colony: bool = False
-
-
-_INT_MAX = 2**31 - 1
-PARAMETERS: tuple[Spec, ...] = (
-    # node
-    Spec("map_yaml", "", "map_server YAML file the node loads and publishes on `map` ('' = off)"),
-    Spec("robot_pose_topic", "amcl_pose",
-         "PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)",
-         read_only=True),
-    Spec("robot_pose_transient_local", True,
-         "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
-         read_only=True),
-    Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
-    Spec("allow_unknown", False, "plan through unknown (-1) cells"),
-    Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
-    Spec("goal_tolerance", 0.5,
-         "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
-         "within this distance (topic goals; make_plan uses the request's tolerance)", 0.0, 1e6),
-    Spec("smoothing", False,
-         "any-angle line-of-sight shortcuts, poses resampled at map resolution"),
-    Spec("publish_intermediate", True, "publish the best path so far as it improves"),
-    Spec("intermediate_min_period", 0.1,
-         "s between two intermediate paths (the first and the final are never held back)",
-         0.0, 3600.0),
-    Spec("replan_on_map_update", True, "re-plan the current goal when a new map arrives"),
-    Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
-    Spec("reuse_pheromone", False,
-         "warm-start a re-plan on the same map from the previous pheromone field"),
-    Spec("pheromone_decay", 0.5,
-         "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)", 0.0, 1.0),
-    # colony (ehaco_ros.core.params.ColonyParams)
-    Spec("algorithm", "ehaco", "colony algorithm", choices=ALGORITHMS, colony=True),
-    Spec("ants", 10, "ants per iteration", 1, 100_000, colony=True),
-    Spec("iterations", 50, "colony iterations", 1, 10_000_000, colony=True),
-    Spec("alpha", 1.0, "pheromone exponent, eq (3)", 0.0, 100.0, colony=True),
-    Spec("beta", 1.0, "visibility exponent, eq (3)", 0.0, 100.0, colony=True),
-    Spec("rho", 0.1, "evaporation rate, eq (4), in [0, 1)", 0.0, 1.0, colony=True),
-    Spec("q", 1.0, "deposit constant Q, eq (5)/(11), > 0", 0.0, 1e9, colony=True),
-    Spec("tau0", 1.0, "initial pheromone on every free cell, > 0", 0.0, 1e9, colony=True),
-    Spec("epsilon", GEODESIC_EPSILON,
-         "eq (9) denominator offset, > 0 (the paper's 0.5 suits heuristic euclidean)", 0.0, 1e9,
-         colony=True),
-    Spec("heuristic", "geodesic",
-         "metric of d(., target) in eq (8)/(9): geodesic (shortest path around obstacles, "
-         "computed once per map and goal), or the paper's euclidean, or octile",
-         choices=HEURISTICS, colony=True),
-    Spec("threads", 0, "walker threads per plan (0 = every usable core); results do not "
-         "depend on it", 0, MAX_THREADS, colony=True),
-    Spec("enhanced_visibility", True, "eq (9) visibility (false: eq (8))", colony=True),
-    Spec("diffusion", True, "pheromone diffusion, eq (10)/(11) (false: eq (5))", colony=True),
-    Spec("diffusion_combine", "sum", "how overlapping diffusion kernels of one ant combine",
-         choices=DIFFUSION_COMBINE, colony=True),
-    Spec("backtracking", True, "backtracking strategy (Step 5)", colony=True),
-    Spec("merging", True, "path merging strategy (Step 6, eq (12)-(13))", colony=True),
-    Spec("geometric", True, "geometric shortcutting of ant paths (Step 6)", colony=True),
-    Spec("allow_corner_cutting", False, "diagonal moves past a blocked side cell", colony=True),
-    Spec("max_steps", 0, "per-ant step budget (0 = 2 x free cells)", 0, _INT_MAX, colony=True),
-    Spec("step_budget_factor", 4.0,
-         "after the first arrivals, cap ant walks at this x their mean length (0 = off)",
-         0.0, 1e6, colony=True),
-    Spec("time_budget", 2.0, "s per plan; the best path so far is final when it ends (0 = none)",
-         0.0, 3600.0, colony=True),
-    Spec("stop_at_first_success", False, "end a plan as soon as one ant arrives", colony=True),
-    Spec("seed", -1, "random seed (-1 = a new random seed per plan)", -1, _INT_MAX, colony=True),
-    Spec("pdg_gamma", 0.01, "ACO-PDG diffusion coefficient (algorithm aco-pdg)", 0.0, 1e9,
-         colony=True),
-    Spec("two_stage_reading", "A", "Two-stage ACO reading (algorithm two-stage)",
-         choices=("A", "B"), colony=True),
-)  # fmt: skip
-SPECS = {s.name: s for s in PARAMETERS}
-
-
-def _descriptor(s: Spec) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=s.name, description=s.description, read_only=s.read_only)
-    if s.choices:
-        d.additional_constraints = "one of: " + ", ".join(s.choices)
-    elif s.lo is not None and isinstance(s.default, float):
-        d.floating_point_range = [FloatingPointRange(from_value=s.lo, to_value=s.hi, step=0.0)]
-    elif s.lo is not None and isinstance(s.default, int) and not isinstance(s.default, bool):
-        d.integer_range = [IntegerRange(from_value=int(s.lo), to_value=int(s.hi), step=1)]
-    return d
-
-
-@dataclass(frozen=True)
-class Settings:
-    """A consistent snapshot of every parameter; a plan uses the one current at its start."""
-
-    colony: ColonyParams
-    map_yaml: str
-    occupied_threshold: int
-    allow_unknown: bool
-    robot_radius: float
-    goal_tolerance: float
-    smoothing: bool
-    publish_intermediate: bool
-    intermediate_min_period: float
-    replan_on_map_update: bool
-    publish_pheromone: bool
-    reuse_pheromone: bool
-    pheromone_decay: float
-
-    @staticmethod
-    def from_values(values: dict[str, object]) -> Settings:
-        """Build and validate; raises ParamError (one line) naming the bad parameter."""
-        for s in PARAMETERS:
-            v = values[s.name]
-            if s.choices and v not in s.choices:
-                raise ParamError(f"{s.name}={v!r}: must be one of {', '.join(s.choices)}")
-        kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
-        kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
-        colony = ColonyParams(**kw).validate()
-        for name in ("robot_radius", "goal_tolerance", "pheromone_decay"):
-            if not math.isfinite(float(values[name])):
-                raise ParamError(f"{name}={values[name]!r}: must be finite")
-        node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}
-        node.pop("robot_pose_topic")
-        node.pop("robot_pose_transient_local")
-        return Settings(colony=colony, **node)
-
 
 # --- requests and reports ----------------------------------------------------------
 
@@ -258,9 +116,6 @@ class _Cancelled(Exception):
     pass
 
 
-_LEVEL = {Outcome.NONE: DiagnosticStatus.OK, Outcome.CANCELLED: DiagnosticStatus.WARN}
-
-
 # --- the node ----------------------------------------------------------------------
 
 
@@ -289,7 +144,7 @@ class PlannerNode(Node):
         self._map_pub = None
 
         for s in PARAMETERS:
-            self.declare_parameter(s.name, s.default, _descriptor(s))
+            self.declare_parameter(s.name, s.default, descriptor(s))
         self._settings = Settings.from_values(self._current_values())
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -338,10 +193,10 @@ class PlannerNode(Node):
                 qos, callback_group=group, event_callbacks=self._qos_hint(
                     pose_topic, hint, ": see the parameter robot_pose_transient_local"),
             )  # fmt: skip
-        # Issue #5: a deep request queue. The default service QoS keeps 10 requests, and a
-        # request is only taken from it when an executor thread is free; with more than 10
-        # calls at once (6 threads each wait for their plan) the oldest were dropped, and
-        # their callers waited forever. Now up to MAKE_PLAN_QUEUE calls are queued.
+        # A deep request queue: the default service QoS keeps 10 requests, and a request is
+        # only taken from it when an executor thread is free; with more than 10 calls at
+        # once (6 threads each wait for their plan) the oldest would be dropped and their
+        # callers wait forever.
         service_qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=MAKE_PLAN_QUEUE,
@@ -400,11 +255,11 @@ class PlannerNode(Node):
     def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
         """rclpy's, plus one ERROR line and one InvalidParameters outcome per refused change.
 
-        Issue #5: a refused change was only answered to the caller (the reason in
-        SetParametersResult); the node's log and /diagnostics showed nothing. Both
-        parameter services (set_parameters, per parameter, and
-        set_parameters_atomically) come through here, and so do refusals by the
-        descriptors (range, type, read-only), which never reach the on-set callback.
+        A refused change must show in the node's log and on /diagnostics, not only in
+        the caller's SetParametersResult. Both parameter services (set_parameters, per
+        parameter, and set_parameters_atomically) come through here, and so do refusals
+        by the descriptors (range, type, read-only), which never reach the on-set
+        callback.
         """
         names = ", ".join(f"{p.name}={p.value!r}" for p in parameter_list)
         ready = getattr(self, "_diag_pub", None) is not None  # not during construction
@@ -501,8 +356,7 @@ class PlannerNode(Node):
         dropped = None
         with self._lock:
             if self._goal is not None and not self._goal_taken:
-                # Issue #5: a goal replaced before the worker took it had no outcome at all
-                # (5 of 11 accepted goals of a 40-goal burst); now it is cancelled.
+                # A goal replaced before the worker took it still gets its outcome.
                 dropped = Report(Outcome.CANCELLED, "preempted by a new goal before its plan "
                                  "started", self._goal)  # fmt: skip
                 self._publish_outcome(dropped)
@@ -776,63 +630,14 @@ class PlannerNode(Node):
 
     def _publish_outcome(self, report: Report) -> None:
         """Publish one DiagnosticStatus for `report` (caller holds the lock)."""
-        if not self._live():
-            return
-        req, r, grid = report.request, report.result, report.grid
-        st = DiagnosticStatus()
-        st.level = _LEVEL.get(report.outcome, DiagnosticStatus.ERROR)
-        st.name = f"{self.get_name()}: plan"
-        st.hardware_id = "ehaco_ros"
-        st.message = report.outcome.label
-        if report.detail:
-            st.message += f": {report.detail}"
-        values = {
-            "outcome": report.outcome.label,
-            "code": str(int(report.outcome)),
-            "request": req.rid,
-            "source": req.source,
-            "time_s": f"{report.time_s:.6f}",
-        }
-        if req.goal is not None:
-            values["goal_x"], values["goal_y"] = f"{req.goal.x:.6f}", f"{req.goal.y:.6f}"
-        if r is not None:
-            res = grid.resolution
-            values.update(
-                cost_m=f"{r.cost * res:.6f}" if r.success else "inf",
-                cost_cells=f"{r.cost:.6f}" if r.success else "inf",
-                iterations=str(r.iterations),
-                lost_ants=str(r.lost_ants),
-                successful_ants=str(r.successful_ants),
-                first_success_iteration=str(r.first_success_iteration),
-                colony_time_s=f"{r.time_s:.6f}",
-                stop_reason=r.stop_reason,
+        if self._live():
+            self._diag_pub.publish(
+                diagnostics.outcome_array(report, f"{self.get_name()}: plan", self._now())
             )
-        if report.path is not None:
-            values["poses"] = str(len(report.path.poses))
-            values["path_length_m"] = f"{convert.path_length_m(report.path):.6f}"
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray()
-        msg.header.stamp = self._now()
-        msg.status = [st]
-        self._diag_pub.publish(msg)
 
     def _log_outcome(self, report: Report) -> None:
-        if not self._live():
-            return
-        r, o = report.result, report.outcome
-        log = self.get_logger()
-        if o is Outcome.NONE:
-            log.info(
-                f"{report.request.rid} Success: cost {r.cost * report.grid.resolution:.2f} m, "
-                f"{len(report.path.poses)} poses, {report.time_s:.3f} s, {r.iterations} "
-                f"iterations, {r.lost_ants} lost ants ({r.stop_reason})"
-            )
-        elif o is Outcome.CANCELLED:
-            log.info(f"{report.request.rid} {o.label}: {report.detail}")
-        elif o in (Outcome.NO_VALID_PATH, Outcome.TIMEOUT):
-            log.warning(f"{report.request.rid} {o.label}: {report.detail}")
-        else:
-            log.error(f"{report.request.rid} {o.label}: {report.detail}")
+        if self._live():
+            diagnostics.log_outcome(self.get_logger(), report)
 
     # --- shutdown -----------------------------------------------------------------
 
@@ -855,21 +660,38 @@ class PlannerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`)."""
+    """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`).
+
+    SIGINT and SIGTERM ask for a clean stop, however many arrive: `ros2 launch` sends
+    SIGINT to the whole process group on Ctrl-C and then one of its own, so rclpy's
+    handler (which raises KeyboardInterrupt at each one, wherever the main thread is) is
+    replaced by a flag that the spin loop checks every 0.1 s, and ignored once stopping.
+    Exit status 0.
+    """
     sys.setswitchinterval(SWITCH_INTERVAL_S)  # process-wide, so here and not in the node
-    rclpy.init(args=args)
-    node = None
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda _sig, _frame: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
     try:
         node = PlannerNode()
         executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except ExternalShutdownException:
         pass
     except Exception as e:
         print(f"{NODE_NAME}: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
     finally:
+        # Further signals are ignored from here on: at exit CPython resets Python-level
+        # handlers to the default (which kills the process) but leaves SIG_IGN alone.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

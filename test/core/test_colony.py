@@ -161,11 +161,28 @@ def test_without_diffusion_only_the_path_gets_pheromone():
 
 
 def test_evaporation_eq4():
-    free = np.ones((5, 5), dtype=bool)
+    # start and goal in the left part; a closed free pocket at the bottom right that no
+    # ant can enter, nor any deposit or diffusion reach (all its neighbours are walls)
+    free = np.ones((7, 7), dtype=bool)
     free[1:4, 2] = False
-    r = plan(free, (0, 0), (4, 4), ColonyParams(seed=1, ants=2, iterations=3, rho=0.5))
-    # a cell no ant ever deposited on decays as tau0 * (1 - rho)^iterations
-    assert r.pheromone.min() == pytest.approx(0.5**3) or r.pheromone[free].min() >= 0.5**3
+    free[4, 4:7] = False
+    free[5:7, 4] = False
+    pocket = np.zeros_like(free)
+    pocket[5:7, 5:7] = True
+    tau0 = 2.0
+    left = {}
+    for rho in (0.5, 0.2):
+        for k in (1, 3):
+            params = ColonyParams(seed=1, ants=2, iterations=k, rho=rho, tau0=tau0)
+            r = plan(free, (0, 0), (6, 0), params)
+            assert r.success and r.iterations == k
+            # eq (4) alone: a cell nobody deposits on decays as tau0 * (1 - rho)^k
+            assert np.allclose(r.pheromone[pocket], tau0 * (1 - rho) ** k, rtol=1e-12, atol=0)
+            left[rho, k] = float(r.pheromone[pocket].max())
+    # a larger rho evaporates faster, and each further iteration takes the same factor
+    assert left[0.5, 3] < left[0.2, 3] < tau0
+    assert left[0.5, 3] / left[0.5, 1] == pytest.approx(0.5**2)
+    assert left[0.2, 3] / left[0.2, 1] == pytest.approx(0.8**2)
 
 
 def test_callback_sees_every_iteration_and_improving_paths():

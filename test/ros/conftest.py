@@ -1,16 +1,18 @@
 """pytest setup for the ROS tests: an isolated DDS domain and one rclpy context per session.
 
-The helpers live in harness.py (imported first: it sets ROS_DOMAIN_ID and
-ROS_AUTOMATIC_DISCOVERY_RANGE before rclpy is initialised).
+The helpers live in ehaco_ros.testing (the harness, shared with the node benchmarks) and
+checks.py (test-only assertions).
 """
 
-import harness  # noqa: F401  (sets the DDS environment)
 import pytest
 import rclpy
+
+from ehaco_ros.testing.dds import isolate_dds
 
 
 @pytest.fixture(scope="session", autouse=True)
 def ros_session():
+    isolate_dds()  # before rclpy.init: the middleware reads the environment then
     rclpy.init()
     yield
     rclpy.try_shutdown()

@@ -13,17 +13,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
+import numpy as np
 
-import harness  # noqa: E402  (sets the DDS environment before rclpy)
-import numpy as np  # noqa: E402
+from ehaco_ros.testing import dds
+
+HERE = Path(__file__).resolve().parent
 
 GOLDEN = HERE / "data" / "golden_node.json"
-MAP = harness.REPO / "config" / "maps" / "turtlebot3_world.yaml"
+MAP = dds.REPO / "config" / "maps" / "turtlebot3_world.yaml"
 NODE_ARGS = ("-p", f"map_yaml:={MAP}", "-p", "seed:=7", "-p", "time_budget:=0.0")
 # (name, parameter changes, number of queries, tolerance, goal in an obstacle)
 CONFIGS = (
@@ -67,12 +66,12 @@ def _queries(n: int, seed: int, in_obstacle: bool) -> list[list[float]]:
     return out
 
 
-def answer(probe: harness.Probe, q: list[float], tol: float) -> list[list[float]]:
+def answer(probe: dds.Probe, q: list[float], tol: float) -> list[list[float]]:
     sx, sy, gx, gy = q
-    path = probe.plan_service(harness.pose(gx, gy, 0.3), harness.pose(sx, sy), tol)
+    path = probe.plan_service(dds.pose(gx, gy, 0.3), dds.pose(sx, sy), tol)
     return [
         [round(p.pose.position.x, 6), round(p.pose.position.y, 6),
-         round(harness.yaw_of(p.pose.orientation), 6)]
+         round(dds.yaw_of(p.pose.orientation), 6)]
         for p in path.poses
     ]  # fmt: skip
 
@@ -82,9 +81,10 @@ def replay(stored: dict | None = None, own_context: bool = True) -> dict:
     import rclpy
 
     if own_context:
+        dds.isolate_dds()
         rclpy.init()
-    proc = harness.start_planner(*NODE_ARGS)
-    probe = harness.Probe()
+    proc = dds.start_planner(*NODE_ARGS)
+    probe = dds.Probe()
     out: dict = {}
     try:
         probe.wait_matched()

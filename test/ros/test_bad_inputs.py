@@ -1,11 +1,11 @@
-"""Bad-input catalogue (issue #5): each case against the running node over DDS.
+"""Bad-input catalogue: each case against the running node over DDS.
 
 Every case sends one bad input and expects its specific outcome (name and
 code) on /diagnostics and one log line at the documented level (ERROR for
 invalid input, WARN for an unreachable goal, INFO for a cancelled or a
 successful plan). Then the node must still plan a good goal: a Success outcome
 and a valid path. Every path received in the module goes through the shared
-invariant checker (invariants.py): no pose in an occupied or inflated cell, at
+invariant checker (ehaco_ros.testing.invariants): no pose in an occupied or inflated cell, at
 the start and the goal, none for a superseded goal or map.
 
 The cases that need a node without a map or a start run first, each on a fresh
@@ -22,24 +22,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from checks import moved_gap_values, plan_goal, wait_log
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from harness import READY_TIMEOUT, WAIT, GridMap, planner_command, pose, start_planner
-from invariants import (
+from nav_msgs.msg import OccupancyGrid
+from nav_msgs.srv import GetPlan
+
+from ehaco_ros.outcomes import Outcome
+from ehaco_ros.testing.dds import READY_TIMEOUT, WAIT, GridMap, planner_command, pose, start_planner
+from ehaco_ros.testing.invariants import (
     FAST,
     Geometry,
     TrackedProbe,
     final_path,
     goal_match,
-    moved_gap_values,
-    plan_goal,
     scenario_values,
     to_pose2d,
-    wait_log,
 )
-from nav_msgs.msg import OccupancyGrid
-from nav_msgs.srv import GetPlan
-
-from ehaco_ros.outcomes import Outcome
 
 RADIUS = 0.1
 BASE = GridMap(scenario_values())

@@ -7,10 +7,10 @@ from __future__ import annotations
 import json
 
 import golden_node
-import harness
 import pytest
 
 from ehaco_ros import cli
+from ehaco_ros.testing import dds
 
 MAP = golden_node.MAP
 SEED = 5
@@ -18,9 +18,9 @@ SEED = 5
 
 @pytest.fixture(scope="module")
 def node():
-    proc = harness.start_planner("-p", f"map_yaml:={MAP}", "-p", f"seed:={SEED}",
+    proc = dds.start_planner("-p", f"map_yaml:={MAP}", "-p", f"seed:={SEED}",
                                  "-p", "time_budget:=0.0", "-p", "smoothing:=false")  # fmt: skip
-    probe = harness.Probe()
+    probe = dds.Probe()
     try:
         probe.wait_matched()
         yield probe

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from harness import REPO, Probe, start_planner
+
+from ehaco_ros.testing.dds import REPO, Probe, start_planner
 
 # top-level entries of the repository that are not package source
 _SKIP_TOP = {".venv", ".git", "build", "install", "log", "out", "results", "data"}

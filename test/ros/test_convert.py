@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import yaml
 from geometry_msgs.msg import Pose, Quaternion
-from harness import REPO, GridMap, angle_diff, yaw_of
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,7 +18,8 @@ from ehaco_ros.core.params import InputError
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome, from_label
 from ehaco_ros.ros import convert
-from ehaco_ros.ros.node import PARAMETERS, SPECS, Settings
+from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings
+from ehaco_ros.testing.dds import REPO, GridMap, angle_diff, yaw_of
 
 
 def grid(h=4, w=6, res=0.5, origin=(1.0, -2.0, 0.0), frame="map") -> MapGrid:
@@ -214,6 +214,13 @@ def test_outcome_codes_follow_nav2():
 
 
 # --- the parameter table ------------------------------------------------------------------
+
+
+def test_config_yaml_is_generated_from_the_parameter_table():
+    from ehaco_ros.ros.parameters import planner_yaml
+
+    text = (REPO / "config" / "planner.yaml").read_text()
+    assert text == planner_yaml(text.split("/**:")[0]), "regenerate with planner_yaml()"
 
 
 def test_config_yaml_matches_the_declared_defaults():

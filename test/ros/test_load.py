@@ -1,4 +1,4 @@
-"""Load (issue #5), short form for CI: goals at 50 Hz for 4 s while the map changes at 2 Hz.
+"""Load, short form for CI: goals at 50 Hz for 4 s while the map changes at 2 Hz.
 
 The map alternates between two versions (each one a real update that preempts
 the plan in progress) and make_plan is called every 0.5 s meanwhile. The node
@@ -14,9 +14,10 @@ from __future__ import annotations
 import os
 
 import pytest
-from harness import start_planner
-from invariants import FAST, Geometry, TrackedProbe
-from reliability import run_load
+
+from ehaco_ros.testing.dds import start_planner
+from ehaco_ros.testing.invariants import FAST, Geometry, TrackedProbe
+from ehaco_ros.testing.reliability import run_load
 
 SECONDS = float(os.environ.get("EHACO_LOAD_SECONDS", "4"))
 LOAD_BOUND_S = float(os.environ.get("EHACO_LOAD_BOUND_S", "10"))

@@ -12,11 +12,12 @@ import time
 
 import numpy as np
 import pytest
-from harness import (
+from checks import check_path
+
+from ehaco_ros.testing.dds import (
     REPO,
     GridMap,
     Probe,
-    check_path,
     pose,
     start_planner,
     yaw_of,

@@ -8,9 +8,11 @@ import time
 import numpy as np
 import pytest
 import yaml
+from checks import check_path
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from harness import LATCHED, REPO, GridMap, Probe, check_path, pose, start_planner
 from PIL import Image
+
+from ehaco_ros.testing.dds import LATCHED, REPO, GridMap, Probe, pose, start_planner
 
 H, W = 30, 50
 
@@ -155,3 +157,21 @@ def test_incompatible_map_publisher_is_reported(planner, probe):
         assert "/map" in line and "DURABILITY" in line
     finally:
         probe.node.destroy_publisher(volatile)
+
+
+@pytest.mark.parametrize("signals", [1, 2, 3])
+def test_sigint_once_or_repeatedly_exits_0_without_a_traceback(signals):
+    # Ctrl-C under `ros2 launch`: SIGINT to the process group, then launch's own SIGINT.
+    import signal
+
+    proc = start_planner()
+    time.sleep(0.3)
+    for i in range(signals):
+        if i:
+            time.sleep(0.05)
+        proc.proc.send_signal(signal.SIGINT)
+    proc.proc.wait(30)
+    proc._reader.join(5)
+    out = proc.output()
+    assert proc.proc.returncode == 0, out[-2000:]
+    assert "Traceback" not in out and "KeyboardInterrupt" not in out, out[-2000:]

@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-from harness import REPO
+from ehaco_ros.testing.dds import REPO
 
 
 def _env() -> dict[str, str]:

@@ -1,4 +1,4 @@
-"""Soak (issue #5), short form for CI: 100 consecutive plans on the TurtleBot3 map.
+"""Soak, short form for CI: 100 consecutive plans on the TurtleBot3 map.
 
 The node loads config/maps/turtlebot3_world.yaml itself (map_yaml). Topic goals
 (a new start every 20 plans) and every 10th plan a make_plan call; each plan
@@ -6,7 +6,7 @@ waits for its outcome, every path passes the shared invariants. The resident
 memory (VmRSS of the node, /proc/PID/status) is read after plan WARMUP and at
 the end; the growth is printed and bounded generously here (allocator and DDS
 caches still settle in the first hundred plans). The long form, 1000 plans
-against the issue's 20 MB target, is benchmarks/soak.py.
+against the 20 MB target, is benchmarks/soak.py.
 """
 
 from __future__ import annotations
@@ -14,9 +14,10 @@ from __future__ import annotations
 import os
 
 import pytest
-from harness import start_planner
-from invariants import Geometry, TrackedProbe
-from reliability import TB3_YAML, run_soak
+
+from ehaco_ros.testing.dds import start_planner
+from ehaco_ros.testing.invariants import Geometry, TrackedProbe
+from ehaco_ros.testing.reliability import TB3_YAML, run_soak
 
 PLANS = int(os.environ.get("EHACO_SOAK_PLANS", "100"))
 WARMUP = 20

@@ -1,6 +1,6 @@
-"""Load and soak runs (issue #5), shared by the CI tests and the long-form scripts.
+"""Load and soak runs, shared by the CI tests and the long-form benchmark scripts.
 
-`run_load` and `run_soak` drive one planner (a `harness.PlannerProcess`) through
+`run_load` and `run_soak` drive one planner (a `dds.PlannerProcess`) through
 a `TrackedProbe`, check every path with the shared invariants, and return the
 figures; test/ros/test_load.py and test/ros/test_soak_short.py run the short
 forms and assert bounds, benchmarks/load.py and benchmarks/soak.py the long
@@ -10,6 +10,8 @@ forms and print them.
 from __future__ import annotations
 
 import math
+import os
+import platform
 import statistics
 import threading
 import time
@@ -17,8 +19,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from harness import REPO, GridMap, pose
-from invariants import (
+
+from ehaco_ros.testing.dds import REPO, GridMap, map_queries, pose
+from ehaco_ros.testing.invariants import (
     TrackedProbe,
     final_path,
     goal_match,
@@ -27,9 +30,13 @@ from invariants import (
     to_pose2d,
 )
 
-from ehaco_ros.core import reachable
-from ehaco_ros.core.grid import free_from_occupancy, inflate
-from ehaco_ros.ros import convert
+
+def machine() -> str:
+    """CPU, CPU count and Python version, for the long-form runs' report header."""
+    from ehaco_ros.bench.common import cpu_model
+
+    return f"{cpu_model()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
+
 
 BAD_LOG = ("Traceback", " failed: ", "Unknown: ", "Exception")
 
@@ -228,33 +235,6 @@ def run_load(
 TB3_YAML = REPO / "config" / "maps" / "turtlebot3_world.yaml"
 
 
-def tb3_queries(n: int, seed: int, robot_radius: float, min_dist_m: float = 1.0):
-    """The TurtleBot3 map as the node loads it, and n (start, goal) cell pairs in its
-    largest reachable region (after robot_radius), at least min_dist_m apart."""
-    from ehaco_ros.maps import read_map_server_yaml
-
-    m = read_map_server_yaml(str(TB3_YAML))
-    grid = convert.grid_from_msg(
-        convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
-    )
-    raw = free_from_occupancy(grid.values)
-    free = ~inflate(~raw, robot_radius / grid.resolution * (1 + 1e-6))
-    rng = np.random.default_rng(seed)
-    cells = np.argwhere(free)
-    best = None
-    for i in rng.choice(len(cells), size=min(8, len(cells)), replace=False):
-        r = reachable(free, tuple(cells[i]))
-        if best is None or r.sum() > best.sum():
-            best = r
-    region = np.argwhere(best)
-    out = []
-    while len(out) < n:
-        s, g = region[rng.integers(len(region))], region[rng.integers(len(region))]
-        if math.dist(s, g) * grid.resolution >= min_dist_m:
-            out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
-    return grid, out
-
-
 @dataclass
 class SoakReport:
     plans: int
@@ -317,7 +297,7 @@ def run_soak(
     """`plans` consecutive plans on the TurtleBot3 map (the node loads it via map_yaml):
     topic goals, a new start every 20 plans, every `every_service`-th plan a make_plan
     call with its own start. Each plan waits for its outcome before the next."""
-    grid, pairs = tb3_queries(plans, seed, robot_radius)
+    grid, _free, pairs = map_queries(TB3_YAML, plans, seed, robot_radius, min_dist_m=1.0)
     rep = SoakReport(plans, warmup)
     pid = planner.proc.pid
     # the map the node loaded and published (latched): the tracker needs it

@@ -1,14 +1,21 @@
-"""Launch-free test harness for the planner node: a real subprocess, real DDS on loopback.
+"""Launch-free harness for the planner node: a real subprocess, real DDS on loopback.
 
-* Every pytest session gets its own ROS_DOMAIN_ID (1..200, from the pid;
-  EHACO_TEST_DOMAIN_ID overrides) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST,
-  set before rclpy is initialised, so concurrent sessions do not see each other.
+Shared by the ROS tests (test/ros/) and the node benchmarks (benchmarks/node_latency.py,
+load.py, soak.py). Importing this module changes no environment variable:
+
+* `isolate_dds()` gives the process its own ROS_DOMAIN_ID (1..200, from the pid;
+  EHACO_TEST_DOMAIN_ID or an explicit id overrides) and
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so concurrent runs do not see each
+  other. Call it before rclpy.init (test/ros/conftest.py does; the benchmarks do
+  in main()); the planner subprocess inherits the environment.
 * The node under test is the `planner` console script next to the running
   Python (the file `pip install` generates; colcon installs the same entry
   point as lib/ehaco_ros/planner for `ros2 run`). Override with
   EHACO_PLANNER=/path/to/executable (shell words allowed).
-* `Probe` is the test's own rclpy node: it publishes map / start / goal,
+* `Probe` is the client's own rclpy node: it publishes map / start / goal,
   records everything the planner publishes, and calls its services.
+* `GridMap` builds OccupancyGrid messages independently of the node's converter;
+  `map_queries` draws start / goal pairs on a map_server map as the node loads it.
 """
 
 from __future__ import annotations
@@ -25,31 +32,42 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pytest
-
-# Forced (not setdefault): a developer's own ROS_DOMAIN_ID may be a live robot network.
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("EHACO_TEST_DOMAIN_ID", str(1 + os.getpid() % 200))
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-
-import numpy as np  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped  # noqa: E402
-from nav_msgs.msg import OccupancyGrid  # noqa: E402
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid
 from nav_msgs.msg import Path as PathMsg
-from nav_msgs.srv import GetPlan  # noqa: E402
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
-from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[2]  # the checkout (an editable install)
 READY_TIMEOUT = 120.0  # first start compiles the numba kernels unless cached
 WAIT = 30.0  # generous safety net for one message to arrive
 
 LATCHED = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
+
+
+def isolate_dds(domain_id: int | None = None) -> int:
+    """Put this process (and the planners it starts) on a private DDS domain, localhost only.
+
+    The domain is `domain_id`, else $EHACO_TEST_DOMAIN_ID, else 1 + pid % 200. Forced, not
+    a default: a developer's own ROS_DOMAIN_ID may be a live robot network. Must run before
+    rclpy.init (the middleware reads the environment then); returns the domain id.
+    """
+    if rclpy.ok():
+        raise RuntimeError("isolate_dds() must be called before rclpy.init()")
+    if domain_id is None:
+        domain_id = int(os.environ.get("EHACO_TEST_DOMAIN_ID", str(1 + os.getpid() % 200)))
+    os.environ["ROS_DOMAIN_ID"] = str(domain_id)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return domain_id
 
 
 def planner_command() -> list[str]:
@@ -59,7 +77,9 @@ def planner_command() -> list[str]:
         return shlex.split(override)
     exe = Path(sys.executable).parent / "planner"
     if not exe.exists():
-        pytest.fail(f"{exe} not found: install the package (pip install -e .) or set EHACO_PLANNER")
+        raise FileNotFoundError(
+            f"{exe} not found: install the package (pip install -e .) or set EHACO_PLANNER"
+        )
     return [str(exe)]
 
 
@@ -169,7 +189,7 @@ class Outcome:
 
 
 class Probe:
-    """The test's node: publishers, recorders and service clients around one planner."""
+    """The client's node: publishers, recorders and service clients around one planner."""
 
     def __init__(self, planner_name: str = "ehaco_planner") -> None:
         self.node = Node(f"ehaco_test_probe_{os.getpid()}_{id(self) % 10000}")
@@ -217,9 +237,9 @@ class Probe:
     def close(self) -> None:
         self.executor.shutdown(timeout_sec=2)
         # shutdown() can return while spin() is still inside its wait. destroy_node() then
-        # leaves the node's destruction to the spin thread, which (holding the GIL) tore
-        # down the DDS participant and hung in Fast DDS for good (seen once in the issue #5
-        # test runs). So the spin thread must be gone first.
+        # leaves the node's destruction to the spin thread, which (holding the GIL) can tear
+        # down the DDS participant and hang in Fast DDS for good. So the spin thread must be
+        # gone first.
         self._spin.join(10)
         self.node.destroy_node()
 
@@ -436,54 +456,42 @@ def los_free(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
     return True
 
 
-def check_path(
-    path: PathMsg,
-    tmap: GridMap,
-    start_xy: tuple[float, float],
-    goal_xy: tuple[float, float],
-    goal_yaw: float,
-    *,
-    radius_m: float = 0.0,
-    goal_tol_m: float = 0.0,
-    any_angle: bool = False,
-) -> list[tuple[int, int]]:
-    """Assert that `path` is a valid plan on `tmap`; return its cells."""
-    assert path.header.frame_id == tmap.frame
-    assert len(path.poses) >= 1
-    raw = tmap.free(0.0)
-    free = tmap.free(radius_m)
-    xy = [(p.pose.position.x, p.pose.position.y) for p in path.poses]
-    cells = [tmap.cell(x, y) for x, y in xy]
-    h, w = raw.shape
-    for i, c in enumerate(cells):
-        assert 0 <= c[0] < h and 0 <= c[1] < w, f"pose {i} {xy[i]} is off the map"
-        assert raw[c], f"pose {i} {xy[i]} cell {c} is not free"
-    # interior poses also keep robot_radius clearance (the start may be inside the inflation)
-    for i, c in enumerate(cells[1:], 1):
-        assert free[c] or math.dist(xy[i], xy[0]) <= radius_m + tmap.resolution * 1.5, (
-            f"pose {i} {xy[i]} is within robot_radius of an obstacle"
-        )
-    assert cells[0] == tmap.cell(*start_xy), f"first pose {xy[0]} is not at the start"
-    if goal_tol_m == 0:
-        assert cells[-1] == tmap.cell(*goal_xy), f"last pose {xy[-1]} is not at the goal"
-    else:
-        assert math.dist(xy[-1], goal_xy) <= goal_tol_m + tmap.resolution
-    assert angle_diff(yaw_of(path.poses[-1].pose.orientation), goal_yaw) < 1e-6
-    for i in range(len(cells) - 1):
-        a, b = cells[i], cells[i + 1]
-        d = max(abs(a[0] - b[0]), abs(a[1] - b[1]))
-        if any_angle:
-            assert math.dist(xy[i], xy[i + 1]) <= tmap.resolution * (1 + 1e-6)
-            assert los_free(raw, a, b), f"step {i} {a}->{b} leaves free space"
-        else:
-            assert d == 1, f"poses {i},{i + 1} cells {a}->{b} are not adjacent"
-            if a[0] != b[0] and a[1] != b[1]:
-                assert raw[a[0], b[1]] and raw[b[0], a[1]], f"step {i} {a}->{b} cuts a corner"
-            # cell centres
-            cx, cy = tmap.world(*a)
-            assert math.dist((cx, cy), xy[i]) < 1e-6
-        # tangent orientation: pose i faces pose i+1
-        dx, dy = xy[i + 1][0] - xy[i][0], xy[i + 1][1] - xy[i][1]
-        if dx or dy:
-            assert angle_diff(yaw_of(path.poses[i].pose.orientation), math.atan2(dy, dx)) < 1e-6
-    return cells
+def map_queries(
+    yaml_path: str | Path,
+    n: int,
+    seed: int,
+    robot_radius: float,
+    min_dist_m: float,
+    occupied_threshold: int = 65,
+) -> tuple:
+    """A map_server map as the node loads it, its free mask after robot_radius, and n
+    random (start, goal) cell pairs in its largest reachable region, >= min_dist_m apart.
+
+    Returns (grid, free, pairs); the draw is seeded, so a seed gives the same pairs.
+    """
+    from ehaco_ros.core import reachable
+    from ehaco_ros.core.grid import free_from_occupancy, inflate
+    from ehaco_ros.maps import read_map_server_yaml
+    from ehaco_ros.ros import convert
+
+    m = read_map_server_yaml(yaml_path)
+    grid = convert.grid_from_msg(
+        convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
+    )
+    raw = free_from_occupancy(grid.values, occupied_threshold, False)
+    free = ~inflate(~raw, robot_radius / grid.resolution * (1 + 1e-6))
+    rng = np.random.default_rng(seed)
+    cells = np.argwhere(free)
+    # the largest reachable region: flood from a few random cells, keep the biggest
+    best = None
+    for i in rng.choice(len(cells), size=min(8, len(cells)), replace=False):
+        r = reachable(free, tuple(cells[i]))
+        if best is None or r.sum() > best.sum():
+            best = r
+    region = np.argwhere(best)
+    out = []
+    while len(out) < n:
+        s, g = region[rng.integers(len(region))], region[rng.integers(len(region))]
+        if math.dist(s, g) * grid.resolution >= min_dist_m:
+            out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
+    return grid, free, out

@@ -1,7 +1,8 @@
-"""Safety invariants checked on every Path the planner publishes (issue #5).
+"""Safety invariants checked on every Path the planner publishes.
 
-`TrackedProbe` is the harness's `Probe` that also records, in order, every map,
-start, goal and geometry parameter the test sends (`Tracker`). `Tracker.check`
+Shared by the ROS tests and the load / soak benchmarks. `TrackedProbe` is the harness's
+`Probe` (ehaco_ros.testing.dds) that also records, in order, every map, start, goal and
+geometry parameter the client sends (`Tracker`). `Tracker.check`
 then checks each received Path against what was sent, with the node's own
 geometry (`convert.grid_from_msg`, `MapGrid.world_to_cell`, `core.grid.inflate`,
 `core.grid.path_problem`):
@@ -42,7 +43,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Quaternion
-from harness import Probe, Stamped, los_free, pose
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.msg import Path as PathMsg
 
@@ -52,6 +52,7 @@ from ehaco_ros.core.params import InputError
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.ros import convert
 from ehaco_ros.ros.convert import Pose2D
+from ehaco_ros.testing.dds import Probe, Stamped, los_free, pose
 
 #: the parameters that change which paths are valid (the node's defaults)
 GEOMETRY_DEFAULTS: dict[str, object] = {
@@ -415,7 +416,7 @@ class TrackedProbe(Probe):
         return path
 
 
-# --- shared scenario for the issue #5 tests ------------------------------------------
+# --- the shared scenario of the bad-input, load and invariant tests ------------------
 
 #: colony parameters that end a plan on the test map in well under a second
 FAST: dict[str, object] = {"iterations": 30, "ants": 10, "time_budget": 5.0, "seed": -1}
@@ -430,29 +431,6 @@ def scenario_values(h: int = 40, w: int = 60) -> np.ndarray:
     v[26, 46:60] = 100  # closed pocket: rows 27..39, cols 47..59
     v[26:40, 46] = 100
     return v
-
-
-def moved_gap_values() -> np.ndarray:
-    """The scenario map with the gap moved from the top rows to the bottom rows."""
-    v = scenario_values()
-    v[31:40, 30] = 100
-    v[0:9, 30] = 0
-    return v
-
-
-def wait_log(planner, mark: int, level: str, *words: str, timeout: float = 30.0) -> str:
-    """The first output line after line `mark` with `[level]` and every word (any case)."""
-    deadline = time.monotonic() + timeout
-    want = [w.lower() for w in words]
-    while True:
-        for line in list(planner.lines[mark:]):
-            low = line.lower()
-            if f"[{level.lower()}]" in low and all(w in low for w in want):
-                return line
-        if time.monotonic() > deadline:
-            tail = "\n".join(planner.lines[mark:][-20:])
-            raise AssertionError(f"no [{level}] log line with {words}; output since:\n{tail}")
-        time.sleep(0.05)
 
 
 def path_length(path: PathMsg) -> float:
@@ -476,16 +454,6 @@ def final_path(probe: Probe, since: float, outcome) -> PathMsg:
 def goal_match(x: float, y: float) -> dict[str, str]:
     """wait_outcome keys of a topic goal at (x, y), as the node formats them."""
     return {"source": "goal_pose", "goal_x": f"{x:.6f}", "goal_y": f"{y:.6f}"}
-
-
-def plan_goal(probe: TrackedProbe, x: float, y: float, yaw: float = 0.0, timeout=60.0):
-    """Send a good goal; wait for its Success and final path; check every path so far."""
-    t = probe.publish_goal(x, y, yaw)
-    o = probe.wait_outcome(t, timeout, **goal_match(x, y))
-    assert o.outcome == "Success", f"the good goal after the case failed: {o.message}"
-    path = final_path(probe, t, o)
-    probe.check_paths()
-    return o, path
 
 
 def proc_status(pid: int) -> dict[str, int]:

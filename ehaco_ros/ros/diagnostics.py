@@ -1,0 +1,74 @@
+"""Planning outcomes as /diagnostics messages and log lines: one of each per outcome.
+
+A report is the node's record of one request (`node.Report`): its outcome and detail,
+the request (rid, source, goal), the time taken and, when the colony ran, its result
+and the published path.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from ehaco_ros.outcomes import Outcome
+from ehaco_ros.ros import convert
+
+LEVEL = {Outcome.NONE: DiagnosticStatus.OK, Outcome.CANCELLED: DiagnosticStatus.WARN}
+
+
+def outcome_array(report, name: str, stamp) -> DiagnosticArray:
+    """One DiagnosticStatus (level, `name`, message, key values) for `report`."""
+    req, r, grid = report.request, report.result, report.grid
+    st = DiagnosticStatus()
+    st.level = LEVEL.get(report.outcome, DiagnosticStatus.ERROR)
+    st.name = name
+    st.hardware_id = "ehaco_ros"
+    st.message = report.outcome.label
+    if report.detail:
+        st.message += f": {report.detail}"
+    values = {
+        "outcome": report.outcome.label,
+        "code": str(int(report.outcome)),
+        "request": req.rid,
+        "source": req.source,
+        "time_s": f"{report.time_s:.6f}",
+    }
+    if req.goal is not None:
+        values["goal_x"], values["goal_y"] = f"{req.goal.x:.6f}", f"{req.goal.y:.6f}"
+    if r is not None:
+        res = grid.resolution
+        values.update(
+            cost_m=f"{r.cost * res:.6f}" if r.success else "inf",
+            cost_cells=f"{r.cost:.6f}" if r.success else "inf",
+            iterations=str(r.iterations),
+            lost_ants=str(r.lost_ants),
+            successful_ants=str(r.successful_ants),
+            first_success_iteration=str(r.first_success_iteration),
+            colony_time_s=f"{r.time_s:.6f}",
+            stop_reason=r.stop_reason,
+        )
+    if report.path is not None:
+        values["poses"] = str(len(report.path.poses))
+        values["path_length_m"] = f"{convert.path_length_m(report.path):.6f}"
+    st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = [st]
+    return msg
+
+
+def log_outcome(log, report) -> None:
+    """One log line for `report`: INFO for success and cancels, WARN when no path was
+    found, ERROR for bad requests."""
+    r, o = report.result, report.outcome
+    if o is Outcome.NONE:
+        log.info(
+            f"{report.request.rid} Success: cost {r.cost * report.grid.resolution:.2f} m, "
+            f"{len(report.path.poses)} poses, {report.time_s:.3f} s, {r.iterations} "
+            f"iterations, {r.lost_ants} lost ants ({r.stop_reason})"
+        )
+    elif o is Outcome.CANCELLED:
+        log.info(f"{report.request.rid} {o.label}: {report.detail}")
+    elif o in (Outcome.NO_VALID_PATH, Outcome.TIMEOUT):
+        log.warning(f"{report.request.rid} {o.label}: {report.detail}")
+    else:
+        log.error(f"{report.request.rid} {o.label}: {report.detail}")

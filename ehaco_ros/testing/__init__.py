@@ -1,0 +1,14 @@
+"""Support code for exercising the planner node over real DDS, shared by the ROS tests
+(test/ros/) and the node benchmarks (benchmarks/node_latency.py, load.py, soak.py).
+
+* `dds`: `isolate_dds()` (a private ROS_DOMAIN_ID, localhost only; call it before
+  rclpy.init), the planner subprocess (`start_planner`, `PlannerProcess`), the client
+  node (`Probe`), pose helpers, test maps (`GridMap`) and the start / goal draw on a
+  map_server map (`map_queries`);
+* `invariants`: the safety invariants every published Path must satisfy (`Tracker`,
+  `TrackedProbe`) and the shared scenario map;
+* `reliability`: the load and soak runs (`run_load`, `run_soak`) and their reports.
+
+Importing any of these changes no environment variable. They need rclpy and the ROS
+message packages; the rest of ehaco_ros does not import them.
+"""
