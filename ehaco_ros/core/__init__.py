@@ -3,10 +3,11 @@
 Cells are (row, col) everywhere in the core; row 0 is the first row of the array.
 """
 
-from ehaco_ros.core.colony import nearest_free, plan, reachable, warmup
+from ehaco_ros.core.colony import CancelToken, nearest_free, plan, reachable, warmup
 from ehaco_ros.core.params import ColonyParams, InputError, ParamError, PlanResult
 
 __all__ = [
+    "CancelToken",
     "ColonyParams",
     "InputError",
     "ParamError",

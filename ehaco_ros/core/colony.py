@@ -30,7 +30,16 @@ from ehaco_ros.core.grid import Cell, check_endpoints
 from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.prepared import PreparedGrid, as_free, pad, to_cells, to_index
 
-__all__ = ["nearest_free", "pad", "plan", "reachable", "to_cells", "to_index", "warmup"]
+__all__ = [
+    "CancelToken",
+    "nearest_free",
+    "pad",
+    "plan",
+    "reachable",
+    "to_cells",
+    "to_index",
+    "warmup",
+]
 
 Callback = Callable[[int, "np.ndarray | None", float], None]
 
@@ -39,6 +48,12 @@ Callback = Callable[[int, "np.ndarray | None", float], None]
 _INLINE_CELLS = 1 << 18
 _INLINE_SECONDS = 0.02
 _POLL_SECONDS = 0.005  # how often the walk phase checks the deadline and cancel()
+# Small maps run several iterations per kernel call, about this long: the planning thread
+# then asks for the GIL once per chunk. Other threads of the process (a ROS executor)
+# wait up to the interpreter's switch interval (5 ms) for it each time it is taken
+# straight back, so a thread that takes it back after every short call starves them.
+_CHUNK_SECONDS = 0.002
+_MAX_CHUNK = 256
 
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -262,14 +277,34 @@ def _concat(results: list[tuple | None]) -> tuple:
     )
 
 
+class CancelToken:
+    """A cancel flag that another thread raises; pass it as `plan(..., cancel=token)`.
+
+    Calling it tells whether it was raised, so it is a `cancel` callable too, but unlike
+    an arbitrary callable the kernels read its flag directly: a raised token stops a
+    walk within 1024 steps and a chunk of iterations before its next iteration.
+    """
+
+    def __init__(self) -> None:
+        self.flag = np.zeros(1, dtype=np.uint8)
+
+    def cancel(self) -> None:
+        self.flag[0] = 1
+
+    def __call__(self) -> bool:
+        return bool(self.flag[0])
+
+
 class _Run:
     """One colony run after its checks: the state of Steps 1-8 and the named steps."""
 
     def __init__(self, params: ColonyParams, grid: PreparedGrid, start: int, goal: int,
                  tau: np.ndarray, rules: K.Rules, hfield: np.ndarray,
-                 stop_now: Callable[[], str | None]) -> None:  # fmt: skip
+                 stop_now: Callable[[], str | None], token: CancelToken | None,
+                 chunked: bool) -> None:  # fmt: skip
         self.params, self.grid, self.start, self.goal = params, grid, start, goal
-        self.rules, self.stop_now = rules, stop_now
+        self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
+        self.token, self.chunked = token, chunked
         n = grid.cells
         threads = params.threads if params.threads > 0 else available_cores()
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
@@ -293,12 +328,16 @@ class _Run:
         # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
         # bounds every walk; max_steps can only lower that.
         natural = 2 * grid.free_count
-        self.hard_steps = min(params.max_steps, natural) if params.max_steps > 0 else natural
-        self.max_steps = self.hard_steps
+        hard = min(params.max_steps, natural) if params.max_steps > 0 else natural
+        self.steps = np.array([hard, hard], dtype=np.int64)  # current and hard step budget
         self.history: list[float] = []
         self.it_best: list[float] = []
-        self.first = -1
+        self.first_arr = np.full(1, -1, dtype=np.int64)
         self.it = 0
+
+    @property
+    def first(self) -> int:
+        return int(self.first_arr[0])
 
     def iterate(self) -> bool:
         """One iteration: the ants walk (Steps 2-5), then settle in ant order (Steps 6-7).
@@ -306,7 +345,7 @@ class _Run:
         col, p = self.col, self.params
         col.stats[4] = 0
         col.iteration_best[0] = np.inf
-        walked, complete = self.walks.run(self.it, self.max_steps)
+        walked, complete = self.walks.run(self.it, int(self.steps[0]))
         self.best, *rest = K.settle_iteration(
             self.grid.grid, self.rules, col, self.walks.slots[0], *walked,
             1 + self.it * p.ants, self.it, self.start, self.goal, complete, float(p.rho),
@@ -316,9 +355,37 @@ class _Run:
         self.history.append(float(col.best_cost[0]))
         self.it_best.append(float(col.iteration_best[0]))
         if self.first < 0 and col.stats[4] > 0:
-            self.first = self.it
+            self.first_arr[0] = self.it
         self.it += 1
         return complete
+
+    def iterate_chunk(self, k: int, callback: Callback | None) -> str | None:
+        """Up to k iterations in one kernel call (`kernels.run_iterations`), then the
+        callback for each; returns a stop reason, or None to go on."""
+        p, it0 = self.params, self.it
+        before = self.best_path()
+        stop = self.token.flag if self.token is not None else self.walks.stop
+        query = np.array([self.start, self.goal, it0, k, p.ants, p.stop_at_first_success],
+                         dtype=np.int64)  # fmt: skip
+        done, status, hist, itb, imp, self.best, self.buffers = K.run_iterations(
+            self.grid.grid, self.rules, self.hfield, self.col, self.walks.slots[0], query,
+            self.walks.seed, self.steps, float(p.step_budget_factor), float(p.rho), stop,
+            self.first_arr, self.best, self.buffers,
+        )  # fmt: skip
+        self.history += hist.tolist()
+        self.it_best += itb.tolist()
+        self.it += done
+        # An interrupted iteration counts for the paths it found but gets no callback.
+        complete = done - 1 if status == 1 else done
+        if callback is not None:
+            paths, offsets, iters = imp
+            w, path, nxt = self.grid.shape[1], before, 0
+            for j in range(complete):
+                while nxt < len(iters) and iters[nxt] <= it0 + j:
+                    path = to_cells(paths[offsets[nxt] : offsets[nxt + 1]], w)
+                    nxt += 1
+                callback(it0 + j, path, float(hist[j]))
+        return {0: None, 1: "cancelled", 2: "first_success", 3: "cancelled"}[status]
 
     def adapt_step_budget(self) -> None:
         """Adaptive step budget: once ants have arrived, a later ant that needs many times
@@ -327,7 +394,7 @@ class _Run:
         stats, factor = self.col.stats, self.params.step_budget_factor
         if factor > 0 and stats[0] > 0:
             mean_ok = stats[5] / stats[0]
-            self.max_steps = min(self.hard_steps, max(64, int(factor * mean_ok)))
+            self.steps[0] = min(self.steps[1], max(64, int(factor * mean_ok)))
 
     def best_path(self) -> np.ndarray | None:
         bl = int(self.col.best_len[0])
@@ -337,16 +404,27 @@ class _Run:
         """Steps 2-8 until the iterations, the time budget, a cancel or the first success
         end the run; returns the stop reason."""
         p = self.params
+        chunk = 1
         while self.it < p.iterations:
-            if not self.iterate():
-                # An interrupted iteration still counts for the paths it found, but its
-                # deposits and merging are skipped.
-                return self.walks.reason or "cancelled"
-            self.adapt_step_budget()
-            if callback is not None:
-                callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
-            if p.stop_at_first_success and self.first >= 0:
-                return "first_success"
+            if self.chunked and self.walks.inline:
+                t, it0 = time.perf_counter(), self.it
+                reason = self.iterate_chunk(min(chunk, p.iterations - self.it), callback)
+                per_it = (time.perf_counter() - t) / max(1, self.it - it0)
+                chunk = max(1, min(_MAX_CHUNK, int(_CHUNK_SECONDS / max(per_it, 1e-9))))
+                if per_it > _INLINE_SECONDS:
+                    self.walks.inline = False  # long iterations: walker threads from now on
+                if reason:
+                    return reason
+            else:
+                if not self.iterate():
+                    # An interrupted iteration still counts for the paths it found, but its
+                    # deposits and merging are skipped.
+                    return self.walks.reason or "cancelled"
+                self.adapt_step_budget()
+                if callback is not None:
+                    callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
+                if p.stop_at_first_success and self.first >= 0:
+                    return "first_success"
             if self.it < p.iterations:
                 why = self.stop_now()
                 if why:
@@ -451,7 +529,10 @@ def plan(
     hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx)
     if not reach:
         return done(np.empty((0, 2), dtype=np.int64), math.inf, None, "unreachable", 0, no_stats)
-    run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now)
+    # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
+    token = cancel if isinstance(cancel, CancelToken) else None
+    chunked = cancel is None or token is not None
+    run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked)
     reason = run.loop(callback)
     path = run.best_path()
     visited = run.walks.visited()

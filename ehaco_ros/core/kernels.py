@@ -1000,3 +1000,88 @@ def potential_force_dir(
                 best = k
         out[idx] = best
     return out
+
+
+# --------------------------------------------------------------------------- chunks
+
+
+@nb.njit(**_JIT)
+def run_iterations(
+    grid: Grid, rules: Rules, hfield: np.ndarray, col: Colony, slot: Slot, query: np.ndarray,
+    seed: np.uint64, steps: np.ndarray, factor: float, rho: float, stop: np.ndarray,
+    first: np.ndarray, best: np.ndarray, bufs: tuple,
+) -> tuple:  # fmt: skip
+    """Several whole iterations in one call (walk and settle, all ants on `slot`), so a
+    small map's plan takes the GIL once per chunk instead of twice per iteration.
+
+    `query` is int64 [start, goal, first iteration, iterations, ants, stop at first
+    success]; `steps` int64 [current step budget, hard budget], updated by the adaptive
+    rule (factor 0 = off); `first` int64 [first iteration with an arrival, or -1];
+    `stop[0]` != 0 ends the chunk (and any walk within 1024 steps). Returns (done,
+    status, history, iteration_best, improvements, best, bufs): status 0 = the chunk
+    ran, 1 = `stop` interrupted its last iteration, 2 = the first success ended the run,
+    3 = `stop` was raised after a complete iteration; history[j] and
+    iteration_best[j] per iteration run; improvements = (paths, offsets, iterations), a
+    copy of the best path after each iteration that improved it.
+    """
+    start, goal, it0, n_iter, ants, stop_first = (
+        query[0],
+        query[1],
+        query[2],
+        query[3],
+        query[4],
+        query[5],
+    )
+    stats = col.stats
+    hist = np.empty(n_iter, dtype=np.float64)
+    itb = np.empty(n_iter, dtype=np.float64)
+    imp_paths = np.empty(0, dtype=np.int32)
+    imp_off = np.zeros(n_iter + 1, dtype=np.int64)
+    imp_it = np.empty(n_iter, dtype=np.int64)
+    n_imp = 0
+    buf, dlist, touched = bufs
+    done = 0
+    status = 0
+    for j in range(n_iter):
+        it = it0 + j
+        before = col.best_cost[0]
+        stats[4] = 0
+        col.iteration_best[0] = np.inf
+        recs, costs, raw, paths, log = walk_ants(
+            grid, rules, hfield, col.tau, start, goal, seed, it, 0, ants, steps[0],
+            grid.free.shape[0], slot, stop,
+        )  # fmt: skip
+        complete = True
+        for i in range(recs.shape[0]):
+            if recs[i, REC_OUTCOME] == WALK_STOPPED:
+                complete = False
+        best, buf, dlist, touched = settle_iteration(
+            grid, rules, col, slot, recs, costs, raw, paths, log, 1 + it * ants, it, start,
+            goal, complete, rho, best, buf, dlist, touched,
+        )  # fmt: skip
+        hist[j] = col.best_cost[0]
+        itb[j] = col.iteration_best[0]
+        if col.best_cost[0] < before:
+            k = col.best_len[0]
+            imp_paths = grow(imp_paths, imp_off[n_imp] + k)
+            imp_paths[imp_off[n_imp] : imp_off[n_imp] + k] = best[:k]
+            imp_off[n_imp + 1] = imp_off[n_imp] + k
+            imp_it[n_imp] = it
+            n_imp += 1
+        if first[0] < 0 and stats[4] > 0:
+            first[0] = it
+        done = j + 1
+        if not complete:
+            status = 1
+            break
+        if factor > 0 and stats[0] > 0:
+            mean_ok = stats[5] / stats[0]
+            steps[0] = min(steps[1], max(64, int(factor * mean_ok)))
+        if stop_first != 0 and first[0] >= 0:
+            status = 2
+            break
+        if stop[0] != 0:
+            status = 3
+            break
+    improvements = (imp_paths, imp_off[: n_imp + 1], imp_it[:n_imp])
+    return done, status, hist[:done], itb[:done], improvements, best, (buf, dlist, touched)

@@ -47,7 +47,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from ehaco_ros.core import InputError, ParamError, PlanResult, smoothing, warmup
+from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult, smoothing, warmup
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import MaskOptions, Pipeline, Planned, PlannerCancelled, PlanningError
@@ -56,15 +56,18 @@ from ehaco_ros.ros.convert import Pose2D
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
 
 NODE_NAME = "ehaco_planner"
+# The interpreter's GIL switch interval in the `planner` process (CPython's default is
+# 5 ms). A thread that waits for the GIL gets it only after this interval when another
+# thread keeps taking it back; the planning workers (message building, the colony's
+# kernel calls, which run in chunks of about 2 ms on small maps) would then hold off the
+# executor: under a 50 Hz goal burst (benchmarks/load.py) about 40 % of the goals were
+# dropped by DDS and make_plan answered in up to 4 s. With 0.2 ms the burst holds
+# (docs/RELIABILITY.md). This is process-wide, so it is set in main() and not by the
+# node: another host of PlannerNode must set it too; planning in a worker process would
+# remove the need (not built).
+SWITCH_INTERVAL_S = 0.0002
 EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
 MAKE_PLAN_QUEUE = 100  # make_plan requests DDS keeps until an executor thread takes them
-# Issue #5: the GIL switch interval of the `planner` process (CPython's default: 5 ms). The
-# workers call nogil kernels in a tight loop, re-taking the GIL at once after each one, so a
-# waiting thread (the executor, the other worker) got it only when the interval forced a
-# switch. Under a 50 Hz goal burst the executor fell behind: 44-77 % of the goals dropped
-# by DDS, make_plan answered in up to 9.4 s; one plan after another ran 9.6-11.4 plans/s.
-# With 0.2 ms: 0.1 % dropped, make_plan <= 0.16 s, 21-26 plans/s (docs/RELIABILITY.md).
-SWITCH_INTERVAL_S = 0.0002
 
 # --- requests and reports ----------------------------------------------------------
 
@@ -132,6 +135,9 @@ class PlannerNode(Node):
         self._start: Pose2D | None = None
         self._goal: Request | None = None
         self._goal_gen = 0  # bumped by every new goal and map: supersedes the plan in progress
+        # the cancel tokens of the plans in progress, raised when they are superseded
+        self._goal_token: CancelToken | None = None
+        self._service_token: CancelToken | None = None
         self._goal_seq = 0
         self._service_seq = 0
         self._pending = False
@@ -327,9 +333,11 @@ class PlannerNode(Node):
                 return
             self._map = grid
             self._map_gen += 1
+            self._raise(self._service_token)
             self._pipeline = Pipeline(grid)  # the previous map's masks go now
             in_progress = self._running_gen is not None or self._pending
             self._goal_gen += 1
+            self._raise(self._goal_token)
             self._preempt_reason = "superseded by a map update"
             if self._goal is not None and (in_progress or self._settings.replan_on_map_update):
                 self._pending = True
@@ -364,6 +372,7 @@ class PlannerNode(Node):
             self._goal = Request("goal_pose", f"goal#{self._goal_seq}", goal, None, None)
             self._goal_taken = False
             self._goal_gen += 1
+            self._raise(self._goal_token)
             self._preempt_reason = "preempted by a new goal"
             self._pending = True
             self._cond.notify_all()
@@ -452,8 +461,11 @@ class PlannerNode(Node):
         settings = snap.settings
         best = [math.inf, -math.inf]  # best published cost, time of the last publish
 
-        def cancel() -> bool:
-            return self._stopping or self._goal_gen != gen
+        cancel = CancelToken()
+        with self._lock:
+            self._goal_token = cancel
+            if self._stopping or self._goal_gen != gen:
+                cancel.cancel()
 
         def improved(report: Report, path_cells: np.ndarray, cost: float) -> None:
             if not settings.publish_intermediate or cost >= best[0] - 1e-9:
@@ -499,8 +511,11 @@ class PlannerNode(Node):
                         snap = self._snapshot()
                     gen = snap.map_gen
 
-                    def cancel(gen: int = gen) -> bool:
-                        return self._stopping or self._map_gen != gen
+                    cancel = CancelToken()
+                    with self._lock:
+                        self._service_token = cancel
+                        if self._stopping or self._map_gen != gen:
+                            cancel.cancel()
 
                     report = self._plan_request(job.request, snap, cancel, None)
                     if not (report.outcome is Outcome.CANCELLED and self._map_gen != gen):
@@ -609,6 +624,12 @@ class PlannerNode(Node):
 
     # --- outputs ------------------------------------------------------------------
 
+    @staticmethod
+    def _raise(token: CancelToken | None) -> None:
+        """Cancel the plan of `token` (caller holds the lock)."""
+        if token is not None:
+            token.cancel()
+
     def _live(self) -> bool:
         """False once shutting down (Ctrl-C shuts the context down before stop() runs)."""
         return not self._stopping and self.context.ok()
@@ -645,6 +666,8 @@ class PlannerNode(Node):
         """Stop the workers (plans in progress are cancelled) and release waiting services."""
         with self._cond:
             self._stopping = True
+            self._raise(self._goal_token)
+            self._raise(self._service_token)
             self._cond.notify_all()
             jobs = list(self._waiting_jobs)
         self._service_queue.put(None)

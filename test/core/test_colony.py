@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ehaco_ros.core import ColonyParams, InputError, nearest_free, plan, reachable
-from ehaco_ros.core.grid import inflate, path_problem
+from ehaco_ros.core.grid import inflate, path_cost, path_problem
 from ehaco_ros.oracle import optimal_cost
 from test.conftest import classic, text_grid
 
@@ -321,3 +321,43 @@ def test_results_are_identical_for_every_thread_count(monkeypatch, algorithm, ex
     monkeypatch.setattr(colony, "_INLINE_CELLS", 0)
     for threads in (1, 2, 3, 8):
         _same_run(inline, plan(free, (0, 0), (19, 19), p.replace(threads=threads)))
+
+
+def test_chunked_iterations_give_the_same_run_as_one_at_a_time():
+    # Without a cancel callable (or with a CancelToken) small maps run several iterations
+    # per kernel call; a callable cancel is polled between single iterations.
+    from ehaco_ros.core import CancelToken
+
+    free = classic("aco_G20_classic")
+    for p in (ColonyParams(seed=9, iterations=20), ColonyParams.geodesic(seed=9, iterations=20),
+              ColonyParams(seed=9, iterations=20, stop_at_first_success=True)):  # fmt: skip
+        one_at_a_time = plan(free, (0, 0), (19, 19), p, cancel=lambda: False)
+        for cancel in (None, CancelToken()):
+            seen = []
+
+            def record(i, path, c, seen=seen):
+                seen.append((i, path, c))
+
+            chunked = plan(free, (0, 0), (19, 19), p, cancel=cancel, callback=record)
+            _same_run(one_at_a_time, chunked)
+            assert chunked.stop_reason == one_at_a_time.stop_reason
+            assert [i for i, _, _ in seen] == list(range(chunked.iterations))
+            for (_, path, cost), h in zip(seen, chunked.history, strict=True):
+                assert cost == h
+                assert path is None or path_cost(path) == pytest.approx(cost)
+
+
+def test_a_raised_cancel_token_stops_the_run():
+    import threading
+
+    from ehaco_ros.core import CancelToken
+
+    free = classic("aco_G20_classic")
+    token = CancelToken()
+    token.cancel()
+    r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1), cancel=token)
+    assert r.stop_reason == "cancelled" and r.iterations == 1
+    token = CancelToken()
+    threading.Timer(0.2, token.cancel).start()  # from another thread, mid-run
+    r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1, iterations=10_000_000), cancel=token)
+    assert r.stop_reason == "cancelled" and 1 <= r.iterations < 10_000_000
