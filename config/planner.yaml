@@ -35,6 +35,8 @@
     reuse_pheromone: false
     # reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse) [0 .. 1]
     pheromone_decay: 0.5
+    # memory budget in MiB: a map whose planning would need more is refused as InvalidMap (0 = 40 % of the machine's memory) [0 .. 1e+07]
+    max_memory_mb: 0
 
     # --- EH-ACO colony (ehaco_ros.core.ColonyParams; the node's defaults) ---
     # colony algorithm [ehaco | aco | aco-pdg | two-stage]

@@ -116,6 +116,50 @@ def disc_mask(shape: tuple[int, int], centre: Cell, radius: float) -> np.ndarray
     return d2 <= radius * radius + 1e-9
 
 
+# --------------------------------------------------------------------------- memory
+
+
+# Bytes per map cell that planning needs, from the arrays the code allocates: per map
+# the occupancy (1), the message being converted (1), the raw and inflated masks (2), the
+# prepared grid (free mask and legal moves, 2), FIELD_CACHE_SIZE float32 geodesic fields
+# (8) and a float64 field while one is computed (8); per plan in progress the pheromone
+# and the deposits (16), the move graph and merge parents (2), the pheromone message and
+# its float temporaries (17), and an int32 tabu stamp per walker thread (4 each).
+BYTES_PER_CELL_MAP = 22
+BYTES_PER_CELL_PLAN = 35
+BYTES_PER_CELL_THREAD = 4
+
+
+def planning_bytes(cells: int, threads: int, plans: int = 2) -> int:
+    """Estimated peak memory that planning on a map of `cells` cells adds to the process,
+    with `plans` plans at once (the node's goal and make_plan workers), each with
+    `threads` walker threads (the interpreter, numba and DDS come on top)."""
+    per_plan = BYTES_PER_CELL_PLAN + BYTES_PER_CELL_THREAD * max(1, threads)
+    return cells * (BYTES_PER_CELL_MAP + plans * per_plan)
+
+
+def default_memory_budget_mb() -> int:
+    """40 % of the machine's memory, leaving the rest to the robot's other processes."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemTotal:"):
+                    return int(int(line.split()[1]) / 1024 * 0.4)
+    except OSError:
+        pass
+    return 4096
+
+
+def memory_problem(width: int, height: int, threads: int, budget_mb: int) -> str | None:
+    """Why a width x height map does not fit `budget_mb` (None if it does)."""
+    need = planning_bytes(width * height, threads)
+    if need <= budget_mb * 2**20:
+        return None
+    return (
+        f"map {width}x{height} needs ~{need / 2**30:.1f} GB to plan, max_memory_mb is {budget_mb}"
+    )
+
+
 # --------------------------------------------------------------------------- the pipeline
 
 
@@ -159,6 +203,12 @@ class Pipeline:
                 self._prepared.popitem(last=False)
         return grid
 
+    def prepare(self, options: MaskOptions, allow_cut: bool) -> None:
+        """Do the per-map work now (masks, inflation, legal moves) for these options, so
+        that plans on this map start from it."""
+        key, _raw, free = self.masks(options)
+        self.prepared(key, free, allow_cut)
+
     def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
         v = int(self.grid.values[cell])
         if v < 0 and not options.allow_unknown:
@@ -193,13 +243,16 @@ class Pipeline:
         cancel: Callable[[], bool] | None = None,
         callback: Callable[[Planned, int, np.ndarray | None, float], None] | None = None,
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None = None,
+        deadline: float | None = None,
     ) -> Planned:
         """Plan from `start` to `goal` (cells); a `Planned` with a path, or a PlanningError.
 
         `goal_tolerance` (map units): a goal that is blocked, or unreachable, moves to the
         nearest reachable free cell within it. `callback(planned, iteration, path, cost)` is
         the colony's per-iteration callback; `initial_pheromone(mask_key)` may return a
-        warm-start field for the mask. Labels name the points in messages (default: cells).
+        warm-start field for the mask; `deadline` (a `time.perf_counter()` value, e.g.
+        the request's arrival + its time budget) bounds the whole plan, this setup
+        included. Labels name the points in messages (default: cells).
         """
         g = self.grid
         start = (int(start[0]), int(start[1]))
@@ -243,13 +296,13 @@ class Pipeline:
                 callback(planned, iteration, path, cost)
 
         result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
-                      initial_pheromone=initial)  # fmt: skip
+                      initial_pheromone=initial, deadline=deadline)  # fmt: skip
         if result.stop_reason == "unreachable" and tol_cells > 0:
             near = nearest_free(reachable(free, start, allow_cut), goal, tol_cells)
             if near is not None:
                 target = near
                 result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
-                              initial_pheromone=initial)  # fmt: skip
+                              initial_pheromone=initial, deadline=deadline)  # fmt: skip
         planned.result, planned.target_cell = result, target
         return self._outcome(planned, params)
 

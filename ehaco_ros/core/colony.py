@@ -54,6 +54,7 @@ _POLL_SECONDS = 0.005  # how often the walk phase checks the deadline and cancel
 # straight back, so a thread that takes it back after every short call starves them.
 _CHUNK_SECONDS = 0.002
 _MAX_CHUNK = 256
+_WATCH_CELLS = 1 << 20  # larger grids compute their geodesic field under a deadline watcher
 
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -192,7 +193,7 @@ class _Walks:
         self.threads = 1 if rules.pdg_gamma > 0.0 else max(1, min(threads, ants))
         n = grid.cells
         self.slots = [
-            K.Slot(np.zeros(n, dtype=np.int32), np.ones(1, dtype=np.int64))
+            K.Slot(np.full(n, 0, dtype=np.int32), np.ones(1, dtype=np.int64))  # see _Run
             for _ in range(self.threads)
         ]
         self.inline = n < _INLINE_CELLS
@@ -310,13 +311,16 @@ class _Run:
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
         self.walks = _Walks(grid, rules, hfield, tau, start, goal, seed, params.ants, threads,
                             stop_now)  # fmt: skip
+        # np.full, not np.zeros: written once here, sequentially, the pages are not
+        # faulted in one by one where a path first touches them (on a wide map every step
+        # of a path lands on another page).
         self.col = K.Colony(
             tau=tau,
             sigma=np.ones(1, dtype=np.float64),
-            delta=np.zeros(n, dtype=np.float64),
-            dstamp=np.zeros(n if rules.combine_max else 0, dtype=np.int64),
-            moves=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
-            parent=np.zeros(n if rules.record_moves else 0, dtype=np.uint8),
+            delta=np.full(n, 0.0, dtype=np.float64),
+            dstamp=np.full(n if rules.combine_max else 0, 0, dtype=np.int64),
+            moves=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
+            parent=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
             best_cost=np.full(1, np.inf, dtype=np.float64),
             best_len=np.zeros(1, dtype=np.int64),
             stats=np.zeros(6, dtype=np.int64),
@@ -450,19 +454,45 @@ def _initial_tau(grid: PreparedGrid, tau0: float, initial: np.ndarray | None) ->
 
 
 def _visibility_field(
-    params: ColonyParams, rules: K.Rules, grid: PreparedGrid, start: int, goal: int
-) -> tuple[np.ndarray, bool]:
+    params: ColonyParams, rules: K.Rules, grid: PreparedGrid, start: int, goal: int,
+    stop_now: Callable[[], str | None] | None,
+) -> tuple[np.ndarray | None, bool]:  # fmt: skip
     """d(., target) of eq (8)/(9) per cell (empty for the other rules), and whether the
-    goal is reachable from the start (the geodesic field answers that too)."""
+    goal is reachable from the start (the geodesic field answers that too). The field is
+    None if `stop_now` ended its computation."""
     eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
     if eq8_9 and params.heuristic == "geodesic":
-        field = grid.geodesic_field(goal)
-        return field, bool(np.isfinite(field[start]))
+        field = _interruptible(lambda stop: grid.geodesic_field(goal, stop, start), stop_now,
+                               grid.cells > _WATCH_CELLS)  # fmt: skip
+        return field, field is not None and bool(np.isfinite(field[start]))
     if eq8_9:
         field = K.heuristic_field(grid.cells, grid.wp, goal, params.heuristic == "octile")
     else:
         field = np.empty(0, dtype=np.float64)
     return field, K.reaches(grid.lmask, grid.wp, start, goal)
+
+
+def _interruptible(
+    work: Callable[[np.ndarray], object], stop_now: Callable[[], str | None] | None, watch: bool
+) -> object:
+    """work(stop) with a stop flag that a watcher thread raises when stop_now() says so
+    (polled every _POLL_SECONDS); without `watch` or `stop_now`, the flag stays down."""
+    stop = np.zeros(1, dtype=np.uint8)
+    if not watch or stop_now is None:
+        return work(stop)
+    finished = threading.Event()
+
+    def watcher() -> None:
+        while not finished.wait(_POLL_SECONDS):
+            if stop_now():
+                stop[0] = 1
+                return
+
+    threading.Thread(target=watcher, name="ehaco-watch", daemon=True).start()
+    try:
+        return work(stop)
+    finally:
+        finished.set()
 
 
 def plan(
@@ -474,6 +504,7 @@ def plan(
     callback: Callback | None = None,
     cancel: Callable[[], bool] | None = None,
     initial_pheromone: np.ndarray | None = None,
+    deadline: float | None = None,
 ) -> PlanResult:
     """Plan a path from `start` to `goal` (both (row, col)) on a bool free mask.
 
@@ -485,7 +516,10 @@ def plan(
     best_cost)` is called after every iteration with the best (row, col) path so far
     (None before the first success). `initial_pheromone` (H, W) warm-starts the field
     instead of tau0 (free cells with a non-positive or non-finite value get tau0).
-    Raises InputError / ParamError on bad input.
+    `deadline` (a `time.perf_counter()` value) ends the run like the time budget; a
+    caller whose budget started earlier (when a request arrived) passes it, and every
+    part of the plan, the geodesic field included, stops at it. Raises InputError /
+    ParamError on bad input.
     """
     t0 = time.perf_counter()
     params = (params or ColonyParams()).validate()
@@ -499,7 +533,8 @@ def plan(
     check_endpoints(grid.free, start, goal)
     if params.seed is None:
         params = params.replace(seed=secrets.randbits(63))
-    deadline = t0 + params.time_budget if params.time_budget > 0 else math.inf
+    own = t0 + params.time_budget if params.time_budget > 0 else math.inf
+    deadline = min(own, deadline) if deadline is not None else own
 
     def stop_now() -> str | None:
         if cancel is not None and cancel():
@@ -525,8 +560,15 @@ def plan(
     no_stats = np.zeros(6, dtype=np.int64)
     if start == goal:
         return done(np.array([start], dtype=np.int64), 0.0, None, "completed", 1, no_stats)
+    why = stop_now()
+    if why:  # the budget ended (or the caller cancelled) before the colony could start
+        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, why, 0, no_stats)
     rules = _rules(params, grid, g_idx)
-    hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx)
+    watched = stop_now if (cancel is not None or math.isfinite(deadline)) else None
+    hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
+    if hfield is None:  # the deadline or a cancel ended the field
+        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, stop_now() or "time_budget",
+                    0, no_stats)  # fmt: skip
     if not reach:
         return done(np.empty((0, 2), dtype=np.int64), math.inf, None, "unreachable", 0, no_stats)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
@@ -542,16 +584,27 @@ def plan(
 
 
 def warmup() -> float:
-    """Compile (or load from the cache) every kernel on a tiny map; returns seconds taken."""
+    """Compile (or load from the cache) every kernel on a tiny map, in both the chunked
+    (small maps) and the walker-thread (large maps) form, so that no plan pays for it;
+    returns seconds taken."""
+    global _INLINE_CELLS
     t0 = time.perf_counter()
     free = np.ones((6, 6), dtype=bool)
     free[2, 1:4] = False
-    for p in (
+    runs = (
         ColonyParams(ants=2, iterations=2, seed=1),
         ColonyParams(ants=2, iterations=2, seed=1, heuristic="geodesic"),
         ColonyParams(ants=2, iterations=2, seed=1, diffusion_combine="max", alpha=2.0),
         ColonyParams.traditional(ants=2, iterations=2, seed=1),
-    ):
-        plan(free, (0, 0), (5, 5), p)
+    )
+    inline = _INLINE_CELLS
+    try:
+        for cells in (inline, 0):  # 0: every map walks on the walker threads
+            _INLINE_CELLS = cells
+            for p in runs:
+                plan(free, (0, 0), (5, 5), p)
+                plan(free, (0, 0), (5, 5), p, cancel=lambda: False, deadline=math.inf)
+    finally:
+        _INLINE_CELLS = inline
     reachable(free, (0, 0))
     return time.perf_counter() - t0

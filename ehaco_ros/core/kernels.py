@@ -238,7 +238,10 @@ def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
 
 
 @nb.njit(**_JIT)
-def geodesic_distances(lmask: np.ndarray, wp: int, source: int, stop: np.ndarray) -> tuple:
+def geodesic_distances(
+    lmask: np.ndarray, wp: int, source: int, stop: np.ndarray, until: int, factor: float,
+    margin: float,
+) -> tuple:  # fmt: skip
     """Exact shortest-path length from `source` to every cell over the legal moves of
     `lmask` (costs 1 and sqrt 2), +inf where unreachable; float64 (n,).
 
@@ -246,8 +249,12 @@ def geodesic_distances(lmask: np.ndarray, wp: int, source: int, stop: np.ndarray
     cost), no cell of a bucket can improve another of the same bucket, so each bucket is
     final once reached and needs no ordering inside. A move reaches at most 2.42 units
     further, so three buckets in a ring suffice. Legal moves are symmetric, so this is
-    also the distance from every cell to `source`. Returns (dist, completed); completed
-    is False if `stop[0]` was raised (checked every 65536 cells).
+    also the distance from every cell to `source`.
+
+    With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
+    stops past factor * d + margin, and every cell further away stays +inf (tentative
+    distances included). Returns (dist, completed, limit): completed is False if
+    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
     """
     n = lmask.shape[0]
     dist = np.full(n, np.inf, dtype=np.float64)
@@ -260,7 +267,18 @@ def geodesic_distances(lmask: np.ndarray, wp: int, source: int, stop: np.ndarray
     bucket = 0
     pending = 1
     done = 0
+    limit = np.inf
     while pending > 0:
+        if bucket > limit:
+            # Cells not yet final are beyond the bound: their tentative distances are not
+            # exact, so they become unknown. (An entry may be stale, its cell final in an
+            # earlier bucket: that cell keeps its distance.)
+            for t in range(3):
+                for i in range(size[t]):
+                    v = ring[t][i]
+                    if dist[v] >= bucket:
+                        dist[v] = np.inf
+            break
         b = bucket % 3
         i = 0
         while i < size[b]:
@@ -271,7 +289,9 @@ def geodesic_distances(lmask: np.ndarray, wp: int, source: int, stop: np.ndarray
                 continue  # a stale entry: u improved into an earlier bucket
             done += 1
             if (done & 65535) == 0 and stop[0] != 0:
-                return dist, False
+                return dist, False, limit
+            if u == until:
+                limit = factor * du + margin
             bits = lmask[u]
             for k in range(8):
                 if (bits >> k) & 1 == 0:
@@ -289,7 +309,7 @@ def geodesic_distances(lmask: np.ndarray, wp: int, source: int, stop: np.ndarray
         pending -= size[b]
         size[b] = 0
         bucket += 1
-    return dist, True
+    return dist, True, limit
 
 
 @nb.njit(inline="always", **_JIT)

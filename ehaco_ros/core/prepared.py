@@ -21,6 +21,11 @@ from ehaco_ros.core.params import InputError
 
 # Geodesic fields kept per prepared grid (one per goal; 4 bytes per cell each).
 FIELD_CACHE_SIZE = 2
+# Grids larger than this (a 4096 x 4096 map has 16.8 M cells) compute bounded geodesic
+# fields: to BOUND_FACTOR x d(start) + BOUND_MARGIN cells from the goal.
+BOUNDED_FIELD_CELLS = 20_000_000
+BOUND_FACTOR = 1.5
+BOUND_MARGIN = 64.0
 
 
 def as_free(free: np.ndarray) -> np.ndarray:
@@ -72,7 +77,7 @@ class PreparedGrid:
         self.free_count = int(np.count_nonzero(self.free))
         self.grid = K.Grid(self.free_p, self.lmask, int(self.wp))
         self.field_computations = 0  # geodesic fields computed (not served from the cache)
-        self._fields: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._fields: OrderedDict[int, tuple[np.ndarray, float]] = OrderedDict()
         self._lock = threading.Lock()
 
     @property
@@ -83,25 +88,39 @@ class PreparedGrid:
     def index(self, cell: Cell) -> int:
         return to_index(cell, self.shape[1])
 
-    def geodesic_field(self, goal: int, stop: np.ndarray | None = None) -> np.ndarray | None:
+    def geodesic_field(
+        self, goal: int, stop: np.ndarray | None = None, start: int | None = None
+    ) -> np.ndarray | None:
         """d(c, goal) for every padded cell c: the exact shortest-path length in cells
         under this grid's move rule (float32, +inf where unreachable), eq (8)/(9)'s d
         read geodesically. `goal` is a padded index. Cached per goal; None if `stop[0]`
-        was raised before the field was complete (nothing is cached then)."""
+        was raised before the field was complete (nothing is cached then).
+
+        On grids of more than BOUNDED_FIELD_CELLS cells, with `start` given, the field is
+        bounded: computed outward from the goal only to BOUND_FACTOR x d(start) +
+        BOUND_MARGIN cells, +inf beyond (cells no near-shortest path enters). A cached
+        bounded field serves a later start only if that start lies within its bound.
+        """
+        bounded = start is not None and self.cells > BOUNDED_FIELD_CELLS
         with self._lock:
-            f = self._fields.get(goal)
-            if f is not None:
-                self._fields.move_to_end(goal)
-                return f
+            hit = self._fields.get(goal)
+            if hit is not None:
+                f, limit = hit
+                if not bounded or f[start] * BOUND_FACTOR + BOUND_MARGIN <= limit:
+                    self._fields.move_to_end(goal)
+                    return f
         flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
-        dist, complete = K.geodesic_distances(self.lmask, self.wp, goal, flag)
+        until = start if bounded else -1
+        dist, complete, limit = K.geodesic_distances(
+            self.lmask, self.wp, goal, flag, until, BOUND_FACTOR, BOUND_MARGIN
+        )
         if not complete:
             return None
         field = dist.astype(np.float32)
         del dist
         with self._lock:
             self.field_computations += 1
-            self._fields[goal] = field
+            self._fields[goal] = (field, limit)
             while len(self._fields) > FIELD_CACHE_SIZE:
                 self._fields.popitem(last=False)
         return field
@@ -114,5 +133,7 @@ def geodesic_distances(
     over legal 8-connected moves (costs 1 and sqrt 2), +inf where unreachable."""
     g = PreparedGrid(free, allow_corner_cutting)
     h, w = g.shape
-    dist, _ = K.geodesic_distances(g.lmask, g.wp, g.index(goal), np.zeros(1, dtype=np.uint8))
+    dist, _, _ = K.geodesic_distances(
+        g.lmask, g.wp, g.index(goal), np.zeros(1, dtype=np.uint8), -1, 1.0, 0.0
+    )
     return dist.reshape(h + 2, w + 2)[1:-1, 1:-1].copy()

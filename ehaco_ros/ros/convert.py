@@ -83,8 +83,9 @@ def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
 # --- maps --------------------------------------------------------------------------
 
 
-def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
-    """Validate an OccupancyGrid and convert it; InputError with a one-line reason."""
+def check_map_size(msg: OccupancyGrid) -> tuple[int, int, float]:
+    """(width, height, resolution) of an OccupancyGrid whose size is consistent (no copy of
+    its data); InputError with a one-line reason otherwise."""
     info = msg.info
     # resolution is float32 on the wire; round a locally built message the same way
     w, h, res = int(info.width), int(info.height), float(np.float32(info.resolution))
@@ -95,6 +96,13 @@ def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
     n = len(msg.data)
     if n != w * h:
         raise InputError(f"map data has {n} values but width*height = {w}*{h} = {w * h}")
+    return w, h, res
+
+
+def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
+    """Validate an OccupancyGrid and convert it; InputError with a one-line reason."""
+    info = msg.info
+    w, h, res = check_map_size(msg)
     o = info.origin
     if not all(math.isfinite(t) for t in (o.position.x, o.position.y, o.position.z)):
         raise InputError("map origin position is not finite")

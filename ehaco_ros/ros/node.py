@@ -48,9 +48,17 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult, smoothing, warmup
+from ehaco_ros.core.colony import available_cores
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
-from ehaco_ros.pipeline import MaskOptions, Pipeline, Planned, PlannerCancelled, PlanningError
+from ehaco_ros.pipeline import (
+    MaskOptions,
+    Pipeline,
+    Planned,
+    PlannerCancelled,
+    PlanningError,
+    memory_problem,
+)
 from ehaco_ros.ros import convert, diagnostics
 from ehaco_ros.ros.convert import Pose2D
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
@@ -81,6 +89,8 @@ class Request:
     goal: Pose2D
     start: Pose2D | None  # None: the node's current start when the plan begins
     tolerance: float | None  # None: the goal_tolerance parameter
+    # when the request arrived (time.perf_counter()): the time budget counts from here
+    received: float = field(default_factory=time.perf_counter)
 
 
 @dataclass
@@ -119,6 +129,10 @@ class _Cancelled(Exception):
     pass
 
 
+def _mask_options(s: Settings) -> MaskOptions:
+    return MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius)
+
+
 # --- the node ----------------------------------------------------------------------
 
 
@@ -145,6 +159,7 @@ class PlannerNode(Node):
         self._running_gen: int | None = None
         self._preempt_reason = ""
         self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
+        self._map_inbox: OccupancyGrid | None = None  # the newest map for the map worker
         self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
         self._map_yaml_loaded: tuple[str, MapGrid] | None = None
         self._map_pub = None
@@ -220,8 +235,10 @@ class PlannerNode(Node):
         self._service_thread = threading.Thread(
             target=self._service_loop, name="ehaco-make-plan", daemon=True
         )
+        self._map_thread = threading.Thread(target=self._map_loop, name="ehaco-map", daemon=True)
         self._goal_thread.start()
         self._service_thread.start()
+        self._map_thread.start()
 
         if self._settings.map_yaml:
             try:
@@ -311,22 +328,63 @@ class PlannerNode(Node):
         from ehaco_ros.maps import read_map_server_yaml
 
         m = read_map_server_yaml(path)
+        s = self._settings
+        problem = memory_problem(m.shape[1], m.shape[0], self._threads(s), s.memory_budget_mb)
+        if problem:
+            raise InputError(f"map_yaml {path}: {problem}")
         grid = convert.grid_from_image(m.occupancy, m.resolution, m.origin, "map")
         # What subscribers will see (float32 resolution), so our own echo is recognised.
         return convert.grid_from_msg(convert.grid_to_msg(grid, self._now()))
 
     def _on_map(self, msg: OccupancyGrid) -> None:
+        """Check the map's size against the memory budget, then hand it to the map worker:
+        converting and preparing a large map must not hold up the executor."""
         try:
-            grid = convert.grid_from_msg(msg)
+            w, h, _res = convert.check_map_size(msg)
+            with self._lock:
+                settings = self._settings
+            problem = memory_problem(w, h, self._threads(settings), settings.memory_budget_mb)
         except InputError as e:
             self._reject("map", Outcome.INVALID_MAP, str(e))
             return
         except Exception as e:
             self._reject("map", Outcome.INVALID_MAP, f"{type(e).__name__}: {e}")
             return
-        self._install_map(grid, "map")
+        if problem:
+            self._reject("map", Outcome.INVALID_MAP, problem)
+            return
+        with self._lock:
+            self._map_inbox = msg  # the newest map wins; an older one not yet taken is dropped
+            self._cond.notify_all()
 
-    def _install_map(self, grid: MapGrid, source: str) -> None:
+    def _map_loop(self) -> None:
+        """The map worker: convert, prepare (masks, legal moves) and install each map."""
+        while True:
+            with self._cond:
+                while self._map_inbox is None and not self._stopping:
+                    self._cond.wait()
+                if self._stopping:
+                    return
+                msg, self._map_inbox = self._map_inbox, None
+                settings = self._settings
+            try:
+                grid = convert.grid_from_msg(msg)
+                del msg
+                pipeline = Pipeline(grid)
+                pipeline.prepare(_mask_options(settings), settings.colony.allow_corner_cutting)
+            except InputError as e:
+                self._reject("map", Outcome.INVALID_MAP, str(e))
+                continue
+            except Exception as e:
+                self._reject("map", Outcome.INVALID_MAP, f"{type(e).__name__}: {e}")
+                continue
+            self._install_map(grid, "map", pipeline)
+
+    @staticmethod
+    def _threads(settings: Settings) -> int:
+        return settings.colony.threads or available_cores()
+
+    def _install_map(self, grid: MapGrid, source: str, pipeline: Pipeline | None = None) -> None:
         """Make `grid` the current map; preempt and re-plan the current goal as configured."""
         with self._lock:
             if self._map is not None and self._map.same_map(grid):
@@ -334,7 +392,7 @@ class PlannerNode(Node):
             self._map = grid
             self._map_gen += 1
             self._raise(self._service_token)
-            self._pipeline = Pipeline(grid)  # the previous map's masks go now
+            self._pipeline = pipeline or Pipeline(grid)  # the previous map's masks go now
             in_progress = self._running_gen is not None or self._pending
             self._goal_gen += 1
             self._raise(self._goal_token)
@@ -488,14 +546,16 @@ class PlannerNode(Node):
                 self._plan_pub.publish(report.path)
             r = report.result
             if current and r is not None:
-                free = report.planned.free
-                if settings.publish_pheromone:
-                    self._pheromone_pub.publish(
-                        convert.pheromone_msg(report.grid, r.pheromone, free, self._now())
-                    )
                 self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone)
             self._publish_outcome(report)
         self._log_outcome(report)
+        # The pheromone map last: on a large map converting and sending it takes seconds,
+        # which must not delay the path and the outcome (the time budget ends there).
+        if current and r is not None and settings.publish_pheromone:
+            msg = convert.pheromone_msg(report.grid, r.pheromone, report.planned.free, self._now())
+            with self._lock:
+                if self._goal_gen == gen and self._live():
+                    self._pheromone_pub.publish(msg)
 
     def _service_loop(self) -> None:
         while True:
@@ -584,6 +644,9 @@ class PlannerNode(Node):
                 report.outcome, report.detail = code, problem
                 return
 
+        budget = s.colony.time_budget
+        deadline = req.received + budget if budget > 0 else None
+
         def warm_start(key: tuple) -> np.ndarray | None:
             if s.reuse_pheromone and self._last_field is not None:
                 last_key, prev = self._last_field
@@ -600,10 +663,10 @@ class PlannerNode(Node):
         try:
             planned = snap.pipeline.plan_world(
                 (start.x, start.y), (req.goal.x, req.goal.y), s.colony,
-                MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius),
+                _mask_options(s),
                 s.goal_tolerance if req.tolerance is None else req.tolerance,
                 cancel=cancel, callback=on_iteration if improved is not None else None,
-                initial_pheromone=warm_start,
+                initial_pheromone=warm_start, deadline=deadline,
             )  # fmt: skip
         except PlannerCancelled:
             raise _Cancelled from None
@@ -673,7 +736,7 @@ class PlannerNode(Node):
         self._service_queue.put(None)
         for job in jobs:
             job.done.set()
-        for t in (self._goal_thread, self._service_thread):
+        for t in (self._goal_thread, self._service_thread, self._map_thread):
             if t.is_alive() and t is not threading.current_thread():
                 t.join(timeout=5.0)
 

@@ -16,6 +16,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 from ehaco_ros.core import ColonyParams, ParamError
 from ehaco_ros.core.params import GEODESIC_EPSILON, range_text
+from ehaco_ros.pipeline import default_memory_budget_mb
 
 _INT_MAX = 2**31 - 1
 
@@ -70,6 +71,9 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
          "warm-start a re-plan on the same map from the previous pheromone field"),
     Spec("pheromone_decay", 0.5,
          "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)", 0.0, 1.0),
+    Spec("max_memory_mb", 0,
+         "memory budget in MiB: a map whose planning would need more is refused as InvalidMap "
+         "(0 = 40 % of the machine's memory)", 0, 10_000_000),
 )  # fmt: skip
 
 
@@ -149,6 +153,12 @@ class Settings:
     publish_pheromone: bool
     reuse_pheromone: bool
     pheromone_decay: float
+    max_memory_mb: int
+
+    @property
+    def memory_budget_mb(self) -> int:
+        """max_memory_mb, or the default share of the machine's memory for 0."""
+        return self.max_memory_mb or default_memory_budget_mb()
 
     @staticmethod
     def from_values(values: dict[str, object]) -> Settings:

@@ -495,3 +495,23 @@ def map_queries(
         if math.dist(s, g) * grid.resolution >= min_dist_m:
             out.append(((int(s[0]), int(s[1])), (int(g[0]), int(g[1]))))
     return grid, free, out
+
+
+def large_map_msg(h: int, w: int, resolution: float = 0.05) -> OccupancyGrid:
+    """An h x w map at the origin (0, 0), free but for a wall across the middle row with a
+    gap at its far end. Built fast: the data as bytes, not a Python list."""
+    import array
+
+    v = np.zeros((h, w), dtype=np.int8)
+    v[h // 2, : w - w // 10] = 100
+    m = OccupancyGrid()
+    m.header.frame_id = "map"
+    m.info.width, m.info.height, m.info.resolution = w, h, resolution
+    m.info.origin.orientation.w = 1.0
+    m.data = array.array("b", v.tobytes())
+    return m
+
+
+def large_map_world(row: int, col: int, resolution: float = 0.05) -> tuple[float, float]:
+    """The centre of cell (row, col) of a `large_map_msg` map, in metres."""
+    return (col + 0.5) * resolution, (row + 0.5) * resolution

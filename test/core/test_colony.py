@@ -356,7 +356,7 @@ def test_a_raised_cancel_token_stops_the_run():
     token = CancelToken()
     token.cancel()
     r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1), cancel=token)
-    assert r.stop_reason == "cancelled" and r.iterations == 1
+    assert r.stop_reason == "cancelled" and r.iterations == 0  # before any work
     token = CancelToken()
     threading.Timer(0.2, token.cancel).start()  # from another thread, mid-run
     r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1, iterations=10_000_000), cancel=token)

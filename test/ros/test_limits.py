@@ -1,0 +1,76 @@
+"""Limits a robot can rely on: the memory budget refuses what would not fit and the node
+goes on; a start sent while a big map is installed is kept; the time budget holds on a
+large map, counted from the goal's arrival."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from ehaco_ros.testing.dds import GridMap, Probe, start_planner
+from ehaco_ros.testing.dds import large_map_msg as big_map_msg
+from ehaco_ros.testing.dds import large_map_world as world
+
+
+@pytest.fixture
+def planner_and_probe(request):
+    proc = start_planner(*getattr(request, "param", ()))
+    probe = Probe()
+    try:
+        probe.wait_matched()
+        yield proc, probe
+    finally:
+        probe.close()
+        proc.stop()
+
+
+@pytest.mark.parametrize("planner_and_probe", [("-p", "max_memory_mb:=50")], indirect=True)
+def test_a_map_over_the_memory_budget_is_refused_and_the_next_map_plans(planner_and_probe):
+    proc, probe = planner_and_probe
+    t = probe.publish_map(big_map_msg(2000, 2000))
+    o = probe.wait_outcome(t, outcome="InvalidMap")
+    assert "map 2000x2000 needs ~" in o.message and "max_memory_mb is 50" in o.message
+    assert proc.alive()
+    small = GridMap(np.zeros((30, 40), dtype=np.int8), resolution=0.1, origin=(0.0, 0.0, 0.0))
+    probe.publish_map(small.msg())
+    probe.publish_start(*small.world(2, 2))
+    proc.wait_line("map from map: 40x30", 30)
+    t = probe.publish_goal(*small.world(27, 37))
+    probe.wait_outcome(t, outcome="Success", source="goal_pose")
+
+
+def test_a_start_sent_while_a_big_map_is_installed_is_used(planner_and_probe):
+    proc, probe = planner_and_probe
+    h = w = 4000
+    probe.publish_map(big_map_msg(h, w))
+    time.sleep(0.05)  # the map is on its way or being converted
+    sx, sy = world(10, 10)
+    probe.publish_start(sx, sy)
+    proc.wait_line(f"map from map: {w}x{h}", 120)
+    t = probe.publish_goal(*world(30, 60))
+    probe.wait_outcome(t, outcome="Success", source="goal_pose", timeout=60)
+    path = probe.wait(lambda: [p for p in probe.paths_since(t) if p.poses], 30)[-1]
+    first = path.poses[0].pose.position
+    assert math.hypot(first.x - sx, first.y - sy) < 0.05, "the plan starts at that start"
+
+
+@pytest.mark.parametrize("planner_and_probe", [("-p", "time_budget:=1.0")], indirect=True)
+def test_the_time_budget_holds_on_a_large_map_from_the_goals_arrival(planner_and_probe):
+    proc, probe = planner_and_probe
+    h = w = 6000  # 36 M cells
+    probe.publish_map(big_map_msg(h, w))
+    probe.publish_start(*world(5, 5))
+    proc.wait_line(f"map from map: {w}x{h}", 180)
+    t = probe.publish_goal(*world(h - 5, w - 5))  # behind the wall: a long way round
+
+    def goal_outcomes():
+        return [x for x in probe.outcomes if x.t >= t and x.values.get("source") == "goal_pose"]
+
+    o = probe.wait(goal_outcomes, 60)[0]
+    took = o.t - t
+    assert o.outcome in ("Success", "PlannerTimedOut"), o.message
+    # budget 1 s; the margin covers DDS delivery both ways and a loaded CI machine
+    assert took < 1.0 + 2.5, f"outcome {o.outcome} {took:.2f} s after the goal"
