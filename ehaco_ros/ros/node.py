@@ -344,11 +344,8 @@ class PlannerNode(Node):
             with self._lock:
                 settings = self._settings
             problem = memory_problem(w, h, self._threads(settings), settings.memory_budget_mb)
-        except InputError as e:
-            self._reject("map", Outcome.INVALID_MAP, str(e))
-            return
         except Exception as e:
-            self._reject("map", Outcome.INVALID_MAP, f"{type(e).__name__}: {e}")
+            self._reject_map(e)
             return
         if problem:
             self._reject("map", Outcome.INVALID_MAP, problem)
@@ -372,13 +369,15 @@ class PlannerNode(Node):
                 del msg
                 pipeline = Pipeline(grid)
                 pipeline.prepare(_mask_options(settings), settings.colony.allow_corner_cutting)
-            except InputError as e:
-                self._reject("map", Outcome.INVALID_MAP, str(e))
-                continue
             except Exception as e:
-                self._reject("map", Outcome.INVALID_MAP, f"{type(e).__name__}: {e}")
+                self._reject_map(e)
                 continue
             self._install_map(grid, "map", pipeline)
+
+    def _reject_map(self, e: Exception) -> None:
+        """A map that cannot be used: its one-line reason (an unexpected error by name)."""
+        detail = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
+        self._reject("map", Outcome.INVALID_MAP, detail)
 
     @staticmethod
     def _threads(settings: Settings) -> int:
