@@ -14,7 +14,6 @@ any number of threads.
 
 from __future__ import annotations
 
-import itertools
 import math
 import os
 import secrets
@@ -211,18 +210,18 @@ class _Walks:
             if time.perf_counter() - t > _INLINE_SECONDS:
                 self.inline = False
             return out, True
-        results: list[tuple | None] = [None] * self.ants
-        counter = itertools.count()
+        # One kernel call per walker over a contiguous share of the ants: each call asks
+        # for the GIL only when it starts and ends (one call per ant made the walkers
+        # queue for it); the shares joined in order are the ants in index order.
+        t = len(self.slots)
+        bounds = [self.ants * i // t for i in range(t + 1)]
+        results: list[tuple | None] = [None] * t
 
-        def worker(slot: K.Slot) -> None:
-            while self.stop[0] == 0:
-                a = next(counter)
-                if a >= self.ants:
-                    return
-                results[a] = self._call(it, a, a + 1, max_steps, slot)
+        def worker(i: int) -> None:
+            results[i] = self._call(it, bounds[i], bounds[i + 1], max_steps, self.slots[i])
 
         pool = _walk_pool(self.threads)
-        futures = [pool.submit(worker, s) for s in self.slots]
+        futures = [pool.submit(worker, i) for i in range(t) if bounds[i] < bounds[i + 1]]
         pending = set(futures)
         while pending:
             _done, pending = wait(pending, timeout=_POLL_SECONDS, return_when=FIRST_EXCEPTION)
@@ -233,8 +232,9 @@ class _Walks:
                     self.stop[0] = 1
         for f in futures:
             f.result()
+        results = [r for r in results if r is not None]  # a share may be empty
         return _concat(results), all(
-            r is not None and not (r[0][:, K.REC_OUTCOME] == K.WALK_STOPPED).any() for r in results
+            not (r[0][:, K.REC_OUTCOME] == K.WALK_STOPPED).any() for r in results
         )
 
     def visited(self) -> int:
