@@ -75,7 +75,7 @@ TARGET_WALK_STEPS_PER_S = 20e6  # ant-steps/s inside walk_ants, one thread
 TARGET_WALK_SPEEDUP = 1.7  # walk phase with 2 threads vs 1
 TARGET_PEAK_BYTES = 1e9  # CLI geodesic plan on a 4096^2 map (1 GB = 1000 MB)
 TARGET_IMPORT_PLAN_S = 3.0  # import ehaco_ros.core + first plan, warm compile cache
-TARGET_PARIS_PAPER_S = 1.0  # issue 2: 10 x 50 paper colony on a 1024^2 street map
+TARGET_PARIS_PAPER_S = 1.0  # the 10 x 50 paper-mode colony on a 1024^2 street map
 
 Cell = tuple[int, int]
 

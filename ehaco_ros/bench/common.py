@@ -228,16 +228,6 @@ def summary(values: Iterable[float]) -> dict[str, float | int | None]:
     )
 
 
-def reduction_pct(before: float | None, after: float | None) -> float | None:
-    """(before - after) / before in %, as the paper's "Reduced (%)" column."""
-    if before is None or after is None or before == 0 or not math.isfinite(before):
-        return None
-    return 100.0 * (before - after) / before
-
-
-# --------------------------------------------------------------------------- output
-
-
 def cpu_model() -> str:
     """The CPU model name from /proc/cpuinfo, else what `platform` knows."""
     try:

@@ -348,6 +348,14 @@ def roulette(weights: np.ndarray, cnt: int, total: float, x: np.uint64) -> tuple
     return min(int(u * cnt), cnt - 1), x
 
 
+@nb.njit(inline="always", **_JIT)
+def step_back(n: int, steps: int) -> tuple:
+    """Step 5, backtracking: a blocked ant pops its last cell and stands on the one before
+    (one more step). The popped cell keeps its stamp, so it stays tabu: a proven dead end.
+    Returns (path length, steps)."""
+    return n - 1, steps + 1
+
+
 @nb.njit(**_JIT)
 def walk(
     grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, start: int, goal: int,
@@ -421,8 +429,7 @@ def walk(
         if cnt == 0:
             if not backtracking:
                 return WALK_DEAD_END, n, steps, entered, path, log, n_log
-            n -= 1  # Step 5: step back; the dead cell stays in the tabu list
-            steps += 1
+            n, steps = step_back(n, steps)
             if n == 0:
                 return WALK_BACKTRACKED_OUT, 0, steps, entered, path, log, n_log
             continue
