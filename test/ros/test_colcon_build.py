@@ -67,6 +67,7 @@ def test_colcon_build_installs_the_executable_and_resource_marker(workspace):
     assert (index / "ehaco_ros").is_file()
     assert (install / "share" / "ehaco_ros" / "package.xml").is_file()
     assert (install / "share" / "ehaco_ros" / "config" / "planner.yaml").is_file()
+    assert (install / "share" / "ehaco_ros" / "config" / "ehaco.rviz").is_file()
     assert (install / "share" / "ehaco_ros" / "config" / "maps" / "turtlebot3_world.yaml").is_file()
     assert (_site_packages(install) / "ehaco_ros" / "ros" / "node.py").is_file()
 
