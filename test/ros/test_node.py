@@ -22,6 +22,7 @@ from ehaco_ros.testing.dds import (
     start_planner,
     yaw_of,
 )
+from ehaco_ros.testing.invariants import final_path, path_length
 
 RADIUS = 0.1
 H, W = 40, 60
@@ -89,25 +90,6 @@ def goal_plan(probe: Probe, goal=GOAL, yaw: float = 0.3, outcome: str = "Success
     return o, path, probe.paths_since(t)
 
 
-def final_path(probe: Probe, since: float, o):
-    """The published path that a Success outcome describes (same pose count and length)."""
-    n = int(o.values["poses"])
-    length = float(o.values["path_length_m"])
-
-    def find():
-        for p in reversed(probe.paths_since(since)):
-            if len(p.poses) == n and abs(_length(p) - length) < 1e-4:
-                return p
-        return None
-
-    return probe.wait(find, what="the final path")
-
-
-def _length(path) -> float:
-    xy = np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
-    return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
-
-
 # --- the main job -------------------------------------------------------------------
 
 
@@ -119,14 +101,14 @@ def test_goal_topic_publishes_a_valid_path_pheromone_and_outcome(probe):
     # the path crosses the wall through the gap
     assert any(BASE.cell(p.pose.position.x, p.pose.position.y)[0] >= 31 for p in path.poses)
     # cost on /diagnostics is the path length in metres (8-connected, no smoothing)
-    assert o.num("cost_m") == pytest.approx(_length(path), abs=1e-6)
+    assert o.num("cost_m") == pytest.approx(path_length(path), abs=1e-6)
     assert o.num("cost_m") > math.dist(START, GOAL)
     assert o.level == 0
     for key in ("time_s", "iterations", "lost_ants", "successful_ants", "stop_reason"):
         assert key in o.values
     assert 1 <= o.num("iterations") <= 30
     # anytime: every published path is valid, and they only get better
-    lengths = [_length(p) for p in paths]
+    lengths = [path_length(p) for p in paths]
     for p in paths:
         check_path(p, BASE, START, GOAL, 0.3, radius_m=RADIUS)
     assert all(b <= a + 1e-9 for a, b in zip(lengths, lengths[1:], strict=False))
@@ -446,7 +428,7 @@ def test_smoothing_gives_a_shorter_any_angle_path(probe):
     finally:
         probe.set_ok(smoothing=False, seed=-1)
     check_path(path, BASE, START, GOAL, 0.9, radius_m=RADIUS, any_angle=True)
-    assert _length(path) <= _length(grid_path) + 1e-6
+    assert path_length(path) <= path_length(grid_path) + 1e-6
     for p in paths:
         check_path(p, BASE, START, GOAL, 0.9, radius_m=RADIUS, any_angle=True)
 
