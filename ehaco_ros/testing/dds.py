@@ -208,7 +208,12 @@ class Probe:
         )
         self.map_sub = n.create_subscription(OccupancyGrid, "map", self._rec(self.maps), LATCHED)
         self.diag_sub = n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
-        self.make_plan = n.create_client(GetPlan, "make_plan")
+        # A deep response queue: with the default (keep last 10), a burst of more than 10
+        # calls in flight loses responses whenever this probe's spin thread falls behind,
+        # and their futures never complete.
+        deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)  # fmt: skip
+        self.make_plan = n.create_client(GetPlan, "make_plan", qos_profile=deep)
         self.set_params = n.create_client(SetParameters, f"/{planner_name}/set_parameters")
         self.get_params = n.create_client(GetParameters, f"/{planner_name}/get_parameters")
         self.executor = SingleThreadedExecutor()
