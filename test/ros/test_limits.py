@@ -48,10 +48,20 @@ def test_a_start_sent_while_a_big_map_is_installed_is_used(planner_and_probe):
     probe.publish_map(big_map_msg(h, w))
     time.sleep(0.05)  # the map is on its way or being converted
     sx, sy = world(10, 10)
-    probe.publish_start(sx, sy)
+    probe.publish_start(sx, sy)  # the only start this node ever gets
     proc.wait_line(f"map from map: {w}x{h}", 120)
-    t = probe.publish_goal(*world(30, 60))
-    probe.wait_outcome(t, outcome="Success", source="goal_pose", timeout=60)
+    # Behind a 16 MB map on loopback, DDS may deliver the small start message only with a
+    # later retransmission, after the map: until it is there, goals get NoStart. The node
+    # must keep it when it comes (not lose it): goals are sent until one is planned.
+    deadline = time.monotonic() + 30
+    while True:
+        t = probe.publish_goal(*world(30, 60))
+        o = probe.wait(lambda t=t: [x for x in probe.outcomes if x.t >= t and
+                                    x.values.get("source") == "goal_pose"], 60)[0]  # fmt: skip
+        if o.outcome != "NoStart" or time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
+    assert o.outcome == "Success", o.message
     path = probe.wait(lambda: [p for p in probe.paths_since(t) if p.poses], 30)[-1]
     first = path.poses[0].pose.position
     assert math.hypot(first.x - sx, first.y - sy) < 0.05, "the plan starts at that start"
@@ -61,8 +71,9 @@ def test_a_start_sent_while_a_big_map_is_installed_is_used(planner_and_probe):
 def test_the_time_budget_holds_on_a_large_map_from_the_goals_arrival(planner_and_probe):
     proc, probe = planner_and_probe
     h = w = 6000  # 36 M cells
+    probe.publish_start(*world(5, 5))  # first: a start behind a 36 MB map may come late
+    time.sleep(0.2)
     probe.publish_map(big_map_msg(h, w))
-    probe.publish_start(*world(5, 5))
     proc.wait_line(f"map from map: {w}x{h}", 180)
     t = probe.publish_goal(*world(h - 5, w - 5))  # behind the wall: a long way round
 
