@@ -245,19 +245,12 @@ class _Walks:
         return int(np.count_nonzero(v))
 
 
-def _concat(results: list[tuple | None]) -> tuple:
-    """One walk_ants output from per-ant outputs (ants not started count as stopped)."""
+def _concat(results: list[tuple]) -> tuple:
+    """One walk_ants output from the walkers' outputs for consecutive shares of the ants."""
     recs, costs, raw, paths, logs = [], [], [], [], []
     p_off = 0
     l_off = 0
     for r in results:
-        if r is None:
-            rec = np.zeros((1, K.N_REC), dtype=np.int64)
-            rec[0, K.REC_OUTCOME] = K.WALK_STOPPED
-            recs.append(rec)
-            costs.append(np.full(1, np.inf))
-            raw.append(np.full(1, np.inf))
-            continue
         rec = r[0].copy()
         rec[:, K.REC_RAW_OFF] += p_off
         rec[:, K.REC_OPT_OFF] += p_off

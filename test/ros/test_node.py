@@ -22,19 +22,15 @@ from ehaco_ros.testing.dds import (
     start_planner,
     yaw_of,
 )
-from ehaco_ros.testing.invariants import final_path, path_length
+from ehaco_ros.testing.invariants import final_path, path_length, scenario_values
 
 RADIUS = 0.1
 H, W = 40, 60
 
 
 def base_values() -> np.ndarray:
-    v = np.zeros((H, W), dtype=np.int8)
-    v[0:31, 30] = 100  # wall, gap in rows 31..39
-    v[10:26, 8:21] = 100  # big block
-    v[0:10, 48:60] = -1  # unknown corner
-    v[26, 46:60] = 100  # closed pocket: rows 27..39, cols 47..59
-    v[26:40, 46] = 100
+    """The shared scenario map, plus one cell with a value below occupied_threshold 65."""
+    v = scenario_values(H, W)
     v[3, 12] = 55  # below occupied_threshold 65: free
     return v
 
