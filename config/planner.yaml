@@ -19,10 +19,14 @@
     allow_unknown: false
     # robot radius in m: obstacles are inflated by this disc [0 .. 100]
     robot_radius: 0.1
+    # m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0 [0 .. 100]
+    inflation_radius: 0.55
+    # 1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d [0 .. 1e+06]
+    cost_scaling_factor: 3.0
     # m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell within this distance (topic goals; make_plan uses the request's tolerance) [0 .. 1e+06]
     goal_tolerance: 0.5
-    # any-angle line-of-sight shortcuts, poses resampled at map resolution
-    smoothing: false
+    # any-angle shortcuts through free cells that never raise the weighted cost, poses resampled at map resolution (false: the grid path)
+    smoothing: true
     # publish the best path so far as it improves
     publish_intermediate: true
     # s between two intermediate paths (the first and the final are never held back) [0 .. 3600]
@@ -59,6 +63,8 @@
     epsilon: 0.05
     # metric of d(., target) in eq (8)/(9) [euclidean | octile | geodesic]
     heuristic: "geodesic"
+    # a move costs length x (1 + cost_weight x c), c in [0, 1) the mean traversal cost of its two cells (0 = length only, the paper) [0 .. 100]
+    cost_weight: 2.0
     # eq (9) visibility (false: eq (8))
     enhanced_visibility: true
     # pheromone diffusion, eq (10)/(11) (false: eq (5))

@@ -94,6 +94,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="R",
         help="inflate obstacles by this disc (default 0)",
     )
+    masks.add_argument("--inflation-radius", type=float, default=MaskOptions.inflation_radius,
+                       metavar="D", help="with --cost-weight > 0: cells within D of an obstacle "
+                       "carry Nav2's inflation cost, inscribed radius = --robot-radius "
+                       "(default %(default)s)")  # fmt: skip
+    masks.add_argument("--cost-scaling-factor", type=float,
+                       default=MaskOptions.cost_scaling_factor, metavar="K",
+                       help="inflation cost 252 exp(-K (d - robot radius)), as Nav2's "
+                       "costmap_2d (default %(default)s)")  # fmt: skip
     masks.add_argument("--goal-tolerance", type=float, default=0.0, metavar="D",
                        help="a blocked or unreachable goal moves to the nearest reachable free "
                        "cell within D (default 0)")  # fmt: skip
@@ -192,13 +200,14 @@ def _bounds(m: LoadedMap) -> str:
 
 def mask_options(args: argparse.Namespace) -> MaskOptions:
     """The pipeline's mask options from the CLI's map and robot options, checked."""
-    for name in ("robot_radius", "goal_tolerance"):
+    for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance"):
         v = getattr(args, name)
         if not (math.isfinite(v) and v >= 0):
             raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
     if not 1 <= args.occupied_threshold <= 101:
         raise InputError(f"--occupied-threshold must be in 1..101, got {args.occupied_threshold}")
-    return MaskOptions(args.occupied_threshold, args.allow_unknown, args.robot_radius)
+    return MaskOptions(args.occupied_threshold, args.allow_unknown, args.robot_radius,
+                       args.inflation_radius, args.cost_scaling_factor)  # fmt: skip
 
 
 def _user_point(m: LoadedMap, xy: tuple[float, float]) -> list:
@@ -228,6 +237,7 @@ def result_json(
     d: dict[str, object] = {
         "success": bool(result.success),
         "cost": _finite_or_none(result.cost),
+        "length": _finite_or_none(result.length),
         "path": path[:, ::-1].tolist(),  # (row, col) -> [col, row] = [X, Y]
         "n_path_cells": len(path),
         "iterations": int(result.iterations),
@@ -253,6 +263,7 @@ def result_json(
         d["planned_goal_cell"] = [target[1], target[0]]
     if m.is_metric:
         d["cost_m"] = _finite_or_none(result.cost * m.resolution)
+        d["length_m"] = _finite_or_none(result.length * m.resolution)
         d["path_world"] = m.cells_to_world(path).tolist() if len(path) else []
         d["resolution"] = m.resolution
         d["origin"] = list(m.origin)
@@ -274,6 +285,8 @@ def _summary(m: LoadedMap, result: PlanResult, start_xy, goal_xy) -> str:
         cost = f"cost {result.cost:.4f} cells"
         if m.is_metric:
             cost += f" ({result.cost * m.resolution:.3f} m)"
+        if p is not None and p.cost_weight > 0:
+            cost += f", length {result.length:.4f} cells"
         lines.append(
             f"path found: {cost}, {len(result.path)} cells, "
             f"first arrival in iteration {result.first_success_iteration}"

@@ -123,6 +123,14 @@ class MapGrid:
             return -1, -1
         return math.floor(r), math.floor(q)
 
+    def world_to_point(self, x: float, y: float) -> tuple[float, float]:
+        """(row, col) cell coordinates of world point (x, y): the inverse of
+        `cells_to_world`, integers at cell centres."""
+        dx, dy = x - self.origin_x, y - self.origin_y
+        c, s = math.cos(self.origin_yaw), math.sin(self.origin_yaw)
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        return ly / self.resolution - 0.5, lx / self.resolution - 0.5
+
     def cells_to_world(self, points: np.ndarray) -> np.ndarray:
         """(k, 2) cell coordinates (row, col) -> (k, 2) world (x, y) in metres."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 2)

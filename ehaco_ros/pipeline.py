@@ -4,14 +4,17 @@ map, query, options and seed give the same path from either.
 
 Steps (`Pipeline.plan_cells`): the start and goal are checked against the map bounds;
 the masks are built from the occupancy (threshold, unknown policy, inflation by the
-robot radius; cached per option set); a start inside the inflation only may escape
+robot radius; cached per option set), and, for a plan with a cost_weight, the
+traversal cost (the costmap's own values and Nav2's inflation formula, `traversal_cost`);
+a start inside the inflation only may escape
 through the raw-free cells within the robot radius; a blocked or unreachable goal moves
 to the nearest reachable free cell within the goal tolerance; the colony runs on a
 `PreparedGrid` kept per mask (so geodesic fields are reused by re-plans); its result
 becomes a `Planned` value or a typed error.
 
-Units: distances (robot radius, goal tolerance) are in the map's unit: metres for a
-metric map, cells for a grid file. Cells are (row, col) of `MapGrid.values`.
+Units: distances (robot radius, inflation radius, goal tolerance) are in the map's
+unit: metres for a metric map, cells for a grid file. Cells are (row, col) of
+`MapGrid.values`.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ehaco_ros.core import ColonyParams, InputError, PlanResult, nearest_free, plan, reachable
-from ehaco_ros.core.grid import inflate
+from ehaco_ros.core.grid import costmap_cost, inflate, inflation_cost
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
@@ -82,11 +85,15 @@ class PlannerCancelled(PlanningError):
 
 @dataclass(frozen=True)
 class MaskOptions:
-    """How occupancy becomes the free mask (the node's names and defaults)."""
+    """How occupancy becomes the free mask and the traversal cost (the node's names; the
+    inflation defaults are costmap_2d's inflation_radius and Nav2's shipped
+    cost_scaling_factor)."""
 
     occupied_threshold: int = 65  # a cell with value >= this (percent) is an obstacle
     allow_unknown: bool = False  # plan through unknown (-1) cells
     robot_radius: float = 0.0  # obstacles are inflated by this disc, in the map's unit
+    inflation_radius: float = 0.55  # traversal cost within this of an obstacle, map unit
+    cost_scaling_factor: float = 3.0  # decay of the inflation cost, 1 / map unit
 
 
 @dataclass
@@ -97,6 +104,7 @@ class Planned:
     goal_cell: Cell
     free: np.ndarray  # bool (H, W): the mask the colony planned on
     mask_key: tuple  # identifies `free` on this pipeline's map
+    cost: np.ndarray | None = None  # uint8 (H, W) traversal cost (percent) it planned with
     target_cell: Cell | None = None  # the goal planned to (moved by the tolerance)
     result: PlanResult | None = None
     detail: str = ""
@@ -173,6 +181,8 @@ class Pipeline:
         self._lock = threading.Lock()
         self._mask_key: tuple | None = None
         self._mask_val: tuple[np.ndarray, np.ndarray] | None = None
+        self._cost_key: tuple | None = None
+        self._cost_val: np.ndarray | None = None
         self._prepared: OrderedDict[tuple, PreparedGrid] = OrderedDict()
 
     def masks(self, options: MaskOptions) -> tuple[tuple, np.ndarray, np.ndarray]:
@@ -187,27 +197,53 @@ class Pipeline:
             self._mask_key, self._mask_val = key, (raw, free)
         return key, raw, free
 
-    def prepared(self, key: tuple, free: np.ndarray, allow_cut: bool) -> PreparedGrid:
-        """The prepared grid of a mask, kept while it is in use, so that re-plans reuse its
-        legal moves and geodesic fields."""
+    def traversal_cost(self, options: MaskOptions) -> np.ndarray:
+        """uint8 (H, W) traversal cost in percent for these options: the larger of the
+        map's own costmap values (1..occupied_threshold - 1) and Nav2's inflation of its
+        obstacles (`core.grid.inflation_cost`, inscribed radius = robot_radius). Cached,
+        so it is computed once per map and option set."""
+        key = (options.occupied_threshold, options.allow_unknown, options.robot_radius,
+               options.inflation_radius, options.cost_scaling_factor)  # fmt: skip
+        with self._lock:
+            if self._cost_key == key and self._cost_val is not None:
+                return self._cost_val
+        _key, raw, _free = self.masks(options)
+        g = self.grid
+        cost = inflation_cost(~raw, g.resolution, options.robot_radius,
+                              options.inflation_radius, options.cost_scaling_factor)  # fmt: skip
+        np.maximum(cost, costmap_cost(g.values, options.occupied_threshold), out=cost)
+        with self._lock:
+            self._cost_key, self._cost_val = key, cost
+        return cost
+
+    def prepared(
+        self, key: tuple, free: np.ndarray, allow_cut: bool, cost: np.ndarray | None = None
+    ) -> PreparedGrid:
+        """The prepared grid of a mask (and traversal cost), kept while it is in use, so
+        that re-plans reuse its legal moves and geodesic fields. `key` must identify
+        both."""
         key = (*key, allow_cut)
         with self._lock:
             grid = self._prepared.get(key)
             if grid is not None:
                 self._prepared.move_to_end(key)
                 return grid
-        grid = PreparedGrid(free, allow_cut)
+        grid = PreparedGrid(free, allow_cut, cost)
         with self._lock:
             self._prepared[key] = grid
             while len(self._prepared) > self._PREPARED_KEPT:
                 self._prepared.popitem(last=False)
         return grid
 
-    def prepare(self, options: MaskOptions, allow_cut: bool) -> None:
-        """Do the per-map work now (masks, inflation, legal moves) for these options, so
-        that plans on this map start from it."""
+    def prepare(self, options: MaskOptions, allow_cut: bool, weighted: bool = False) -> None:
+        """Do the per-map work now (masks, inflation, legal moves, and the traversal cost
+        if `weighted`) for these options, so that plans on this map start from it."""
         key, _raw, free = self.masks(options)
-        self.prepared(key, free, allow_cut)
+        cost = None
+        if weighted:
+            cost = self.traversal_cost(options)
+            key = (*key, "cost", options.inflation_radius, options.cost_scaling_factor)
+        self.prepared(key, free, allow_cut, cost)
 
     def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
         v = int(self.grid.values[cell])
@@ -272,7 +308,11 @@ class Pipeline:
             r = radius_cells(options.robot_radius, g.resolution)
             free = free | (disc_mask(g.shape, start, r) & raw)
             key = (*key, "escape", start)
-        planned = Planned(start, goal, free, key)
+        cost = None
+        if params.cost_weight > 0:
+            cost = self.traversal_cost(options)
+            key = (*key, "cost", options.inflation_radius, options.cost_scaling_factor)
+        planned = Planned(start, goal, free, key, cost=cost)
         allow_cut = params.allow_corner_cutting
         tol_cells = goal_tolerance / g.resolution
         target = goal
@@ -287,7 +327,7 @@ class Pipeline:
             target = near
         if cancel is not None and cancel():
             raise PlannerCancelled("cancelled before the colony started", planned)
-        prepared = self.prepared(key, free, allow_cut)
+        prepared = self.prepared(key, free, allow_cut, cost)
         initial = initial_pheromone(key) if initial_pheromone is not None else None
         cb = None
         if callback is not None:
@@ -314,7 +354,11 @@ class Pipeline:
             shifted = ""
             if planned.target_cell != planned.goal_cell:
                 shifted = f", goal moved to the nearest free cell {planned.target_cell}"
-            planned.detail = f"cost {r.cost * g.resolution:.2f} {g.unit}{shifted} ({r.stop_reason})"
+            u = g.unit
+            size = f"length {r.length * g.resolution:.2f} {u}"
+            if params.cost_weight > 0:
+                size += f", weighted cost {r.cost * g.resolution:.2f} {u}"
+            planned.detail = f"{size}{shifted} ({r.stop_reason})"
             return planned
         if r.stop_reason == "time_budget":
             raise PlannerTimedOut(

@@ -285,6 +285,16 @@ def test_lost_ants_give_null_history_and_exit_1(capsys):
             ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--occupied-threshold", "0"],
             "--occupied-threshold",
         ),
+        (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--cost-weight", "-1"], "cost_weight"),
+        (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--cost-weight", "x"], "--cost-weight"),
+        (
+            ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--inflation-radius", "-0.5"],
+            "--inflation-radius",
+        ),
+        (
+            ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--cost-scaling-factor", "inf"],
+            "--cost-scaling-factor",
+        ),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--rho", "1.5"], "rho"),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--ants", "0"], "ants"),
         (["plan", LIU, "--start", "0,0", "--goal", "19,19", "--ants", "x"], "--ants"),
@@ -361,7 +371,29 @@ def test_yaml_map_metres_subprocess():
     assert abs(sx + 2.0) <= half and abs(sy + 0.5) <= half
     assert abs(gx - 1.8) <= half and abs(gy - 0.5) <= half
     assert doc["cost_m"] == pytest.approx(doc["cost"] * res)
+    assert doc["cost"] == pytest.approx(doc["length"])  # no traversal cost by default
+    assert doc["length_m"] == pytest.approx(doc["length"] * res)
     assert doc["resolution"] == res and doc["origin"] == [-10.0, -10.0, 0.0]
+
+
+def test_cost_weight_plans_a_dearer_but_clearer_path(capsys):
+    """--cost-weight: the weighted cost is reported next to the geometric length, and it is
+    at least the length; with the weight, the path stays farther from obstacles."""
+    from scipy.ndimage import distance_transform_edt
+
+    m = load_map(MAPS / "turtlebot3_world.yaml")
+    args = ["plan", str(MAPS / "turtlebot3_world.yaml"), "--start", "-1.9,-0.5", "--goal",
+            "1.8,0.5", "--heuristic", "geodesic", "--robot-radius", "0.1", "--seed", "3",
+            "--json"]  # fmt: skip
+    docs = {}
+    for w in ("0", "5"):
+        assert cli.main([*args, "--cost-weight", w]) == 0
+        docs[w] = json.loads(capsys.readouterr().out)
+    assert docs["0"]["cost"] == pytest.approx(docs["0"]["length"])
+    assert docs["5"]["cost"] > docs["5"]["length"] >= docs["0"]["length"] - 1e-9
+    d = distance_transform_edt(m.grid.free_mask())
+    clear = {w: min(d[r, c] for c, r in doc["path"][3:-3]) for w, doc in docs.items()}
+    assert clear["5"] > clear["0"]
 
 
 def test_yaml_allow_unknown(tmp_path, capsys):

@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 import numpy as np
 
 from ehaco_ros.core import kernels as K
-from ehaco_ros.core.grid import Cell, check_endpoints
+from ehaco_ros.core.grid import Cell, check_endpoints, path_cost
 from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.prepared import PreparedGrid, as_free, pad, to_cells, to_index
 
@@ -172,16 +172,17 @@ def _result(
         time_s=time.perf_counter() - t0,
         stop_reason=reason,
         params=params,
+        length=path_cost(path) if ok else math.inf,
     )
 
 
 class _Walks:
     """The walk phase of one iteration over the walker slots (see the module docstring)."""
 
-    def __init__(self, grid: PreparedGrid, rules: K.Rules, hfield: np.ndarray, tau: np.ndarray,
-                 start: int, goal: int, seed: np.uint64, ants: int, threads: int,
-                 stop_now: Callable[[], str | None]) -> None:  # fmt: skip
-        self.grid, self.rules, self.hfield, self.tau = grid, rules, hfield, tau
+    def __init__(self, grid: PreparedGrid, kgrid: K.Grid, rules: K.Rules, hfield: np.ndarray,
+                 tau: np.ndarray, start: int, goal: int, seed: np.uint64, ants: int,
+                 threads: int, stop_now: Callable[[], str | None]) -> None:  # fmt: skip
+        self.grid, self.kgrid, self.rules, self.hfield, self.tau = grid, kgrid, rules, hfield, tau
         self.start, self.goal, self.seed, self.ants = start, goal, seed, ants
         self.span = grid.free_count + 1
         self.stop_now = stop_now
@@ -198,7 +199,7 @@ class _Walks:
         self.inline = n < _INLINE_CELLS
 
     def _call(self, it: int, a0: int, a1: int, max_steps: int, slot: K.Slot) -> tuple:
-        return K.walk_ants(self.grid.grid, self.rules, self.hfield, self.tau, self.start,
+        return K.walk_ants(self.kgrid, self.rules, self.hfield, self.tau, self.start,
                            self.goal, self.seed, it, a0, a1, max_steps, self.span, slot,
                            self.stop)  # fmt: skip
 
@@ -302,8 +303,9 @@ class _Run:
         n = grid.cells
         threads = params.threads if params.threads > 0 else available_cores()
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
-        self.walks = _Walks(grid, rules, hfield, tau, start, goal, seed, params.ants, threads,
-                            stop_now)  # fmt: skip
+        self.kgrid = grid.weighted(params.cost_weight)
+        self.walks = _Walks(grid, self.kgrid, rules, hfield, tau, start, goal, seed, params.ants,
+                            threads, stop_now)  # fmt: skip
         # np.full, not np.zeros: written once here, sequentially, the pages are not
         # faulted in one by one where a path first touches them (on a wide map every step
         # of a path lands on another page).
@@ -344,7 +346,7 @@ class _Run:
         col.iteration_best[0] = np.inf
         walked, complete = self.walks.run(self.it, int(self.steps[0]))
         self.best, *rest = K.settle_iteration(
-            self.grid.grid, self.rules, col, self.walks.slots[0], *walked,
+            self.kgrid, self.rules, col, self.walks.slots[0], *walked,
             1 + self.it * p.ants, self.it, self.start, self.goal, complete, float(p.rho),
             self.best, *self.buffers,
         )  # fmt: skip
@@ -365,7 +367,7 @@ class _Run:
         query = np.array([self.start, self.goal, it0, k, p.ants, p.stop_at_first_success],
                          dtype=np.int64)  # fmt: skip
         done, status, hist, itb, imp, self.best, self.buffers = K.run_iterations(
-            self.grid.grid, self.rules, self.hfield, self.col, self.walks.slots[0], query,
+            self.kgrid, self.rules, self.hfield, self.col, self.walks.slots[0], query,
             self.walks.seed, self.steps, float(p.step_budget_factor), float(p.rho), stop,
             self.first_arr, self.best, self.buffers,
         )  # fmt: skip
@@ -455,8 +457,10 @@ def _visibility_field(
     None if `stop_now` ended its computation."""
     eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
     if eq8_9 and params.heuristic == "geodesic":
-        field = _interruptible(lambda stop: grid.geodesic_field(goal, stop, start), stop_now,
-                               grid.cells > _WATCH_CELLS)  # fmt: skip
+        field = _interruptible(
+            lambda stop: grid.geodesic_field(goal, stop, start, params.cost_weight), stop_now,
+            grid.cells > _WATCH_CELLS,
+        )  # fmt: skip
         return field, field is not None and bool(np.isfinite(field[start]))
     if eq8_9:
         field = K.heuristic_field(grid.cells, grid.wp, goal, params.heuristic == "octile")
@@ -498,6 +502,7 @@ def plan(
     cancel: Callable[[], bool] | None = None,
     initial_pheromone: np.ndarray | None = None,
     deadline: float | None = None,
+    cost: np.ndarray | None = None,
 ) -> PlanResult:
     """Plan a path from `start` to `goal` (both (row, col)) on a bool free mask.
 
@@ -511,16 +516,23 @@ def plan(
     instead of tau0 (free cells with a non-positive or non-finite value get tau0).
     `deadline` (a `time.perf_counter()` value) ends the run like the time budget; a
     caller whose budget started earlier (when a request arrived) passes it, and every
-    part of the plan, the geodesic field included, stops at it. Raises InputError /
-    ParamError on bad input.
+    part of the plan, the geodesic field included, stops at it. `cost` (H, W),
+    integer percent 0..99, is the cells' traversal cost for a bool mask (a
+    `PreparedGrid` brings its own): with `params.cost_weight` > 0 every move costs
+    length x (1 + cost_weight x the mean c = percent / 100 of its cells), see
+    kernels.Grid; without a cost the weight has no effect.
+    Raises InputError / ParamError on bad input.
     """
     t0 = time.perf_counter()
     params = (params or ColonyParams()).validate()
     allow_cut = params.allow_corner_cutting
-    if isinstance(free, PreparedGrid) and free.allow_corner_cutting == allow_cut:
-        grid = free
+    if isinstance(free, PreparedGrid):
+        if cost is not None:
+            raise InputError("pass the traversal cost to the PreparedGrid, not to plan()")
+        same = free.allow_corner_cutting == allow_cut
+        grid = free if same else PreparedGrid(free.free, allow_cut, free.cost)
     else:
-        grid = PreparedGrid(free.free if isinstance(free, PreparedGrid) else free, allow_cut)
+        grid = PreparedGrid(free, allow_cut, cost)
     start = (int(start[0]), int(start[1]))
     goal = (int(goal[0]), int(goal[1]))
     check_endpoints(grid.free, start, goal)

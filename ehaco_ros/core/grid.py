@@ -104,6 +104,66 @@ def inflate(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     return out.T.copy() if w > h else out
 
 
+# costmap_2d's inflation values (nav2_costmap_2d/cost_values.hpp) and its translation to
+# OccupancyGrid percent when the costmap is published (Costmap2DPublisher).
+_INSCRIBED_INFLATED_OBSTACLE = 253
+
+
+def _percent_of_costmap_value(cost: np.ndarray) -> np.ndarray:
+    """costmap_2d values 0..252 -> OccupancyGrid percent: 0 -> 0, else 1 + 97 (v - 1) / 251."""
+    v = cost.astype(np.int64)
+    return np.where(v > 0, 1 + (97 * (v - 1)) // 251, 0).astype(np.uint8)
+
+
+def inflation_cost(
+    blocked: np.ndarray,
+    resolution: float,
+    inscribed_radius: float,
+    inflation_radius: float,
+    cost_scaling_factor: float,
+) -> np.ndarray:
+    """Nav2's inflation layer as traversal cost, uint8 (H, W) percent 0..99.
+
+    d is a cell's centre distance to the nearest `blocked` cell centre, in the map's
+    unit (cells x `resolution`). As costmap_2d's InflationLayer: d <= inscribed_radius
+    is inscribed (99 %, the published value of 253), inscribed_radius < d <=
+    inflation_radius costs floor(252 e^(-cost_scaling_factor (d - inscribed_radius)))
+    translated to percent as a published costmap does (1 + 97 (v - 1) / 251), and
+    farther cells cost 0; blocked cells themselves get 0 (they are not traversable).
+    So a trinary map inflated here and Nav2's published costmap of it give the same
+    costs.
+    """
+    from ehaco_ros.core import kernels as K
+
+    blocked = np.asarray(blocked, dtype=bool)
+    h, w = blocked.shape
+    reach = inflation_radius / resolution * (1.0 + 1e-6)  # float32 resolutions, see pipeline
+    reach = min(reach, float(math.hypot(h, w)))  # a longer radius reaches no further cell
+    if reach < 1.0 or not blocked.any():  # no cell centre is within reach of an obstacle
+        return np.zeros(blocked.shape, dtype=np.uint8)
+    r = int(math.floor(reach))
+    # the cost of every squared distance d2 = 0 .. r^2 the kernel can find (and 0 beyond)
+    d2 = np.arange(r * r + 2, dtype=np.float64)
+    d = np.sqrt(d2) * resolution
+    value = np.floor(
+        (_INSCRIBED_INFLATED_OBSTACLE - 1) * np.exp(-cost_scaling_factor * (d - inscribed_radius))
+    )
+    table = _percent_of_costmap_value(np.clip(value, 0, _INSCRIBED_INFLATED_OBSTACLE - 1))
+    table[d <= inscribed_radius * (1.0 + 1e-6)] = 99
+    table[d2 > reach * reach + 1e-9] = 0
+    table[0] = 0  # blocked cells are not traversable: no cost of their own
+    return K.distance_lookup(blocked.view(np.uint8), r, table)
+
+
+def costmap_cost(values: np.ndarray, occupied_threshold: int) -> np.ndarray:
+    """The traversal cost a costmap carries itself, uint8 (H, W) percent: OccupancyGrid
+    values 1..occupied_threshold - 1 (a Nav2 costmap's inflation), capped at 99; 0 for
+    free, unknown and obstacle cells."""
+    v = np.asarray(values).astype(np.int64)
+    keep = (v > 0) & (v < occupied_threshold)
+    return np.where(keep, np.minimum(v, 99), 0).astype(np.uint8)
+
+
 def in_bounds(shape: tuple[int, int], cell: Cell) -> bool:
     return 0 <= cell[0] < shape[0] and 0 <= cell[1] < shape[1]
 

@@ -63,11 +63,21 @@ _JIT = dict(nogil=True, cache=True)
 
 
 class Grid(NamedTuple):
-    """The map as the kernels see it (padded flat layout, see the module docstring)."""
+    """The map as the kernels see it (padded flat layout, see the module docstring).
+
+    Traversal cost: a cell's cost is a percentage p in 0..99 (the OccupancyGrid scale,
+    c = p / 100 in [0, 1)). With `hw` > 0, move k from u to v costs
+    STEP[k] * (1 + hw * (cost[u] + cost[v])), hw = cost_weight / 200: the move's length
+    times 1 + cost_weight x the mean c of its two cells (symmetric, so a field computed
+    from the goal is also the cost to reach it). With `hw` = 0 (`cost` then empty) a
+    move costs its length, STEP[k], exactly as the paper's eq (7).
+    """
 
     free: np.ndarray  # uint8 (n,): 1 = traversable
     lmask: np.ndarray  # uint8 (n,): bit k set when move k from the cell is legal
     wp: int  # padded width W + 2
+    cost: np.ndarray  # uint8 (n,): traversal cost per cell in percent (0..99), or empty
+    hw: float  # cost_weight / 200 (0 = moves cost their length)
 
 
 class Rules(NamedTuple):
@@ -186,6 +196,16 @@ def heuristic(r: int, c: int, gr: int, gc: int, octile: bool) -> float:
     return math.sqrt(float(dr * dr + dc * dc))
 
 
+@nb.njit(inline="always", **_JIT)
+def move_cost(k: int, u: int, v: int, cost: np.ndarray, hw: float) -> float:
+    """The cost of move k from u to v (see `Grid`): its length, weighted by the mean
+    traversal cost of the two cells when hw > 0. (The same expression, in float64, as
+    `path_cost` and the oracle's graph, so that their sums agree to the last bit.)"""
+    if hw == 0.0:
+        return STEP[k]
+    return STEP[k] * (1.0 + hw * (np.float64(cost[u]) + np.float64(cost[v])))
+
+
 @nb.njit(**_JIT)
 def legal(free: np.ndarray, cur: int, k: int, wp: int, allow_cut: bool) -> bool:
     """Move k from cur is legal: target free and, for a diagonal without corner cutting,
@@ -239,28 +259,40 @@ def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
 
 @nb.njit(**_JIT)
 def geodesic_distances(
-    lmask: np.ndarray, wp: int, source: int, stop: np.ndarray, until: int, factor: float,
-    margin: float,
-) -> tuple:  # fmt: skip
-    """Exact shortest-path length from `source` to every cell over the legal moves of
-    `lmask` (costs 1 and sqrt 2), +inf where unreachable; float64 (n,).
+    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+) -> tuple:
+    """Exact shortest-path cost from `source` to every cell over the legal moves of
+    `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
+    grid.hw > 0), +inf where unreachable; float64 (n,).
 
-    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (the smallest move
-    cost), no cell of a bucket can improve another of the same bucket, so each bucket is
-    final once reached and needs no ordering inside. A move reaches at most 2.42 units
-    further, so three buckets in a ring suffice. Legal moves are symmetric, so this is
-    also the distance from every cell to `source`.
+    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (no move costs less
+    than 1), no cell of a bucket can improve another of the same bucket, so each bucket
+    is final once reached and needs no ordering inside. A move reaches at most
+    sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
+    without cost). Move costs are symmetric, so this is also the cost from every cell
+    to `source`.
 
     With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
     stops past factor * d + margin, and every cell further away stays +inf (tentative
     distances included). Returns (dist, completed, limit): completed is False if
     `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
     """
+    lmask = grid.lmask
+    cost = grid.cost
+    hw = grid.hw
     n = lmask.shape[0]
     dist = np.full(n, np.inf, dtype=np.float64)
-    off = offsets(wp)
-    ring = [np.empty(1024, dtype=np.int64) for _ in range(3)]
-    size = np.zeros(3, dtype=np.int64)
+    off = offsets(grid.wp)
+    nr = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
+    weighted = hw != 0.0
+    # move_cost for every move and cost sum cu + cv (exactly its value: the sum of two
+    # integers is exact), read instead of computed in the inner loop
+    tbl = np.empty((8, 199 if weighted else 0), dtype=np.float64)
+    for k in range(8):
+        for t in range(tbl.shape[1]):
+            tbl[k, t] = STEP[k] * (1.0 + hw * np.float64(t))
+    ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
+    size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
     ring[0][0] = source
     size[0] = 1
@@ -273,13 +305,13 @@ def geodesic_distances(
             # Cells not yet final are beyond the bound: their tentative distances are not
             # exact, so they become unknown. (An entry may be stale, its cell final in an
             # earlier bucket: that cell keeps its distance.)
-            for t in range(3):
+            for t in range(nr):
                 for i in range(size[t]):
                     v = ring[t][i]
                     if dist[v] >= bucket:
                         dist[v] = np.inf
             break
-        b = bucket % 3
+        b = bucket % nr
         i = 0
         while i < size[b]:
             u = ring[b][i]
@@ -293,14 +325,15 @@ def geodesic_distances(
             if u == until:
                 limit = factor * du + margin
             bits = lmask[u]
+            cu = np.int64(cost[u]) if weighted else 0
             for k in range(8):
                 if (bits >> k) & 1 == 0:
                     continue
                 v = u + off[k]
-                nd = du + STEP[k]
+                nd = du + (tbl[k, cu + np.int64(cost[v])] if weighted else STEP[k])
                 if nd < dist[v]:
                     dist[v] = nd
-                    t = int(nd) % 3
+                    t = int(nd) % nr
                     if size[t] == ring[t].shape[0]:
                         ring[t] = grow(ring[t], size[t] + 1)
                     ring[t][size[t]] = v
@@ -314,21 +347,22 @@ def geodesic_distances(
 
 @nb.njit(inline="always", **_JIT)
 def visibility_weight(
-    vis_mode: int, k: int, h_i: float, hfield: np.ndarray, eps: float, eta_field: np.ndarray,
-    nbr: int,
+    vis_mode: int, d_ij: float, h_i: float, hfield: np.ndarray, eps: float,
+    eta_field: np.ndarray, nbr: int,
 ) -> float:  # fmt: skip
-    """eta_ij for move k to nbr; eq (8), eq (9), or the baselines' rules.
+    """eta_ij for the move to nbr of cost d_ij (`move_cost`); eq (8), eq (9), or the
+    baselines' rules.
 
     h_i = d(i, T) and hfield[nbr] = d(j, T) (read only by eq 8/9).
     """
     if vis_mode == VIS_EQ9:
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
-        return 1.0 / (STEP[k] + hfield[nbr] - h_i + eps)
+        return 1.0 / (d_ij + hfield[nbr] - h_i + eps)
     if vis_mode == VIS_EQ8:
-        return 1.0 / (STEP[k] + hfield[nbr])
+        return 1.0 / (d_ij + hfield[nbr])
     if vis_mode == VIS_FIELD:
         return eta_field[nbr]
-    return 1.0 / STEP[k]
+    return 1.0 / d_ij
 
 
 @nb.njit(inline="always", **_JIT)
@@ -379,6 +413,8 @@ def walk(
     ev = np.empty(8, dtype=np.float64)
     free = grid.free
     lmask = grid.lmask
+    cost = grid.cost
+    hw = grid.hw
     path[0] = start
     n = 1
     entered = 1
@@ -418,7 +454,8 @@ def walk(
                 continue  # tabu: entered by this ant
             if use_restrict and restrict[nbr] != restrict[cur] - 1:
                 continue
-            e = visibility_weight(vis_mode, k, h_i, hfield, eps, eta_field, nbr)
+            d_ij = move_cost(k, cur, nbr, cost, hw)
+            e = visibility_weight(vis_mode, d_ij, h_i, hfield, eps, eta_field, nbr)
             cand[cnt] = nbr
             kk[cnt] = k
             ev[cnt] = e
@@ -475,12 +512,31 @@ def walk(
 
 @nb.njit(**_JIT)
 def cell_path_cost(path: np.ndarray, n: int, wp: int) -> float:
-    """eq (7): sum of move costs along path[:n]."""
+    """eq (7): the length of path[:n], the sum of its move lengths."""
     cost = 0.0
     for i in range(n - 1):
         d = abs(path[i + 1] - path[i])
         cost += 1.0 if (d == 1 or d == wp) else SQRT2
     return cost
+
+
+@nb.njit(**_JIT)
+def path_cost(grid: Grid, path: np.ndarray, n: int) -> float:
+    """eq (7) with the traversal cost: the sum of `move_cost` along path[:n] (its length
+    when grid.hw = 0). The L of eq (2)/(7) and of the deposits Q/L."""
+    wp = grid.wp
+    if grid.hw == 0.0:
+        return cell_path_cost(path, n, wp)
+    cost = grid.cost
+    hw = grid.hw
+    total = 0.0
+    for i in range(n - 1):
+        u = path[i]
+        v = path[i + 1]
+        d = abs(v - u)
+        step = 1.0 if (d == 1 or d == wp) else SQRT2
+        total += step * (1.0 + hw * (np.float64(cost[u]) + np.float64(cost[v])))
+    return total
 
 
 @nb.njit(**_JIT)
@@ -491,12 +547,22 @@ def shortcut(
     cell one legal move away. Never lengthens a path: a jump replaces >= 2 moves
     (length >= 2) by one move (length <= sqrt(2)). One greedy pass is a fixed point:
     every later cell of the result was a candidate when its predecessor jumped.
+    With a traversal cost (grid.hw > 0) a jump is taken only if its move costs no more
+    than the stretch of path it replaces, so the cost never rises either.
 
     `path[:n]` must be a simple path whose i-th cell has stamp b + i (see `Slot`).
     Writes the result to out[o:], which must have room for n cells; returns its length.
     """
     off = offsets(grid.wp)
     lmask = grid.lmask
+    cost = grid.cost
+    hw = grid.hw
+    weighted = hw != 0.0
+    pre = np.empty(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
+    if weighted:
+        pre[0] = 0.0
+        for i in range(n - 1):
+            pre[i + 1] = pre[i] + path_cost(grid, path[i : i + 2], 2)
     out[o] = path[0]
     m = 1
     i = 0
@@ -510,6 +576,8 @@ def shortcut(
             nbr = cur + off[k]
             j = stamp[nbr] - b
             if j > best and j < n and path[j] == nbr:
+                if weighted and move_cost(k, cur, nbr, cost, hw) > pre[j] - pre[i]:
+                    continue
                 best = j
         out[o + m] = path[best]
         m += 1
@@ -575,7 +643,7 @@ def walk_ants(
             paths[n_paths : n_paths + n] = path[:n]
             recs[i, REC_RAW_OFF] = n_paths
             recs[i, REC_RAW_LEN] = n
-            raw_costs[i] = cell_path_cost(path, n, grid.wp)
+            raw_costs[i] = path_cost(grid, path, n)
             n_paths += n
         paths = grow(paths, n_paths + n)
         if rules.geometric:
@@ -585,7 +653,7 @@ def walk_ants(
             k = n
         recs[i, REC_OPT_OFF] = n_paths
         recs[i, REC_OPT_LEN] = k
-        costs[i] = cell_path_cost(paths[n_paths : n_paths + k], k, grid.wp)
+        costs[i] = path_cost(grid, paths[n_paths : n_paths + k], k)
         n_paths += k
     return recs, costs, raw_costs, paths[:n_paths], log[:n_log]
 
@@ -720,13 +788,16 @@ def merge_paths(
     Any exchange of segments between common cells, eq (13), is a path in this
     graph, so the result is at least as short as every pairwise merge. Searched
     with A* and the octile distance, which is admissible and consistent for 8-connected
-    moves, so the result is the exact shortest path of the graph. Distances live in
+    moves (a traversal cost only raises move costs), so the result is the exact
+    cheapest path of the graph under `move_cost`. Distances live in
     `col.delta` (all 0 before the iteration's deposits) on the graph's cells only, and
     are reset to 0. Clears the graph. Returns the length of the path written to `out`
     (room for every graph cell), 0 if the goal is not in the graph.
     """
     wp = grid.wp
     off = offsets(wp)
+    cost = grid.cost
+    hw = grid.hw
     dist = col.delta
     moves = col.moves
     parent = col.parent
@@ -755,7 +826,7 @@ def merge_paths(
             for k in range(8):
                 if bits & (1 << k):
                     v = u + off[k]
-                    nd = d + STEP[k]
+                    nd = d + move_cost(k, u, v, cost, hw)
                     if nd < dist[v] - 1e-12:
                         dist[v] = nd
                         parent[v] = k
@@ -892,7 +963,7 @@ def settle_iteration(
             slot.base[0] = b + m
             k = shortcut(grid, buf, m, slot.stamp, b, buf, m)
             merged = buf[m : m + k]
-        cost = cell_path_cost(merged, merged.shape[0], wp)
+        cost = path_cost(grid, merged, merged.shape[0])
         if cost < col.iteration_best[0]:
             col.iteration_best[0] = cost
         # The merged path deposits once per iteration, like an elitist ant.
@@ -966,6 +1037,72 @@ def bfs_steps(free: np.ndarray, wp: int, source: int, allow_cut: bool) -> np.nda
                 queue[tail] = v
                 tail += 1
     return dist
+
+
+# --------------------------------------------------------------------------- costs
+
+
+@nb.njit(**_JIT)
+def distance_lookup(blocked: np.ndarray, r: int, table: np.ndarray) -> np.ndarray:
+    """table[d2] for every cell, d2 its squared centre distance in cells to the nearest
+    blocked cell of the (H, W) uint8 mask (exact for d2 <= r^2); table[-1] where d2 >
+    r^2, and on blocked cells themselves table[0]. `table` has r^2 + 2 entries.
+
+    A vertical distance per cell (capped at r + 1, two passes), then per row the lower
+    envelope of the parabolas V(q)^2 + (c - q)^2 (Felzenszwalb and Huttenlocher's
+    squared distance transform), O(H x W) whatever r; 2 bytes a cell of scratch. Used
+    for the inflation cost (core.grid.inflation_cost).
+    """
+    h, w = blocked.shape
+    cap = r + 1
+    v = np.empty((h, w), dtype=np.int16)
+    for c in range(w):
+        v[0, c] = 0 if blocked[0, c] else cap
+    for i in range(1, h):
+        for c in range(w):
+            v[i, c] = 0 if blocked[i, c] else min(v[i - 1, c] + 1, cap)
+    for i in range(h - 2, -1, -1):
+        for c in range(w):
+            v[i, c] = min(v[i, c], v[i + 1, c] + 1)
+    out = np.empty((h, w), dtype=table.dtype)
+    r2 = r * r
+    far = table[r2 + 1]
+    apex = np.empty(w, dtype=np.int64)  # columns of the envelope's parabolas
+    bound = np.empty(w + 1, dtype=np.float64)  # where each one starts to be the lowest
+    for i in range(h):
+        k = -1
+        for q in range(w):
+            vq = np.int64(v[i, q])
+            if vq > r:
+                continue  # nothing within r in this column: no parabola
+            fq = float(vq * vq + q * q)
+            s = -np.inf
+            while k >= 0:
+                p = apex[k]
+                vp = np.int64(v[i, p])
+                s = (fq - float(vp * vp + p * p)) / (2.0 * (q - p))
+                if s > bound[k]:
+                    break
+                k -= 1  # the new parabola is lower wherever that one was the lowest
+                s = -np.inf
+            k += 1
+            apex[k] = q
+            bound[k] = s
+        j = 0
+        for c in range(w):
+            if blocked[i, c]:
+                out[i, c] = table[0]
+                continue
+            if k < 0:
+                out[i, c] = far
+                continue
+            while j < k and bound[j + 1] <= c:
+                j += 1
+            p = apex[j]
+            vp = np.int64(v[i, p])
+            d2 = vp * vp + (c - p) * (c - p)
+            out[i, c] = table[d2] if d2 <= r2 else far
+    return out
 
 
 # --------------------------------------------------------------------------- baselines

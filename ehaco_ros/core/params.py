@@ -115,6 +115,13 @@ class ColonyParams:
     # length around obstacles (computed once per map and goal; the node's default).
     heuristic: str = param("euclidean", "metric of d(., target) in eq (8)/(9)",
                            choices=HEURISTICS)  # fmt: skip
+    # Traversal cost (Smac's cost_travel_multiplier): a move costs its length x
+    # (1 + cost_weight x c), c in [0, 1) the mean cost of its two cells, in L of eq (2)/(7),
+    # the deposits Q/L, the geodesic d, merging and shortcutting alike. 0 = the paper.
+    cost_weight: float = param(0.0, "a move costs length x (1 + cost_weight x c), c in [0, 1) "
+                               "the mean traversal cost of its two cells (0 = length only, "
+                               "the paper)",
+                               lo=0.0, hi=100.0)  # fmt: skip
     enhanced_visibility: bool = param(True, "eq (9) visibility (false: eq (8))",
                                       cli="--no-visibility")  # fmt: skip
     diffusion: bool = param(True, "pheromone diffusion, eq (10)/(11) (false: eq (5))")
@@ -191,8 +198,10 @@ class PlanResult:
 
     `path` is an (n, 2) int array of (row, col) cells, start first and goal last,
     every step one legal 8-connected move; empty (0, 2) when `success` is False.
-    `cost` is the path length in cells (1 per straight, sqrt(2) per diagonal
-    move), inf when there is no path. `history[i]` is the best cost after
+    `cost` is the path's cost in cells: its length (1 per straight, sqrt(2) per
+    diagonal move) when `params.cost_weight` is 0, else the sum of the weighted move
+    costs (see kernels.Grid); inf when there is no path. `length` is always the
+    geometric length in cells. `history[i]` is the best cost after
     iteration i (inf before the first success); `iteration_best[i]` the best cost
     found within iteration i alone (Liu 2017's x2 needs it).
     """
@@ -212,3 +221,4 @@ class PlanResult:
     time_s: float
     stop_reason: str  # completed | first_success | time_budget | cancelled | unreachable
     params: ColonyParams | None = None
+    length: float = math.inf  # geometric length in cells (inf when there is no path)

@@ -12,6 +12,12 @@ grid corner therefore needs all four cells around that corner, the same rule as
 the planner's "no corner cutting" move model, so a shortcut never squeezes
 between two diagonally touching obstacles.
 
+With a traversal cost (percent per cell, see kernels.Grid) a segment costs the line
+integral of 1 + cost_weight x c along it: its length inside each cell times
+1 + cost_weight x c of that cell. A grid move runs half in each of its two cells, so
+this is exactly the planner's move cost, and a shortcut is taken only if its integral
+is no more than the cost of the grid path it replaces.
+
 The numba kernels live here for now (not in kernels.py); they may move there.
 """
 
@@ -70,24 +76,87 @@ def _los(free: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:
 
 
 @nb.njit(**_JIT)
-def _smooth_indices(free: np.ndarray, path: np.ndarray) -> np.ndarray:
+def _segment_cost(
+    cost: np.ndarray, w100: float, r0: float, c0: float, r1: float, c1: float
+) -> float:
+    """Line integral of 1 + w100 x cost[cell] from (r0, c0) to (r1, c1) (cell
+    coordinates; cell (r, c) covers [r - 0.5, r + 0.5] x [c - 0.5, c + 0.5]).
+
+    The segment is cut where it crosses a cell boundary (rows and columns merged in
+    order of the parameter t); each piece lies in the cell of its midpoint.
+    """
+    dr = r1 - r0
+    dc = c1 - c0
+    length = math.sqrt(dr * dr + dc * dc)
+    if length == 0.0:
+        return 0.0
+    # the next row / column boundary crossed, as a parameter t, and the step between them
+    if dr != 0.0:
+        sr = 1.0 if dr > 0 else -1.0
+        yb = math.floor(r0 + 0.5) + 0.5 if dr > 0 else math.ceil(r0 - 0.5) - 0.5
+        tr = (yb - r0) / dr
+        dtr = sr / dr
+    else:
+        tr = math.inf
+        dtr = math.inf
+    if dc != 0.0:
+        sc = 1.0 if dc > 0 else -1.0
+        xb = math.floor(c0 + 0.5) + 0.5 if dc > 0 else math.ceil(c0 - 0.5) - 0.5
+        tc = (xb - c0) / dc
+        dtc = sc / dc
+    else:
+        tc = math.inf
+        dtc = math.inf
+    total = 0.0
+    t = 0.0
+    while t < 1.0:
+        nxt = min(tr, tc, 1.0)
+        if nxt > t:
+            tm = 0.5 * (t + nxt)
+            r = int(math.floor(r0 + tm * dr + 0.5))
+            c = int(math.floor(c0 + tm * dc + 0.5))
+            total += (nxt - t) * length * (1.0 + w100 * np.float64(cost[r, c]))
+        t = nxt
+        if tr <= t:
+            tr += dtr
+        if tc <= t:
+            tc += dtc
+    return total
+
+
+@nb.njit(**_JIT)
+def _smooth_indices(
+    free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float
+) -> np.ndarray:
     """Greedy string pulling: indices into `path` of the kept vertices.
 
     From the current anchor, extend to the next path cell while it is in line of
-    sight; when it is not, the previous cell becomes the new anchor. A step that
-    is itself not in line of sight (a corner-cut diagonal in the input) is kept
-    as it is.
+    sight (and, with w100 = cost_weight / 100 > 0, while the segment's cost integral is
+    at most the cost of the path cells it replaces); otherwise the previous cell
+    becomes the new anchor. A step that is itself not in line of sight (a corner-cut
+    diagonal in the input) is kept as it is.
     """
     n = path.shape[0]
     keep = np.empty(n, dtype=np.int64)
     if n == 0:
         return keep[:0]
+    weighted = w100 > 0.0
+    pre = np.zeros(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
+    if weighted:
+        for i in range(n - 1):
+            pre[i + 1] = pre[i] + _segment_cost(cost, w100, path[i, 0], path[i, 1],
+                                                path[i + 1, 0], path[i + 1, 1])  # fmt: skip
     keep[0] = 0
     m = 1
     anchor = 0
     k = 1
     while k < n:
-        if _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1]):
+        if _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1]) and (
+            not weighted
+            or k == anchor + 1
+            or _segment_cost(cost, w100, path[anchor, 0], path[anchor, 1], path[k, 0],
+                             path[k, 1]) <= pre[k] - pre[anchor]
+        ):  # fmt: skip
             k += 1
             continue
         if anchor == k - 1:  # the original step is not line-of-sight: keep it
@@ -115,19 +184,45 @@ def line_of_sight(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> b
     return bool(_los(f, int(a[0]), int(a[1]), int(b[0]), int(b[1])))
 
 
-def smooth_path(free: np.ndarray, path: np.ndarray) -> np.ndarray:
+def _cost_args(cost: np.ndarray | None, cost_weight: float, shape: tuple) -> tuple:
+    if cost is None or cost_weight <= 0:
+        return np.zeros((1, 1), dtype=np.uint8), 0.0
+    c = np.ascontiguousarray(cost, dtype=np.uint8)
+    if c.shape != shape:
+        raise ValueError(f"cost has shape {c.shape}, the mask {shape}")
+    return c, float(cost_weight) / 100.0
+
+
+def smooth_path(
+    free: np.ndarray, path: np.ndarray, cost: np.ndarray | None = None, cost_weight: float = 0.0
+) -> np.ndarray:
     """Any-angle shortcut of a cell path: (k, 2) float64 vertices in cell coordinates.
 
     Keeps the first and last cell; every kept vertex is a cell of `path`, and
     every segment between consecutive vertices is in line of sight (except a
     step of the input that already was not). Never longer than `path`, since
-    each segment replaces the sub-path between its ends.
+    each segment replaces the sub-path between its ends. With a traversal `cost`
+    (uint8 (H, W) percent) and `cost_weight` > 0, a segment is also taken only if its
+    cost (`polyline_cost`) is at most that of the sub-path it replaces, so the
+    smoothed path never costs more than `path` either.
     """
     p = np.ascontiguousarray(np.asarray(path, dtype=np.int64).reshape(-1, 2))
     if len(p) <= 2:
         return p.astype(np.float64)
     f = np.ascontiguousarray(free, dtype=np.bool_)
-    return p[_smooth_indices(f, p)].astype(np.float64)
+    c, w100 = _cost_args(cost, cost_weight, f.shape)
+    return p[_smooth_indices(f, p, c, w100)].astype(np.float64)
+
+
+def polyline_cost(points: np.ndarray, cost: np.ndarray | None, cost_weight: float) -> float:
+    """The weighted cost of a polyline of (row, col) points in cells: the line integral of
+    1 + cost_weight x c (c = cost / 100 of the cell under each piece); its length when
+    there is no cost or the weight is 0. Points must lie on the map."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if cost is None or cost_weight <= 0:
+        return polyline_length(p)
+    c, w100 = _cost_args(cost, cost_weight, np.asarray(cost).shape)
+    return float(sum(_segment_cost(c, w100, *a, *b) for a, b in zip(p[:-1], p[1:], strict=True)))
 
 
 def resample(points: np.ndarray, step_cells: float = 1.0) -> np.ndarray:
@@ -170,5 +265,6 @@ def warmup() -> float:
     free[1, 2] = False
     path = np.array([[0, 0], [1, 1], [2, 2], [3, 3], [3, 2]], dtype=np.int64)
     smooth_path(free, path)
+    smooth_path(free, path, np.ones((4, 4), dtype=np.uint8), 1.0)
     line_of_sight(free, (0, 0), (3, 3))
     return time.perf_counter() - t0

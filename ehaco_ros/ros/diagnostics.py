@@ -7,6 +7,8 @@ and the published path.
 
 from __future__ import annotations
 
+import math
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ehaco_ros.outcomes import Outcome
@@ -39,6 +41,7 @@ def outcome_array(report, name: str, stamp) -> DiagnosticArray:
         values.update(
             cost_m=f"{r.cost * res:.6f}" if r.success else "inf",
             cost_cells=f"{r.cost:.6f}" if r.success else "inf",
+            length_m=f"{r.length * res:.6f}" if r.success else "inf",
             iterations=str(r.iterations),
             lost_ants=str(r.lost_ants),
             successful_ants=str(r.successful_ants),
@@ -49,6 +52,8 @@ def outcome_array(report, name: str, stamp) -> DiagnosticArray:
     if report.path is not None:
         values["poses"] = str(len(report.path.poses))
         values["path_length_m"] = f"{convert.path_length_m(report.path):.6f}"
+        if math.isfinite(report.path_cost):
+            values["path_cost_m"] = f"{report.path_cost * grid.resolution:.6f}"
     st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
     msg = DiagnosticArray()
     msg.header.stamp = stamp
@@ -62,7 +67,7 @@ def log_outcome(log, report) -> None:
     r, o = report.result, report.outcome
     if o is Outcome.NONE:
         log.info(
-            f"{report.request.rid} Success: cost {r.cost * report.grid.resolution:.2f} m, "
+            f"{report.request.rid} Success: {report.detail}, "
             f"{len(report.path.poses)} poses, {report.time_s:.3f} s, {r.iterations} "
             f"iterations, {r.lost_ants} lost ants ({r.stop_reason})"
         )

@@ -109,6 +109,7 @@ class Report:
     request: Request
     time_s: float = 0.0
     path: Path | None = None
+    path_cost: float = math.nan  # weighted cost of the published path, cells
     planned: Planned | None = None  # what the pipeline computed (masks, result)
     map_gen: int = 0
     grid: MapGrid | None = None
@@ -130,7 +131,8 @@ class _Cancelled(Exception):
 
 
 def _mask_options(s: Settings) -> MaskOptions:
-    return MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius)
+    return MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius, s.inflation_radius,
+                       s.cost_scaling_factor)  # fmt: skip
 
 
 # --- the node ----------------------------------------------------------------------
@@ -368,7 +370,8 @@ class PlannerNode(Node):
                 grid = convert.grid_from_msg(msg)
                 del msg
                 pipeline = Pipeline(grid)
-                pipeline.prepare(_mask_options(settings), settings.colony.allow_corner_cutting)
+                pipeline.prepare(_mask_options(settings), settings.colony.allow_corner_cutting,
+                                 settings.colony.cost_weight > 0)  # fmt: skip
             except Exception as e:
                 self._reject_map(e)
                 continue
@@ -677,11 +680,14 @@ class PlannerNode(Node):
         report.path = self._path_msg(report, planned.result.path, s)
 
     def _path_msg(self, report: Report, cells: np.ndarray, s: Settings) -> Path:
-        if s.smoothing and len(cells) > 2:
-            free = report.planned.free
-            points = smoothing.resample(smoothing.smooth_path(free, cells), 1.0)
+        if s.smoothing and len(cells) > 1:
+            planned = report.planned
+            points = smoothing.smooth_path(planned.free, cells, planned.cost, s.colony.cost_weight)
+            points = smoothing.resample(points, 1.0)
         else:
             points = np.asarray(cells, dtype=np.float64)
+        planned = report.planned
+        report.path_cost = smoothing.polyline_cost(points, planned.cost, s.colony.cost_weight)
         return convert.path_msg(report.grid, points, report.request.goal.orientation, self._now())
 
     # --- outputs ------------------------------------------------------------------

@@ -36,10 +36,12 @@ class Spec:
 
 
 # The node's defaults for colony parameters where they differ from ColonyParams': robots
-# plan with the geodesic d and a time budget (Smac2D's max_planning_time default).
+# plan with the geodesic d, a time budget (Smac2D's max_planning_time default) and a
+# traversal cost that keeps them off obstacles (Smac's cost_travel_multiplier default).
 NODE_COLONY_DEFAULTS: dict[str, object] = {
     "heuristic": "geodesic",
     "epsilon": GEODESIC_EPSILON,
+    "cost_weight": 2.0,
     "time_budget": 2.0,
     "seed": -1,
 }
@@ -56,11 +58,18 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
     Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
     Spec("allow_unknown", False, "plan through unknown (-1) cells"),
     Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
+    Spec("inflation_radius", 0.55,
+         "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
+         "inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0",
+         0.0, 100.0),
+    Spec("cost_scaling_factor", 3.0,
+         "1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d", 0.0, 1e6),
     Spec("goal_tolerance", 0.5,
          "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
          "within this distance (topic goals; make_plan uses the request's tolerance)", 0.0, 1e6),
-    Spec("smoothing", False,
-         "any-angle line-of-sight shortcuts, poses resampled at map resolution"),
+    Spec("smoothing", True,
+         "any-angle shortcuts through free cells that never raise the weighted cost, poses "
+         "resampled at map resolution (false: the grid path)"),
     Spec("publish_intermediate", True, "publish the best path so far as it improves"),
     Spec("intermediate_min_period", 0.1,
          "s between two intermediate paths (the first and the final are never held back)",
@@ -145,6 +154,8 @@ class Settings:
     occupied_threshold: int
     allow_unknown: bool
     robot_radius: float
+    inflation_radius: float
+    cost_scaling_factor: float
     goal_tolerance: float
     smoothing: bool
     publish_intermediate: bool
@@ -170,7 +181,8 @@ class Settings:
         kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
         kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
         colony = ColonyParams(**kw).validate()
-        for name in ("robot_radius", "goal_tolerance", "pheromone_decay"):
+        for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance",
+                     "pheromone_decay"):  # fmt: skip
             if not math.isfinite(float(values[name])):
                 raise ParamError(f"{name}={values[name]!r}: must be finite")
         node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}

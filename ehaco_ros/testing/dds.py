@@ -449,8 +449,9 @@ def angle_diff(a: float, b: float) -> float:
     return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
 
 
-def los_free(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
-    """Dense-sampling check that the segment between two cell centres stays in free cells."""
+def los_free(free: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Dense-sampling check that the segment between two points in cell coordinates (cell
+    centres at integers) stays in free cells; a sample on a cell edge needs both cells."""
     n = max(2, int(60 * max(abs(a[0] - b[0]), abs(a[1] - b[1]), 1)))
     for t in np.linspace(0, 1, n):
         r, c = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])

@@ -12,7 +12,9 @@ geometry (`convert.grid_from_msg`, `MapGrid.world_to_cell`, `core.grid.inflate`,
   one exception is the node's documented start escape: a start inside the
   inflation may leave through the raw-free cells within `robot_radius` of it;
 * consecutive poses are legal 8-connected moves (no corner cutting), or, with
-  `smoothing`, line-of-sight segments through free cells;
+  `smoothing` (the node's default), at most one cell apart on segments that stay in
+  those free cells (densely sampled between the poses themselves, so no segment
+  crosses an inscribed or lethal cell);
 * the first pose is at the start, the last at the goal or, when the goal cell
   is blocked or unreachable, within the goal tolerance of it, with the goal's
   orientation;
@@ -61,7 +63,7 @@ GEOMETRY_DEFAULTS: dict[str, object] = {
     "allow_unknown": False,
     "goal_tolerance": 0.5,
     "allow_corner_cutting": False,
-    "smoothing": False,
+    "smoothing": True,
 }
 
 
@@ -74,7 +76,7 @@ class Geometry:
     allow_unknown: bool = False
     goal_tolerance: float = 0.5
     allow_corner_cutting: bool = False
-    smoothing: bool = False
+    smoothing: bool = True
 
 
 @dataclass(frozen=True)
@@ -224,7 +226,8 @@ class Tracker:
             for i in range(len(cells) - 1):
                 if math.dist(xy[i], xy[i + 1]) > grid.resolution * (1 + 1e-6):
                     return f"poses {i},{i + 1} are more than one cell apart"
-                if not los_free(plan_free, cells[i], cells[i + 1]):
+                a, b = grid.world_to_point(*xy[i]), grid.world_to_point(*xy[i + 1])
+                if not los_free(plan_free, a, b):
                     return f"segment {i} {cells[i]}->{cells[i + 1]} leaves free space"
         else:
             centres = grid.cells_to_world(np.array(cells, dtype=float))

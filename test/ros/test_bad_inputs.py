@@ -360,6 +360,19 @@ register("param_heuristic_unknown", "InvalidParameters",
          bad_param("heuristic", "manhattan", "one of"))  # fmt: skip
 register("param_threads_negative", "InvalidParameters", bad_param("threads", -1, "range"))
 register("param_threads_too_many", "InvalidParameters", bad_param("threads", 1000, "range"))
+register("param_cost_weight_negative", "InvalidParameters",
+         bad_param("cost_weight", -0.5, "range"))  # fmt: skip
+register("param_cost_weight_nan", "InvalidParameters", bad_param("cost_weight", NAN, "range"))
+register("param_cost_weight_too_big", "InvalidParameters",
+         bad_param("cost_weight", 1000.0, "range"))  # fmt: skip
+register("param_inflation_radius_negative", "InvalidParameters",
+         bad_param("inflation_radius", -0.1, "range"))  # fmt: skip
+register("param_inflation_radius_inf", "InvalidParameters",
+         bad_param("inflation_radius", INF, "range"))  # fmt: skip
+register("param_cost_scaling_factor_negative", "InvalidParameters",
+         bad_param("cost_scaling_factor", -3.0, "range"))  # fmt: skip
+register("param_cost_weight_wrong_type", "InvalidParameters",
+         bad_param("cost_weight", "heavy", "type"))  # fmt: skip
 register("param_read_only", "InvalidParameters",
          bad_param("robot_pose_topic", "odom", "read-only"))  # fmt: skip
 

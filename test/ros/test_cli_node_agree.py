@@ -32,12 +32,20 @@ def node():
 @pytest.mark.parametrize(
     "node_params, cli_args",
     [
-        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1},
+        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 0.0},
          ["--heuristic", "geodesic", "--robot-radius", "0.1"]),
-        ({"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.1},
+        ({"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.1, "cost_weight": 0.0},
          ["--heuristic", "euclidean", "--epsilon", "0.5", "--robot-radius", "0.1"]),
-        ({"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.0, "diffusion": False},
+        ({"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.0, "diffusion": False,
+          "cost_weight": 0.0},
          ["--robot-radius", "0", "--no-diffusion"]),
+        # the node's shipped traversal cost (its inflation defaults are the CLI's too)
+        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 2.0},
+         ["--heuristic", "geodesic", "--robot-radius", "0.1", "--cost-weight", "2"]),
+        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 5.0,
+          "inflation_radius": 0.3, "cost_scaling_factor": 10.0},
+         ["--heuristic", "geodesic", "--robot-radius", "0.1", "--cost-weight", "5",
+          "--inflation-radius", "0.3", "--cost-scaling-factor", "10"]),
     ],
 )  # fmt: skip
 def test_cli_and_make_plan_give_the_same_path(node, capsys, node_params, cli_args):

@@ -242,13 +242,15 @@ def test_defaults_are_in_range_and_valid():
         if spec.choices:
             assert spec.default in spec.choices
     # the colony defaults are ColonyParams.geodesic()'s (seed -1 = None; the node has a time
-    # budget)
+    # budget and a traversal cost)
     core = ColonyParams.geodesic()
     for f in dataclasses.fields(ColonyParams):
-        if f.name in ("seed", "time_budget"):
+        if f.name in ("seed", "time_budget", "cost_weight"):
             continue
         assert getattr(s.colony, f.name) == getattr(core, f.name), f.name
     assert s.colony.seed is None and s.colony.time_budget == 2.0
+    assert s.colony.cost_weight == 2.0 and core.cost_weight == 0.0
+    assert s.smoothing and (s.inflation_radius, s.cost_scaling_factor) == (0.55, 3.0)
     assert {f.name for f in dataclasses.fields(ColonyParams)} <= set(SPECS)
 
 

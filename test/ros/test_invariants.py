@@ -38,7 +38,7 @@ def path_msg(grid: GridMap, cells, yaw: float = 0.0):
 
 def tracker_with(*grids: GridMap, start=START, goal=GOAL) -> Tracker:
     """Start, goal, then each map in turn."""
-    tr = Tracker(Geometry(robot_radius=0.1))
+    tr = Tracker(Geometry(robot_radius=0.1, smoothing=False))  # grid paths
     tr.sent_start(start_msg(*A.world(*start)))
     tr.sent_goal(pose(*A.world(*goal)))
     for g in grids:

@@ -47,6 +47,10 @@ def planner():
         "--params-file", str(REPO / "config" / "planner.yaml"),
         "-p", f"robot_radius:={RADIUS}",
         "-p", "time_budget:=5.0",
+        # these tests check grid paths and their lengths: no traversal cost, no smoothing
+        # (the shipped defaults are checked in test_costmap.py)
+        "-p", "cost_weight:=0.0",
+        "-p", "smoothing:=false",
     )  # fmt: skip
     yield p
     rc = p.stop()

@@ -99,7 +99,7 @@ def test_no_map_then_map_yaml_then_no_start_then_success(planner, probe):
     t = probe.publish_goal(*GOAL, 0.5)
     o = probe.wait_outcome(t, source="goal_pose", outcome="Success")
     path = probe.wait(lambda: probe.paths_since(t), what="a path")[-1]
-    check_path(path, MAP, START, GOAL, 0.5)
+    check_path(path, MAP, START, GOAL, 0.5, any_angle=True)  # smoothing is on by default
     assert o.num("iterations") <= 20
 
 
@@ -115,7 +115,7 @@ def test_newest_start_wins_between_initialpose_and_amcl_pose(probe):
         t = probe.publish_goal(*GOAL, -0.5)
         probe.wait_outcome(t, source="goal_pose", outcome="Success")
         path = probe.wait(lambda: probe.paths_since(t), what="a path")[-1]
-        check_path(path, MAP, start, GOAL, -0.5)
+        check_path(path, MAP, start, GOAL, -0.5, any_angle=True)
 
     a = MAP.world(25, 5)
     msg = PoseWithCovarianceStamped()
