@@ -64,16 +64,6 @@ from ehaco_ros.ros.convert import Pose2D
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
 
 NODE_NAME = "ehaco_planner"
-# The interpreter's GIL switch interval in the `planner` process (CPython's default is
-# 5 ms). A thread that waits for the GIL gets it only after this interval when another
-# thread keeps taking it back; the planning workers (message building, the colony's
-# kernel calls, which run in chunks of about 2 ms on small maps) would then hold off the
-# executor: under a 50 Hz goal burst (benchmarks/load.py) about 40 % of the goals were
-# dropped by DDS and make_plan answered in up to 4 s. With 0.2 ms the burst holds
-# (docs/RELIABILITY.md). This is process-wide, so it is set in main() and not by the
-# node: another host of PlannerNode must set it too; planning in a worker process would
-# remove the need (not built).
-SWITCH_INTERVAL_S = 0.0002
 EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
 MAKE_PLAN_QUEUE = 100  # make_plan requests DDS keeps until an executor thread takes them
 
@@ -194,7 +184,17 @@ class PlannerNode(Node):
             event_callbacks=self._qos_hint("map", "reliable + transient local",
                                            ": publish the map reliable + transient local"),
         )  # fmt: skip
-        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10, callback_group=group)
+        # No QoS event handlers on goal_pose, not even rclpy's default ones: an event handler
+        # is a waitable that stays in the executor's wait set while a goal taken from the
+        # wait set waits for an executor thread, and the DDS reader's unread data then wakes
+        # the wait at once, again and again. The executor rebuilt its wait set in Python
+        # some 1500 times a second, holding the GIL, and the thread that was to take the goal
+        # got the GIL only at the interpreter's forced switch (5 ms): under a 50 Hz goal
+        # burst DDS dropped up to 65 % of the goals (docs/RELIABILITY.md, bug 6).
+        self.create_subscription(
+            PoseStamped, "goal_pose", self._on_goal, 10, callback_group=group,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
+        )  # fmt: skip
         self.create_subscription(
             PoseWithCovarianceStamped, "initialpose",
             lambda m: self._on_start(m, "initialpose"), 10, callback_group=group,
@@ -753,7 +753,6 @@ def main(args: list[str] | None = None) -> int:
     replaced by a flag that the spin loop checks every 0.1 s, and ignored once stopping.
     Exit status 0.
     """
-    sys.setswitchinterval(SWITCH_INTERVAL_S)  # process-wide, so here and not in the node
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda _sig, _frame: stop.set())
