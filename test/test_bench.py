@@ -34,6 +34,7 @@ CSV_FOR = {
     "reuse": ["reuse"],
     "sensitivity": ["sensitivity_movingai"],
     "scaling": ["scaling"],
+    "clearance": ["clearance"],
 }
 
 

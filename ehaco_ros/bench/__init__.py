@@ -2,7 +2,7 @@
 
 Each experiment is one seeded command that writes OUT/results/<name>.json (+ a per-run
 .csv) and OUT/figures/<name>*.png, then regenerates OUT/RESULTS.md from every result
-present. `--quick` runs the small CI form (all ten in well under a minute). The
+present. `--quick` runs the small CI form (all eleven in well under a minute). The
 published docs/RESULTS.md comes from one command per experiment,
 
     python -m ehaco_ros bench EXPERIMENT --out docs
@@ -33,6 +33,7 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
     "reuse": ("reuse:exp_reuse", "Exp. 8: warm vs cold pheromone when re-planning"),
     "sensitivity": ("sensitivity:exp_sensitivity", "Exp. 9: epsilon and metric sensitivity"),
     "scaling": ("scaling:exp_scaling", "Exp. 10: time and cost/optimum vs map size"),
+    "clearance": ("clearance:exp_clearance", "Exp. 11: clearance vs cost_weight (node's path)"),
 }
 
 

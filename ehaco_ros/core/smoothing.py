@@ -80,7 +80,16 @@ def _segment_cost(
     cost: np.ndarray, w100: float, r0: float, c0: float, r1: float, c1: float
 ) -> float:
     """Line integral of 1 + w100 x cost[cell] from (r0, c0) to (r1, c1) (cell
-    coordinates; cell (r, c) covers [r - 0.5, r + 0.5] x [c - 0.5, c + 0.5]).
+    coordinates; cell (r, c) covers [r - 0.5, r + 0.5] x [c - 0.5, c + 0.5])."""
+    return _segment_walk(cost, w100, r0, c0, r1, c1)[0]
+
+
+@nb.njit(**_JIT)
+def _segment_walk(
+    cost: np.ndarray, w100: float, r0: float, c0: float, r1: float, c1: float
+) -> tuple:
+    """(line integral of 1 + w100 x cost[cell], highest cost of a cell it runs through)
+    from (r0, c0) to (r1, c1).
 
     The segment is cut where it crosses a cell boundary (rows and columns merged in
     order of the parameter t); each piece lies in the cell of its midpoint.
@@ -89,7 +98,7 @@ def _segment_cost(
     dc = c1 - c0
     length = math.sqrt(dr * dr + dc * dc)
     if length == 0.0:
-        return 0.0
+        return 0.0, 0
     # the next row / column boundary crossed, as a parameter t, and the step between them
     if dr != 0.0:
         sr = 1.0 if dr > 0 else -1.0
@@ -108,6 +117,7 @@ def _segment_cost(
         tc = math.inf
         dtc = math.inf
     total = 0.0
+    top = 0
     t = 0.0
     while t < 1.0:
         nxt = min(tr, tc, 1.0)
@@ -116,12 +126,13 @@ def _segment_cost(
             r = int(math.floor(r0 + tm * dr + 0.5))
             c = int(math.floor(c0 + tm * dc + 0.5))
             total += (nxt - t) * length * (1.0 + w100 * np.float64(cost[r, c]))
+            top = max(top, int(cost[r, c]))
         t = nxt
         if tr <= t:
             tr += dtr
         if tc <= t:
             tc += dtc
-    return total
+    return total, top
 
 
 @nb.njit(**_JIT)
@@ -131,10 +142,16 @@ def _smooth_indices(
     """Greedy string pulling: indices into `path` of the kept vertices.
 
     From the current anchor, extend to the next path cell while it is in line of
-    sight (and, with w100 = cost_weight / 100 > 0, while the segment's cost integral is
-    at most the cost of the path cells it replaces); otherwise the previous cell
-    becomes the new anchor. A step that is itself not in line of sight (a corner-cut
-    diagonal in the input) is kept as it is.
+    sight and, with w100 = cost_weight / 100 > 0, while the segment (a) costs no more
+    (its integral) than the path cells it replaces and (b) runs through no cell costlier
+    than the costliest of them; otherwise the previous cell becomes the new anchor. A
+    step that is itself not in line of sight (a corner-cut diagonal in the input) is
+    kept as it is.
+
+    (b) keeps the grid path's clearance: the 8-connected path is up to 8 % longer than
+    a straight line, and without (b) that excess buys a straight shortcut that passes
+    much closer to an obstacle corner at the same integral (measured on the Nav2
+    warehouse map: 0.40 m kept by the grid path, 0.10 m by the shortcut).
     """
     n = path.shape[0]
     keep = np.empty(n, dtype=np.int64)
@@ -151,12 +168,15 @@ def _smooth_indices(
     anchor = 0
     k = 1
     while k < n:
-        if _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1]) and (
-            not weighted
-            or k == anchor + 1
-            or _segment_cost(cost, w100, path[anchor, 0], path[anchor, 1], path[k, 0],
-                             path[k, 1]) <= pre[k] - pre[anchor]
-        ):  # fmt: skip
+        ok = _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1])
+        if ok and weighted and k > anchor + 1:
+            top = 0  # the costliest cell of path[anchor..k]
+            for j in range(anchor, k + 1):
+                top = max(top, int(cost[path[j, 0], path[j, 1]]))
+            seg, seg_top = _segment_walk(cost, w100, path[anchor, 0], path[anchor, 1],
+                                         path[k, 0], path[k, 1])  # fmt: skip
+            ok = seg <= pre[k] - pre[anchor] and seg_top <= top
+        if ok:
             k += 1
             continue
         if anchor == k - 1:  # the original step is not line-of-sight: keep it

@@ -16,7 +16,7 @@ from ehaco_ros.core import ColonyParams, InputError, ParamError, plan
 from ehaco_ros.core import grid as G
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.prepared import PreparedGrid, geodesic_distances, to_cells
-from ehaco_ros.core.smoothing import line_of_sight, polyline_cost, smooth_path
+from ehaco_ros.core.smoothing import _segment_walk, line_of_sight, polyline_cost, smooth_path
 from ehaco_ros.oracle import distances_from, optimal_cost
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -220,8 +220,11 @@ def test_smoothing_with_cost_never_raises_it_and_stays_in_free_cells():
         assert len(pts) < len(r.path)
         assert polyline_cost(pts, cost, w) <= polyline_cost(r.path, cost, w) + 1e-9
         assert polyline_cost(r.path, cost, w) == pytest.approx(r.cost, rel=1e-12)
+        top = int(cost[tuple(r.path.T)].max())
         for a, b in zip(pts[:-1], pts[1:], strict=True):
             assert line_of_sight(free, tuple(a.astype(int)), tuple(b.astype(int)))
+            # no segment runs through a cell costlier than the grid path's costliest
+            assert _segment_walk(cost, w / 100, *a, *b)[1] <= top
     # without a weight the smoothing is the plain line-of-sight one
     r = plan(free, (30, 5), (30, 85), ColonyParams.geodesic(seed=4))
     assert np.array_equal(smooth_path(free, r.path, cost, 0.0), smooth_path(free, r.path))

@@ -63,6 +63,17 @@ def probe(planner):
     pr.wait_matched()
     pr.publish_map(BASE.msg())
     pr.publish_start(*START)
+    # DDS keeps each topic's order but not the order across topics: a goal may reach the
+    # node before the map or the start sent ahead of it. Goals go until one is planned.
+    deadline = time.monotonic() + 60
+    while True:
+        t = pr.publish_goal(*GOAL)
+        o = pr.wait_outcome(t, source="goal_pose")
+        if o.outcome not in ("NoStart", "NoMap") or time.monotonic() > deadline:
+            break
+        pr.publish_start(*START)
+        time.sleep(0.5)
+    assert o.outcome == "Success", o.message
     yield pr
     pr.close()
 

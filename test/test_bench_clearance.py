@@ -1,0 +1,213 @@
+"""Exp. 11 (`python -m ehaco_ros bench clearance`): the quick form writes its rows, meets
+the issue's target on the hand-made room, and the clearance metrics give known answers
+on hand-made grids."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ehaco_ros.bench import EXPERIMENTS, main
+from ehaco_ros.bench.clearance import (
+    QUICK_WEIGHTS,
+    ObstacleIndex,
+    clearance,
+    far_pairs,
+    free_width,
+    obstacle_mask,
+    path_clearance,
+    path_samples,
+    room_grid,
+    wide_space,
+)
+
+PNG = b"\x89PNG\r\n\x1a\n"
+RES = 0.05  # m/cell in the hand-made grids
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("clearance")
+    assert main(["clearance", "--quick", "--out", str(out), "--no-progress"]) == 0
+    return out, json.loads((out / "results" / "clearance.json").read_text())
+
+
+def _row(doc: dict, name: str, weight: float) -> dict:
+    rows = [r for r in doc["rows"] if r["map"] == name and r["weight"] == weight]
+    assert len(rows) == 1, (name, weight)
+    return rows[0]
+
+
+def test_registered():
+    assert EXPERIMENTS["clearance"][0] == "clearance:exp_clearance"
+
+
+def test_quick_rows_for_every_map_and_weight(quick):
+    out, doc = quick
+    assert doc["experiment"] == "clearance" and doc["quick"] is True
+    assert doc["maps"] == ["room", "turtlebot3_world"]
+    assert doc["settings"]["weights"] == list(QUICK_WEIGHTS)
+    for name in doc["maps"]:
+        for w in QUICK_WEIGHTS:
+            r = _row(doc, name, w)
+            assert r["samples"] > 100
+            assert 0.8 < r["length_ratio"] < 2.0
+            assert 0.0 < r["min_clearance_m"] <= r["mean_clearance_m"]
+            assert 0.0 <= r["share_ge_target"] <= 1.0
+            assert r["time_s"] > 0 and r["stop_reason"]
+        assert _row(doc, name, 0.0)["time_ratio"] == pytest.approx(1.0)
+    agg = {(a["map"], a["weight"]) for a in doc["summary"]}
+    assert agg == {(m, w) for m in doc["maps"] for w in QUICK_WEIGHTS}
+    lines = (out / "results" / "clearance.csv").read_text().splitlines()
+    assert len(lines) == 1 + len(doc["rows"])
+    for fig in doc["figures"]:
+        data = (out / "figures" / fig).read_bytes()
+        assert fig.startswith("clearance") and data[:8] == PNG and len(data) > 5000
+    md = (out / "RESULTS.md").read_text()
+    assert "## 11. Clearance" in md
+    assert "python -m ehaco_ros bench clearance --quick" in md
+    for fig in doc["figures"]:
+        assert f"](figures/{fig})" in md
+
+
+def test_quick_room_meets_the_target_at_the_default_weight(quick):
+    _out, doc = quick
+    w0, w2 = _row(doc, "room", 0.0), _row(doc, "room", 2.0)
+    assert w2["min_clearance_wide_m"] >= 0.30
+    assert w2["length_ratio"] <= 1.15
+    # the issue: without the cost the path grazes the shelf corner with space to spare
+    assert w0["min_clearance_m"] < 0.2 < w2["min_clearance_m"]
+    assert w0["min_clearance_m"] < w2["min_clearance_m"]
+    # the smoothed (any-angle) path may undercut the 8-connected grid optimum
+    assert w0["length_ratio"] < 1.0
+    assert w2["share_ge_target"] == pytest.approx(1.0)
+    room = [a for a in doc["summary"] if a["map"] == "room" and a["weight"] == 2.0][0]
+    assert room["target_met"] is True
+
+
+# --------------------------------------------------------------------------- metrics
+
+
+def test_clearance_to_a_wall_square():
+    obs = np.zeros((10, 10), dtype=bool)
+    obs[0, :] = True
+    # 3 cells centre to centre = 2.5 cells to the wall cell's square = 0.125 m
+    assert clearance(np.array([[3.0, 5.0]]), obs, RES) == pytest.approx([0.125])
+    # off-centre points: distance to the face, not to a centre
+    assert clearance(np.array([[0.75, 2.3]]), obs, RES) == pytest.approx([0.0125])
+    # inside the obstacle square: 0
+    assert clearance(np.array([[0.2, 4.0]]), obs, RES) == pytest.approx([0.0])
+
+
+def test_clearance_to_a_single_cell_is_to_its_corner():
+    obs = np.zeros((9, 9), dtype=bool)
+    obs[4, 4] = True
+    # (7, 7): 3 cells each way from the centre, 2.5 from the corner (4.5, 4.5)
+    d = clearance(np.array([[7.0, 7.0], [4.0, 8.0]]), obs, RES)
+    assert d == pytest.approx([2.5 * math.sqrt(2) * RES, 3.5 * RES])
+    idx = ObstacleIndex(obs, RES)
+    dist, near = idx.nearest(np.array([[7.0, 7.0]]))
+    assert dist[0] == pytest.approx(2.5 * math.sqrt(2))
+    assert near[0] == pytest.approx([4.5, 4.5])
+
+
+def test_clearance_matches_brute_force():
+    rng = np.random.default_rng(3)
+    obs = rng.random((40, 50)) < 0.08
+    pts = rng.uniform(-0.5, 49.5, size=(400, 2)) * [40 / 50, 1.0]
+    centres = np.argwhere(obs).astype(float)
+    o = np.clip(pts[:, None, :], centres - 0.5, centres + 0.5)
+    brute = np.hypot(*(pts[:, None, :] - o).transpose(2, 0, 1)).min(axis=1) * RES
+    assert clearance(pts, ObstacleIndex(obs, RES)) == pytest.approx(brute, abs=1e-12)
+
+
+def test_obstacle_mask_counts_occupied_and_unknown():
+    values = np.array([[0, 64, 65, 100, -1]])
+    assert obstacle_mask(values).tolist() == [[False, False, True, True, True]]
+
+
+def _corridor(cells: int, length: int = 60) -> np.ndarray:
+    """Walls at rows 0 and cells + 1, `cells` free rows between them."""
+    obs = np.zeros((cells + 2, length), dtype=bool)
+    obs[0, :] = obs[-1, :] = True
+    return obs
+
+
+@pytest.mark.parametrize(("cells", "wide"), [(20, False), (23, False), (24, True), (30, True)])
+def test_wide_space_in_a_corridor(cells, wide):
+    # 20 cells = 1.0 m, 24 = exactly 1.2 m (counts), 30 = 1.5 m; wherever across it
+    obs = _corridor(cells)
+    pts = np.array([[1.0, 30.0], [cells / 2 + 0.3, 30.0], [float(cells), 12.0]])
+    assert wide_space(pts, obs, RES).tolist() == [wide] * 3
+
+
+def test_wide_space_ray_is_blocked_by_a_far_obstacle():
+    # a wall at row 0 (face at row 0.5) and a pillar in front of it: the ray from the
+    # wall through (3, 30) needs free space up to row 24.5 (1.2 m); (3, 50) is beside it
+    obs = np.zeros((60, 60), dtype=bool)
+    obs[0, :] = True
+    obs[26:31, 28:33] = True  # pillar face at row 25.5: 25 cells = 1.25 m from the wall
+    pts = np.array([[3.0, 30.0], [3.0, 50.0]])
+    assert wide_space(pts, obs, RES).tolist() == [True, True]
+    obs[16:31, 28:33] = True  # now from row 15.5: 15 cells = 0.75 m from the wall
+    assert wide_space(pts, obs, RES).tolist() == [False, True]
+
+
+def test_wide_space_no_obstacle_and_on_obstacle():
+    assert wide_space(np.array([[2.0, 2.0]]), np.zeros((5, 5), bool), RES).tolist() == [True]
+    obs = _corridor(30)
+    assert wide_space(np.array([[0.5, 5.0]]), obs, RES).tolist() == [False]  # clearance 0
+
+
+def test_free_width_sees_a_gap_the_wide_test_counts():
+    # a block below (rows 0..39, cols 0..39) and one above-right (rows 50.., cols 40..):
+    # at (41, 38) the nearest obstacle is the lower block's face; the ray from it runs
+    # up column 38, past the upper block, so the point counts as wide, although the
+    # narrowest chord through it (to the upper block's corner) is only ~10 cells
+    obs = np.zeros((100, 100), dtype=bool)
+    obs[:40, :40] = True
+    obs[50:, 40:] = True
+    p = np.array([41.0, 38.0])
+    assert wide_space(p[None], obs, RES).tolist() == [True]
+    assert free_width(p, obs, RES) == pytest.approx(0.51, abs=0.02)
+    # across a 20-cell (1.0 m) corridor, wherever in it
+    corridor = np.zeros((80, 80), dtype=bool)
+    corridor[:, 49] = corridor[:, 70] = True  # columns 50..69 free
+    for col in (51.0, 60.0, 68.5):
+        assert free_width(np.array([40.0, col]), corridor, RES) == pytest.approx(1.0, abs=0.01)
+
+
+def test_path_samples_trim_and_spacing():
+    line = np.array([[0.0, 0.0], [0.0, 100.0]])  # 100 cells = 5 m at 0.05 m/cell
+    s = path_samples(line, RES)
+    steps = np.hypot(*np.diff(s, axis=0).T)
+    assert steps.max() <= 0.25 + 1e-9
+    assert s[0] == pytest.approx([0.0, 10.0]) and s[-1] == pytest.approx([0.0, 90.0])
+    assert len(path_samples(np.array([[0.0, 0.0], [0.0, 19.0]]), RES)) == 0  # < 1 m
+
+
+def test_path_clearance_of_a_straight_path_along_a_wall():
+    obs = np.zeros((40, 120), dtype=bool)
+    obs[0, :] = True
+    path = np.array([[7.0, 10.0], [7.0, 110.0]])  # 6.5 cells = 0.325 m from the wall face
+    m = path_clearance(path, obs, RES)
+    assert m["min"] == pytest.approx(0.325) and m["mean"] == pytest.approx(0.325)
+    assert m["share_ok"] == 1.0 and m["share_wide"] == 1.0
+    assert m["min_wide"] == pytest.approx(0.325)
+
+
+def test_room_and_pairs():
+    g = room_grid()
+    assert g.shape == (102, 202) and g.resolution == RES
+    free = g.values == 0
+    # the shelf (x 4..6, y 1.5..2) is occupied at its centre, the room free around it
+    assert not free[g.world_to_cell(5.0, 1.75)] and free[g.world_to_cell(5.0, 1.2)]
+    pairs = far_pairs(free, 3, seed=1)
+    assert len(pairs) == 3
+    for s, t in pairs:
+        assert free[s] and free[t] and math.dist(s, t) >= 0.4 * 200
+    assert pairs == far_pairs(free, 3, seed=1)
