@@ -18,10 +18,12 @@ times, from just before publishing the goal:
 Both include DDS delivery both ways on loopback. Measured in the same run, on the
 same queries, as references:
 
-* the in-process core (`ehaco_ros.core.plan`, same colony parameters, compiled
-  kernels): time to its first callback with a path and its total time;
-* scipy.sparse.csgraph.dijkstra on the same 8-connected graph (single source,
-  full tree; the graph build is not timed), whose optimum gives cost / optimum.
+* the in-process core (`ehaco_ros.core.plan`, same colony parameters and the node's
+  traversal cost, compiled kernels): time to its first callback with a path and its
+  total time;
+* scipy.sparse.csgraph.dijkstra on the same 8-connected graph with the same weighted
+  move costs (single source, full tree; the graph build is not timed), whose optimum
+  gives cost / optimum (the weighted cost against the weighted optimum).
 
 Medians are printed with min and max, and the targets (TurtleBot3 map: first <= 50 ms,
 final <= 500 ms; warehouse map with robot_radius 0: first <= 0.5 s, final <= 1.5 s,
@@ -103,6 +105,7 @@ def bench_map(name: str, exe: str, args) -> None:
 
     from ehaco_ros.core import plan, warmup
     from ehaco_ros.oracle import grid_graph
+    from ehaco_ros.pipeline import MaskOptions, Pipeline
     from ehaco_ros.ros.parameters import PARAMETERS, Settings
     from ehaco_ros.testing.dds import map_queries
 
@@ -125,7 +128,18 @@ def bench_map(name: str, exe: str, args) -> None:
 
     # --- references, in-process ---
     warmup()
-    graph = grid_graph(free)
+    # the node's traversal cost (its defaults: cost_weight 2 on Nav2's inflation), so the
+    # in-process colony and the optimum are the node's weighted problem
+    weight = settings.colony.cost_weight
+    opts = MaskOptions(settings.occupied_threshold, settings.allow_unknown,
+                       settings.robot_radius, settings.inflation_radius,
+                       settings.cost_scaling_factor)  # fmt: skip
+    cost = Pipeline(grid).traversal_cost(opts) if weight > 0 else None
+    print(
+        f"traversal cost: cost_weight {weight:g}, inflation_radius "
+        f"{settings.inflation_radius:g} m, cost_scaling_factor {settings.cost_scaling_factor:g}"
+    )
+    graph = grid_graph(free, False, cost, weight)
     w = grid.width
     core_first, core_total, dij_t, optimum = [], [], [], []
     for s, g in pairs:
@@ -140,7 +154,7 @@ def bench_map(name: str, exe: str, args) -> None:
                 first.append(time.perf_counter())
 
         t0 = time.perf_counter()
-        plan(free, s, g, settings.colony, callback=cb)
+        plan(free, s, g, settings.colony, callback=cb, cost=cost)
         core_total.append(time.perf_counter() - t0)
         core_first.append((first[0] if first else math.nan) - t0)
 
@@ -203,7 +217,7 @@ def bench_map(name: str, exe: str, args) -> None:
         ("node: plan time inside the node (diag time_s)", node_t),
         ("core in-process: first callback with a path", core_first),
         ("core in-process: whole plan", core_total),
-        ("scipy dijkstra (single source, full tree)", dij_t),
+        ("scipy dijkstra (single source, full tree, same costs)", dij_t),
     ]
     for label, v in rows:
         print(f"  {label:<48} {fmt(v)}")

@@ -129,6 +129,7 @@ def ehaco_rules(params: ColonyParams) -> K.Rules:
         restrict=empty_i,
         eta_field=np.empty(0, dtype=np.float64),
         force_dir=empty_i,
+        merge_h=np.empty(0, dtype=np.float32),
     )
 
 
@@ -576,6 +577,8 @@ def plan(
                     0, no_stats)  # fmt: skip
     if not reach:
         return done(np.empty((0, 2), dtype=np.int64), math.inf, None, "unreachable", 0, no_stats)
+    if grid.weighted(params.cost_weight).hw > 0 and hfield.dtype == np.float32:
+        rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
     token = cancel if isinstance(cancel, CancelToken) else None
     chunked = cancel is None or token is not None

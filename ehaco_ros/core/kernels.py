@@ -98,6 +98,7 @@ class Rules(NamedTuple):
     restrict: np.ndarray  # int64 (n,) or empty: only moves to restrict[cur] - 1 (Two-stage A)
     eta_field: np.ndarray  # float64 (n,) or empty: eta per cell (Two-stage B)
     force_dir: np.ndarray  # int64 (n,) or empty: ACO-PDG force direction per cell
+    merge_h: np.ndarray  # float32 (n,) or empty: the merge's A* heuristic (else octile)
 
 
 class Slot(NamedTuple):
@@ -269,8 +270,8 @@ def geodesic_distances(
     than 1), no cell of a bucket can improve another of the same bucket, so each bucket
     is final once reached and needs no ordering inside. A move reaches at most
     sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
-    without cost). Move costs are symmetric, so this is also the cost from every cell
-    to `source`.
+    without cost; rounded up to a power of two). Move costs are symmetric, so this is
+    also the cost from every cell to `source`.
 
     With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
     stops past factor * d + margin, and every cell further away stays +inf (tentative
@@ -283,14 +284,18 @@ def geodesic_distances(
     n = lmask.shape[0]
     dist = np.full(n, np.inf, dtype=np.float64)
     off = offsets(grid.wp)
-    nr = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
+    need = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
+    nr = 4  # a power of two, so that the bucket of a distance is a mask, not a division
+    while nr < need:
+        nr *= 2
+    ring_mask = nr - 1
     weighted = hw != 0.0
     # move_cost for every move and cost sum cu + cv (exactly its value: the sum of two
     # integers is exact), read instead of computed in the inner loop
-    tbl = np.empty((8, 199 if weighted else 0), dtype=np.float64)
+    tbl = np.empty(8 * 199 if weighted else 0, dtype=np.float64)
     for k in range(8):
-        for t in range(tbl.shape[1]):
-            tbl[k, t] = STEP[k] * (1.0 + hw * np.float64(t))
+        for t in range(199 if weighted else 0):
+            tbl[k * 199 + t] = STEP[k] * (1.0 + hw * np.float64(t))
     ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
@@ -311,7 +316,7 @@ def geodesic_distances(
                     if dist[v] >= bucket:
                         dist[v] = np.inf
             break
-        b = bucket % nr
+        b = bucket & ring_mask
         i = 0
         while i < size[b]:
             u = ring[b][i]
@@ -330,10 +335,10 @@ def geodesic_distances(
                 if (bits >> k) & 1 == 0:
                     continue
                 v = u + off[k]
-                nd = du + (tbl[k, cu + np.int64(cost[v])] if weighted else STEP[k])
+                nd = du + (tbl[k * 199 + cu + np.int64(cost[v])] if weighted else STEP[k])
                 if nd < dist[v]:
                     dist[v] = nd
-                    t = int(nd) % nr
+                    t = int(nd) & ring_mask
                     if size[t] == ring[t].shape[0]:
                         ring[t] = grow(ring[t], size[t] + 1)
                     ring[t][size[t]] = v
@@ -777,10 +782,20 @@ def add_path_moves(
     return touched, nt
 
 
+@nb.njit(inline="always", **_JIT)
+def _merge_h(v: int, wp: int, gr: int, gc: int, merge_h: np.ndarray, use_field: bool) -> float:
+    """The merge's A* heuristic at cell v (see `merge_paths`)."""
+    if use_field:
+        h = np.float64(merge_h[v])
+        if h < np.inf:
+            return h * (1.0 - 1e-6)
+    return heuristic(v // wp, v % wp, gr, gc, True)
+
+
 @nb.njit(**_JIT)
 def merge_paths(
     grid: Grid, col: Colony, touched: np.ndarray, nt: int, start: int, goal: int,
-    out: np.ndarray,
+    out: np.ndarray, merge_h: np.ndarray,
 ) -> int:  # fmt: skip
     """Path merging (Step 6, eq 12-13): the shortest path over the union of every move
     the iteration's ants made (dead-end branches included) and the best path so far.
@@ -789,7 +804,12 @@ def merge_paths(
     graph, so the result is at least as short as every pairwise merge. Searched
     with A* and the octile distance, which is admissible and consistent for 8-connected
     moves (a traversal cost only raises move costs), so the result is the exact
-    cheapest path of the graph under `move_cost`. Distances live in
+    cheapest path of the graph under `move_cost`. With a traversal cost the octile
+    distance is a weak bound (a move may cost three times its length) and A* would
+    search most of the graph, so `merge_h`, the plan's weighted geodesic field when it
+    has one, is the heuristic instead: the exact cost to the goal on the whole grid, a
+    lower bound on any subgraph (scaled by 1 - 1e-6 against its float32 rounding; A*
+    re-opens cells, so an admissible heuristic gives the exact optimum). Distances live in
     `col.delta` (all 0 before the iteration's deposits) on the graph's cells only, and
     are reset to 0. Clears the graph. Returns the length of the path written to `out`
     (room for every graph cell), 0 if the goal is not in the graph.
@@ -804,6 +824,7 @@ def merge_paths(
     m = 0
     gr = goal // wp
     gc = goal % wp
+    use_field = merge_h.shape[0] > 0
     if nt > 0 and moves[start] != 0 and moves[goal] != 0:
         for i in range(nt):
             dist[touched[i]] = np.inf
@@ -812,13 +833,13 @@ def merge_paths(
         hv = np.empty(cap, dtype=np.int64)
         size = 0
         dist[start] = 0.0
-        size = _heap_push(hk, hv, size, heuristic(start // wp, start % wp, gr, gc, True), start)
+        size = _heap_push(hk, hv, size, _merge_h(start, wp, gr, gc, merge_h, use_field), start)
         while size > 0:
             f = hk[0]
             u = hv[0]
             size = _heap_pop(hk, hv, size)
             d = dist[u]
-            if f > d + heuristic(u // wp, u % wp, gr, gc, True) + 1e-9:
+            if f > d + _merge_h(u, wp, gr, gc, merge_h, use_field) + 1e-9:
                 continue  # stale heap entry
             if u == goal:
                 break
@@ -833,7 +854,7 @@ def merge_paths(
                         if size == hk.shape[0]:
                             hk = grow(hk, size + 1)
                             hv = grow(hv, size + 1)
-                        fv = nd + heuristic(v // wp, v % wp, gr, gc, True)
+                        fv = nd + _merge_h(v, wp, gr, gc, merge_h, use_field)
                         size = _heap_push(hk, hv, size, fv, v)
         if dist[goal] < np.inf:
             v = goal
@@ -932,7 +953,7 @@ def settle_iteration(
         if col.best_len[0] > 0:
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
         buf = grow(buf, 2 * nt + 2)
-        m = merge_paths(grid, col, touched, nt, start, goal, buf)
+        m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
     n_dl = 0
     for i in range(m_ants):
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:

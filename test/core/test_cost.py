@@ -81,10 +81,11 @@ def test_weighted_field_is_never_below_the_unweighted_one_and_weight_0_is_the_le
 
 
 @SETTINGS
-@given(weighted_maps(), WEIGHTS)
-def test_weighted_merge_over_every_move_is_scipy_weighted_optimum(problem, weight):
+@given(weighted_maps(), WEIGHTS, st.booleans())
+def test_weighted_merge_over_every_move_is_scipy_weighted_optimum(problem, weight, field_h):
     """merge_paths over the graph of all legal moves (the union every ant could make) is
-    the exact cheapest path of the grid, i.e. scipy's weighted Dijkstra."""
+    the exact cheapest path of the grid, i.e. scipy's weighted Dijkstra, with the octile
+    heuristic and with the weighted geodesic field as the heuristic (the colony's)."""
     free, cost, goal = problem
     cells = np.argwhere(free)
     start = tuple(int(v) for v in cells[len(cells) // 2])
@@ -103,7 +104,8 @@ def test_weighted_merge_over_every_move_is_scipy_weighted_optimum(problem, weigh
         iteration_best=np.full(1, np.inf),
     )  # fmt: skip
     out = np.empty(len(touched) + 2, dtype=np.int32)
-    m = K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out)
+    h = g.geodesic_field(g.index(goal), None, None, weight) if field_h else np.empty(0, np.float32)
+    m = K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out, h)
     ref = optimal_cost(free, start, goal, False, cost, weight)
     if not math.isfinite(ref):
         assert m == 0
