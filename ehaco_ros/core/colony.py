@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 import numpy as np
 
 from ehaco_ros.core import kernels as K
-from ehaco_ros.core.grid import Cell, check_endpoints, path_cost
+from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
 from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.prepared import PreparedGrid, as_free, pad, to_cells, to_index
 
@@ -615,4 +615,7 @@ def warmup() -> float:
     finally:
         _INLINE_CELLS = inline
     reachable(free, (0, 0))
+    cost = inflation_cost(~free, 1.0, 0.5, 2.0, 1.0)  # the traversal cost's kernel
+    plan(free, (0, 0), (5, 5), ColonyParams.geodesic(ants=2, iterations=2, seed=1,
+                                                     cost_weight=2.0), cost=cost)  # fmt: skip
     return time.perf_counter() - t0

@@ -159,7 +159,7 @@ def costmap_cost(values: np.ndarray, occupied_threshold: int) -> np.ndarray:
     """The traversal cost a costmap carries itself, uint8 (H, W) percent: OccupancyGrid
     values 1..occupied_threshold - 1 (a Nav2 costmap's inflation), capped at 99; 0 for
     free, unknown and obstacle cells."""
-    v = np.asarray(values).astype(np.int64)
+    v = np.asarray(values)  # int8 on a message's grid: no wider temporaries on big maps
     keep = (v > 0) & (v < occupied_threshold)
     return np.where(keep, np.minimum(v, 99), 0).astype(np.uint8)
 

@@ -242,7 +242,15 @@ def polyline_cost(points: np.ndarray, cost: np.ndarray | None, cost_weight: floa
     if cost is None or cost_weight <= 0:
         return polyline_length(p)
     c, w100 = _cost_args(cost, cost_weight, np.asarray(cost).shape)
-    return float(sum(_segment_cost(c, w100, *a, *b) for a, b in zip(p[:-1], p[1:], strict=True)))
+    return float(_polyline_cost(c, w100, np.ascontiguousarray(p)))
+
+
+@nb.njit(**_JIT)
+def _polyline_cost(cost: np.ndarray, w100: float, p: np.ndarray) -> float:
+    total = 0.0
+    for i in range(p.shape[0] - 1):
+        total += _segment_cost(cost, w100, p[i, 0], p[i, 1], p[i + 1, 0], p[i + 1, 1])
+    return total
 
 
 def resample(points: np.ndarray, step_cells: float = 1.0) -> np.ndarray:
@@ -286,5 +294,6 @@ def warmup() -> float:
     path = np.array([[0, 0], [1, 1], [2, 2], [3, 3], [3, 2]], dtype=np.int64)
     smooth_path(free, path)
     smooth_path(free, path, np.ones((4, 4), dtype=np.uint8), 1.0)
+    polyline_cost(path.astype(np.float64), np.ones((4, 4), dtype=np.uint8), 1.0)
     line_of_sight(free, (0, 0), (3, 3))
     return time.perf_counter() - t0
