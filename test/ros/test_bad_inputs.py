@@ -535,7 +535,18 @@ def run_case(c: Case, planner, probe: TrackedProbe, good: int) -> None:
     TALLY.outcomes[c.outcome] = TALLY.outcomes.get(c.outcome, 0) + 1
     # the node still plans the next good goal
     reset(probe)
-    plan_goal(probe, *GOALS[good % 2], 0.25 * good)
+    x, y = GOALS[good % 2]
+    # The reset's map and start travel on their own topics: under load they may reach the
+    # node after the good goal, which then meets the case's state again (the case's own
+    # outcome). Up to 10 s of that is transport, not the node: the goal is sent again.
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        t = probe.publish_goal(x, y, 0.25 * good)
+        o = probe.wait_outcome(t, 60.0, **goal_match(x, y))
+        if o.outcome != c.outcome or c.outcome == "Success":
+            break
+        time.sleep(0.5)
+    plan_goal(probe, x, y, 0.25 * good)
     TALLY.paths = probe.tracker.checked
     assert planner.alive()
 
