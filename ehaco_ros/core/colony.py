@@ -435,8 +435,8 @@ class _Run:
 def _initial_tau(grid: PreparedGrid, tau0: float, initial: np.ndarray | None) -> np.ndarray:
     """Step 1: tau0 on every free cell, or a warm-start field where it is positive."""
     h, w = grid.shape
-    tau = np.zeros(grid.cells, dtype=np.float64)
-    tau[grid.free_p != 0] = tau0
+    # One pass (free_p is 0 or 1): a masked assignment took 1.6 s on a 100 M-cell map.
+    tau = np.multiply(grid.free_p, float(tau0), dtype=np.float64)
     if initial is not None:
         init = np.asarray(initial, dtype=np.float64)
         if init.shape != grid.shape:
