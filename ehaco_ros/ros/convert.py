@@ -222,16 +222,25 @@ def path_msg(grid: MapGrid, points: np.ndarray, goal_orientation: Quaternion | N
                 last = float(raw[i])
             yaws[i] = last
         yaws[k - 1] = last
-    for i in range(k):
+    # Built field by field into the new messages (no Quaternion per pose, no copies): a
+    # resampled path has one pose per cell, and an intermediate path is built many times.
+    header = msg.header
+    poses = []
+    cols = (xy[:, 0].tolist(), xy[:, 1].tolist(), yaws.tolist())
+    for i, (x, y, yaw) in enumerate(zip(*cols, strict=True)):
         ps = PoseStamped()
-        ps.header = msg.header
-        ps.pose.position.x = float(xy[i, 0])
-        ps.pose.position.y = float(xy[i, 1])
+        ps.header = header
+        pose = ps.pose
+        pose.position.x = x
+        pose.position.y = y
         if i == k - 1 and goal_orientation is not None:
-            ps.pose.orientation = goal_orientation
+            pose.orientation = goal_orientation
         else:
-            ps.pose.orientation = quaternion_from_yaw(float(yaws[i]))
-        msg.poses.append(ps)
+            o = pose.orientation
+            o.z = math.sin(yaw / 2.0)
+            o.w = math.cos(yaw / 2.0)
+        poses.append(ps)
+    msg.poses = poses
     return msg
 
 
