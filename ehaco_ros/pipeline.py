@@ -217,6 +217,11 @@ class Pipeline:
             self._cost_key, self._cost_val = key, cost
         return cost
 
+    def _with_cost(self, key: tuple, options: MaskOptions) -> tuple[tuple, np.ndarray]:
+        """(mask key extended to identify the traversal cost, the traversal cost)."""
+        cost = self.traversal_cost(options)
+        return (*key, "cost", options.inflation_radius, options.cost_scaling_factor), cost
+
     def prepared(
         self, key: tuple, free: np.ndarray, allow_cut: bool, cost: np.ndarray | None = None
     ) -> PreparedGrid:
@@ -242,8 +247,7 @@ class Pipeline:
         key, _raw, free = self.masks(options)
         cost = None
         if weighted:
-            cost = self.traversal_cost(options)
-            key = (*key, "cost", options.inflation_radius, options.cost_scaling_factor)
+            key, cost = self._with_cost(key, options)
         self.prepared(key, free, allow_cut, cost)
 
     def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
@@ -311,8 +315,7 @@ class Pipeline:
             key = (*key, "escape", start)
         cost = None
         if params.cost_weight > 0:
-            cost = self.traversal_cost(options)
-            key = (*key, "cost", options.inflation_radius, options.cost_scaling_factor)
+            key, cost = self._with_cost(key, options)
         planned = Planned(start, goal, free, key, cost=cost)
         allow_cut = params.allow_corner_cutting
         tol_cells = goal_tolerance / g.resolution

@@ -64,14 +64,16 @@ from ehaco_ros.bench.common import (
     write_result,
 )
 from ehaco_ros.mapgrid import MapGrid
+from ehaco_ros.pipeline import MaskOptions
 
 ROOT = Path(__file__).resolve().parents[2]
 ROS_MAPS = ROOT / "config" / "maps"
 
 ROBOT_RADIUS_M = 0.1
-INFLATION_RADIUS_M = 0.55
-COST_SCALING_FACTOR = 3.0
-OCCUPIED_THRESHOLD = 65
+# the node's inflation and threshold defaults (the pipeline's MaskOptions declares them)
+INFLATION_RADIUS_M = MaskOptions.inflation_radius
+COST_SCALING_FACTOR = MaskOptions.cost_scaling_factor
+OCCUPIED_THRESHOLD = MaskOptions.occupied_threshold
 WEIGHTS = (0.0, 1.0, 2.0, 5.0)
 QUICK_WEIGHTS = (0.0, 2.0)
 DEFAULT_WEIGHT = 2.0  # the node's cost_weight
@@ -97,8 +99,9 @@ _HALF_DIAG = math.sqrt(0.5)  # centre-to-corner distance of a cell, in cells
 def obstacle_mask(values: np.ndarray, occupied_threshold: int = OCCUPIED_THRESHOLD) -> np.ndarray:
     """Bool (H, W) obstacle cells of OccupancyGrid values: occupied (>= occupied_threshold,
     percent) or unknown (< 0)."""
-    v = np.asarray(values)
-    return (v >= occupied_threshold) | (v < 0)
+    from ehaco_ros.core.grid import free_from_occupancy
+
+    return ~free_from_occupancy(values, occupied_threshold, allow_unknown=False)
 
 
 class ObstacleIndex:
@@ -401,8 +404,6 @@ def far_pairs(free: np.ndarray, n: int, seed: int, separation: float = PAIR_SEPA
 
 
 def mask_options() -> Any:
-    from ehaco_ros.pipeline import MaskOptions
-
     return MaskOptions(
         robot_radius=ROBOT_RADIUS_M,
         inflation_radius=INFLATION_RADIUS_M,

@@ -449,6 +449,11 @@ def _initial_tau(grid: PreparedGrid, tau0: float, initial: np.ndarray | None) ->
     return tau
 
 
+def _geodesic(params: ColonyParams, rules: K.Rules) -> bool:
+    """Whether the plan reads eq (8)/(9)'s d from the geodesic field."""
+    return rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic"
+
+
 def _visibility_field(
     params: ColonyParams, rules: K.Rules, grid: PreparedGrid, start: int, goal: int,
     stop_now: Callable[[], str | None] | None,
@@ -457,7 +462,7 @@ def _visibility_field(
     goal is reachable from the start (the geodesic field answers that too). The field is
     None if `stop_now` ended its computation."""
     eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
-    if eq8_9 and params.heuristic == "geodesic":
+    if _geodesic(params, rules):
         field = _interruptible(
             lambda stop: grid.geodesic_field(goal, stop, start, params.cost_weight), stop_now,
             grid.cells > _WATCH_CELLS,
@@ -577,7 +582,7 @@ def plan(
                     0, no_stats)  # fmt: skip
     if not reach:
         return done(np.empty((0, 2), dtype=np.int64), math.inf, None, "unreachable", 0, no_stats)
-    if grid.weighted(params.cost_weight).hw > 0 and hfield.dtype == np.float32:
+    if grid.weighted(params.cost_weight).hw > 0 and _geodesic(params, rules):
         rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
     token = cancel if isinstance(cancel, CancelToken) else None

@@ -539,8 +539,8 @@ def path_cost(grid: Grid, path: np.ndarray, n: int) -> float:
         u = path[i]
         v = path[i + 1]
         d = abs(v - u)
-        step = 1.0 if (d == 1 or d == wp) else SQRT2
-        total += step * (1.0 + hw * (np.float64(cost[u]) + np.float64(cost[v])))
+        # move 0 is a straight move and move 4 a diagonal one: move_cost needs only that
+        total += move_cost(0 if (d == 1 or d == wp) else 4, u, v, cost, hw)
     return total
 
 

@@ -84,6 +84,17 @@ def _segment_cost(
     return _segment_walk(cost, w100, r0, c0, r1, c1)[0]
 
 
+@nb.njit(inline="always", **_JIT)
+def _first_crossing(x0: float, dx: float) -> tuple:
+    """Along x0 + t dx, the parameter t of the first cell boundary (at k + 0.5) crossed
+    and the step in t between boundaries; (inf, inf) without motion on this axis."""
+    if dx == 0.0:
+        return math.inf, math.inf
+    if dx > 0:
+        return (math.floor(x0 + 0.5) + 0.5 - x0) / dx, 1.0 / dx
+    return (math.ceil(x0 - 0.5) - 0.5 - x0) / dx, -1.0 / dx
+
+
 @nb.njit(**_JIT)
 def _segment_walk(
     cost: np.ndarray, w100: float, r0: float, c0: float, r1: float, c1: float
@@ -99,23 +110,8 @@ def _segment_walk(
     length = math.sqrt(dr * dr + dc * dc)
     if length == 0.0:
         return 0.0, 0
-    # the next row / column boundary crossed, as a parameter t, and the step between them
-    if dr != 0.0:
-        sr = 1.0 if dr > 0 else -1.0
-        yb = math.floor(r0 + 0.5) + 0.5 if dr > 0 else math.ceil(r0 - 0.5) - 0.5
-        tr = (yb - r0) / dr
-        dtr = sr / dr
-    else:
-        tr = math.inf
-        dtr = math.inf
-    if dc != 0.0:
-        sc = 1.0 if dc > 0 else -1.0
-        xb = math.floor(c0 + 0.5) + 0.5 if dc > 0 else math.ceil(c0 - 0.5) - 0.5
-        tc = (xb - c0) / dc
-        dtc = sc / dc
-    else:
-        tc = math.inf
-        dtc = math.inf
+    tr, dtr = _first_crossing(r0, dr)
+    tc, dtc = _first_crossing(c0, dc)
     total = 0.0
     top = 0
     t = 0.0
@@ -167,12 +163,15 @@ def _smooth_indices(
     m = 1
     anchor = 0
     k = 1
+    top, top_to = 0, -1  # the costliest cell of path[anchor..top_to]
     while k < n:
         ok = _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1])
         if ok and weighted and k > anchor + 1:
-            top = 0  # the costliest cell of path[anchor..k]
-            for j in range(anchor, k + 1):
-                top = max(top, int(cost[path[j, 0], path[j, 1]]))
+            if top_to < 0:
+                top, top_to = int(cost[path[anchor, 0], path[anchor, 1]]), anchor
+            while top_to < k:
+                top_to += 1
+                top = max(top, int(cost[path[top_to, 0], path[top_to, 1]]))
             seg, seg_top = _segment_walk(cost, w100, path[anchor, 0], path[anchor, 1],
                                          path[k, 0], path[k, 1])  # fmt: skip
             ok = seg <= pre[k] - pre[anchor] and seg_top <= top
@@ -188,6 +187,7 @@ def _smooth_indices(
             keep[m] = k - 1
             m += 1
             anchor = k - 1
+        top_to = -1  # a new anchor: its running maximum starts again
     if keep[m - 1] != n - 1:
         keep[m] = n - 1
         m += 1
