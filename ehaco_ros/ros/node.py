@@ -162,6 +162,9 @@ class PlannerNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
+        # The first start after an install compiles every kernel (1-2 min on 2 cores);
+        # later starts load numba's on-disk cache in well under a second.
+        self.get_logger().info("loading the numba kernels (compiled on the first start)")
         t_core = warmup()
         t_smooth = smoothing.warmup()
         self.get_logger().info(

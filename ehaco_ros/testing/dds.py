@@ -46,7 +46,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 REPO = Path(__file__).resolve().parents[2]  # the checkout (an editable install)
-READY_TIMEOUT = 120.0  # first start compiles the numba kernels unless cached
+# safety net: a start with a cold numba cache (a fresh install) compiles every kernel,
+# about 90 s of CPU on this project's 2-core reference machine
+READY_TIMEOUT = 300.0
 WAIT = 30.0  # generous safety net for one message to arrive
 
 LATCHED = QoSProfile(
