@@ -18,7 +18,8 @@ cost_scaling_factor 3; the node's cost_weight 2), each timed `--repeats` times, 
   weighted.
 
 Target (the costmap issue): the weighted field and the weighted merge at most 1.5 x
-their unweighted versions; printed as PASS or MISS. Nothing is asserted.
+their unweighted versions; printed as PASS or MISS. Nothing is asserted. The weighted
+and unweighted runs of each part alternate, so that a change of load weighs on both.
 """
 
 from __future__ import annotations
@@ -43,6 +44,18 @@ def timed(fn, repeats: int) -> tuple[float, object]:
         out = fn()
         ts.append(time.perf_counter() - t0)
     return statistics.median(ts), out
+
+
+def timed_alternating(fns: dict, repeats: int) -> dict:
+    """Median seconds of each of `fns` (key -> callable), run in turn A B A B ... so that
+    a change of the machine's load during the run weighs on every one alike."""
+    ts: dict = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            ts[k].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in ts.items()}
 
 
 def grid_of(name: str):
@@ -84,16 +97,16 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
     start, goal = tuple(pts[0]), tuple(pts[-1])  # far apart: first and last reachable cell
     g = PreparedGrid(free, False, cost)
     stop = np.zeros(1, dtype=np.uint8)
-    field = {}
-    for w in (0.0, 2.0):
-        kg = g.weighted(w)
-        field[w] = timed(lambda kg=kg: K.geodesic_distances(kg, g.index(goal), stop, -1, 1.0,
-                                                             0.0), repeats)[0]  # fmt: skip
+    kgrids = {w: g.weighted(w) for w in (0.0, 2.0)}
+    field = timed_alternating(
+        {w: lambda kg=kg: K.geodesic_distances(kg, g.index(goal), stop, -1, 1.0, 0.0)
+         for w, kg in kgrids.items()}, repeats,
+    )  # fmt: skip
     graph = grid_graph(free, False, cost, 2.0)
     h, wd = free.shape
     t_dij, _ = timed(lambda: dijkstra(graph, directed=False, indices=goal[0] * wd + goal[1]),
                      max(1, repeats // 2))  # fmt: skip
-    merge = {}
+    runs = {}
     touched = np.flatnonzero(g.lmask != 0).astype(np.int32)
     n = g.cells
     for w in (0.0, 2.0):
@@ -115,16 +128,19 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
             K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out, mh)
             return time.perf_counter() - t0
 
-        merge[w] = statistics.median(run() for _ in range(repeats))
-    plans = {}
-    for w in (0.0, 2.0):
+        runs[w] = run
+    times: dict = {w: [] for w in runs}
+    for _ in range(repeats):  # alternating, as timed_alternating (run() times itself)
+        for w, run in runs.items():
+            times[w].append(run())
+    merge = {w: statistics.median(v) for w, v in times.items()}
+
+    def one(w: float):
         p = ColonyParams.geodesic(seed=1, cost_weight=w, time_budget=0.0)
+        g2 = PreparedGrid(free, False, cost)  # a fresh grid: the field is computed
+        return plan(g2, start, goal, p)
 
-        def one(p=p):
-            g2 = PreparedGrid(free, False, cost)  # a fresh grid: the field is computed
-            return plan(g2, start, goal, p)
-
-        plans[w] = timed(one, max(1, repeats // 2))[0]
+    plans = timed_alternating({w: lambda w=w: one(w) for w in (0.0, 2.0)}, max(1, repeats // 2))
     print(f"\n== {name}: {wd}x{h} cells, {int(free.sum())} free; query {start} -> {goal}")
     rows = [
         ("inflation cost (numba)", t_cost, f"scipy distance_transform_edt {t_edt * 1e3:.1f} ms"),

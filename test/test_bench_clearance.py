@@ -137,17 +137,20 @@ def _corridor(cells: int, length: int = 60) -> np.ndarray:
     return obs
 
 
-@pytest.mark.parametrize(("cells", "wide"), [(20, False), (23, False), (24, True), (30, True)])
+@pytest.mark.parametrize(
+    ("cells", "wide"), [(20, False), (22, False), (23, True), (24, True), (30, True)]
+)
 def test_wide_space_in_a_corridor(cells, wide):
-    # 20 cells = 1.0 m, 24 = exactly 1.2 m (counts), 30 = 1.5 m; wherever across it
+    # 20 cells = 1.0 m, 22 = 1.1 m, 24 = exactly 1.2 m, 30 = 1.5 m; wherever across it;
+    # 23 = 1.15 m counts: within the documented slack of a cell's diagonal
     obs = _corridor(cells)
     pts = np.array([[1.0, 30.0], [cells / 2 + 0.3, 30.0], [float(cells), 12.0]])
     assert wide_space(pts, obs, RES).tolist() == [wide] * 3
 
 
-def test_wide_space_ray_is_blocked_by_a_far_obstacle():
-    # a wall at row 0 (face at row 0.5) and a pillar in front of it: the ray from the
-    # wall through (3, 30) needs free space up to row 24.5 (1.2 m); (3, 50) is beside it
+def test_wide_space_a_pillar_narrows_the_space_beside_it():
+    # a wall at row 0 (face at row 0.5) and a pillar in front of it: (3, 30) lies between
+    # them, (3, 50) is beside the pillar, where a 1.2 m disc fits between wall and border
     obs = np.zeros((60, 60), dtype=bool)
     obs[0, :] = True
     obs[26:31, 28:33] = True  # pillar face at row 25.5: 25 cells = 1.25 m from the wall
@@ -157,28 +160,60 @@ def test_wide_space_ray_is_blocked_by_a_far_obstacle():
     assert wide_space(pts, obs, RES).tolist() == [False, True]
 
 
-def test_wide_space_no_obstacle_and_on_obstacle():
-    assert wide_space(np.array([[2.0, 2.0]]), np.zeros((5, 5), bool), RES).tolist() == [True]
+def test_wide_space_no_obstacle_on_obstacle_and_the_map_border():
+    assert wide_space(np.array([[20.0, 20.0]]), np.zeros((40, 40), bool), RES).tolist() == [True]
+    # a 1.2 m disc does not fit in a 1 m x 1 m map with no obstacle at all
+    assert wide_space(np.array([[10.0, 10.0]]), np.zeros((20, 20), bool), RES).tolist() == [False]
     obs = _corridor(30)
-    assert wide_space(np.array([[0.5, 5.0]]), obs, RES).tolist() == [False]  # clearance 0
+    # on the wall face: inside a disc that touches the wall, so wide (and clearance 0)
+    assert wide_space(np.array([[0.5, 30.0]]), obs, RES).tolist() == [True]
+    # deep inside the wall, more than a disc's reach from any free centre
+    thick = np.zeros((60, 60), dtype=bool)
+    thick[:20, :] = True
+    assert wide_space(np.array([[5.0, 30.0]]), thick, RES).tolist() == [False]
 
 
-def test_free_width_sees_a_gap_the_wide_test_counts():
+def test_wide_space_sees_a_gap_between_corners():
     # a block below (rows 0..39, cols 0..39) and one above-right (rows 50.., cols 40..):
-    # at (41, 38) the nearest obstacle is the lower block's face; the ray from it runs
-    # up column 38, past the upper block, so the point counts as wide, although the
-    # narrowest chord through it (to the upper block's corner) is only ~10 cells
+    # the gap between the lower block's top-right corner and the upper block's
+    # bottom-left corner is ~10 cells (0.5 m) on the diagonal, whichever way it is crossed
     obs = np.zeros((100, 100), dtype=bool)
     obs[:40, :40] = True
     obs[50:, 40:] = True
     p = np.array([41.0, 38.0])
-    assert wide_space(p[None], obs, RES).tolist() == [True]
     assert free_width(p, obs, RES) == pytest.approx(0.51, abs=0.02)
+    assert wide_space(p[None], obs, RES).tolist() == [False]
+    # far from the corners, on the lower block's top face, the space above is wide
+    assert wide_space(np.array([[41.0, 10.0]]), obs, RES).tolist() == [True]
     # across a 20-cell (1.0 m) corridor, wherever in it
     corridor = np.zeros((80, 80), dtype=bool)
     corridor[:, 49] = corridor[:, 70] = True  # columns 50..69 free
     for col in (51.0, 60.0, 68.5):
         assert free_width(np.array([40.0, col]), corridor, RES) == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_wide_space_matches_a_brute_force_opening(seed):
+    # every point inside a free disc of radius 12 cells, found by brute force over a
+    # 0.25-cell lattice of centres (finer than wide_space's), is wide; and every wide
+    # point is within the stated tolerance of such a disc
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(seed)
+    obs = rng.random((80, 80)) < 0.004
+    obs[:, 0] = True
+    pts = rng.uniform(0, 79, size=(300, 2))
+    got = wide_space(pts, obs, RES)
+    idx = ObstacleIndex(obs, RES)
+    g = np.arange(-0.5, 79.5 + 1e-9, 0.25)
+    lat = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    edge = np.minimum.reduce([lat[:, 0] + 0.5, 79.5 - lat[:, 0], lat[:, 1] + 0.5, 79.5 - lat[:, 1]])
+    clear = np.minimum(idx.nearest(lat)[0], edge)
+    exact = cKDTree(lat[clear >= 12.0]).query(pts)[0] <= 12.0
+    loose = cKDTree(lat[clear >= 11.29]).query(pts)[0] <= 12.71  # half a diagonal
+    assert exact.any() and not exact.all()  # the map has both kinds of point
+    assert not (exact & ~got).any()  # a true disc is never missed
+    assert not (got & ~loose).any()  # and nothing far from one counts
 
 
 def test_path_samples_trim_and_spacing():

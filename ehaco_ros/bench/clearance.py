@@ -22,9 +22,9 @@ Metrics (functions below, reusable by the ROS tests; lengths in metres unless st
   the map border itself is not an obstacle). `clearance`.
 * the path is sampled every <= `SAMPLE_STEP_CELLS` cell of arc length, and the first
   and last `TRIM_M` m of arc length are left out (`path_samples`);
-* "wide": a sample p counts where the free space across it is >= `WIDE_M` wide, i.e. the
-  ray from p's nearest obstacle point o through p stays in raw free space for `WIDE_M`
-  from o (`wide_space`);
+* "wide": a sample p counts where the free space at it is >= `WIDE_M` wide, i.e. some
+  free disc of diameter `WIDE_M` inside the map contains p (`wide_space`: p is in the
+  free space's morphological opening by that disc);
 * reported per run: length / shortest (shortest = `oracle.optimal_cost` on the inflated
   planning mask: the 8-connected grid optimum, which an any-angle smoothed path may
   undercut, so ratios below 1 occur), min and mean clearance, the share of samples with
@@ -39,8 +39,7 @@ Diagnostics beside each run (they explain a missed target, they do not change it
 *weighted optimum* (`optimal_path`: scipy Dijkstra on the planner's own weighted move
 cost, smoothed and resampled like the node's path), so that a miss can be put on the
 colony or on the cost model; at the sample that sets the min clearance where wide, its
-narrowest free chord (`free_width`, which sees a gap between two corners that the
-nearest-obstacle ray crosses diagonally) and its distance to the start and the goal;
+narrowest free chord (`free_width`) and its distance to the start and the goal;
 and the start's and goal's own clearance.
 """
 
@@ -124,6 +123,7 @@ class ObstacleIndex:
         inner = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
         self.centres = np.argwhere(obs & ~inner).astype(np.float64)
         self._tree = cKDTree(self.centres) if len(self.centres) else None
+        self._discs: dict[float, Any] = {}
 
     def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(distance in cells, nearest obstacle point (k, 2) in cell coordinates) for each
@@ -154,6 +154,34 @@ class ObstacleIndex:
             dist[i], near[i] = dd[jj], oo[jj]
         return dist, near
 
+    def disc_centres(self, clearance_cells: float) -> Any:
+        """A k-d tree of the cell centres (row, col) whose clearance (distance to the
+        nearest obstacle square and to the map's edge) is >= `clearance_cells`, or None if
+        there is none; cached per value. Bounds from scipy's distance transform (centre
+        to nearest obstacle centre e: e - half diagonal <= clearance <= e - 0.5) decide
+        most cells; the exact `nearest` decides the thin band between them."""
+        if clearance_cells in self._discs:
+            return self._discs[clearance_cells]
+        from scipy.ndimage import distance_transform_edt
+        from scipy.spatial import cKDTree
+
+        obs = self.obstacle
+        h, w = obs.shape
+        e = distance_transform_edt(~obs) if obs.any() else np.full(obs.shape, np.inf)
+        ok = e - _HALF_DIAG >= clearance_cells
+        maybe = ~ok & (e - 0.5 >= clearance_cells)
+        if maybe.any():
+            ok[maybe] = self.nearest(np.argwhere(maybe))[0] >= clearance_cells
+        r, c = np.ogrid[:h, :w]
+        ok &= (
+            np.minimum(np.minimum(r + 0.5, h - 0.5 - r), np.minimum(c + 0.5, w - 0.5 - c))
+            >= clearance_cells
+        )
+        cells = np.argwhere(ok)
+        tree = cKDTree(cells.astype(np.float64)) if len(cells) else None
+        self._discs[clearance_cells] = tree
+        return tree
+
 
 def _index(obstacle: np.ndarray | ObstacleIndex, resolution: float | None) -> ObstacleIndex:
     if isinstance(obstacle, ObstacleIndex):
@@ -183,41 +211,30 @@ def wide_space(
     obstacle: np.ndarray | ObstacleIndex,
     resolution: float | None = None,
     width_m: float = WIDE_M,
-    step_cells: float = 0.05,
-    nearest: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
-    """Bool (k,): is the free space across each point at least `width_m` metres wide?
+    """Bool (k,): is the free space at each point at least `width_m` metres wide?
 
-    For a point p with nearest obstacle point o (see `clearance`), p counts if the ray
-    from o through p stays in raw free space (in the map and not an obstacle cell) for
-    `width_m` from o, tested every `step_cells` cell along the ray; a width of exactly
-    `width_m` counts. So a point in a corridor counts iff the corridor (wall face to wall
-    face, across the point) is >= `width_m` wide, wherever in it the point is. A point on
-    an obstacle square (clearance 0) has no direction and does not count. `nearest` may
-    pass `ObstacleIndex.nearest(points)` when it is already known."""
+    A point p counts iff some disc of diameter `width_m` that lies in free space (off
+    every obstacle square, inside the map) contains p: p lies in the morphological
+    opening of the free space by that disc. So a point in a corridor counts iff the
+    corridor is >= `width_m` wide, wherever across it the point is, and a point between
+    two corners closer than `width_m` does not count, whatever the direction.
+
+    The disc centres are searched among the cell centres (`ObstacleIndex.disc_centres`);
+    as clearance is 1-Lipschitz, a cell centre with clearance >= R - t within R + t of p
+    (R = width_m / 2, t = half a cell's diagonal) exists whenever a true centre does. A
+    space down to `width_m` - 2t wide may count (1.13 m at 0.05 m/cell): the test errs
+    towards counting, which only makes the clearance target stricter."""
     idx = _index(obstacle, resolution)
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    d, o = nearest if nearest is not None else idx.nearest(p)
-    out = np.zeros(len(p), dtype=bool)
-    ok = np.isfinite(d) & (d > 1e-9)
-    if not ok.any():
-        out[~np.isfinite(d)] = True  # no obstacle at all: everything is wide
-        return out
-    length = width_m / idx.resolution
-    n = max(2, math.ceil(length / step_cells) + 1)
-    t = np.linspace(1e-6, length - 1e-6, n)
-    u = (p[ok] - o[ok]) / d[ok, None]
-    ray = o[ok, None, :] + t[None, :, None] * u[:, None, :]  # (m, n, 2)
-    cells = np.floor(ray + 0.5).astype(np.int64)
-    h, w = idx.obstacle.shape
-    inside = (cells[..., 0] >= 0) & (cells[..., 0] < h) & (cells[..., 1] >= 0)
-    inside &= cells[..., 1] < w
-    r = np.clip(cells[..., 0], 0, h - 1)
-    c = np.clip(cells[..., 1], 0, w - 1)
-    clear = inside & ~idx.obstacle[r, c]
-    out[ok] = clear.all(axis=1)
-    out[~np.isfinite(d)] = True
-    return out
+    radius = 0.5 * width_m / idx.resolution
+    tree = idx.disc_centres(radius - _HALF_DIAG)
+    if tree is None or len(p) == 0:
+        return np.zeros(len(p), dtype=bool)
+    return (
+        tree.query(p, distance_upper_bound=radius + _HALF_DIAG + 1e-9)[0]
+        <= radius + _HALF_DIAG + 1e-9
+    )
 
 
 def free_width(
@@ -231,8 +248,7 @@ def free_width(
     """Diagnostic, not part of the target: the narrowest free chord through one (row, col)
     point, in metres: over `directions` line directions, the length of the line through
     the point that stays in raw free space (in the map, off obstacle cells), each side
-    capped at `max_m`. Unlike `wide_space` it sees a gap between two corners that the
-    nearest-obstacle ray crosses diagonally."""
+    capped at `max_m`."""
     idx = _index(obstacle, resolution)
     p = np.asarray(point, dtype=np.float64).reshape(2)
     a = np.linspace(0.0, math.pi, directions, endpoint=False)
@@ -299,7 +315,7 @@ def path_clearance(
                     worst_wide=None)  # fmt: skip
     near = idx.nearest(pts)
     c = near[0] * idx.resolution
-    wide = wide_space(pts, idx, width_m=width_m, nearest=near)
+    wide = wide_space(pts, idx, width_m=width_m)
     j = int(np.argmin(np.where(wide, c, np.inf))) if wide.any() else None
     return dict(
         n=int(len(pts)),

@@ -753,8 +753,9 @@ class Report:
             f"mask, >= {st['pair_separation']:g} x its larger side apart). *Clearance*: "
             "distance from the path to the nearest obstacle cell's square (occupied or "
             f"unknown), sampled every {st['sample_step_cells']:g} cell, the first and last "
-            f"{st['trim_m']:g} m left out. *Where wide*: samples where the ray from the "
-            f"nearest obstacle point through the sample stays free for {st['wide_m']:g} m. "
+            f"{st['trim_m']:g} m left out. *Where wide*: samples that some free disc of "
+            f"diameter {st['wide_m']:g} m inside the map contains (the free space's opening "
+            "by that disc: in a corridor at least that wide, wherever across it). "
             "*length/shortest*: the final path's length over the 8-connected grid optimum "
             "on the inflated mask (any-angle smoothing can go below 1). *time/w0*: plan time "
             "over the weight-0 plan's time on the same pair and seed. Per map and weight: "
@@ -843,8 +844,7 @@ class Report:
             f"Every run at cost_weight {tw:g}, with what explains a miss: the weighted "
             "optimum's numbers (if it misses too, the cost model and not the colony sets the "
             "path), the narrowest free chord through the sample that sets the min clearance "
-            "where wide (< 1.2 m: a gap between corners that the nearest-obstacle ray crosses "
-            "diagonally), that sample's distance to the start and goal, and their own "
+            "where wide, that sample's distance to the start and goal, and their own "
             "clearance.\n\n"
             + table(
                 [
