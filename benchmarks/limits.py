@@ -16,7 +16,10 @@ the node's peak resident memory (VmHWM of the planner process, /proc/PID/status)
 against its resident memory before the map and the estimate that `max_memory_mb` is
 checked against (`ehaco_ros.pipeline.planning_bytes`; it assumes two plans at once, one
 runs here). Then, with max_memory_mb 1500, the largest side is refused as InvalidMap,
-the node's VmHWM is printed, and a small map plans. Nothing is asserted.
+the node's VmHWM is printed, and a small map plans. Nothing is asserted. Also per side,
+as a reference for the overrun: the time to allocate and fill one float64 array of
+side x side cells in a fresh process: the first time, at once after freeing it, and
+after 5 s idle.
 """
 
 from __future__ import annotations
@@ -35,6 +38,35 @@ def vm(pid: int, key: str) -> int:
         if line.startswith(key + ":"):
             return int(line.split()[1]) * 1024
     return 0
+
+
+_TOUCH_CHILD = """
+import sys, time
+import numpy as np
+n = int(sys.argv[1])
+out = []
+for idle in (0.0, 0.0, 5.0):
+    time.sleep(idle)
+    t = time.perf_counter()
+    a = np.empty(n)
+    a.fill(1.0)
+    out.append(time.perf_counter() - t)
+    del a
+print(*out)
+"""
+
+
+def first_touch_seconds(cells: int) -> tuple[float, float, float]:
+    """Reference: seconds to allocate and fill one float64 array of `cells` in a fresh
+    process: the first time, again at once after freeing it, and again after 5 s idle
+    (the plan's pheromone and the field's distances are such arrays, first touched
+    before any stop check can run)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _TOUCH_CHILD, str(cells)], check=True,
+                         capture_output=True, text=True).stdout.split()  # fmt: skip
+    return float(out[0]), float(out[1]), float(out[2])
 
 
 def first_goal_outcome(probe, since: float):
@@ -93,6 +125,11 @@ def main(argv: list[str] | None = None) -> int:
                       f"overrun {took - BUDGET_S:+.3f} s (target <= +0.5 s: "
                       f"{'PASS' if took <= BUDGET_S + 0.5 else 'MISS'}); "
                       f"{o.message[:90]}")  # fmt: skip
+                first, again, idle = first_touch_seconds(side * side)
+                print(f"   reference: one {side * side * 8 / 2**20:.0f} MB float64 array in a "
+                      f"fresh process, allocated and filled: {first:.3f} s the first time, "
+                      f"{again:.3f} s again at once after freeing it, {idle:.3f} s after 5 s "
+                      f"idle")  # fmt: skip
                 print(
                     f"   node RSS before the map {base / 2**20:.0f} MB, peak VmHWM "
                     f"{peak / 2**20:.0f} MB: planning added {(peak - base) / 2**20:.0f} MB"
