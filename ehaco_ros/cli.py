@@ -348,6 +348,8 @@ def write_png(
 
     image_origin = "lower" if metric else "upper"
     tau = np.asarray(result.pheromone, dtype=np.float64)
+    if tau.shape != m.free.shape:  # (0, 0): the plan stopped before the colony began
+        tau = np.zeros(m.free.shape)
     shown = np.ma.masked_where(~m.free | ~np.isfinite(tau) | (tau <= 0), tau)
     lo, hi = (float(shown.min()), float(shown.max())) if shown.count() else (1.0, 1.0)
     # Pheromone spans orders of magnitude after evaporation: log scale keeps trails visible.

@@ -54,6 +54,7 @@ _POLL_SECONDS = 0.005  # how often the walk phase checks the deadline and cancel
 _CHUNK_SECONDS = 0.002
 _MAX_CHUNK = 256
 _WATCH_CELLS = 1 << 20  # larger grids compute their geodesic field under a deadline watcher
+_TAU_BLOCK = 1 << 22  # cells of the initial pheromone written between two stop checks
 
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -432,15 +433,34 @@ class _Run:
         return "completed"
 
 
-def _initial_tau(grid: PreparedGrid, tau0: float, initial: np.ndarray | None) -> np.ndarray:
-    """Step 1: tau0 on every free cell, or a warm-start field where it is positive."""
+def _initial_field(grid: PreparedGrid, initial: np.ndarray | None) -> np.ndarray | None:
+    """The warm-start field as float64 (H, W), checked against the map before any work."""
+    if initial is None:
+        return None
+    init = np.asarray(initial, dtype=np.float64)
+    if init.shape != grid.shape:
+        raise InputError(f"initial pheromone has shape {init.shape}, the map is {grid.shape}")
+    return init
+
+
+def _initial_tau(
+    grid: PreparedGrid, tau0: float, init: np.ndarray | None,
+    stop_now: Callable[[], str | None] | None = None,
+) -> np.ndarray | None:  # fmt: skip
+    """Step 1: tau0 on every free cell, or the warm-start field `init` (H, W) where it is
+    positive; None if `stop_now()` said stop first. Written in blocks of _TAU_BLOCK cells
+    with a stop check between them: on a 100 M-cell map this first touch of 800 MB took
+    2 s, longer than the node's whole time budget."""
     h, w = grid.shape
-    # One pass (free_p is 0 or 1): a masked assignment took 1.6 s on a 100 M-cell map.
-    tau = np.multiply(grid.free_p, float(tau0), dtype=np.float64)
-    if initial is not None:
-        init = np.asarray(initial, dtype=np.float64)
-        if init.shape != grid.shape:
-            raise InputError(f"initial pheromone has shape {init.shape}, the map is {grid.shape}")
+    n = grid.free_p.shape[0]
+    tau = np.empty(n, dtype=np.float64)
+    for a in range(0, n, _TAU_BLOCK):
+        if a and stop_now is not None and stop_now():
+            return None
+        b = min(n, a + _TAU_BLOCK)
+        # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
+        np.multiply(grid.free_p[a:b], float(tau0), out=tau[a:b], dtype=np.float64)
+    if init is not None:
         ip = np.zeros((h + 2, w + 2))
         ip[1:-1, 1:-1] = init
         ip = ip.ravel()
@@ -554,14 +574,18 @@ def plan(
             return "time_budget"
         return None
 
-    tau = _initial_tau(grid, params.tau0, initial_pheromone)
+    init = _initial_field(grid, initial_pheromone)
     h, w = grid.shape
+    tau: np.ndarray | None = None
 
     def done(path: np.ndarray, cost: float, run: _Run | None, reason: str, visited: int,
              stats: np.ndarray) -> PlanResult:  # fmt: skip
-        sigma = run.col.sigma[0] if run is not None else 1.0
-        np.multiply(tau, sigma, out=tau)  # in place: no (H, W) copy of the pheromone
-        pheromone = tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
+        if tau is None:  # stopped before the colony began: no pheromone to report
+            pheromone = np.empty((0, 0), dtype=np.float64)
+        else:
+            sigma = run.col.sigma[0] if run is not None else 1.0
+            np.multiply(tau, sigma, out=tau)  # in place: no (H, W) copy of the pheromone
+            pheromone = tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
         it, hist, it_best, first = (run.it, run.history, run.it_best, run.first) if run else (
             0, [], [], 0 if len(path) else -1)  # fmt: skip
         return _result(params, path, cost, it, hist, it_best, first, stats, visited, pheromone,
@@ -570,6 +594,7 @@ def plan(
     s_idx, g_idx = grid.index(start), grid.index(goal)
     no_stats = np.zeros(6, dtype=np.int64)
     if start == goal:
+        tau = _initial_tau(grid, params.tau0, init)
         return done(np.array([start], dtype=np.int64), 0.0, None, "completed", 1, no_stats)
     why = stop_now()
     if why:  # the budget ended (or the caller cancelled) before the colony could start
@@ -578,6 +603,11 @@ def plan(
     watched = stop_now if (cancel is not None or math.isfinite(deadline)) else None
     hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
     if hfield is None:  # the deadline or a cancel ended the field
+        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, stop_now() or "time_budget",
+                    0, no_stats)  # fmt: skip
+    # Step 1 after the field: a field that the deadline ends leaves nothing to initialise
+    tau = _initial_tau(grid, params.tau0, init, stop_now)
+    if tau is None:
         return done(np.empty((0, 2), dtype=np.int64), math.inf, None, stop_now() or "time_budget",
                     0, no_stats)  # fmt: skip
     if not reach:

@@ -285,7 +285,14 @@ def geodesic_distances(
     cost = grid.cost
     hw = grid.hw
     n = lmask.shape[0]
-    dist = np.full(n, np.inf, dtype=np.float64)
+    limit = np.inf
+    # Filled in blocks with a stop check between them: on a 100 M-cell map this first
+    # touch of 800 MB takes seconds, as long as the node's whole time budget.
+    dist = np.empty(n, dtype=np.float64)
+    for a in range(0, n, 1 << 22):
+        if a > 0 and stop[0] != 0:
+            return dist, False, limit
+        dist[a : min(n, a + (1 << 22))] = np.inf
     off = offsets(grid.wp)
     need = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
     nr = 4  # a power of two, so that the bucket of a distance is a mask, not a division
@@ -307,7 +314,6 @@ def geodesic_distances(
     bucket = 0
     pending = 1
     done = 0
-    limit = np.inf
     while pending > 0:
         if bucket > limit:
             # Cells not yet final are beyond the bound: their tentative distances are not

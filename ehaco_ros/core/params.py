@@ -217,7 +217,8 @@ class PlanResult:
     successful_ants: int
     visited_cells: int  # distinct cells entered by any ant, over the run
     ant_steps: int  # forward + backward moves of all ants, over the run
-    pheromone: np.ndarray = field(repr=False)  # (H, W) float64, 0 on blocked cells
+    # (H, W) float64, 0 on blocked cells; (0, 0) if the plan stopped before its colony began
+    pheromone: np.ndarray = field(repr=False)
     time_s: float
     stop_reason: str  # completed | first_success | time_budget | cancelled | unreachable
     params: ColonyParams | None = None

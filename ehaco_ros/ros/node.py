@@ -550,13 +550,15 @@ class PlannerNode(Node):
             if current and report.path is not None:
                 self._plan_pub.publish(report.path)
             r = report.result
-            if current and r is not None:
+            # a plan that stopped before its colony began has no pheromone, shape (0, 0)
+            fresh = r is not None and r.pheromone.size > 0
+            if current and fresh:
                 self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone)
             self._publish_outcome(report)
         self._log_outcome(report)
         # The pheromone map last: on a large map converting and sending it takes seconds,
         # which must not delay the path and the outcome (the time budget ends there).
-        if current and r is not None and settings.publish_pheromone:
+        if current and fresh and settings.publish_pheromone:
             msg = convert.pheromone_msg(report.grid, r.pheromone, report.planned.free, self._now())
             with self._lock:
                 if self._goal_gen == gen and self._live():

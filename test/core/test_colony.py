@@ -1,6 +1,7 @@
 """The EH-ACO loop: known optima, each strategy's switch, determinism, budgets."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -210,6 +211,35 @@ def test_time_budget_ends_the_run():
     free[10:290, 150] = False
     r = plan(free, (0, 0), (299, 299), ColonyParams(seed=1, iterations=100000, time_budget=0.3))
     assert r.stop_reason == "time_budget" and r.iterations < 100000 and r.time_s < 5
+
+
+def test_a_deadline_before_the_colony_leaves_no_pheromone():
+    # the budget is spent before the colony begins: no path, and no pheromone to report
+    # (shape (0, 0)), not an initial field that the deadline had no time to write
+    free = np.ones((50, 50), dtype=bool)
+    r = plan(free, (0, 0), (49, 49), ColonyParams(seed=1), deadline=time.perf_counter() - 1.0)
+    assert r.stop_reason == "time_budget" and r.iterations == 0 and not r.success
+    assert r.pheromone.shape == (0, 0)
+    done = plan(free, (0, 0), (49, 49), ColonyParams(seed=1, iterations=2))
+    assert done.pheromone.shape == (50, 50)  # a plan that ran reports its field
+
+
+def test_the_initial_pheromone_stops_between_blocks(monkeypatch):
+    from ehaco_ros.core import colony
+    from ehaco_ros.core.prepared import PreparedGrid
+
+    monkeypatch.setattr(colony, "_TAU_BLOCK", 64)
+    grid = PreparedGrid(np.ones((30, 30), dtype=bool), False)
+    calls = []
+
+    def stop_after_three() -> str | None:
+        calls.append(1)
+        return "time_budget" if len(calls) >= 3 else None
+
+    assert colony._initial_tau(grid, 1.0, None, stop_after_three) is None
+    assert len(calls) == 3  # one check between two blocks, none before the first
+    whole = colony._initial_tau(grid, 2.0, None, lambda: None)
+    assert np.array_equal(whole, grid.free_p * 2.0)  # the blocks make up the whole field
 
 
 def test_unreachable_goal_fails_fast():

@@ -109,3 +109,17 @@ def test_geodesic_ehaco_reaches_the_optimum_on_a_trap_map(seed):
     r = plan(free, s, g, ColonyParams.geodesic(seed=seed))
     assert r.success and path_cost(r.path) == pytest.approx(r.cost)
     assert r.cost <= opt * 1.01 + 1e-9
+
+
+def test_a_raised_stop_ends_the_field_while_it_is_being_initialised():
+    # more than one block (4 M cells) of distances: the stop flag is read between blocks,
+    # before the search, so a deadline can end even the first touch of a large field
+    from ehaco_ros.core import kernels as K
+
+    g = PreparedGrid(np.ones((2100, 2100), dtype=bool), False)
+    stop = np.ones(1, dtype=np.uint8)
+    _, complete, _ = K.geodesic_distances(g.weighted(0.0), g.index((5, 5)), stop, -1, 1.0, 0.0)
+    assert not complete
+    stop[0] = 0
+    dist, complete, _ = K.geodesic_distances(g.weighted(0.0), g.index((5, 5)), stop, -1, 1.0, 0.0)
+    assert complete and dist[g.index((5, 5))] == 0.0 and np.isfinite(dist[g.index((2099, 0))])
