@@ -62,7 +62,7 @@ INT32_MAX = 2**31 - 1
 _JIT = dict(nogil=True, cache=True)
 # A constant passed to a kernel, or a variable's first value in a loop, types as a
 # Literal and compiles one more specialisation of the callee; such arguments are cast
-# (np.int64(0), np.bool_(True)), which cut a cold start's compile time by a third.
+# (np.int64(0), np.bool_(True)): 38 specialisations instead of 43 on a cold start.
 
 
 class Grid(NamedTuple):

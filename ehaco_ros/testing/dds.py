@@ -47,7 +47,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 REPO = Path(__file__).resolve().parents[2]  # the checkout (an editable install)
 # safety net: a start with a cold numba cache (a fresh install) compiles every kernel,
-# about 90 s of CPU on this project's 2-core reference machine
+# 65-96 s on this project's 2-core reference machine (benchmarks/cold_start.py)
 READY_TIMEOUT = 300.0
 WAIT = 30.0  # generous safety net for one message to arrive
 
