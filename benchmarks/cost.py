@@ -46,16 +46,29 @@ def timed(fn, repeats: int) -> tuple[float, object]:
     return statistics.median(ts), out
 
 
-def timed_alternating(fns: dict, repeats: int) -> dict:
-    """Median seconds of each of `fns` (key -> callable), run in turn A B A B ... so that
-    a change of the machine's load during the run weighs on every one alike."""
+def alternating(fns: dict, repeats: int) -> dict:
+    """Median of what each of `fns` (key -> callable returning its own seconds) returns,
+    run in turn A B A B ... so that a change of the machine's load during the run weighs
+    on every one alike."""
     ts: dict = {k: [] for k in fns}
     for _ in range(repeats):
         for k, fn in fns.items():
+            ts[k].append(fn())
+    return {k: statistics.median(v) for k, v in ts.items()}
+
+
+def timed_alternating(fns: dict, repeats: int) -> dict:
+    """`alternating`, each call of `fns` timed whole."""
+
+    def timed_call(fn):
+        def run() -> float:
             t0 = time.perf_counter()
             fn()
-            ts[k].append(time.perf_counter() - t0)
-    return {k: statistics.median(v) for k, v in ts.items()}
+            return time.perf_counter() - t0
+
+        return run
+
+    return alternating({k: timed_call(fn) for k, fn in fns.items()}, repeats)
 
 
 def grid_of(name: str):
@@ -129,11 +142,7 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
             return time.perf_counter() - t0
 
         runs[w] = run
-    times: dict = {w: [] for w in runs}
-    for _ in range(repeats):  # alternating, as timed_alternating (run() times itself)
-        for w, run in runs.items():
-            times[w].append(run())
-    merge = {w: statistics.median(v) for w, v in times.items()}
+    merge = alternating(runs, repeats)  # run() times the merge alone, not its setup
 
     def one(w: float):
         p = ColonyParams.geodesic(seed=1, cost_weight=w, time_budget=0.0)

@@ -231,10 +231,8 @@ def wide_space(
     tree = idx.disc_centres(radius - _HALF_DIAG)
     if tree is None or len(p) == 0:
         return np.zeros(len(p), dtype=bool)
-    return (
-        tree.query(p, distance_upper_bound=radius + _HALF_DIAG + 1e-9)[0]
-        <= radius + _HALF_DIAG + 1e-9
-    )
+    reach = radius + _HALF_DIAG + 1e-9
+    return tree.query(p, distance_upper_bound=reach)[0] <= reach
 
 
 def free_width(
@@ -313,8 +311,7 @@ def path_clearance(
     if len(pts) == 0:
         return dict(n=0, min=None, mean=None, share_ok=None, min_wide=None, share_wide=None,
                     worst_wide=None)  # fmt: skip
-    near = idx.nearest(pts)
-    c = near[0] * idx.resolution
+    c = clearance(pts, idx)
     wide = wide_space(pts, idx, width_m=width_m)
     j = int(np.argmin(np.where(wide, c, np.inf))) if wide.any() else None
     return dict(

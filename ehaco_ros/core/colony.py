@@ -54,7 +54,7 @@ _POLL_SECONDS = 0.005  # how often the walk phase checks the deadline and cancel
 _CHUNK_SECONDS = 0.002
 _MAX_CHUNK = 256
 _WATCH_CELLS = 1 << 20  # larger grids compute their geodesic field under a deadline watcher
-_TAU_BLOCK = 1 << 22  # cells of the initial pheromone written between two stop checks
+_TAU_BLOCK = K.FILL_BLOCK  # cells of the initial pheromone written between two stop checks
 
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -593,25 +593,28 @@ def plan(
 
     s_idx, g_idx = grid.index(start), grid.index(goal)
     no_stats = np.zeros(6, dtype=np.int64)
+
+    def no_path(reason: str) -> PlanResult:
+        """The result of a plan that ended before its colony ran."""
+        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, reason, 0, no_stats)
+
     if start == goal:
         tau = _initial_tau(grid, params.tau0, init)
         return done(np.array([start], dtype=np.int64), 0.0, None, "completed", 1, no_stats)
     why = stop_now()
     if why:  # the budget ended (or the caller cancelled) before the colony could start
-        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, why, 0, no_stats)
+        return no_path(why)
     rules = _rules(params, grid, g_idx)
     watched = stop_now if (cancel is not None or math.isfinite(deadline)) else None
     hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
     if hfield is None:  # the deadline or a cancel ended the field
-        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, stop_now() or "time_budget",
-                    0, no_stats)  # fmt: skip
+        return no_path(stop_now() or "time_budget")
     # Step 1 after the field: a field that the deadline ends leaves nothing to initialise
     tau = _initial_tau(grid, params.tau0, init, stop_now)
     if tau is None:
-        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, stop_now() or "time_budget",
-                    0, no_stats)  # fmt: skip
+        return no_path(stop_now() or "time_budget")
     if not reach:
-        return done(np.empty((0, 2), dtype=np.int64), math.inf, None, "unreachable", 0, no_stats)
+        return no_path("unreachable")
     if grid.weighted(params.cost_weight).hw > 0 and _geodesic(params, rules):
         rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.

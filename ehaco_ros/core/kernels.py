@@ -57,6 +57,7 @@ REC_LOG_OFF, REC_LOG_LEN = 6, 7
 N_REC = 8
 
 STOP_CHECK_STEPS = 1024  # a walk polls the stop flag once per this many steps
+FILL_BLOCK = 1 << 22  # cells of a large per-plan array first written between stop checks
 INT32_MAX = 2**31 - 1
 
 _JIT = dict(nogil=True, cache=True)
@@ -289,10 +290,10 @@ def geodesic_distances(
     # Filled in blocks with a stop check between them: on a 100 M-cell map this first
     # touch of 800 MB takes seconds, as long as the node's whole time budget.
     dist = np.empty(n, dtype=np.float64)
-    for a in range(0, n, 1 << 22):
+    for a in range(0, n, FILL_BLOCK):
         if a > 0 and stop[0] != 0:
             return dist, False, limit
-        dist[a : min(n, a + (1 << 22))] = np.inf
+        dist[a : min(n, a + FILL_BLOCK)] = np.inf
     off = offsets(grid.wp)
     need = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
     nr = 4  # a power of two, so that the bucket of a distance is a mask, not a division

@@ -162,8 +162,8 @@ class PlannerNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        # The first start after an install compiles every kernel (1-2 min on 2 cores);
-        # later starts load numba's on-disk cache in well under a second.
+        # The first start after an install compiles every kernel (over a minute on 2
+        # cores, benchmarks/cold_start.py); later starts load numba's on-disk cache.
         self.get_logger().info("loading the numba kernels (compiled on the first start)")
         t_core = warmup()
         t_smooth = smoothing.warmup()
