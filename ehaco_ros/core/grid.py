@@ -141,18 +141,20 @@ def inflation_cost(
     reach = min(reach, float(math.hypot(h, w)))  # a longer radius reaches no further cell
     if reach < 1.0 or not blocked.any():  # no cell centre is within reach of an obstacle
         return np.zeros(blocked.shape, dtype=np.uint8)
-    r = int(math.floor(reach))
-    # the cost of every squared distance d2 = 0 .. r^2 the kernel can find (and 0 beyond)
-    d2 = np.arange(r * r + 2, dtype=np.float64)
+    # every squared cell distance within reach: not only the floor(reach)^2 square, also
+    # the d2 up to reach^2 (18.3 cells at 0.55 m on a 0.03 m map: d2 up to 334, not 324)
+    r2 = int(math.floor(reach * reach + 1e-9))
+    # the cost of every squared distance d2 = 0 .. r2 the kernel can find, and 0 beyond
+    d2 = np.arange(r2 + 2, dtype=np.float64)
     d = np.sqrt(d2) * resolution
     value = np.floor(
         (_INSCRIBED_INFLATED_OBSTACLE - 1) * np.exp(-cost_scaling_factor * (d - inscribed_radius))
     )
     table = _percent_of_costmap_value(np.clip(value, 0, _INSCRIBED_INFLATED_OBSTACLE - 1))
     table[d <= inscribed_radius * (1.0 + 1e-6)] = 99
-    table[d2 > reach * reach + 1e-9] = 0
+    table[r2 + 1] = 0  # farther than inflation_radius: no cost
     table[0] = 0  # blocked cells are not traversable: no cost of their own
-    return K.distance_lookup(blocked.view(np.uint8), r, table)
+    return K.distance_lookup(blocked.view(np.uint8), r2, table)
 
 
 def costmap_cost(values: np.ndarray, occupied_threshold: int) -> np.ndarray:

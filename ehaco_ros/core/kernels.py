@@ -1074,17 +1074,24 @@ def bfs_steps(free: np.ndarray, wp: int, source: int, allow_cut: bool) -> np.nda
 
 
 @nb.njit(**_JIT)
-def distance_lookup(blocked: np.ndarray, r: int, table: np.ndarray) -> np.ndarray:
+def distance_lookup(blocked: np.ndarray, r2: int, table: np.ndarray) -> np.ndarray:
     """table[d2] for every cell, d2 its squared centre distance in cells to the nearest
-    blocked cell of the (H, W) uint8 mask (exact for d2 <= r^2); table[-1] where d2 >
-    r^2, and on blocked cells themselves table[0]. `table` has r^2 + 2 entries.
+    blocked cell of the (H, W) uint8 mask, exact for d2 <= r2; table[r2 + 1] where d2 >
+    r2, and on blocked cells themselves table[0]. `table` has r2 + 2 entries. r2 need not
+    be a square: a reach of 18.3 cells is r2 = 334, which takes in the cells at d2 = 325
+    to 334 beyond the 18-cell square.
 
-    A vertical distance per cell (capped at r + 1, two passes), then per row the lower
-    envelope of the parabolas V(q)^2 + (c - q)^2 (Felzenszwalb and Huttenlocher's
-    squared distance transform), O(H x W) whatever r; 2 bytes a cell of scratch. Used
-    for the inflation cost (core.grid.inflation_cost).
+    A vertical distance per cell (capped at floor(sqrt r2) + 1, two passes), then per row
+    the lower envelope of the parabolas V(q)^2 + (c - q)^2 (Felzenszwalb and
+    Huttenlocher's squared distance transform), O(H x W) whatever r2; 2 bytes a cell of
+    scratch. Used for the inflation cost (core.grid.inflation_cost).
     """
     h, w = blocked.shape
+    r = int(math.sqrt(float(r2)))  # no cell within r2 lies more than r rows away
+    while (r + 1) * (r + 1) <= r2:
+        r += 1
+    while r * r > r2:
+        r -= 1
     cap = r + 1
     v = np.empty((h, w), dtype=np.int16)
     for c in range(w):
@@ -1096,7 +1103,6 @@ def distance_lookup(blocked: np.ndarray, r: int, table: np.ndarray) -> np.ndarra
         for c in range(w):
             v[i, c] = min(v[i, c], v[i + 1, c] + 1)
     out = np.empty((h, w), dtype=table.dtype)
-    r2 = r * r
     far = table[r2 + 1]
     apex = np.empty(w, dtype=np.int64)  # columns of the envelope's parabolas
     bound = np.empty(w + 1, dtype=np.float64)  # where each one starts to be the lowest

@@ -182,10 +182,14 @@ def test_weighted_shortcut_never_raises_the_cost():
             assert _path_cost(kg, out[:k]) <= _path_cost(kg, idx) + 1e-12
 
 
-def test_inflation_cost_is_nav2s_formula_on_the_exact_distance():
+@pytest.mark.parametrize("res", [0.05, 0.03, 0.1, 0.025, 0.07])
+def test_inflation_cost_is_nav2s_formula_on_the_exact_distance(res):
+    # 0.05 m puts the 0.55 m radius on a whole number of cells; at 0.03 m (the warehouse
+    # map) and 0.1 m (Willow) it reaches past the last whole cell, where cells beyond the
+    # radius once all got the cost of the first distance past that cell
     rng = np.random.default_rng(8)
     blocked = rng.random((120, 97)) > 0.997
-    res, r_ins, r_inf, k = 0.05, 0.1, 0.55, 3.0
+    r_ins, r_inf, k = 0.1, 0.55, 3.0
     got = G.inflation_cost(blocked, res, r_ins, r_inf, k)
     d = distance_transform_edt(~blocked) * res
     v = np.floor(252 * np.exp(-k * (d - r_ins)))
@@ -193,19 +197,20 @@ def test_inflation_cost_is_nav2s_formula_on_the_exact_distance():
     want = np.where(d <= r_ins + 1e-9, 99, np.where(d <= r_inf + 1e-9, pct, 0))
     want[blocked] = 0
     assert np.array_equal(got, want.astype(np.uint8))
-    assert got.max() == 99 and (got == 0).sum() > 0
+    assert got.max() == 99 and (got[~blocked] == 0).sum() > 0
+    assert (got[d > r_inf + 1e-9] == 0).all()
 
 
-@pytest.mark.parametrize("r", [0, 1, 3, 7, 12])
-def test_bounded_squared_distances_are_scipys_edt(r):
-    rng = np.random.default_rng(r)
+@pytest.mark.parametrize("r2", [0, 1, 2, 9, 10, 49, 55, 144, 150, 335])
+def test_bounded_squared_distances_are_scipys_edt(r2):
+    rng = np.random.default_rng(r2)
     blocked = rng.random((150, 41)) > 0.99
-    table = np.arange(r * r + 2, dtype=np.int32)  # the identity: the kernel's d2 itself
-    got = K.distance_lookup(blocked.view(np.uint8), r, table)
+    table = np.arange(r2 + 2, dtype=np.int32)  # the identity: the kernel's d2 itself
+    got = K.distance_lookup(blocked.view(np.uint8), r2, table)
     ref = np.round(distance_transform_edt(~blocked) ** 2).astype(np.int64)
-    near = ref <= r * r
+    near = ref <= r2
     assert np.array_equal(got[near], ref[near])
-    assert np.all(got[~near] == r * r + 1)
+    assert np.all(got[~near] == r2 + 1)
 
 
 def test_costmap_values_become_costs_and_obstacles_do_not():
