@@ -346,9 +346,15 @@ def geodesic_distances(
                     continue
                 v = u + off[k]
                 nd = du + (tbl[k * 199 + cu + np.int64(cost[v])] if weighted else STEP[k])
-                if nd < dist[v]:
+                dv = dist[v]
+                if nd < dv:
                     dist[v] = nd
-                    t = int(nd) & ring_mask
+                    t = int(nd)
+                    if dv != np.inf and t == int(dv):
+                        # v stays in the bucket it is filed under: that entry reads the
+                        # lower distance when the bucket comes, a second would expand v twice
+                        continue
+                    t &= ring_mask
                     if size[t] == ring[t].shape[0]:
                         ring[t] = grow(ring[t], size[t] + 1)
                     ring[t][size[t]] = v
