@@ -246,3 +246,22 @@ def test_room_and_pairs():
     for s, t in pairs:
         assert free[s] and free[t] and math.dist(s, t) >= 0.4 * 200
     assert pairs == far_pairs(free, 3, seed=1)
+
+
+def test_the_clearance_sweep_script_reports_each_setting_and_the_references():
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run(
+        [sys.executable, str(root / "benchmarks" / "clearance_sweep.py"), "--maps", "room",
+         "--weights", "0", "2", "--inflation", "0.55", "--scaling", "3"],
+        capture_output=True, text=True, timeout=600, cwd=root,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = r.stdout
+    # cost_weight 0 is the shortest path, which grazes the shelf; the default keeps away
+    assert "w 0, inflation 0.55, scaling 3: target met on 0/2" in out
+    assert "w 2, inflation 0.55, scaling 3: target met on 2/2" in out
+    assert out.count("miss room ") == 2
+    assert "centre band: target met on 2/2" in out and "safe band: target met on 2/2" in out

@@ -416,6 +416,15 @@ def far_pairs(free: np.ndarray, n: int, seed: int, separation: float = PAIR_SEPA
 # --------------------------------------------------------------------------- the runs
 
 
+def experiment_pairs(name: str, grid: MapGrid, free: np.ndarray, n: int = PAIRS
+                     ) -> list[tuple[Cell, Cell]]:  # fmt: skip
+    """The experiment's start/goal cells on one map: the room's fixed `ROOM_PAIRS`, or
+    `n` seeded `far_pairs` of `free` (the inflated planning mask) elsewhere."""
+    if name == "room":
+        return [(grid.world_to_cell(*s), grid.world_to_cell(*g)) for s, g in ROOM_PAIRS][:n]
+    return far_pairs(free, n, PAIR_SEED + MAP_INDEX[name])
+
+
 def mask_options() -> Any:
     return MaskOptions(
         robot_radius=ROBOT_RADIUS_M,
@@ -477,11 +486,7 @@ def _run_map(cfg: BenchConfig, name: str, weights: tuple[float, ...], n_pairs: i
     opts = mask_options()
     _key, raw, free = pipe.masks(opts)
     res = grid.resolution
-    if name == "room":
-        pairs = [(grid.world_to_cell(*s), grid.world_to_cell(*g)) for s, g in ROOM_PAIRS]
-        pairs = pairs[:n_pairs]
-    else:
-        pairs = far_pairs(free, n_pairs, PAIR_SEED + MAP_INDEX[name])
+    pairs = experiment_pairs(name, grid, free, n_pairs)
     index = ObstacleIndex(obstacle_mask(grid.values, OCCUPIED_THRESHOLD), res)
     runs = MapRuns(name, grid, free, raw, pairs, {})
     todo = [(i, s, w) for i in range(len(pairs)) for s in seeds for w in weights]

@@ -1,0 +1,170 @@
+#!/usr/bin/env python3
+"""Can a cost-minimising planner meet the clearance target, and under which cost settings?
+
+    .venv/bin/python benchmarks/clearance_sweep.py                 # 24 settings, ~3 min
+    .venv/bin/python benchmarks/clearance_sweep.py --weights 2 --inflation 0.55 --scaling 3
+
+On the 23 start/goal pairs of `bench clearance` (Exp. 11: the same maps, pairs and
+metrics, `ehaco_ros.bench.clearance`), for every setting of cost_weight x
+inflation_radius x cost_scaling_factor (robot_radius 0.1 m) it plans no colony. It takes
+the *weighted optimum*: scipy's Dijkstra on the planner's own weighted move cost
+(`bench.clearance.optimal_path`), smoothed and resampled as the node's path is. That is
+the path any planner that minimises this cost converges to, the colony included (in
+Exp. 11 the colony's path is within 1 % of its cost). The setting meets the target on a
+pair when that path keeps >= 0.30 m where the space is >= 1.2 m wide (the first and last
+0.5 m left out) and is <= 1.15 x the shortest path.
+
+Reference in the same run, for each pair: the *constrained shortest path*, the
+shortest 8-connected path on the planning mask that avoids every cell that may hold a
+point the target forbids (a corner or the centre in wide space, the centre nearer than
+0.30 m + half a cell diagonal to an obstacle; outside 0.5 m of the start and goal),
+smoothed the same way. It has no cost model at all. Where it meets the target, the
+target can be met on that pair and a miss is the cost model's; where it misses, no
+path was found that meets it (which does not prove that none exists: the band it
+avoids is half a diagonal wider than the target's).
+
+Printed: per setting, how many pairs meet the target and which miss, with their min
+clearance where wide and length ratio; the constrained reference per pair. Nothing is
+asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import itertools
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--weights", type=float, nargs="+", default=[2.0, 5.0, 10.0])
+    ap.add_argument("--inflation", type=float, nargs="+", default=[0.55, 1.0],
+                    help="inflation_radius values, m")  # fmt: skip
+    ap.add_argument("--scaling", type=float, nargs="+", default=[1.0, 3.0, 6.0, 10.0],
+                    help="cost_scaling_factor values, 1/m")  # fmt: skip
+    ap.add_argument("--maps", nargs="+", default=None,
+                    help="maps of Exp. 11 (default: all of them)")  # fmt: skip
+    return ap.parse_args(argv)
+
+
+def verdict(m: dict, ratio: float, target_m: float, target_ratio: float) -> bool:
+    wide = m["min_wide"]
+    return wide is not None and wide >= target_m - 1e-9 and ratio <= target_ratio + 1e-9
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    sys.path.insert(0, str(REPO))
+    import numpy as np
+
+    from ehaco_ros.bench import clearance as C
+    from ehaco_ros.core.smoothing import polyline_length, resample, smooth_path
+    from ehaco_ros.oracle import optimal_cost
+    from ehaco_ros.pipeline import MaskOptions, Pipeline
+
+    names = args.maps or list(C.MAP_INDEX)
+    unknown = [n for n in names if n not in C.MAP_INDEX]
+    if unknown:
+        print(f"clearance_sweep: unknown map {', '.join(unknown)}; the maps are "
+              f"{', '.join(C.MAP_INDEX)}", file=sys.stderr)  # fmt: skip
+        return 2
+    settings = list(itertools.product(args.weights, args.inflation, args.scaling))
+    print(f"clearance_sweep: {datetime.datetime.now().isoformat(timespec='seconds')}, "
+          f"{os.cpu_count()} CPUs; {len(settings)} settings; target: >= "
+          f"{C.TARGET_CLEARANCE_M} m where >= {C.WIDE_M} m wide, length <= "
+          f"{C.TARGET_LENGTH_RATIO} x shortest")  # fmt: skip
+    t_start = time.perf_counter()
+    met: dict = {s: [] for s in settings}
+    reference = []
+    for name in names:
+        grid = C.load_grid(name)
+        pipe = Pipeline(grid)
+        _key, _raw, free = pipe.masks(C.mask_options())
+        index = C.ObstacleIndex(C.obstacle_mask(grid.values, C.OCCUPIED_THRESHOLD),
+                                grid.resolution)  # fmt: skip
+        # the cells a path that keeps the target avoids, two ways. "centre": the centre is
+        # in wide space and nearer than the target, the target's own band read at cell
+        # centres. "safe": some corner or the centre is in wide space and the centre is
+        # nearer than the target + half a diagonal, so that every point of every cell
+        # left keeps the target: a path on them is a witness that the target can be met.
+        cells = np.argwhere(free)
+        pts = cells.astype(np.float64)
+        near = C.clearance(pts, index)
+        wide = C.wide_space(pts, index)
+        bands = {"centre": wide & (near < C.TARGET_CLEARANCE_M - 1e-9)}
+        for corner in ((-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)):
+            wide |= C.wide_space(pts + np.asarray(corner), index)
+        margin = C.TARGET_CLEARANCE_M + math.sqrt(0.5) * grid.resolution
+        bands["safe"] = wide & (near < margin - 1e-9)
+        forbidden = {}
+        for kind, band in bands.items():
+            forbidden[kind] = np.zeros(free.shape, dtype=bool)
+            forbidden[kind][tuple(cells[band].T)] = True
+        rr, cc = np.ogrid[: free.shape[0], : free.shape[1]]
+        trim2 = (C.TRIM_M / grid.resolution) ** 2
+        for i, (s, g) in enumerate(C.experiment_pairs(name, grid, free)):
+            label = f"{name} {i}"
+            shortest = optimal_cost(free, s, g)
+            ends = (rr - s[0]) ** 2 + (cc - s[1]) ** 2 <= trim2
+            ends |= (rr - g[0]) ** 2 + (cc - g[1]) ** 2 <= trim2
+            row = [label]
+            for kind in ("centre", "safe"):
+                allowed = free & ~(forbidden[kind] & ~ends)
+                ref = C.optimal_path(allowed, s, g, None, 0.0)
+                if len(ref) == 0:
+                    row.append((None, math.inf, False))
+                    continue
+                pts = resample(smooth_path(allowed, ref), 1.0)
+                m = C.path_clearance(pts, index)
+                ratio = polyline_length(pts) / shortest
+                ok = verdict(m, ratio, C.TARGET_CLEARANCE_M, C.TARGET_LENGTH_RATIO)
+                row.append((m["min_wide"], ratio, ok))
+            reference.append(row)
+            for st in settings:
+                w, infl, scale = st
+                opts = MaskOptions(robot_radius=C.ROBOT_RADIUS_M, inflation_radius=infl,
+                                   cost_scaling_factor=scale,
+                                   occupied_threshold=C.OCCUPIED_THRESHOLD)  # fmt: skip
+                cost = pipe.traversal_cost(opts)
+                path = C.optimal_path(free, s, g, cost, w)
+                pts = resample(smooth_path(free, path, cost, w), 1.0)
+                m = C.path_clearance(pts, index)
+                ratio = polyline_length(pts) / shortest
+                ok = verdict(m, ratio, C.TARGET_CLEARANCE_M, C.TARGET_LENGTH_RATIO)
+                met[st].append((label, m["min_wide"], ratio, ok))
+
+    def fmt(wide):
+        return "none wide" if wide is None else f"{wide:.3f} m"
+
+    print("\nweighted optimum per setting (cost_weight, inflation_radius m, cost_scaling_factor):")
+    for st, rows in met.items():
+        n = sum(r[3] for r in rows)
+        print(f"  w {st[0]:g}, inflation {st[1]:g}, scaling {st[2]:g}: target met on "
+              f"{n}/{len(rows)}")  # fmt: skip
+        for label, wide, ratio, ok in rows:
+            if not ok:
+                print(f"      miss {label}: min where wide {fmt(wide)}, length {ratio:.3f} x")
+    best = max(sum(r[3] for r in rows) for rows in met.values())
+    print(f"  best setting: {best}/{len(reference)}")
+    print("\nreference, constrained shortest paths (no cost model), min where wide / length:")
+    print(f"  {'pair':28s} {'centre band':>26s} {'safe band (witness)':>26s}")
+    for label, *kinds in reference:
+        cols = [f"{fmt(w)} {r:6.3f} x {'ok' if ok else '--'}" for w, r, ok in kinds]
+        print(f"  {label:28s} {cols[0]:>26s} {cols[1]:>26s}")
+    for j, kind in enumerate(("centre band", "safe band"), start=1):
+        print(f"  {kind}: target met on {sum(r[j][2] for r in reference)}/{len(reference)}")
+    either = sum(r[1][2] or r[2][2] for r in reference)
+    print(f"  a path meets the target on {either}/{len(reference)} pairs")
+    print(f"\ndone in {time.perf_counter() - t_start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
