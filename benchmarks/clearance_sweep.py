@@ -54,11 +54,6 @@ def parse_args(argv):
     return ap.parse_args(argv)
 
 
-def verdict(m: dict, ratio: float, target_m: float, target_ratio: float) -> bool:
-    wide = m["min_wide"]
-    return wide is not None and wide >= target_m - 1e-9 and ratio <= target_ratio + 1e-9
-
-
 def main(argv=None) -> int:
     args = parse_args(argv)
     sys.path.insert(0, str(REPO))
@@ -67,7 +62,7 @@ def main(argv=None) -> int:
     from ehaco_ros.bench import clearance as C
     from ehaco_ros.core.smoothing import polyline_length, resample, smooth_path
     from ehaco_ros.oracle import optimal_cost
-    from ehaco_ros.pipeline import MaskOptions, Pipeline
+    from ehaco_ros.pipeline import MaskOptions, Pipeline, disc_mask
 
     names = args.maps or list(C.MAP_INDEX)
     unknown = [n for n in names if n not in C.MAP_INDEX]
@@ -107,38 +102,44 @@ def main(argv=None) -> int:
         for kind, band in bands.items():
             forbidden[kind] = np.zeros(free.shape, dtype=bool)
             forbidden[kind][tuple(cells[band].T)] = True
-        rr, cc = np.ogrid[: free.shape[0], : free.shape[1]]
-        trim2 = (C.TRIM_M / grid.resolution) ** 2
+        # one traversal cost per (inflation_radius, cost_scaling_factor): the pipeline
+        # keeps only its last one, and the pairs would otherwise recompute it
+        costs = {
+            (infl, scale): pipe.traversal_cost(
+                MaskOptions(robot_radius=C.ROBOT_RADIUS_M, inflation_radius=infl,
+                            cost_scaling_factor=scale, occupied_threshold=C.OCCUPIED_THRESHOLD)
+            )
+            for infl, scale in dict.fromkeys((i, k) for _w, i, k in settings)
+        }  # fmt: skip
+        trim = C.TRIM_M / grid.resolution
+
+        def measure(mask, path, cost, w, shortest, index=index):
+            """(min clearance where wide, length / shortest, target met) of the path as
+            the node publishes it, smoothed on `mask`."""
+            pts = resample(smooth_path(mask, path, cost, w), 1.0)
+            m = C.path_clearance(pts, index)
+            ratio = polyline_length(pts) / shortest
+            wide = m["min_wide"]
+            ok = wide is not None and wide >= C.TARGET_CLEARANCE_M - 1e-9
+            return wide, ratio, ok and ratio <= C.TARGET_LENGTH_RATIO + 1e-9
+
         for i, (s, g) in enumerate(C.experiment_pairs(name, grid, free)):
             label = f"{name} {i}"
             shortest = optimal_cost(free, s, g)
-            ends = (rr - s[0]) ** 2 + (cc - s[1]) ** 2 <= trim2
-            ends |= (rr - g[0]) ** 2 + (cc - g[1]) ** 2 <= trim2
+            ends = disc_mask(free.shape, s, trim) | disc_mask(free.shape, g, trim)
             row = [label]
             for kind in ("centre", "safe"):
                 allowed = free & ~(forbidden[kind] & ~ends)
                 ref = C.optimal_path(allowed, s, g, None, 0.0)
-                if len(ref) == 0:
-                    row.append((None, math.inf, False))
-                    continue
-                pts = resample(smooth_path(allowed, ref), 1.0)
-                m = C.path_clearance(pts, index)
-                ratio = polyline_length(pts) / shortest
-                ok = verdict(m, ratio, C.TARGET_CLEARANCE_M, C.TARGET_LENGTH_RATIO)
-                row.append((m["min_wide"], ratio, ok))
+                found = len(ref) > 0
+                row.append(measure(allowed, ref, None, 0.0, shortest) if found
+                           else (None, math.inf, False))  # fmt: skip
             reference.append(row)
             for st in settings:
                 w, infl, scale = st
-                opts = MaskOptions(robot_radius=C.ROBOT_RADIUS_M, inflation_radius=infl,
-                                   cost_scaling_factor=scale,
-                                   occupied_threshold=C.OCCUPIED_THRESHOLD)  # fmt: skip
-                cost = pipe.traversal_cost(opts)
+                cost = costs[(infl, scale)]
                 path = C.optimal_path(free, s, g, cost, w)
-                pts = resample(smooth_path(free, path, cost, w), 1.0)
-                m = C.path_clearance(pts, index)
-                ratio = polyline_length(pts) / shortest
-                ok = verdict(m, ratio, C.TARGET_CLEARANCE_M, C.TARGET_LENGTH_RATIO)
-                met[st].append((label, m["min_wide"], ratio, ok))
+                met[st].append((label, *measure(free, path, cost, w, shortest)))
 
     def fmt(wide):
         return "none wide" if wide is None else f"{wide:.3f} m"
