@@ -33,6 +33,8 @@
     intermediate_min_period: 0.1
     # re-plan the current goal when a new map arrives
     replan_on_map_update: true
+    # Hz: re-plan the current goal from the newest start at this rate and publish each path, until a new goal, the start within goal_tolerance of the goal or an unreachable goal (0 = plan each goal once; move_base's planner_frequency) [0 .. 100]
+    planner_frequency: 0.0
     # publish the pheromone field on pheromone_map
     publish_pheromone: true
     # warm-start a re-plan on the same map from the previous pheromone field
@@ -87,6 +89,8 @@
     time_budget: 2.0
     # end the run as soon as one ant arrives
     stop_at_first_success: false
+    # end the run once the best cost meets the plan's lower bound (stop_reason optimal; on in the node and for geodesic CLI plans)
+    stop_at_optimum: true
     # random seed (-1 = a new random seed per plan) [-1 .. 2.14748e+09]
     seed: -1
     # walker threads per plan (0 = every usable core); results do not depend on it [0 .. 256]

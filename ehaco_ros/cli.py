@@ -132,6 +132,11 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
     types = {"int": int, "int?": int, "float": float}
     for f in ColonyParams.fields_info():
         m, kind, flag = f.metadata, kind_of(f), colony_flag(f)
+        if kind == "bool" and m["negatable"]:
+            both = argparse.BooleanOptionalAction  # --name and --no-name, default None
+            switches.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, action=both,
+                                  help=m["help"])  # fmt: skip
+            continue
         if kind == "bool":
             text = f"switch off: {m['help']}" if f.default else m["help"]
             switches.add_argument(flag, dest=f.name, action="store_true", help=text)
@@ -159,13 +164,17 @@ def _colony_params(args: argparse.Namespace) -> ColonyParams:
     kw: dict[str, object] = {}
     for f in ColonyParams.fields_info():
         v = getattr(args, f.name)
-        if kind_of(f) == "bool":
+        if kind_of(f) == "bool" and f.metadata["negatable"]:
+            if v is not None:
+                kw[f.name] = v
+        elif kind_of(f) == "bool":
             if v:
                 kw[f.name] = not f.default
         elif v is not None:
             kw[f.name] = v
-    if kw.get("heuristic") == "geodesic" and "epsilon" not in kw:
-        kw["epsilon"] = GEODESIC_EPSILON
+    if kw.get("heuristic") == "geodesic":
+        kw.setdefault("epsilon", GEODESIC_EPSILON)
+        kw.setdefault("stop_at_optimum", True)  # the field at the start is the optimum
     return params_for(str(kw.pop("algorithm", "ehaco")), **kw)
 
 
@@ -246,6 +255,8 @@ def result_json(
         "successful_ants": int(result.successful_ants),
         "first_success_iteration": int(result.first_success_iteration),
         "stop_reason": result.stop_reason,
+        "lower_bound": _finite_or_none(result.lower_bound),
+        "gap": _finite_or_none(result.gap),
         "visited_cells": int(result.visited_cells),
         "ant_steps": int(result.ant_steps),
         "history": [_finite_or_none(v) for v in np.asarray(result.history, dtype=float)],
@@ -264,6 +275,7 @@ def result_json(
     if m.is_metric:
         d["cost_m"] = _finite_or_none(result.cost * m.resolution)
         d["length_m"] = _finite_or_none(result.length * m.resolution)
+        d["lower_bound_m"] = _finite_or_none(result.lower_bound * m.resolution)
         d["path_world"] = m.cells_to_world(path).tolist() if len(path) else []
         d["resolution"] = m.resolution
         d["origin"] = list(m.origin)
@@ -291,6 +303,8 @@ def _summary(m: LoadedMap, result: PlanResult, start_xy, goal_xy) -> str:
             f"path found: {cost}, {len(result.path)} cells, "
             f"first arrival in iteration {result.first_success_iteration}"
         )
+        if math.isfinite(result.gap):
+            lines.append(f"lower bound {result.lower_bound:.4f} cells, gap {result.gap:.2e}")
     else:
         lines.append("no path found")
     lines.append(

@@ -523,3 +523,36 @@ def test_values_outside_the_declared_range_exit_2(flag, value, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "must be in" in err and flag[2:].replace("-", "_") in err
     assert_one_line_error(err)
+
+
+def test_geodesic_plans_stop_at_the_proven_optimum_unless_told_not_to(capsys):
+    from ehaco_ros.oracle import optimal_cost
+
+    free = load_map(LIU).free
+    opt = optimal_cost(free, (0, 0), (19, 19))
+    words = ["plan", LIU, "--start", "0,0", "--goal", "19,19", "--seed", "3"]
+    rc, doc = main_json(capsys, *words, "--heuristic", "geodesic")
+    assert rc == 0 and doc["params"]["stop_at_optimum"] is True
+    assert doc["stop_reason"] == "optimal" and doc["iterations"] < 50
+    assert doc["cost"] == pytest.approx(opt, rel=1e-9)
+    assert doc["lower_bound"] == pytest.approx(opt, rel=1e-6) and 0 <= doc["gap"] < 1e-6
+    rc, doc = main_json(capsys, *words, "--heuristic", "geodesic", "--no-stop-at-optimum")
+    assert rc == 0 and doc["stop_reason"] == "completed" and doc["iterations"] == 50
+    rc, doc = main_json(capsys, *words)  # the paper's Euclidean mode: every iteration
+    assert doc["params"]["stop_at_optimum"] is False and doc["iterations"] == 50
+    assert doc["lower_bound"] == pytest.approx(19 * 2**0.5) and doc["gap"] > 0
+
+
+def test_lower_bound_in_metres_for_yaml_maps(capsys):
+    words = ["--start=-2,-0.5", "--goal", "1.5,0.5", "--heuristic", "geodesic", "--seed", "1"]
+    rc, doc = main_json(capsys, "plan", MAPS / "turtlebot3_world.yaml", *words)
+    assert rc == 0 and doc["stop_reason"] == "optimal"
+    assert doc["lower_bound_m"] == pytest.approx(doc["lower_bound"] * doc["resolution"])
+
+
+@pytest.mark.parametrize("words", [["--stop-at-optimum=yes"], ["--no-stop-at-optimum=1"]])
+def test_a_value_for_the_stop_switch_exits_2(words, capsys):
+    rc = cli.main(["plan", str(LIU), "--start", "0,0", "--goal", "19,19", *words])
+    err = capsys.readouterr().err
+    assert rc == 2 and "stop-at-optimum" in err
+    assert_one_line_error(err)

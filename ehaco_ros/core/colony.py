@@ -55,6 +55,12 @@ _CHUNK_SECONDS = 0.002
 _MAX_CHUNK = 256
 _WATCH_CELLS = 1 << 20  # larger grids compute their geodesic field under a deadline watcher
 _TAU_BLOCK = K.FILL_BLOCK  # cells of the initial pheromone written between two stop checks
+# The certified stop's tolerance: a best cost within this relative margin of the lower
+# bound is the optimum. The geodesic field is stored as float32 (rounded to nearest,
+# within 2^-24 relative; the bound is taken 2^-23 below it) and path costs are float64
+# sums (1e-12 relative at most on any map), so an optimal path always meets it.
+OPTIMAL_RTOL = 1e-6
+_F32_ROUNDING = 2.0**-23
 
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -156,8 +162,15 @@ def _result(
     pheromone: np.ndarray,
     t0: float,
     reason: str,
+    lower_bound: float,
 ) -> PlanResult:
     ok = len(path) > 0
+    if not ok:
+        gap = math.inf
+    elif not lower_bound > 0.0:  # nan (no bound yet) stays nan; 0: start == goal
+        gap = 0.0 if lower_bound == 0.0 else math.nan
+    else:
+        gap = float(cost) / lower_bound - 1.0
     return PlanResult(
         success=ok,
         path=path if ok else np.empty((0, 2), dtype=np.int64),
@@ -175,6 +188,8 @@ def _result(
         stop_reason=reason,
         params=params,
         length=path_cost(path) if ok else math.inf,
+        lower_bound=lower_bound,
+        gap=gap,
     )
 
 
@@ -274,6 +289,15 @@ def _concat(results: list[tuple]) -> tuple:
     )
 
 
+_CHUNK_REASON = {
+    K.RUN_GO_ON: None,
+    K.RUN_INTERRUPTED: "cancelled",
+    K.RUN_FIRST_SUCCESS: "first_success",
+    K.RUN_STOPPED: "cancelled",
+    K.RUN_OPTIMAL: "optimal",
+}
+
+
 class CancelToken:
     """A cancel flag that another thread raises; pass it as `plan(..., cancel=token)`.
 
@@ -298,8 +322,9 @@ class _Run:
     def __init__(self, params: ColonyParams, grid: PreparedGrid, start: int, goal: int,
                  tau: np.ndarray, rules: K.Rules, hfield: np.ndarray,
                  stop_now: Callable[[], str | None], token: CancelToken | None,
-                 chunked: bool) -> None:  # fmt: skip
+                 chunked: bool, optimal: float) -> None:  # fmt: skip
         self.params, self.grid, self.start, self.goal = params, grid, start, goal
+        self.optimal = optimal  # a best cost <= this is proven optimal (-1: no such stop)
         self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
         self.token, self.chunked = token, chunked
         n = grid.cells
@@ -370,14 +395,14 @@ class _Run:
                          dtype=np.int64)  # fmt: skip
         done, status, hist, itb, imp, self.best, self.buffers = K.run_iterations(
             self.kgrid, self.rules, self.hfield, self.col, self.walks.slots[0], query,
-            self.walks.seed, self.steps, float(p.step_budget_factor), float(p.rho), stop,
-            self.first_arr, self.best, self.buffers,
+            self.walks.seed, self.steps, float(p.step_budget_factor), float(p.rho),
+            self.optimal, stop, self.first_arr, self.best, self.buffers,
         )  # fmt: skip
         self.history += hist.tolist()
         self.it_best += itb.tolist()
         self.it += done
         # An interrupted iteration counts for the paths it found but gets no callback.
-        complete = done - 1 if status == 1 else done
+        complete = done - 1 if status == K.RUN_INTERRUPTED else done
         if callback is not None:
             paths, offsets, iters = imp
             w, path, nxt = self.grid.shape[1], before, 0
@@ -386,7 +411,7 @@ class _Run:
                     path = to_cells(paths[offsets[nxt] : offsets[nxt + 1]], w)
                     nxt += 1
                 callback(it0 + j, path, float(hist[j]))
-        return {0: None, 1: "cancelled", 2: "first_success", 3: "cancelled"}[status]
+        return _CHUNK_REASON[status]
 
     def adapt_step_budget(self) -> None:
         """Adaptive step budget: once ants have arrived, a later ant that needs many times
@@ -424,6 +449,8 @@ class _Run:
                 self.adapt_step_budget()
                 if callback is not None:
                     callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
+                if self.col.best_cost[0] <= self.optimal:
+                    return "optimal"
                 if p.stop_at_first_success and self.first >= 0:
                     return "first_success"
             if self.it < p.iterations:
@@ -431,6 +458,19 @@ class _Run:
                 if why:
                     return why
         return "completed"
+
+
+def lower_bound(field: np.ndarray | None, start: Cell, goal: Cell, s_idx: int) -> float:
+    """A lower bound, in cells, on the cost of every path from `start` to `goal` (row,
+    col) under the plan's move model: the octile distance (every move costs at least its
+    length), or the geodesic `field` (padded, float32) at the start index `s_idx` when
+    that is larger. Where the field is exact this is the optimum's cost; it is taken
+    2^-23 below the stored value, which float32 rounding moved by up to 2^-24."""
+    dr, dc = abs(start[0] - goal[0]), abs(start[1] - goal[1])
+    octile = max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
+    if field is None or not math.isfinite(field[s_idx]):
+        return octile
+    return max(octile, float(field[s_idx]) * (1.0 - _F32_ROUNDING))
 
 
 def _initial_field(grid: PreparedGrid, initial: np.ndarray | None) -> np.ndarray | None:
@@ -535,8 +575,11 @@ def plan(
     `free` may be a `PreparedGrid` of the mask, which keeps the per-map work and the
     geodesic fields between plans (its move rule must be `params`'; otherwise the mask
     is prepared again). Runs `params.iterations` iterations of `params.ants` ants
-    (Steps 2-8), or fewer if the time budget runs out, `cancel()` returns True, or the
-    first ant arrives with `stop_at_first_success`. `callback(iteration, best_path,
+    (Steps 2-8), or fewer if the time budget runs out, `cancel()` returns True, the
+    first ant arrives with `stop_at_first_success`, or, with `stop_at_optimum`, the
+    best cost meets the plan's lower bound (`lower_bound`; stop_reason "optimal": with
+    the geodesic heuristic the field at the start is the optimum's cost, so the first
+    optimal path ends the run). `callback(iteration, best_path,
     best_cost)` is called after every iteration with the best (row, col) path so far
     (None before the first success). `initial_pheromone` (H, W) warm-starts the field
     instead of tau0 (free cells with a non-positive or non-finite value get tau0).
@@ -578,6 +621,8 @@ def plan(
     h, w = grid.shape
     tau: np.ndarray | None = None
 
+    bound = [math.nan]  # the plan's lower bound, once known
+
     def done(path: np.ndarray, cost: float, run: _Run | None, reason: str, visited: int,
              stats: np.ndarray) -> PlanResult:  # fmt: skip
         if tau is None:  # stopped before the colony began: no pheromone to report
@@ -589,7 +634,7 @@ def plan(
         it, hist, it_best, first = (run.it, run.history, run.it_best, run.first) if run else (
             0, [], [], 0 if len(path) else -1)  # fmt: skip
         return _result(params, path, cost, it, hist, it_best, first, stats, visited, pheromone,
-                       t0, reason)  # fmt: skip
+                       t0, reason, bound[0])  # fmt: skip
 
     s_idx, g_idx = grid.index(start), grid.index(goal)
     no_stats = np.zeros(6, dtype=np.int64)
@@ -600,7 +645,9 @@ def plan(
 
     if start == goal:
         tau = _initial_tau(grid, params.tau0, init)
-        return done(np.array([start], dtype=np.int64), 0.0, None, "completed", 1, no_stats)
+        bound[0] = 0.0
+        reason = "optimal" if params.stop_at_optimum else "completed"
+        return done(np.array([start], dtype=np.int64), 0.0, None, reason, 1, no_stats)
     why = stop_now()
     if why:  # the budget ended (or the caller cancelled) before the colony could start
         return no_path(why)
@@ -615,12 +662,14 @@ def plan(
         return no_path(stop_now() or "time_budget")
     if not reach:
         return no_path("unreachable")
+    bound[0] = lower_bound(hfield if _geodesic(params, rules) else None, start, goal, s_idx)
+    optimal = bound[0] * (1.0 + OPTIMAL_RTOL) if params.stop_at_optimum else -1.0
     if grid.weighted(params.cost_weight).hw > 0 and _geodesic(params, rules):
         rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
     token = cancel if isinstance(cancel, CancelToken) else None
     chunked = cancel is None or token is not None
-    run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked)
+    run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked, optimal)
     reason = run.loop(callback)
     path = run.best_path()
     visited = run.walks.visited()

@@ -56,6 +56,13 @@ REC_OUTCOME, REC_STEPS, REC_RAW_OFF, REC_RAW_LEN, REC_OPT_OFF, REC_OPT_LEN = 0, 
 REC_LOG_OFF, REC_LOG_LEN = 6, 7
 N_REC = 8
 
+# How a chunk of iterations (`run_iterations`) ended
+RUN_GO_ON = 0  # every iteration of the chunk ran
+RUN_INTERRUPTED = 1  # `stop` interrupted its last iteration
+RUN_FIRST_SUCCESS = 2  # the first arrival ended the run (stop_at_first_success)
+RUN_STOPPED = 3  # `stop` was raised after a complete iteration
+RUN_OPTIMAL = 4  # the best cost met the plan's lower bound (stop_at_optimum)
+
 STOP_CHECK_STEPS = 1024  # a walk polls the stop flag once per this many steps
 FILL_BLOCK = 1 << 22  # cells of a large per-plan array first written between stop checks
 INT32_MAX = 2**31 - 1
@@ -1215,19 +1222,18 @@ def potential_force_dir(
 @nb.njit(**_JIT)
 def run_iterations(
     grid: Grid, rules: Rules, hfield: np.ndarray, col: Colony, slot: Slot, query: np.ndarray,
-    seed: np.uint64, steps: np.ndarray, factor: float, rho: float, stop: np.ndarray,
-    first: np.ndarray, best: np.ndarray, bufs: tuple,
+    seed: np.uint64, steps: np.ndarray, factor: float, rho: float, optimal: float,
+    stop: np.ndarray, first: np.ndarray, best: np.ndarray, bufs: tuple,
 ) -> tuple:  # fmt: skip
     """Several whole iterations in one call (walk and settle, all ants on `slot`), so a
     small map's plan takes the GIL once per chunk instead of twice per iteration.
 
     `query` is int64 [start, goal, first iteration, iterations, ants, stop at first
     success]; `steps` int64 [current step budget, hard budget], updated by the adaptive
-    rule (factor 0 = off); `first` int64 [first iteration with an arrival, or -1];
-    `stop[0]` != 0 ends the chunk (and any walk within 1024 steps). Returns (done,
-    status, history, iteration_best, improvements, best, bufs): status 0 = the chunk
-    ran, 1 = `stop` interrupted its last iteration, 2 = the first success ended the run,
-    3 = `stop` was raised after a complete iteration; history[j] and
+    rule (factor 0 = off); a best cost <= `optimal` ends the run (the certified stop;
+    -1 = off); `first` int64 [first iteration with an arrival, or -1]; `stop[0]` != 0
+    ends the chunk (and any walk within 1024 steps). Returns (done, status, history,
+    iteration_best, improvements, best, bufs): status one of RUN_*; history[j] and
     iteration_best[j] per iteration run; improvements = (paths, offsets, iterations), a
     copy of the best path after each iteration that improved it.
     """
@@ -1248,7 +1254,7 @@ def run_iterations(
     n_imp = 0
     buf, dlist, touched = bufs
     done = 0
-    status = 0
+    status = RUN_GO_ON
     for j in range(n_iter):
         it = it0 + j
         before = col.best_cost[0]
@@ -1279,16 +1285,19 @@ def run_iterations(
             first[0] = it
         done = j + 1
         if not complete:
-            status = 1
+            status = RUN_INTERRUPTED
             break
         if factor > 0 and stats[0] > 0:
             mean_ok = stats[5] / stats[0]
             steps[0] = min(steps[1], max(64, int(factor * mean_ok)))
+        if col.best_cost[0] <= optimal:
+            status = RUN_OPTIMAL
+            break
         if stop_first != 0 and first[0] >= 0:
-            status = 2
+            status = RUN_FIRST_SUCCESS
             break
         if stop[0] != 0:
-            status = 3
+            status = RUN_STOPPED
             break
     improvements = (imp_paths, imp_off[: n_imp + 1], imp_it[:n_imp])
     return done, status, hist[:done], itb[:done], improvements, best, (buf, dlist, touched)

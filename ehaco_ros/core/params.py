@@ -81,13 +81,16 @@ def param(
     hi_open: bool = False,
     choices: tuple[str, ...] = (),
     cli: str | None = None,
+    negatable: bool = False,
 ) -> Any:
     """A ColonyParams field with its declaration: default, range (closed unless `lo_open`
     / `hi_open`) or choices, and help text (with the paper's equation where one applies).
     `validate()`, the node's parameter descriptors, the CLI options and the check of
-    config/planner.yaml all derive from it. `cli` overrides the CLI flag ('' = none)."""
+    config/planner.yaml all derive from it. `cli` overrides the CLI flag ('' = none);
+    a `negatable` switch gets both --name and --no-name (its CLI default may depend on
+    other options)."""
     meta = dict(help=help, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
-                cli=cli)  # fmt: skip
+                cli=cli, negatable=negatable)  # fmt: skip
     return field(default=default, metadata=meta)
 
 
@@ -140,6 +143,13 @@ class ColonyParams:
     time_budget: float = param(0.0, "wall-clock seconds per plan; the best path so far is final "
                                "when it ends (0 = none)", lo=0.0, hi=3600.0)  # fmt: skip
     stop_at_first_success: bool = param(False, "end the run as soon as one ant arrives")
+    # The certified stop: the plan's lower bound (the exact geodesic field at the start,
+    # else the octile distance) is the optimum's cost once a path meets it, so the
+    # iterations after that prove nothing new. Off here so that the paper's experiments
+    # run their K iterations; on in the node and the CLI's geodesic plans.
+    stop_at_optimum: bool = param(False, "end the run once the best cost meets the plan's "
+                                  "lower bound (stop_reason optimal; on in the node and "
+                                  "for geodesic CLI plans)", negatable=True)  # fmt: skip
     seed: int | None = param(None, "random seed (None = a new random seed per plan)")
     threads: int = param(0, "walker threads per plan (0 = every usable core); results do not "
                          "depend on it", lo=0, hi=MAX_THREADS)  # fmt: skip
@@ -220,6 +230,13 @@ class PlanResult:
     # (H, W) float64, 0 on blocked cells; (0, 0) if the plan stopped before its colony began
     pheromone: np.ndarray = field(repr=False)
     time_s: float
-    stop_reason: str  # completed | first_success | time_budget | cancelled | unreachable
+    # completed | optimal | first_success | time_budget | cancelled | unreachable
+    stop_reason: str
     params: ColonyParams | None = None
     length: float = math.inf  # geometric length in cells (inf when there is no path)
+    # A lower bound on every path's cost (cells, the cost's model): the geodesic field at
+    # the start (the optimum's cost when the field is exact there), else the octile
+    # distance; nan if the plan stopped before it was known.
+    lower_bound: float = math.nan
+    # cost / lower_bound - 1 (0 = proven optimal; inf without a path, nan without a bound)
+    gap: float = math.nan

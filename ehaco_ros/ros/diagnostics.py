@@ -17,6 +17,12 @@ from ehaco_ros.ros import convert
 LEVEL = {Outcome.NONE: DiagnosticStatus.OK, Outcome.CANCELLED: DiagnosticStatus.WARN}
 
 
+def _num(v: float, form: str = "f") -> str:
+    """A key value: six digits (after the point, or of the mantissa for `form` "e");
+    'inf' and 'nan' as such."""
+    return f"{v:.6{form}}" if math.isfinite(v) else str(v)
+
+
 def outcome_array(report, name: str, stamp) -> DiagnosticArray:
     """One DiagnosticStatus (level, `name`, message, key values) for `report`."""
     req, r, grid = report.request, report.result, report.grid
@@ -48,6 +54,8 @@ def outcome_array(report, name: str, stamp) -> DiagnosticArray:
             first_success_iteration=str(r.first_success_iteration),
             colony_time_s=f"{r.time_s:.6f}",
             stop_reason=r.stop_reason,
+            lower_bound_m=_num(r.lower_bound * res),
+            gap=_num(r.gap, "e"),
         )
     if report.path is not None:
         values["poses"] = str(len(report.path.poses))

@@ -148,6 +148,8 @@ class PlannerNode(Node):
         self._service_seq = 0
         self._pending = False
         self._goal_taken = False  # the worker has taken self._goal (it will get an outcome)
+        # planner_frequency: (goal generation, re-plans made, time the next one is due)
+        self._replan: tuple[int, int, float] | None = None
         self._running_gen: int | None = None
         self._preempt_reason = ""
         self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
@@ -501,26 +503,78 @@ class PlannerNode(Node):
     def _goal_loop(self) -> None:
         while True:
             with self._cond:
-                while not self._pending and not self._stopping:
-                    self._cond.wait()
-                if self._stopping:
+                request = self._next_goal_request()
+                if request is None:
                     return
-                self._pending = False
                 gen = self._goal_gen
-                request = self._goal
-                self._goal_taken = True
                 snap = self._snapshot()
                 self._running_gen = gen
+            report = None
             try:
-                self._run_goal(request, snap, gen)
+                report = self._run_goal(request, snap, gen)
             except Exception as e:  # never let the worker die
                 if self._live():
                     self.get_logger().error(f"{request.rid} failed: {type(e).__name__}: {e}")
             finally:
                 with self._lock:
                     self._running_gen = None
+                    self._schedule_replan(report, gen)
 
-    def _run_goal(self, request: Request, snap: Snapshot, gen: int) -> None:
+    def _next_goal_request(self) -> Request | None:
+        """Wait (caller holds the lock) for a new goal or a due re-plan; None to stop."""
+        while not self._stopping:
+            if self._pending:
+                self._pending = False
+                self._goal_taken = True
+                return self._goal
+            if self._replan is not None and self._replan[0] == self._goal_gen:
+                wait = self._replan[2] - time.perf_counter()
+                if wait <= 0:
+                    return self._replan_request()
+                self._cond.wait(wait)
+            else:
+                self._cond.wait()
+        return None
+
+    def _replan_request(self) -> Request | None:
+        """The due re-plan of the current goal from the newest start, or None (with a log
+        line) when the start has come within goal_tolerance of the goal."""
+        gen, k, _due = self._replan
+        goal, start, s = self._goal, self._start, self._settings
+        if s.planner_frequency <= 0:
+            self._replan = None
+            return self._next_goal_request()
+        if start is not None and math.hypot(start.x - goal.goal.x, start.y - goal.goal.y) <= (
+            s.goal_tolerance
+        ):
+            self._replan = None
+            self.get_logger().info(
+                f"{goal.rid}: the start is within goal_tolerance {s.goal_tolerance:g} m of the "
+                "goal, re-planning stops"
+            )
+            return self._next_goal_request()
+        self._replan = (gen, k + 1, math.inf)  # the next is scheduled when this one ends
+        return Request("replan", f"{goal.rid}/replan#{k + 1}", goal.goal, None, None)
+
+    # Outcomes that end re-planning: the goal cannot be reached from here on.
+    _REPLAN_ENDS = (Outcome.NO_VALID_PATH, Outcome.GOAL_OCCUPIED, Outcome.GOAL_OUTSIDE_MAP)
+
+    def _schedule_replan(self, report: Report | None, gen: int) -> None:
+        """After a plan of the current goal (caller holds the lock): schedule its next
+        re-plan at planner_frequency, counted from this plan's start."""
+        hz = self._settings.planner_frequency
+        if hz <= 0 or report is None or gen != self._goal_gen or self._stopping:
+            self._replan = None
+            return
+        if report.outcome in self._REPLAN_ENDS or report.outcome is Outcome.CANCELLED:
+            if self._replan is not None:
+                self.get_logger().info(f"{report.request.rid}: re-planning stops")
+            self._replan = None
+            return
+        k = self._replan[1] if self._replan is not None and self._replan[0] == gen else 0
+        self._replan = (gen, k, report.request.received + 1.0 / hz)
+
+    def _run_goal(self, request: Request, snap: Snapshot, gen: int) -> Report:
         settings = snap.settings
         best = [math.inf, -math.inf]  # best published cost, time of the last publish
 
@@ -530,8 +584,12 @@ class PlannerNode(Node):
             if self._stopping or self._goal_gen != gen:
                 cancel.cancel()
 
+        # A re-plan's intermediate paths would only interrupt the path the robot follows
+        # with worse ones before the final one, ~50 ms each on a large map.
+        intermediate = settings.publish_intermediate and request.source != "replan"
+
         def improved(report: Report, path_cells: np.ndarray, cost: float) -> None:
-            if not settings.publish_intermediate or cost >= best[0] - 1e-9:
+            if not intermediate or cost >= best[0] - 1e-9:
                 return
             now = time.monotonic()
             if now - best[1] < settings.intermediate_min_period:
@@ -563,6 +621,7 @@ class PlannerNode(Node):
             with self._lock:
                 if self._goal_gen == gen and self._live():
                     self._pheromone_pub.publish(msg)
+        return report
 
     def _service_loop(self) -> None:
         while True:

@@ -43,6 +43,7 @@ NODE_COLONY_DEFAULTS: dict[str, object] = {
     "epsilon": GEODESIC_EPSILON,
     "cost_weight": 2.0,
     "time_budget": 2.0,
+    "stop_at_optimum": True,
     "seed": -1,
 }
 
@@ -75,6 +76,11 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
          "s between two intermediate paths (the first and the final are never held back)",
          0.0, 3600.0),
     Spec("replan_on_map_update", True, "re-plan the current goal when a new map arrives"),
+    Spec("planner_frequency", 0.0,
+         "Hz: re-plan the current goal from the newest start at this rate and publish each "
+         "path, until a new goal, the start within goal_tolerance of the goal or an "
+         "unreachable goal (0 = plan each goal once; move_base's planner_frequency)",
+         0.0, 100.0),
     Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
     Spec("reuse_pheromone", False,
          "warm-start a re-plan on the same map from the previous pheromone field"),
@@ -161,6 +167,7 @@ class Settings:
     publish_intermediate: bool
     intermediate_min_period: float
     replan_on_map_update: bool
+    planner_frequency: float
     publish_pheromone: bool
     reuse_pheromone: bool
     pheromone_decay: float
@@ -182,7 +189,7 @@ class Settings:
         kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
         colony = ColonyParams(**kw).validate()
         for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance",
-                     "pheromone_decay"):  # fmt: skip
+                     "pheromone_decay", "planner_frequency"):  # fmt: skip
             if not math.isfinite(float(values[name])):
                 raise ParamError(f"{name}={values[name]!r}: must be finite")
         node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}

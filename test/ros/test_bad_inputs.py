@@ -44,7 +44,7 @@ BASE = GridMap(scenario_values())
 START_CELL = (5, 3)
 START = BASE.world(*START_CELL)
 GOALS = [BASE.world(5, 40), BASE.world(36, 40)]  # the good goals, alternating
-SLOW = {"iterations": 10_000_000, "time_budget": 60.0}
+SLOW = {"iterations": 10_000_000, "time_budget": 60.0, "stop_at_optimum": False}
 DEFAULTS = {**FAST, "robot_radius": RADIUS, "goal_tolerance": 0.5, "publish_intermediate": True}
 
 #: every outcome name the catalogue expects, with Nav2's / our code (docs/NODE.md)
@@ -316,7 +316,7 @@ def _map_replaced_during_a_plan(probe: TrackedProbe) -> Expect:
 @case("invalid_map_during_a_plan", "InvalidMap")
 def _invalid_map_during_a_plan(probe: TrackedProbe) -> Expect:
     """An invalid map neither cancels the plan in progress nor replaces the map."""
-    probe.set_ok(iterations=10_000_000, time_budget=1.5)
+    probe.set_ok(iterations=10_000_000, time_budget=1.5, stop_at_optimum=False)
     goal = GOALS[1]
     t0 = probe.publish_goal(*goal)
     probe.wait(lambda: probe.paths_since(t0), what="a first path")

@@ -242,14 +242,15 @@ def test_defaults_are_in_range_and_valid():
         if spec.choices:
             assert spec.default in spec.choices
     # the colony defaults are ColonyParams.geodesic()'s (seed -1 = None; the node has a time
-    # budget and a traversal cost)
+    # budget, a traversal cost and the certified stop)
     core = ColonyParams.geodesic()
     for f in dataclasses.fields(ColonyParams):
-        if f.name in ("seed", "time_budget", "cost_weight"):
+        if f.name in ("seed", "time_budget", "cost_weight", "stop_at_optimum"):
             continue
         assert getattr(s.colony, f.name) == getattr(core, f.name), f.name
     assert s.colony.seed is None and s.colony.time_budget == 2.0
     assert s.colony.cost_weight == 2.0 and core.cost_weight == 0.0
+    assert s.colony.stop_at_optimum and not core.stop_at_optimum
     assert s.smoothing and (s.inflation_radius, s.cost_scaling_factor) == (0.55, 3.0)
     assert {f.name for f in dataclasses.fields(ColonyParams)} <= set(SPECS)
 

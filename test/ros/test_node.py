@@ -84,7 +84,7 @@ def fast(probe: Probe) -> None:
 
 def slow(probe: Probe) -> None:
     """A plan that runs until preempted (or for 60 s)."""
-    probe.set_ok(iterations=10_000_000, time_budget=60.0)
+    probe.set_ok(iterations=10_000_000, time_budget=60.0, stop_at_optimum=False)
 
 
 def goal_plan(probe: Probe, goal=GOAL, yaw: float = 0.3, outcome: str = "Success", start=None):
@@ -332,6 +332,25 @@ def test_parameters_apply_to_the_next_plan(probe):
     o, path, _ = goal_plan(probe, yaw=0.4)
     assert o.values["stop_reason"] == "first_success"
     probe.set_ok(stop_at_first_success=False)
+
+
+def test_the_node_stops_at_the_proven_optimum_and_reports_the_bound(probe):
+    from ehaco_ros.oracle import optimal_cost
+
+    probe.set_ok(iterations=50, ants=10, time_budget=5.0, seed=4)
+    assert probe.get("stop_at_optimum")["stop_at_optimum"] is True  # the node's default
+    o, path, _ = goal_plan(probe, yaw=0.1)
+    free = BASE.free(radius_m=RADIUS)
+    opt = optimal_cost(free, BASE.cell(*START), BASE.cell(*GOAL)) * BASE.resolution
+    assert o.values["stop_reason"] == "optimal" and o.num("iterations") < 50
+    assert o.num("cost_m") == pytest.approx(opt, rel=1e-6)
+    assert o.num("lower_bound_m") == pytest.approx(opt, rel=1e-6)
+    assert 0 <= o.num("gap") < 1e-6
+    probe.set_ok(stop_at_optimum=False)
+    o, path, _ = goal_plan(probe, yaw=0.1)
+    assert o.values["stop_reason"] == "completed" and o.num("iterations") == 50
+    assert o.num("gap") < 1e-6  # the same optimum, 50 iterations later
+    probe.set_ok(stop_at_optimum=True)
 
 
 def test_params_file_values_are_loaded(probe):
