@@ -21,6 +21,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
+from typing import NamedTuple
 
 import numpy as np
 
@@ -198,22 +199,16 @@ class _Walks:
 
     def __init__(self, grid: PreparedGrid, kgrid: K.Grid, rules: K.Rules, hfield: np.ndarray,
                  tau: np.ndarray, start: int, goal: int, seed: np.uint64, ants: int,
-                 threads: int, stop_now: Callable[[], str | None]) -> None:  # fmt: skip
+                 stamps: list[np.ndarray], stop_now: Callable[[], str | None]) -> None:  # fmt: skip
         self.grid, self.kgrid, self.rules, self.hfield, self.tau = grid, kgrid, rules, hfield, tau
         self.start, self.goal, self.seed, self.ants = start, goal, seed, ants
         self.span = grid.free_count + 1
         self.stop_now = stop_now
         self.stop = np.zeros(1, dtype=np.uint8)
         self.reason: str | None = None
-        # ACO-PDG's ants write pheromone while they walk and see the earlier ants' writes,
-        # so they walk one after another; every other rule only reads shared state.
-        self.threads = 1 if rules.pdg_gamma > 0.0 else max(1, min(threads, ants))
-        n = grid.cells
-        self.slots = [
-            K.Slot(np.full(n, 0, dtype=np.int32), np.ones(1, dtype=np.int64))  # see _Run
-            for _ in range(self.threads)
-        ]
-        self.inline = n < _INLINE_CELLS
+        self.threads = len(stamps)
+        self.slots = [K.Slot(stamp, np.ones(1, dtype=np.int64)) for stamp in stamps]
+        self.inline = grid.cells < _INLINE_CELLS
 
     def _call(self, it: int, a0: int, a1: int, max_steps: int, slot: K.Slot) -> tuple:
         return K.walk_ants(self.kgrid, self.rules, self.hfield, self.tau, self.start,
@@ -298,6 +293,40 @@ _CHUNK_REASON = {
 }
 
 
+class _Scratch(NamedTuple):
+    """A plan's per-cell working arrays (see kernels.Colony and kernels.Slot), kept on
+    the PreparedGrid between plans: on a large map, faulting in these fresh pages took
+    a quarter of a re-plan (25 ms of 1.7 M cells' 30 MB), a reset takes a tenth of that."""
+
+    key: tuple
+    delta: np.ndarray
+    dstamp: np.ndarray
+    moves: np.ndarray
+    parent: np.ndarray
+    stamps: list[np.ndarray]
+
+
+def _scratch(grid: PreparedGrid, walkers: int, rules: K.Rules) -> _Scratch:
+    """Zeroed working arrays for a plan on `grid`: the grid's spare set when it fits,
+    else new ones (np.full, not np.zeros: written once here, sequentially, the pages are
+    not faulted in one by one where a path first touches them)."""
+    n = grid.cells
+    key = (walkers, rules.combine_max, rules.record_moves)
+    spare = grid.take_spare(key)
+    if spare is not None:
+        for a in (spare.delta, spare.dstamp, spare.moves, spare.parent, *spare.stamps):
+            a.fill(0)
+        return spare
+    return _Scratch(
+        key,
+        delta=np.full(n, 0.0, dtype=np.float64),
+        dstamp=np.full(n if rules.combine_max else 0, 0, dtype=np.int64),
+        moves=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
+        parent=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
+        stamps=[np.full(n, 0, dtype=np.int32) for _ in range(walkers)],
+    )
+
+
 class CancelToken:
     """A cancel flag that another thread raises; pass it as `plan(..., cancel=token)`.
 
@@ -327,22 +356,22 @@ class _Run:
         self.optimal = optimal  # a best cost <= this is proven optimal (-1: no such stop)
         self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
         self.token, self.chunked = token, chunked
-        n = grid.cells
         threads = params.threads if params.threads > 0 else available_cores()
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
         self.kgrid = grid.weighted(params.cost_weight)
+        # ACO-PDG's ants write pheromone while they walk and see the earlier ants' writes,
+        # so they walk one after another; every other rule only reads shared state.
+        walkers = 1 if rules.pdg_gamma > 0.0 else max(1, min(threads, params.ants))
+        self.scratch = _scratch(grid, walkers, rules)
         self.walks = _Walks(grid, self.kgrid, rules, hfield, tau, start, goal, seed, params.ants,
-                            threads, stop_now)  # fmt: skip
-        # np.full, not np.zeros: written once here, sequentially, the pages are not
-        # faulted in one by one where a path first touches them (on a wide map every step
-        # of a path lands on another page).
+                            self.scratch.stamps, stop_now)  # fmt: skip
         self.col = K.Colony(
             tau=tau,
             sigma=np.ones(1, dtype=np.float64),
-            delta=np.full(n, 0.0, dtype=np.float64),
-            dstamp=np.full(n if rules.combine_max else 0, 0, dtype=np.int64),
-            moves=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
-            parent=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
+            delta=self.scratch.delta,
+            dstamp=self.scratch.dstamp,
+            moves=self.scratch.moves,
+            parent=self.scratch.parent,
             best_cost=np.full(1, np.inf, dtype=np.float64),
             best_len=np.zeros(1, dtype=np.int64),
             stats=np.zeros(6, dtype=np.int64),
@@ -673,7 +702,8 @@ def plan(
     reason = run.loop(callback)
     path = run.best_path()
     visited = run.walks.visited()
-    run.walks = None  # the walkers' per-cell stamps go before the result is built
+    run.walks = None
+    grid.keep_spare(run.scratch.key, run.scratch)  # the next plan on this grid reuses it
     path = path if path is not None else np.empty((0, 2), dtype=np.int64)
     return done(path, float(run.col.best_cost[0]), run, reason, visited, run.col.stats)
 

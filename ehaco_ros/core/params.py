@@ -8,6 +8,7 @@ choices (see docs/DESIGN.md, "Where the paper is silent").
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -32,6 +33,7 @@ class ParamError(InputError):
     """An invalid colony parameter."""
 
 
+@functools.cache  # validate() asks for every field on every plan
 def kind_of(f: dataclasses.Field) -> str:
     """'bool', 'int', 'float', 'str' or 'int?' (an int or None) for a ColonyParams field."""
     t = str(f.type).replace(" ", "")

@@ -107,7 +107,23 @@ class PreparedGrid:
         self.grid = K.Grid(self.free_p, self.lmask, int(self.wp), np.empty(0, np.uint8), 0.0)
         self.field_computations = 0  # geodesic fields computed (not served from the cache)
         self._fields: OrderedDict[tuple[int, float], tuple[np.ndarray, float]] = OrderedDict()
+        self._spare: tuple[tuple, object] | None = None  # one plan's working arrays
         self._lock = threading.Lock()
+
+    def take_spare(self, key: tuple) -> object | None:
+        """The working arrays a finished plan left with `keep_spare(key, ...)`, once (None
+        if there are none for this key, or another plan has them)."""
+        with self._lock:
+            if self._spare is None or self._spare[0] != key:
+                return None
+            spare, self._spare = self._spare[1], None
+            return spare
+
+    def keep_spare(self, key: tuple, arrays: object) -> None:
+        """Keep one plan's working arrays for the next plan on this grid (one set: a
+        second plan at the same time makes its own; memory.planning_bytes counts both)."""
+        with self._lock:
+            self._spare = (key, arrays)
 
     def weighted(self, cost_weight: float) -> K.Grid:
         """The kernels' view of this grid for plans with `cost_weight` (the unweighted

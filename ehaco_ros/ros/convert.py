@@ -197,12 +197,20 @@ def pheromone_msg(grid: MapGrid, pheromone: np.ndarray, free: np.ndarray, stamp)
 # --- paths -------------------------------------------------------------------------
 
 
-def path_msg(grid: MapGrid, points: np.ndarray, goal_orientation: Quaternion | None, stamp) -> Path:
+def path_msg(
+    grid: MapGrid, points: np.ndarray, goal_orientation: Quaternion | None, stamp,
+    pool: list[PoseStamped] | None = None,
+) -> Path:  # fmt: skip
     """Cell-coordinate points (k, 2) -> nav_msgs/Path in the map frame.
 
     Every pose faces the next one (tangent yaw, in the map frame); the last pose
     carries `goal_orientation` (or the last tangent if None). A one-point path is
     that point with the goal orientation. Zero-length steps reuse the previous yaw.
+
+    `pool`: PoseStamped messages to fill instead of new ones (it grows to the longest
+    path), for a caller that publishes each path before it builds the next: building
+    a PoseStamped takes ~50 us, filling one ~2 us, and a large map's path has thousands.
+    The returned message then shares them, so it changes with the next path built.
     """
     msg = Path()
     msg.header.frame_id = grid.frame_id
@@ -222,24 +230,28 @@ def path_msg(grid: MapGrid, points: np.ndarray, goal_orientation: Quaternion | N
                 last = float(raw[i])
             yaws[i] = last
         yaws[k - 1] = last
-    # Built field by field into the new messages (no Quaternion per pose, no copies): a
-    # resampled path has one pose per cell, and an intermediate path is built many times.
+    qz, qw = np.sin(yaws / 2.0).tolist(), np.cos(yaws / 2.0).tolist()
+    if goal_orientation is not None:
+        q = goal_orientation
+        last_q = (float(q.x), float(q.y), float(q.z), float(q.w))
+    else:
+        last_q = (0.0, 0.0, qz[-1], qw[-1])
+    if pool is None:
+        pool = []
+    while len(pool) < k:
+        pool.append(PoseStamped())
+    poses = pool[:k]
+    # Field by field (no Quaternion or Point per pose): every field is set, so a pooled
+    # pose keeps nothing of the path it held before.
     header = msg.header
-    poses = []
-    cols = (xy[:, 0].tolist(), xy[:, 1].tolist(), yaws.tolist())
-    for i, (x, y, yaw) in enumerate(zip(*cols, strict=True)):
-        ps = PoseStamped()
+    for ps, x, y, z, w in zip(poses, xy[:, 0].tolist(), xy[:, 1].tolist(), qz, qw, strict=True):
         ps.header = header
         pose = ps.pose
-        pose.position.x = x
-        pose.position.y = y
-        if i == k - 1 and goal_orientation is not None:
-            pose.orientation = goal_orientation
-        else:
-            o = pose.orientation
-            o.z = math.sin(yaw / 2.0)
-            o.w = math.cos(yaw / 2.0)
-        poses.append(ps)
+        p, o = pose.position, pose.orientation
+        p.x, p.y, p.z = x, y, 0.0
+        o.x, o.y, o.z, o.w = 0.0, 0.0, z, w
+    o = poses[-1].pose.orientation
+    o.x, o.y, o.z, o.w = last_q
     msg.poses = poses
     return msg
 

@@ -150,6 +150,7 @@ class PlannerNode(Node):
         self._goal_taken = False  # the worker has taken self._goal (it will get an outcome)
         # planner_frequency: (goal generation, re-plans made, time the next one is due)
         self._replan: tuple[int, int, float] | None = None
+        self._goal_poses: list = []  # the goal worker's PoseStamped pool (convert.path_msg)
         self._running_gen: int | None = None
         self._preempt_reason = ""
         self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
@@ -752,7 +753,11 @@ class PlannerNode(Node):
             points = np.asarray(cells, dtype=np.float64)
         planned = report.planned
         report.path_cost = smoothing.polyline_cost(points, planned.cost, s.colony.cost_weight)
-        return convert.path_msg(report.grid, points, report.request.goal.orientation, self._now())
+        # The goal worker publishes each path before it builds the next, so its paths fill
+        # one pool of poses; a make_plan answer is sent after its worker has moved on.
+        pool = self._goal_poses if report.request.source != "make_plan" else None
+        return convert.path_msg(report.grid, points, report.request.goal.orientation,
+                                self._now(), pool)  # fmt: skip
 
     # --- outputs ------------------------------------------------------------------
 

@@ -61,10 +61,9 @@ def test_replans_follow_the_moving_start_and_stop_at_the_goal(probe):
     path = probe.paths_since(t0)[-1]
     along = [p.pose.position for p in path.poses[:: max(1, len(path.poses) // 6)]][1:5]
     for p in along:
-        probe.publish_start(p.x, p.y)
+        t_newest = probe.publish_start(p.x, p.y)
         time.sleep(0.3)
     newest = BASE.cell(along[-1].x, along[-1].y)
-    t_newest = time.monotonic()
 
     def from_newest():
         paths = probe.paths_since(t_newest)
