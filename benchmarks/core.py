@@ -10,10 +10,12 @@ Run from the repository root with the project's virtualenv:
 Every figure is printed next to a reference measured in the same run, and every target
 with PASS or MISS (nothing is asserted; the exit status is 0 unless the benchmark fails):
 
-1. the geodesic default colony (`ColonyParams.geodesic(seed=s)`, threads default) on the
-   warehouse map's far queries, the longest Paris_0_1024 scenario rows and generated
-   1000^2 trap maps: cost / optimum (median <= 1.005, max <= 1.01) and each plan's
-   time against scipy's `dijkstra` call on the same map and start (<= 3x);
+1. the CLI's geodesic default colony (`ColonyParams.geodesic(seed=s,
+   stop_at_optimum=True)`, threads default) on the warehouse map's far queries, the
+   longest Paris_0_1024 scenario rows and generated 1000^2 trap maps: every plan's
+   stop is "optimal" at the optimum (1e-6), and each plan's time against scipy's
+   `dijkstra` call on the same map and start (<= 0.5x on the warehouse and Paris,
+   <= 2x on the trap maps, where a Dijkstra call is only 0.1-0.2 s);
 2. paper mode (`ColonyParams(seed=s)`, Euclidean d) on the warehouse far query and on
    Paris: time and cost / optimum (reported);
 3. ant-steps/s inside the walk (`kernels.walk_ants`, one thread, >= 20 M per core) and
@@ -70,7 +72,9 @@ TRAP_SEEDS = (1, 2, 3)  # ehaco_ros.bench.mapgen.complex_map(1000, seed)
 # Targets of the large-maps issue (2-core reference machine).
 TARGET_RATIO_MEDIAN = 1.005  # geodesic colony cost / optimum, median
 TARGET_RATIO_MAX = 1.01  # ... and max
-TARGET_TIME_VS_DIJKSTRA = 3.0  # each geodesic plan <= 3 x scipy's dijkstra call
+# each certified geodesic plan <= this x scipy's dijkstra call on the same map and start
+TARGET_TIME_VS_DIJKSTRA = {"warehouse": 0.5, "Paris_0_1024": 0.5, "trap": 2.0}
+OPTIMAL_RTOL = 1e-6  # "optimal": cost <= optimum x (1 + this)
 TARGET_WALK_STEPS_PER_S = 20e6  # ant-steps/s inside walk_ants, one thread
 TARGET_WALK_SPEEDUP = 1.7  # walk phase with 2 threads vs 1
 TARGET_PEAK_BYTES = 1e9  # CLI geodesic plan on a 4096^2 map (1 GB = 1000 MB)
@@ -744,21 +748,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     wh, paris = by_name["warehouse"], by_name["Paris_0_1024"]
 
     # ---- 1. geodesic default colony
-    print(f"\n== 1. geodesic default colony: ColonyParams.geodesic(seed=s) (epsilon "
-          f"{ColonyParams.geodesic().epsilon:g}, threads default), seeds {seeds}; plan time "
-          f"includes preparing the grid and the geodesic field")  # fmt: skip
+    print(f"\n== 1. the CLI's geodesic default colony: ColonyParams.geodesic(seed=s, "
+          f"stop_at_optimum=True) (epsilon {ColonyParams.geodesic().epsilon:g}, threads "
+          f"default), seeds {seeds}; plan time includes preparing the grid and the geodesic "
+          f"field")  # fmt: skip
     geo: list[dict] = []
     for bm in maps:
         print(f"   {bm.name}")
-        geo += run_colonies(bm, lambda s: ColonyParams.geodesic(seed=s), seeds)
+        geo += run_colonies(bm, lambda s: ColonyParams.geodesic(seed=s, stop_at_optimum=True),
+                            seeds)  # fmt: skip
     cr, tr = _ratio_summary(geo)
     geo_ok = cr["median"] <= TARGET_RATIO_MEDIAN and cr["max"] <= TARGET_RATIO_MAX
-    time_ok = tr["max"] <= TARGET_TIME_VS_DIJKSTRA
-    print(f"   all {cr['n']} plans: cost/optimum {_mmm(cr, fmt='{:.5f}')} [target median <= "
+    certified = all(r["stop_reason"] == "optimal" and r["cost_ratio"] <= 1 + OPTIMAL_RTOL
+                    for r in geo)  # fmt: skip
+    print(f"   all {cr['n']} plans: cost/optimum {_mmm(cr, fmt='{:.7f}')} [target median <= "
           f"{TARGET_RATIO_MEDIAN}, max <= {TARGET_RATIO_MAX}: {_verdict(geo_ok)}]")  # fmt: skip
-    print(f"   plan time / dijkstra call {_mmm(tr, fmt='{:.2f}')} [target every plan <= "
-          f"{TARGET_TIME_VS_DIJKSTRA:g}x: {_verdict(time_ok)}]")  # fmt: skip
-    out["geodesic"] = {"runs": geo, "cost_ratio": cr, "time_vs_dijkstra": tr}
+    print(
+        f"   stop 'optimal' at the optimum (1e-6): "
+        f"{sum(r['stop_reason'] == 'optimal' for r in geo)}/{len(geo)} "
+        f"[{_verdict(certified)}]; iterations {sorted({r['iterations'] for r in geo})}"
+    )
+    time_ok = True
+    for kind, limit in TARGET_TIME_VS_DIJKSTRA.items():
+        rs = [r["time_vs_dijkstra"] for r in geo if r["map"].startswith(kind)]
+        ok = max(rs) <= limit
+        time_ok &= ok
+        print(
+            f"   {kind}: plan time / dijkstra call median {statistics.median(rs):.2f}, max "
+            f"{max(rs):.2f} [target every plan <= {limit:g}x: {_verdict(ok)}]"
+        )
+    out["geodesic"] = {"runs": geo, "cost_ratio": cr, "time_vs_dijkstra": tr,
+                       "certified": certified}  # fmt: skip
 
     # ---- 2. paper mode
     print(f"\n== 2. paper mode: ColonyParams(seed=s) (Euclidean d, epsilon "
@@ -858,8 +878,10 @@ def main(argv: Sequence[str] | None = None) -> int:
          cr["median"] <= TARGET_RATIO_MEDIAN),
         ("geodesic cost/optimum, max", cr["max"], f"<= {TARGET_RATIO_MAX}",
          cr["max"] <= TARGET_RATIO_MAX),
+        ("geodesic stop 'optimal' at the optimum, every plan", float(certified), "= 1",
+         certified),
         ("geodesic plan time / dijkstra call, max", tr["max"],
-         f"<= {TARGET_TIME_VS_DIJKSTRA:g}", time_ok),
+         "<= 0.5 (warehouse, Paris), 2 (trap)", time_ok),
         ("M ant-steps/s inside walk_ants, 1 thread", walk_sps / 1e6,
          f">= {TARGET_WALK_STEPS_PER_S / 1e6:.0f}", walk_sps >= TARGET_WALK_STEPS_PER_S),
         ("  whole colony, 1 thread (M/s)", colony_sps / 1e6, "(report only)", None),
