@@ -17,6 +17,8 @@
     occupied_threshold: 65
     # plan through unknown (-1) cells
     allow_unknown: false
+    # inflate blocked unknown cells by robot_radius and the inflation cost, as lethal ones (false: Nav2's inflation layer default, only known obstacles are inflated)
+    inflate_unknown: false
     # robot radius in m: obstacles are inflated by this disc [0 .. 100]
     robot_radius: 0.1
     # m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0 [0 .. 100]

@@ -81,6 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="YAML maps: treat unknown (-1) cells as free (default: blocked)",
     )
     masks.add_argument(
+        "--inflate-unknown",
+        action="store_true",
+        help="YAML maps: inflate blocked unknown cells by the robot radius and the "
+        "inflation cost as obstacles (default: only known obstacles, as Nav2)",
+    )
+    masks.add_argument(
         "--occupied-threshold",
         type=int,
         default=65,
@@ -216,7 +222,8 @@ def mask_options(args: argparse.Namespace) -> MaskOptions:
     if not 1 <= args.occupied_threshold <= 101:
         raise InputError(f"--occupied-threshold must be in 1..101, got {args.occupied_threshold}")
     return MaskOptions(args.occupied_threshold, args.allow_unknown, args.robot_radius,
-                       args.inflation_radius, args.cost_scaling_factor)  # fmt: skip
+                       args.inflation_radius, args.cost_scaling_factor,
+                       args.inflate_unknown)  # fmt: skip
 
 
 def _user_point(m: LoadedMap, xy: tuple[float, float]) -> list:

@@ -94,6 +94,17 @@ class MaskOptions:
     robot_radius: float = 0.0  # obstacles are inflated by this disc, in the map's unit
     inflation_radius: float = 0.55  # traversal cost within this of an obstacle, map unit
     cost_scaling_factor: float = 3.0  # decay of the inflation cost, 1 / map unit
+    # Nav2's inflation layer convention (its inflate_unknown): unknown cells that are
+    # blocked (allow_unknown false) are not inflated, neither by robot_radius nor by the
+    # inflation cost, unless this is true
+    inflate_unknown: bool = False
+
+    def obstacles(self, values: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        """Bool (H, W): the cells that are inflated (by robot_radius and the inflation
+        cost), from the map `values` and the raw free mask `raw` of these options: every
+        blocked cell, or, without `inflate_unknown`, the blocked cells that are known."""
+        blocked = ~raw
+        return blocked if self.inflate_unknown else blocked & (values >= 0)
 
 
 @dataclass
@@ -188,12 +199,15 @@ class Pipeline:
 
     def masks(self, options: MaskOptions) -> tuple[tuple, np.ndarray, np.ndarray]:
         """(key, raw free, inflated free) for these options."""
-        key = (options.occupied_threshold, options.allow_unknown, options.robot_radius)
+        key = (options.occupied_threshold, options.allow_unknown, options.robot_radius,
+               options.inflate_unknown)  # fmt: skip
         with self._lock:
             if self._mask_key == key and self._mask_val is not None:
                 return key, *self._mask_val
         raw = self.grid.free_mask(options.occupied_threshold, options.allow_unknown)
-        free = ~inflate(~raw, radius_cells(options.robot_radius, self.grid.resolution))
+        grown = inflate(options.obstacles(self.grid.values, raw),
+                        radius_cells(options.robot_radius, self.grid.resolution))  # fmt: skip
+        free = raw & ~grown
         with self._lock:
             self._mask_key, self._mask_val = key, (raw, free)
         return key, raw, free
@@ -204,14 +218,16 @@ class Pipeline:
         obstacles (`core.grid.inflation_cost`, inscribed radius = robot_radius). Cached,
         so it is computed once per map and option set."""
         key = (options.occupied_threshold, options.allow_unknown, options.robot_radius,
-               options.inflation_radius, options.cost_scaling_factor)  # fmt: skip
+               options.inflate_unknown, options.inflation_radius,
+               options.cost_scaling_factor)  # fmt: skip
         with self._lock:
             if self._cost_key == key and self._cost_val is not None:
                 return self._cost_val
         _key, raw, _free = self.masks(options)
         g = self.grid
-        cost = inflation_cost(~raw, g.resolution, options.robot_radius,
-                              options.inflation_radius, options.cost_scaling_factor)  # fmt: skip
+        cost = inflation_cost(options.obstacles(g.values, raw), g.resolution,
+                              options.robot_radius, options.inflation_radius,
+                              options.cost_scaling_factor)  # fmt: skip
         np.maximum(cost, costmap_cost(g.values, options.occupied_threshold), out=cost)
         with self._lock:
             self._cost_key, self._cost_val = key, cost

@@ -122,7 +122,7 @@ class _Cancelled(Exception):
 
 def _mask_options(s: Settings) -> MaskOptions:
     return MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius, s.inflation_radius,
-                       s.cost_scaling_factor)  # fmt: skip
+                       s.cost_scaling_factor, s.inflate_unknown)  # fmt: skip
 
 
 # --- the node ----------------------------------------------------------------------

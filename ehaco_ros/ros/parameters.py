@@ -58,6 +58,9 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
          read_only=True),
     Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
     Spec("allow_unknown", False, "plan through unknown (-1) cells"),
+    Spec("inflate_unknown", False,
+         "inflate blocked unknown cells by robot_radius and the inflation cost, as lethal "
+         "ones (false: Nav2's inflation layer default, only known obstacles are inflated)"),
     Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
     Spec("inflation_radius", 0.55,
          "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
@@ -159,6 +162,7 @@ class Settings:
     map_yaml: str
     occupied_threshold: int
     allow_unknown: bool
+    inflate_unknown: bool
     robot_radius: float
     inflation_radius: float
     cost_scaling_factor: float

@@ -424,10 +424,14 @@ class GridMap:
         lx, ly = c * dx + s * dy, -s * dx + c * dy
         return math.floor(ly / self.resolution + 1e-9), math.floor(lx / self.resolution + 1e-9)
 
-    def free(self, radius_m: float = 0.0, threshold: int = 65) -> np.ndarray:
-        """Free mask with a disc inflation (independent re-implementation)."""
+    def free(
+        self, radius_m: float = 0.0, threshold: int = 65, inflate_unknown: bool = False
+    ) -> np.ndarray:
+        """Free mask with a disc inflation (independent re-implementation): unknown cells
+        are blocked, and inflated only with `inflate_unknown` (Nav2's convention)."""
         v = self.values
         blocked = ~((v >= 0) & (v < threshold))
+        sources = blocked if inflate_unknown else blocked & (v >= 0)
         r = radius_m / self.resolution
         out = blocked.copy()
         h, w = v.shape
@@ -436,7 +440,7 @@ class GridMap:
                 if dr * dr + dc * dc > r * r + 1e-9:
                     continue
                 src = np.zeros_like(blocked)
-                src[max(0, dr) : h + min(0, dr), max(0, dc) : w + min(0, dc)] = blocked[
+                src[max(0, dr) : h + min(0, dr), max(0, dc) : w + min(0, dc)] = sources[
                     max(0, -dr) : h + min(0, -dr), max(0, -dc) : w + min(0, -dc)
                 ]
                 out |= src

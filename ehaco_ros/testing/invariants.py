@@ -61,6 +61,7 @@ GEOMETRY_DEFAULTS: dict[str, object] = {
     "robot_radius": 0.1,
     "occupied_threshold": 65,
     "allow_unknown": False,
+    "inflate_unknown": False,
     "goal_tolerance": 0.5,
     "allow_corner_cutting": False,
     "smoothing": True,
@@ -74,6 +75,7 @@ class Geometry:
     robot_radius: float = 0.1
     occupied_threshold: int = 65
     allow_unknown: bool = False
+    inflate_unknown: bool = False
     goal_tolerance: float = 0.5
     allow_corner_cutting: bool = False
     smoothing: bool = True
@@ -160,14 +162,17 @@ class Tracker:
     # --- checking -------------------------------------------------------------------
 
     def masks(self, grid: MapGrid, g: Geometry) -> Masks:
-        key = (id(grid), g.occupied_threshold, g.allow_unknown, g.robot_radius)
+        key = (id(grid), g.occupied_threshold, g.allow_unknown, g.robot_radius,
+               g.inflate_unknown)  # fmt: skip
         m = self._masks.get(key)
         if m is None:
             raw = free_from_occupancy(grid.values, g.occupied_threshold, g.allow_unknown)
             # a disc wider than the map diagonal reaches no further cell: same mask, and the
             # core's per-offset loop stays short for robot_radius 100 m or 10 um cells
             r = min(radius_cells(g.robot_radius, grid.resolution), math.hypot(*grid.shape))
-            free = ~inflate(~raw, r)
+            # Nav2's convention: blocked unknown cells are inflated only with inflate_unknown
+            sources = ~raw if g.inflate_unknown else ~raw & (grid.values >= 0)
+            free = raw & ~inflate(sources, r)
             m = self._masks[key] = Masks(raw, free)
         return m
 

@@ -32,9 +32,11 @@ CONFIGS = (
     ("radius0-tolerance", {"robot_radius": 0.0}, 2, 0.5, True),
     ("two-stage", {"algorithm": "two-stage", "alpha": 4.0, "beta": 1.5}, 1, 0.0, False),
 )
-# Recorded before the traversal cost: cost_weight 0 and smoothing off must still give these.
+# Recorded before the traversal cost and Nav2's unknown-space convention: cost_weight 0,
+# smoothing off and unknown space inflated must still give these.
 DEFAULTS = {"smoothing": False, "cost_weight": 0.0, "robot_radius": 0.1, "heuristic": "geodesic",
-            "epsilon": 0.05, "algorithm": "ehaco", "alpha": 1.0, "beta": 1.0}  # fmt: skip
+            "epsilon": 0.05, "algorithm": "ehaco", "alpha": 1.0, "beta": 1.0,
+            "inflate_unknown": True}  # fmt: skip
 
 
 def _queries(n: int, seed: int, in_obstacle: bool) -> list[list[float]]:
