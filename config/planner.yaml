@@ -57,13 +57,13 @@
     alpha: 1.0
     # visibility exponent, eq (3) [0 .. 100]
     beta: 1.0
-    # evaporation rate, eq (4), in [0, 1) [0 .. 1]
+    # evaporation rate, eq (4), in [0, 1)
     rho: 0.1
-    # deposit constant Q, eq (5)/(11), in (0, 1e+09] [0 .. 1e+09]
+    # deposit constant Q, eq (5)/(11), in (0, 1e+09]
     q: 1.0
-    # initial pheromone on every free cell, in (0, 1e+09] [0 .. 1e+09]
+    # initial pheromone on every free cell, in (0, 1e+09]
     tau0: 1.0
-    # eq (9) denominator offset, in (0, 1e+09] [0 .. 1e+09]
+    # eq (9) denominator offset, in (0, 1e+09]
     epsilon: 0.05
     # metric of d(., target) in eq (8)/(9) [euclidean | octile | geodesic]
     heuristic: "geodesic"

@@ -37,8 +37,10 @@ from ehaco_ros.pipeline import (
     NoValidPathCouldBeFound,
     Pipeline,
     PlannerTimedOut,
+    Route,
     StartOutsideMapBounds,
 )
+from ehaco_ros.settings import PARAMETERS, Settings, read_params_file
 
 EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
 _NEG_POINT = re.compile(r"^-\.?\d")  # a value such as "-2,3" or "-.5,1", not an option name
@@ -86,31 +88,37 @@ def build_parser() -> argparse.ArgumentParser:
         help="YAML maps: inflate blocked unknown cells by the robot radius and the "
         "inflation cost as obstacles (default: only known obstacles, as Nav2)",
     )
+    # defaults None: a value given here overrides the --params-file's
     masks.add_argument(
         "--occupied-threshold",
         type=int,
-        default=65,
         metavar="T",
         help="a cell with value >= T (percent) is an obstacle (default 65)",
     )
     masks.add_argument(
         "--robot-radius",
         type=float,
-        default=0.0,
         metavar="R",
         help="inflate obstacles by this disc (default 0)",
     )
-    masks.add_argument("--inflation-radius", type=float, default=MaskOptions.inflation_radius,
-                       metavar="D", help="with --cost-weight > 0: cells within D of an obstacle "
-                       "carry Nav2's inflation cost, inscribed radius = --robot-radius "
-                       "(default %(default)s)")  # fmt: skip
-    masks.add_argument("--cost-scaling-factor", type=float,
-                       default=MaskOptions.cost_scaling_factor, metavar="K",
+    masks.add_argument("--inflation-radius", type=float, metavar="D",
+                       help="with --cost-weight > 0: cells within D of an obstacle carry "
+                       "Nav2's inflation cost, inscribed radius = --robot-radius (default "
+                       f"{MaskOptions.inflation_radius})")  # fmt: skip
+    masks.add_argument("--cost-scaling-factor", type=float, metavar="K",
                        help="inflation cost 252 exp(-K (d - robot radius)), as Nav2's "
-                       "costmap_2d (default %(default)s)")  # fmt: skip
-    masks.add_argument("--goal-tolerance", type=float, default=0.0, metavar="D",
+                       f"costmap_2d (default {MaskOptions.cost_scaling_factor})")  # fmt: skip
+    masks.add_argument("--goal-tolerance", type=float, metavar="D",
                        help="a blocked or unreachable goal moves to the nearest reachable free "
                        "cell within D (default 0)")  # fmt: skip
+    node = p.add_argument_group("the node's path")
+    node.add_argument("--params-file", metavar="FILE",
+                      help="a ROS 2 parameters YAML in the node's format (config/planner.yaml): "
+                      "plan with the node's parameters, its defaults where FILE has none; "
+                      "options given here override it")  # fmt: skip
+    node.add_argument("--smooth", action=argparse.BooleanOptionalAction,
+                      help="report the final path smoothed as the node publishes it (default: "
+                      "off, or the params file's smoothing)")  # fmt: skip
     out = p.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--png", metavar="FILE", help="draw map, pheromone and path (matplotlib)")
@@ -160,12 +168,23 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
                                 help=text + ")")  # fmt: skip
 
 
-def _colony_params(args: argparse.Namespace) -> ColonyParams:
+def node_settings(args: argparse.Namespace) -> Settings | None:
+    """The node's settings from `--params-file` (the node's defaults where the file has
+    no value), or None without one."""
+    if args.params_file is None:
+        return None
+    values = {s.name: s.default for s in PARAMETERS}
+    values.update(read_params_file(args.params_file))
+    return Settings.from_values(values)
+
+
+def _colony_params(args: argparse.Namespace, settings: Settings | None = None) -> ColonyParams:
     """ColonyParams from the options given.
 
     `--algorithm` picks Table 4's parameters and the algorithm's strategy switches
     (core.baselines.params_for); options given explicitly override them, and a switch
-    given flips its field's default.
+    given flips its field's default. With the node's `settings` (--params-file), the
+    options given override its colony parameters instead.
     """
     kw: dict[str, object] = {}
     for f in ColonyParams.fields_info():
@@ -178,6 +197,8 @@ def _colony_params(args: argparse.Namespace) -> ColonyParams:
                 kw[f.name] = not f.default
         elif v is not None:
             kw[f.name] = v
+    if settings is not None:
+        return settings.colony.replace(**kw)
     if kw.get("heuristic") == "geodesic":
         kw.setdefault("epsilon", GEODESIC_EPSILON)
         kw.setdefault("stop_at_optimum", True)  # the field at the start is the optimum
@@ -213,17 +234,23 @@ def _bounds(m: LoadedMap) -> str:
     return f"{w}x{h} cells, X 0..{w - 1}, Y 0..{h - 1}"
 
 
-def mask_options(args: argparse.Namespace) -> MaskOptions:
-    """The pipeline's mask options from the CLI's map and robot options, checked."""
+def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> MaskOptions:
+    """The pipeline's mask options from the CLI's map and robot options, checked; those
+    not given come from the node's `settings` (--params-file), else MaskOptions'."""
+    base = MaskOptions() if settings is None else settings.mask_options()
     for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance"):
         v = getattr(args, name)
-        if not (math.isfinite(v) and v >= 0):
+        if v is not None and not (math.isfinite(v) and v >= 0):
             raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
-    if not 1 <= args.occupied_threshold <= 101:
-        raise InputError(f"--occupied-threshold must be in 1..101, got {args.occupied_threshold}")
-    return MaskOptions(args.occupied_threshold, args.allow_unknown, args.robot_radius,
-                       args.inflation_radius, args.cost_scaling_factor,
-                       args.inflate_unknown)  # fmt: skip
+    t = args.occupied_threshold
+    if t is not None and not 1 <= t <= 101:
+        raise InputError(f"--occupied-threshold must be in 1..101, got {t}")
+    names = ("occupied_threshold", "robot_radius", "inflation_radius", "cost_scaling_factor")
+    given = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
+    for switch in ("allow_unknown", "inflate_unknown"):
+        if getattr(args, switch):
+            given[switch] = True
+    return dataclasses.replace(base, **given)
 
 
 def _user_point(m: LoadedMap, xy: tuple[float, float]) -> list:
@@ -286,6 +313,23 @@ def result_json(
         d["path_world"] = m.cells_to_world(path).tolist() if len(path) else []
         d["resolution"] = m.resolution
         d["origin"] = list(m.origin)
+    return d
+
+
+def final_path_json(m: LoadedMap, path: Route | None, smooth: bool) -> dict:
+    """The final path as the node publishes it (`pipeline.route`): `final_path` [X, Y]
+    cell coordinates (cell centres at whole numbers), its `final_length` and weighted
+    `final_cost` in cells, `smoothed`; for YAML maps also `final_path_world` (the node's
+    poses, metres) and the lengths in metres."""
+    d: dict[str, object] = {"smoothed": bool(smooth)}
+    if path is None:
+        return d
+    d["final_path"] = path.points[:, ::-1].tolist()
+    d["final_length"], d["final_cost"] = path.length, path.cost
+    if m.is_metric:
+        d["final_path_world"] = m.grid.cells_to_world(path.points).tolist()
+        d["final_length_m"] = path.length * m.resolution
+        d["final_cost_m"] = path.cost * m.resolution
     return d
 
 
@@ -443,22 +487,30 @@ def _bench(argv: list[str]) -> int:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    params = _colony_params(args)
+    settings = node_settings(args)
+    params = _colony_params(args, settings)
     start_xy = parse_point(args.start, "start")
     goal_xy = parse_point(args.goal, "goal")
-    options = mask_options(args)
+    options = mask_options(args, settings)
+    tolerance = args.goal_tolerance
+    if tolerance is None:
+        tolerance = settings.goal_tolerance if settings is not None else 0.0
+    smooth = args.smooth
+    if smooth is None:
+        smooth = settings.smoothing if settings is not None else False
     if args.png:
         _require_matplotlib()
-    m = load_map(args.map, args.allow_unknown, args.occupied_threshold)
+    m = load_map(args.map, options.allow_unknown, options.occupied_threshold)
     pipeline = Pipeline(m.grid)
     try:
         if m.is_metric:
-            planned = pipeline.plan_world(start_xy, goal_xy, params, options, args.goal_tolerance)
+            planned = pipeline.plan_world(start_xy, goal_xy, params, options, tolerance,
+                                          smooth=smooth)  # fmt: skip
         else:
             planned = pipeline.plan_cells(
                 m.point_to_cell(*start_xy), m.point_to_cell(*goal_xy), params, options,
-                args.goal_tolerance, start_label=_fmt_point(m, start_xy),
-                goal_label=_fmt_point(m, goal_xy),
+                tolerance, start_label=_fmt_point(m, start_xy),
+                goal_label=_fmt_point(m, goal_xy), smooth=smooth,
             )  # fmt: skip
     except (StartOutsideMapBounds, GoalOutsideMapBounds) as e:
         raise InputError(f"{e} ({_bounds(m)})") from None
@@ -473,6 +525,7 @@ def _plan(args: argparse.Namespace) -> int:
             raise InputError(f"cannot write {args.png}: {e.strerror or e}") from None
     if args.json:
         doc = result_json(m, result, start, goal, start_xy, goal_xy, planned.target_cell)
+        doc.update(final_path_json(m, planned.route, smooth))
         print(json.dumps(doc, allow_nan=False))
     else:
         print(_summary(m, result, start_xy, goal_xy))

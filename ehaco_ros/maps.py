@@ -544,7 +544,9 @@ def load_map(
         return LoadedMap(path, kind, MapGrid.from_free(free), free)
     if ext in (".yaml", ".yml"):
         m = read_map_server_yaml(path)
-        grid = MapGrid.from_image(m.occupancy, m.resolution, m.origin, "map")
+        # The resolution an OccupancyGrid carries (float32: 0.1 arrives as 0.100000001), so
+        # that the file CLI and the node put a world point in the same cell
+        grid = MapGrid.from_image(m.occupancy, float(np.float32(m.resolution)), m.origin, "map")
         return LoadedMap(
             path, "yaml", grid, grid.free_mask(occupied_threshold, allow_unknown), map_server=m
         )

@@ -26,7 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ehaco_ros.core import ColonyParams, InputError, PlanResult, nearest_free, plan, reachable
+from ehaco_ros.core import (
+    ColonyParams,
+    InputError,
+    PlanResult,
+    nearest_free,
+    plan,
+    reachable,
+    smoothing,
+)
 from ehaco_ros.core.grid import costmap_cost, inflate, inflation_cost
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.mapgrid import MapGrid
@@ -107,6 +115,30 @@ class MaskOptions:
         return blocked if self.inflate_unknown else blocked & (values >= 0)
 
 
+@dataclass(frozen=True)
+class Route:
+    """A path as the node publishes it: `points` (k, 2) float64 (row, col) cell
+    coordinates (cell centres at integers), its weighted `cost` and its `length` in
+    cells (the same with no traversal cost)."""
+
+    points: np.ndarray
+    cost: float
+    length: float
+
+
+def route(planned: Planned, cells: np.ndarray, smooth: bool, cost_weight: float) -> Route:
+    """The published form of a grid path `cells` (n, 2) of `planned`: with `smooth`,
+    any-angle shortcuts through its free cells that never raise its weighted cost,
+    resampled at one cell (core.smoothing), else the grid path itself."""
+    if smooth and len(cells) > 1:
+        points = smoothing.smooth_path(planned.free, cells, planned.cost, cost_weight)
+        points = smoothing.resample(points, 1.0)
+    else:
+        points = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
+    cost = smoothing.polyline_cost(points, planned.cost, cost_weight)
+    return Route(points, cost, smoothing.polyline_length(points))
+
+
 @dataclass
 class Planned:
     """What the pipeline computed for one request."""
@@ -118,6 +150,7 @@ class Planned:
     cost: np.ndarray | None = None  # uint8 (H, W) traversal cost (percent) it planned with
     target_cell: Cell | None = None  # the goal planned to (moved by the tolerance)
     result: PlanResult | None = None
+    route: Route | None = None  # the final path as published (`route`)
     detail: str = ""
 
 
@@ -301,6 +334,7 @@ class Pipeline:
         callback: Callable[[Planned, int, np.ndarray | None, float], None] | None = None,
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None = None,
         deadline: float | None = None,
+        smooth: bool = False,
     ) -> Planned:
         """Plan from `start` to `goal` (cells); a `Planned` with a path, or a PlanningError.
 
@@ -309,7 +343,9 @@ class Pipeline:
         the colony's per-iteration callback; `initial_pheromone(mask_key)` may return a
         warm-start field for the mask; `deadline` (a `time.perf_counter()` value, e.g.
         the request's arrival + its time budget) bounds the whole plan, this setup
-        included. Labels name the points in messages (default: cells).
+        included. `smooth`: the final path's published form (`Planned.route`) is
+        smoothed, as the node's `smoothing`. Labels name the points in messages
+        (default: cells).
         """
         g = self.grid
         start = (int(start[0]), int(start[1]))
@@ -364,6 +400,8 @@ class Pipeline:
                 result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
                               initial_pheromone=initial, deadline=deadline)  # fmt: skip
         planned.result, planned.target_cell = result, target
+        if result.success:
+            planned.route = route(planned, result.path, smooth, params.cost_weight)
         return self._outcome(planned, params)
 
     def _outcome(self, planned: Planned, params: ColonyParams) -> Planned:
@@ -374,10 +412,10 @@ class Pipeline:
             shifted = ""
             if planned.target_cell != planned.goal_cell:
                 shifted = f", goal moved to the nearest free cell {planned.target_cell}"
-            u = g.unit
-            size = f"length {r.length * g.resolution:.2f} {u}"
+            u, res, path = g.unit, g.resolution, planned.route
+            size = f"length {path.length * res:.2f} {u}"
             if params.cost_weight > 0:
-                size += f", weighted cost {r.cost * g.resolution:.2f} {u}"
+                size += f", weighted cost {path.cost * res:.2f} {u}"
             planned.detail = f"{size}{shifted} ({r.stop_reason})"
             return planned
         if r.stop_reason == "time_budget":

@@ -313,7 +313,9 @@ def test_load_map_dispatch_and_npy(tmp_path):
     assert load_map(DATA / "classic/liu2017_fig13.txt").kind == "text"
     assert load_map(DATA / "movingai/maze/maze-32-32-2.map").kind == "movingai"
     y = load_map(MAPS / "tb3_sandbox.yaml")
-    assert y.kind == "yaml" and y.is_metric and y.resolution == 0.05
+    assert y.kind == "yaml" and y.is_metric and y.map_server.resolution == 0.05
+    # the map model carries an OccupancyGrid's float32 resolution, as the node sees it
+    assert y.resolution == float(np.float32(0.05)) != 0.05
     assert y.origin == (-10.0, -10.0, 0.0) and y.map_server is not None
 
 
@@ -560,7 +562,8 @@ def test_yaml_syntax_and_shape_errors(tmp_path):
 
 def test_cell_to_world_formula_tb3():
     g = load_map(MAPS / "tb3_sandbox.yaml").grid
-    assert g.shape == (384, 384) and (g.resolution, g.origin_x, g.origin_y) == (0.05, -10, -10)
+    res = float(np.float32(0.05))  # an OccupancyGrid's resolution
+    assert g.shape == (384, 384) and (g.resolution, g.origin_x, g.origin_y) == (res, -10, -10)
     (x, y), (x2, y2) = g.cells_to_world(np.array([[0, 0], [383, 383]]))
     assert (x, y) == pytest.approx((-9.975, -9.975))  # bottom-left cell: row 0 = origin row
     assert (x2, y2) == pytest.approx((9.175, 9.175))  # top-right cell

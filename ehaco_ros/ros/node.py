@@ -52,12 +52,13 @@ from ehaco_ros.core.colony import available_cores
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import (
-    MaskOptions,
     Pipeline,
     Planned,
     PlannerCancelled,
     PlanningError,
+    Route,
     memory_problem,
+    route,
 )
 from ehaco_ros.ros import convert, diagnostics
 from ehaco_ros.ros.convert import Pose2D
@@ -118,11 +119,6 @@ class _ServiceJob:
 
 class _Cancelled(Exception):
     pass
-
-
-def _mask_options(s: Settings) -> MaskOptions:
-    return MaskOptions(s.occupied_threshold, s.allow_unknown, s.robot_radius, s.inflation_radius,
-                       s.cost_scaling_factor, s.inflate_unknown)  # fmt: skip
 
 
 # --- the node ----------------------------------------------------------------------
@@ -376,7 +372,7 @@ class PlannerNode(Node):
                 grid = convert.grid_from_msg(msg)
                 del msg
                 pipeline = Pipeline(grid)
-                pipeline.prepare(_mask_options(settings), settings.colony.allow_corner_cutting,
+                pipeline.prepare(settings.mask_options(), settings.colony.allow_corner_cutting,
                                  settings.colony.cost_weight > 0)  # fmt: skip
             except Exception as e:
                 self._reject_map(e)
@@ -588,6 +584,7 @@ class PlannerNode(Node):
         # A re-plan's intermediate paths would only interrupt the path the robot follows
         # with worse ones before the final one, ~50 ms each on a large map.
         intermediate = settings.publish_intermediate and request.source != "replan"
+        smooth = settings.smoothing
 
         def improved(report: Report, path_cells: np.ndarray, cost: float) -> None:
             if not intermediate or cost >= best[0] - 1e-9:
@@ -596,7 +593,8 @@ class PlannerNode(Node):
             if now - best[1] < settings.intermediate_min_period:
                 return
             best[0], best[1] = cost, now
-            msg = self._path_msg(report, path_cells, settings)
+            path = route(report.planned, path_cells, smooth, settings.colony.cost_weight)
+            msg = self._path_msg(report, path)
             with self._lock:
                 if self._goal_gen == gen and self._live():
                     self._plan_pub.publish(msg)
@@ -730,10 +728,10 @@ class PlannerNode(Node):
         try:
             planned = snap.pipeline.plan_world(
                 (start.x, start.y), (req.goal.x, req.goal.y), s.colony,
-                _mask_options(s),
+                s.mask_options(),
                 s.goal_tolerance if req.tolerance is None else req.tolerance,
                 cancel=cancel, callback=on_iteration if improved is not None else None,
-                initial_pheromone=warm_start, deadline=deadline,
+                initial_pheromone=warm_start, deadline=deadline, smooth=s.smoothing,
             )  # fmt: skip
         except PlannerCancelled:
             raise _Cancelled from None
@@ -742,21 +740,15 @@ class PlannerNode(Node):
             return
         report.planned = planned
         report.outcome, report.detail = Outcome.NONE, planned.detail
-        report.path = self._path_msg(report, planned.result.path, s)
+        report.path = self._path_msg(report, planned.route)
 
-    def _path_msg(self, report: Report, cells: np.ndarray, s: Settings) -> Path:
-        if s.smoothing and len(cells) > 1:
-            planned = report.planned
-            points = smoothing.smooth_path(planned.free, cells, planned.cost, s.colony.cost_weight)
-            points = smoothing.resample(points, 1.0)
-        else:
-            points = np.asarray(cells, dtype=np.float64)
-        planned = report.planned
-        report.path_cost = smoothing.polyline_cost(points, planned.cost, s.colony.cost_weight)
+    def _path_msg(self, report: Report, path: Route) -> Path:
+        """The Path message of a route (`pipeline.route`) for `report`'s request."""
+        report.path_cost = path.cost
         # The goal worker publishes each path before it builds the next, so its paths fill
         # one pool of poses; a make_plan answer is sent after its worker has moved on.
         pool = self._goal_poses if report.request.source != "make_plan" else None
-        return convert.path_msg(report.grid, points, report.request.goal.orientation,
+        return convert.path_msg(report.grid, path.points, report.request.goal.orientation,
                                 self._now(), pool)  # fmt: skip
 
     # --- outputs ------------------------------------------------------------------

@@ -1,150 +1,21 @@
-"""The node's parameters: one table, descriptors, the Settings snapshot and the checks.
-
-The colony's parameters are not declared here: their defaults, ranges, choices and
-help come from `ehaco_ros.core.params.ColonyParams`' field declarations, with the
-node's own defaults on top (`NODE_COLONY_DEFAULTS`: geodesic d, its epsilon, a time
-budget). The node's own parameters (map, robot, publishing) are declared below. Both
-config/planner.yaml and docs/NODE.md are checked against this table by the tests.
-"""
+"""The node's parameter declarations: ROS descriptors from the one parameter table
+(`ehaco_ros.settings`), which also holds the Settings snapshot and the checks."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-from ehaco_ros.core import ColonyParams, ParamError
-from ehaco_ros.core.params import GEODESIC_EPSILON, range_text
-from ehaco_ros.pipeline import default_memory_budget_mb
+from ehaco_ros.settings import PARAMETERS, SPECS, Settings, Spec, planner_yaml
 
-_INT_MAX = 2**31 - 1
-
-
-@dataclass(frozen=True)
-class Spec:
-    """One ROS parameter: default, range (closed) or choices, and whether the colony uses it."""
-
-    name: str
-    default: bool | int | float | str
-    description: str
-    lo: float | None = None
-    hi: float | None = None
-    choices: tuple[str, ...] = ()
-    read_only: bool = False
-    colony: bool = False
-
-
-# The node's defaults for colony parameters where they differ from ColonyParams': robots
-# plan with the geodesic d, a time budget (Smac2D's max_planning_time default) and a
-# traversal cost that keeps them off obstacles (Smac's cost_travel_multiplier default).
-NODE_COLONY_DEFAULTS: dict[str, object] = {
-    "heuristic": "geodesic",
-    "epsilon": GEODESIC_EPSILON,
-    "cost_weight": 2.0,
-    "time_budget": 2.0,
-    "stop_at_optimum": True,
-    "seed": -1,
-}
-
-NODE_PARAMETERS: tuple[Spec, ...] = (
-    # node
-    Spec("map_yaml", "", "map_server YAML file the node loads and publishes on `map` ('' = off)"),
-    Spec("robot_pose_topic", "amcl_pose",
-         "PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)",
-         read_only=True),
-    Spec("robot_pose_transient_local", True,
-         "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
-         read_only=True),
-    Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
-    Spec("allow_unknown", False, "plan through unknown (-1) cells"),
-    Spec("inflate_unknown", False,
-         "inflate blocked unknown cells by robot_radius and the inflation cost, as lethal "
-         "ones (false: Nav2's inflation layer default, only known obstacles are inflated)"),
-    Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
-    Spec("inflation_radius", 0.55,
-         "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
-         "inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0",
-         0.0, 100.0),
-    Spec("cost_scaling_factor", 3.0,
-         "1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d", 0.0, 1e6),
-    Spec("goal_tolerance", 0.5,
-         "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
-         "within this distance (topic goals; make_plan uses the request's tolerance)", 0.0, 1e6),
-    Spec("smoothing", True,
-         "any-angle shortcuts through free cells that never raise the weighted cost, poses "
-         "resampled at map resolution (false: the grid path)"),
-    Spec("publish_intermediate", True, "publish the best path so far as it improves"),
-    Spec("intermediate_min_period", 0.1,
-         "s between two intermediate paths (the first and the final are never held back)",
-         0.0, 3600.0),
-    Spec("replan_on_map_update", True, "re-plan the current goal when a new map arrives"),
-    Spec("planner_frequency", 0.0,
-         "Hz: re-plan the current goal from the newest start at this rate and publish each "
-         "path, until a new goal, the start within goal_tolerance of the goal or an "
-         "unreachable goal (0 = plan each goal once; move_base's planner_frequency)",
-         0.0, 100.0),
-    Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
-    Spec("reuse_pheromone", False,
-         "warm-start a re-plan on the same map from the previous pheromone field"),
-    Spec("pheromone_decay", 0.5,
-         "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)", 0.0, 1.0),
-    Spec("max_memory_mb", 0,
-         "memory budget in MiB: a map whose planning would need more is refused as InvalidMap "
-         "(0 = 40 % of the machine's memory)", 0, 10_000_000),
-)  # fmt: skip
-
-
-def colony_specs() -> tuple[Spec, ...]:
-    """One Spec per ColonyParams field, from its declaration. `seed` is an int here, -1 for
-    a new random seed per plan (a ROS parameter cannot be None)."""
-    out = []
-    for f in ColonyParams.fields_info():
-        m = f.metadata
-        default = NODE_COLONY_DEFAULTS.get(f.name, f.default)
-        lo, hi, text = m["lo"], m["hi"], m["help"]
-        if f.name == "seed":
-            lo, hi, text = -1, _INT_MAX, "random seed (-1 = a new random seed per plan)"
-        elif lo is not None and (m["lo_open"] or m["hi_open"]):
-            text += f", in {range_text(m)}"  # ROS ranges are closed: the on-set check refuses
-        out.append(Spec(f.name, default, text, lo, hi, tuple(m["choices"]), colony=True))
-    return tuple(out)
-
-
-PARAMETERS: tuple[Spec, ...] = NODE_PARAMETERS + colony_specs()
-SPECS = {s.name: s for s in PARAMETERS}
-
-
-def _yaml_entry(s: Spec) -> str:
-    if s.choices:
-        allowed = " [" + " | ".join(s.choices) + "]"
-    elif s.lo is not None:
-        allowed = f" [{s.lo:g} .. {s.hi:g}]"
-    else:
-        allowed = ""
-    v = s.default
-    if isinstance(v, bool):
-        value = "true" if v else "false"
-    elif isinstance(v, str):
-        value = f'"{v}"'
-    else:
-        value = repr(v)  # a double keeps its decimal point, as ROS 2 requires
-    return f"    # {s.description}{allowed}\n    {s.name}: {value}\n"
-
-
-def planner_yaml(header: str) -> str:
-    """config/planner.yaml from the table: `header` (comment lines), then every parameter
-    with its description and range as a comment."""
-    return (
-        header + "/**:\n  ros__parameters:\n\n    # --- node ---\n"
-        + "".join(_yaml_entry(s) for s in NODE_PARAMETERS)
-        + "\n    # --- EH-ACO colony (ehaco_ros.core.ColonyParams; the node's defaults) ---\n"
-        + "".join(_yaml_entry(s) for s in colony_specs())
-    )  # fmt: skip
+__all__ = ["PARAMETERS", "SPECS", "Settings", "Spec", "descriptor", "planner_yaml"]
 
 
 def descriptor(s: Spec) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=s.name, description=s.description, read_only=s.read_only)
+    """The ROS descriptor of a parameter: its description with the allowed values, and
+    its range (closed: an open end is refused by the node's on-set check) or choices."""
+    allowed = s.range_text()
+    text = f"{s.description}, {allowed}" if allowed and (s.lo_open or s.hi_open) else s.description
+    d = ParameterDescriptor(name=s.name, description=text, read_only=s.read_only)
     if s.choices:
         d.additional_constraints = "one of: " + ", ".join(s.choices)
     elif s.lo is not None and isinstance(s.default, float):
@@ -152,51 +23,3 @@ def descriptor(s: Spec) -> ParameterDescriptor:
     elif s.lo is not None and isinstance(s.default, int) and not isinstance(s.default, bool):
         d.integer_range = [IntegerRange(from_value=int(s.lo), to_value=int(s.hi), step=1)]
     return d
-
-
-@dataclass(frozen=True)
-class Settings:
-    """A consistent snapshot of every parameter; a plan uses the one current at its start."""
-
-    colony: ColonyParams
-    map_yaml: str
-    occupied_threshold: int
-    allow_unknown: bool
-    inflate_unknown: bool
-    robot_radius: float
-    inflation_radius: float
-    cost_scaling_factor: float
-    goal_tolerance: float
-    smoothing: bool
-    publish_intermediate: bool
-    intermediate_min_period: float
-    replan_on_map_update: bool
-    planner_frequency: float
-    publish_pheromone: bool
-    reuse_pheromone: bool
-    pheromone_decay: float
-    max_memory_mb: int
-
-    @property
-    def memory_budget_mb(self) -> int:
-        """max_memory_mb, or the default share of the machine's memory for 0."""
-        return self.max_memory_mb or default_memory_budget_mb()
-
-    @staticmethod
-    def from_values(values: dict[str, object]) -> Settings:
-        """Build and validate; raises ParamError (one line) naming the bad parameter."""
-        for s in PARAMETERS:
-            v = values[s.name]
-            if s.choices and v not in s.choices:
-                raise ParamError(f"{s.name}={v!r}: must be one of {', '.join(s.choices)}")
-        kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
-        kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
-        colony = ColonyParams(**kw).validate()
-        for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance",
-                     "pheromone_decay", "planner_frequency"):  # fmt: skip
-            if not math.isfinite(float(values[name])):
-                raise ParamError(f"{name}={values[name]!r}: must be finite")
-        node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}
-        node.pop("robot_pose_topic")
-        node.pop("robot_pose_transient_local")
-        return Settings(colony=colony, **node)

@@ -1,0 +1,270 @@
+"""The node's parameters as one ROS-free table, the Settings snapshot, the checks and
+the reader of ROS 2 parameter files.
+
+The colony's parameters are not declared here: their defaults, ranges, choices and
+help come from `ehaco_ros.core.params.ColonyParams`' field declarations, with the
+node's own defaults on top (`NODE_COLONY_DEFAULTS`: geodesic d, its epsilon, a time
+budget, a traversal cost, the certified stop). The node's own parameters (map, robot,
+publishing) are declared below. From this table come the node's declarations
+(`ehaco_ros.ros.parameters`), config/planner.yaml (`planner_yaml`, checked by a test)
+and the file CLI's `--params-file` (`read_params_file`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from ehaco_ros.core import ColonyParams, ParamError
+from ehaco_ros.core.params import GEODESIC_EPSILON
+from ehaco_ros.pipeline import MaskOptions, default_memory_budget_mb
+
+_INT_MAX = 2**31 - 1
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One ROS parameter: default, range (closed) or choices, and whether the colony uses it."""
+
+    name: str
+    default: bool | int | float | str
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+    colony: bool = False
+    lo_open: bool = False  # the range excludes lo (ROS ranges are closed: the on-set
+    hi_open: bool = False  # check refuses it)
+
+    def range_text(self) -> str:
+        """The allowed values: '[0, 1)', '[0 .. 100]', 'a | b', or '' for any."""
+        if self.choices:
+            return " | ".join(self.choices)
+        if self.lo is None:
+            return ""
+        if self.lo_open or self.hi_open:
+            left, right = "(" if self.lo_open else "[", ")" if self.hi_open else "]"
+            return f"{left}{self.lo:g}, {self.hi:g}{right}"
+        return f"[{self.lo:g} .. {self.hi:g}]"
+
+    def problem(self, value: object) -> str | None:
+        """Why `value` is not valid for this parameter (None if it is): its type as the
+        default's (an integer is taken for a double), its range or choices."""
+        d = self.default
+        if isinstance(d, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(d, int):
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif isinstance(d, float):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, str)
+        if not ok:
+            return f"must be a {type(d).__name__ if not isinstance(d, float) else 'number'}"
+        if self.choices and value not in self.choices:
+            return f"must be one of {', '.join(self.choices)}"
+        if self.lo is not None:
+            v = float(value)
+            if (
+                not math.isfinite(v)
+                or v < self.lo
+                or v > self.hi
+                or ((self.lo_open and v == self.lo) or (self.hi_open and v == self.hi))
+            ):
+                return f"must be in {self.range_text()}"
+        return None
+
+
+# The node's defaults for colony parameters where they differ from ColonyParams': robots
+# plan with the geodesic d, a time budget (Smac2D's max_planning_time default) and a
+# traversal cost that keeps them off obstacles (Smac's cost_travel_multiplier default).
+NODE_COLONY_DEFAULTS: dict[str, object] = {
+    "heuristic": "geodesic",
+    "epsilon": GEODESIC_EPSILON,
+    "cost_weight": 2.0,
+    "time_budget": 2.0,
+    "stop_at_optimum": True,
+    "seed": -1,
+}
+
+NODE_PARAMETERS: tuple[Spec, ...] = (
+    # node
+    Spec("map_yaml", "", "map_server YAML file the node loads and publishes on `map` ('' = off)"),
+    Spec("robot_pose_topic", "amcl_pose",
+         "PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)",
+         read_only=True),
+    Spec("robot_pose_transient_local", True,
+         "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
+         read_only=True),
+    Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
+    Spec("allow_unknown", False, "plan through unknown (-1) cells"),
+    Spec("inflate_unknown", False,
+         "inflate blocked unknown cells by robot_radius and the inflation cost, as lethal "
+         "ones (false: Nav2's inflation layer default, only known obstacles are inflated)"),
+    Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
+    Spec("inflation_radius", 0.55,
+         "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
+         "inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0",
+         0.0, 100.0),
+    Spec("cost_scaling_factor", 3.0,
+         "1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d", 0.0, 1e6),
+    Spec("goal_tolerance", 0.5,
+         "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
+         "within this distance (topic goals; make_plan uses the request's tolerance)", 0.0, 1e6),
+    Spec("smoothing", True,
+         "any-angle shortcuts through free cells that never raise the weighted cost, poses "
+         "resampled at map resolution (false: the grid path)"),
+    Spec("publish_intermediate", True, "publish the best path so far as it improves"),
+    Spec("intermediate_min_period", 0.1,
+         "s between two intermediate paths (the first and the final are never held back)",
+         0.0, 3600.0),
+    Spec("replan_on_map_update", True, "re-plan the current goal when a new map arrives"),
+    Spec("planner_frequency", 0.0,
+         "Hz: re-plan the current goal from the newest start at this rate and publish each "
+         "path, until a new goal, the start within goal_tolerance of the goal or an "
+         "unreachable goal (0 = plan each goal once; move_base's planner_frequency)",
+         0.0, 100.0),
+    Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
+    Spec("reuse_pheromone", False,
+         "warm-start a re-plan on the same map from the previous pheromone field"),
+    Spec("pheromone_decay", 0.5,
+         "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)", 0.0, 1.0),
+    Spec("max_memory_mb", 0,
+         "memory budget in MiB: a map whose planning would need more is refused as InvalidMap "
+         "(0 = 40 % of the machine's memory)", 0, 10_000_000),
+)  # fmt: skip
+
+
+def colony_specs() -> tuple[Spec, ...]:
+    """One Spec per ColonyParams field, from its declaration. `seed` is an int here, -1 for
+    a new random seed per plan (a ROS parameter cannot be None)."""
+    out = []
+    for f in ColonyParams.fields_info():
+        m = f.metadata
+        default = NODE_COLONY_DEFAULTS.get(f.name, f.default)
+        lo, hi, text = m["lo"], m["hi"], m["help"]
+        lo_open, hi_open = m["lo_open"], m["hi_open"]
+        if f.name == "seed":
+            lo, hi, text = -1, _INT_MAX, "random seed (-1 = a new random seed per plan)"
+        out.append(Spec(f.name, default, text, lo, hi, tuple(m["choices"]), colony=True,
+                        lo_open=lo_open, hi_open=hi_open))  # fmt: skip
+    return tuple(out)
+
+
+PARAMETERS: tuple[Spec, ...] = NODE_PARAMETERS + colony_specs()
+SPECS = {s.name: s for s in PARAMETERS}
+
+
+def _yaml_entry(s: Spec) -> str:
+    allowed = f" {s.range_text()}" if s.lo is not None else ""
+    if s.choices:
+        allowed = f" [{s.range_text()}]"
+    elif s.lo_open or s.hi_open:
+        allowed = f", in {s.range_text()}"
+    v = s.default
+    if isinstance(v, bool):
+        value = "true" if v else "false"
+    elif isinstance(v, str):
+        value = f'"{v}"'
+    else:
+        value = repr(v)  # a double keeps its decimal point, as ROS 2 requires
+    return f"    # {s.description}{allowed}\n    {s.name}: {value}\n"
+
+
+def planner_yaml(header: str) -> str:
+    """config/planner.yaml from the table: `header` (comment lines), then every parameter
+    with its description and range as a comment."""
+    return (
+        header + "/**:\n  ros__parameters:\n\n    # --- node ---\n"
+        + "".join(_yaml_entry(s) for s in NODE_PARAMETERS)
+        + "\n    # --- EH-ACO colony (ehaco_ros.core.ColonyParams; the node's defaults) ---\n"
+        + "".join(_yaml_entry(s) for s in colony_specs())
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Settings:
+    """A consistent snapshot of every parameter; a plan uses the one current at its start."""
+
+    colony: ColonyParams
+    map_yaml: str
+    occupied_threshold: int
+    allow_unknown: bool
+    inflate_unknown: bool
+    robot_radius: float
+    inflation_radius: float
+    cost_scaling_factor: float
+    goal_tolerance: float
+    smoothing: bool
+    publish_intermediate: bool
+    intermediate_min_period: float
+    replan_on_map_update: bool
+    planner_frequency: float
+    publish_pheromone: bool
+    reuse_pheromone: bool
+    pheromone_decay: float
+    max_memory_mb: int
+
+    def mask_options(self) -> MaskOptions:
+        """The pipeline's mask options of these settings."""
+        return MaskOptions(self.occupied_threshold, self.allow_unknown, self.robot_radius,
+                           self.inflation_radius, self.cost_scaling_factor,
+                           self.inflate_unknown)  # fmt: skip
+
+    @property
+    def memory_budget_mb(self) -> int:
+        """max_memory_mb, or the default share of the machine's memory for 0."""
+        return self.max_memory_mb or default_memory_budget_mb()
+
+    @staticmethod
+    def from_values(values: dict[str, object]) -> Settings:
+        """Build and validate; raises ParamError (one line) naming the bad parameter."""
+        for s in PARAMETERS:
+            v = values[s.name]
+            if s.choices and v not in s.choices:
+                raise ParamError(f"{s.name}={v!r}: must be one of {', '.join(s.choices)}")
+        kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
+        kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
+        colony = ColonyParams(**kw).validate()
+        for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance",
+                     "pheromone_decay", "planner_frequency"):  # fmt: skip
+            if not math.isfinite(float(values[name])):
+                raise ParamError(f"{name}={values[name]!r}: must be finite")
+        node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}
+        node.pop("robot_pose_topic")
+        node.pop("robot_pose_transient_local")
+        return Settings(colony=colony, **node)
+
+
+def read_params_file(path: str | Path) -> dict[str, object]:
+    """The parameters of a ROS 2 parameters YAML in the node's format (`/**:` or a node
+    name, then `ros__parameters:`), checked against the table; InputError (one line)
+    for an unreadable file, another layout, a key not in the table (naming every such
+    key) or a value of the wrong type or range."""
+    import yaml
+
+    from ehaco_ros.core import InputError
+
+    path = Path(path)
+    where = f"params file {path}"
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise InputError(f"{where}: {e.strerror or e}") from None
+    except yaml.YAMLError as e:
+        raise InputError(f"{where}: invalid YAML ({type(e).__name__})") from None
+    tables = [v for v in doc.values() if isinstance(v, dict)] if isinstance(doc, dict) else []
+    values = [t["ros__parameters"] for t in tables if isinstance(t.get("ros__parameters"), dict)]
+    if len(values) != 1:
+        raise InputError(f"{where}: expected one `<node or /**>: ros__parameters:` mapping")
+    out = dict(values[0])
+    unknown = sorted(str(k) for k in out if k not in SPECS)
+    if unknown:
+        raise InputError(f"{where}: unknown parameters: {', '.join(unknown)}")
+    for k, v in out.items():
+        why = SPECS[k].problem(v)
+        if why:
+            raise InputError(f"{where}: {k}={v!r} {why}")
+    return out
