@@ -40,7 +40,7 @@ from ehaco_ros.pipeline import (
     Route,
     StartOutsideMapBounds,
 )
-from ehaco_ros.settings import PARAMETERS, Settings, read_params_file
+from ehaco_ros.settings import PARAMETERS, SPECS, Settings, read_params_file
 
 EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
 _NEG_POINT = re.compile(r"^-\.?\d")  # a value such as "-2,3" or "-.5,1", not an option name
@@ -77,40 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
         "map and robot (the node's parameters; distances in metres for YAML maps, cells for "
         "grid files)"
     )
-    masks.add_argument(
-        "--allow-unknown",
-        action="store_true",
-        help="YAML maps: treat unknown (-1) cells as free (default: blocked)",
-    )
-    masks.add_argument(
-        "--inflate-unknown",
-        action="store_true",
-        help="YAML maps: inflate blocked unknown cells by the robot radius and the "
-        "inflation cost as obstacles (default: only known obstacles, as Nav2)",
-    )
-    # defaults None: a value given here overrides the --params-file's
-    masks.add_argument(
-        "--occupied-threshold",
-        type=int,
-        metavar="T",
-        help="a cell with value >= T (percent) is an obstacle (default 65)",
-    )
-    masks.add_argument(
-        "--robot-radius",
-        type=float,
-        metavar="R",
-        help="inflate obstacles by this disc (default 0)",
-    )
-    masks.add_argument("--inflation-radius", type=float, metavar="D",
-                       help="with --cost-weight > 0: cells within D of an obstacle carry "
-                       "Nav2's inflation cost, inscribed radius = --robot-radius (default "
-                       f"{MaskOptions.inflation_radius})")  # fmt: skip
-    masks.add_argument("--cost-scaling-factor", type=float, metavar="K",
-                       help="inflation cost 252 exp(-K (d - robot radius)), as Nav2's "
-                       f"costmap_2d (default {MaskOptions.cost_scaling_factor})")  # fmt: skip
-    masks.add_argument("--goal-tolerance", type=float, metavar="D",
-                       help="a blocked or unreachable goal moves to the nearest reachable free "
-                       "cell within D (default 0)")  # fmt: skip
+    add_node_options(masks)
     node = p.add_argument_group("the node's path")
     node.add_argument("--params-file", metavar="FILE",
                       help="a ROS 2 parameters YAML in the node's format (config/planner.yaml): "
@@ -128,6 +95,33 @@ def build_parser() -> argparse.ArgumentParser:
         add_help=False,
     )
     return parser
+
+
+# The node's map and robot parameters that the CLI takes, with the CLI's own defaults
+# (the core's: no robot radius, no goal tolerance) where no --params-file gives them.
+CLI_NODE_DEFAULTS: dict[str, object] = {
+    "allow_unknown": False,
+    "inflate_unknown": False,
+    "occupied_threshold": 65,
+    "robot_radius": 0.0,
+    "inflation_radius": MaskOptions.inflation_radius,
+    "cost_scaling_factor": MaskOptions.cost_scaling_factor,
+    "goal_tolerance": 0.0,
+}
+
+
+def add_node_options(group: argparse._ArgumentGroup) -> None:
+    """One option per CLI_NODE_DEFAULTS parameter, from its declaration in the parameter
+    table (ehaco_ros.settings): a switch for a bool, else a value (default None, so that
+    a value given overrides the --params-file's)."""
+    for name, default in CLI_NODE_DEFAULTS.items():
+        spec, flag = SPECS[name], "--" + name.replace("_", "-")
+        if isinstance(default, bool):
+            group.add_argument(flag, action="store_true", help=spec.description)
+            continue
+        allowed = f"; {spec.range_text()}" if spec.range_text() else ""
+        group.add_argument(flag, type=type(default), metavar=name.split("_")[-1][0].upper(),
+                           help=f"{spec.description} (default {default}{allowed})")  # fmt: skip
 
 
 def colony_flag(f: dataclasses.Field) -> str:
@@ -235,21 +229,21 @@ def _bounds(m: LoadedMap) -> str:
 
 
 def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> MaskOptions:
-    """The pipeline's mask options from the CLI's map and robot options, checked; those
-    not given come from the node's `settings` (--params-file), else MaskOptions'."""
-    base = MaskOptions() if settings is None else settings.mask_options()
-    for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance"):
+    """The pipeline's mask options from the CLI's map and robot options, each checked
+    against its declaration; those not given come from the node's `settings`
+    (--params-file), else CLI_NODE_DEFAULTS."""
+    given = {}
+    for name in CLI_NODE_DEFAULTS:
         v = getattr(args, name)
-        if v is not None and not (math.isfinite(v) and v >= 0):
-            raise InputError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
-    t = args.occupied_threshold
-    if t is not None and not 1 <= t <= 101:
-        raise InputError(f"--occupied-threshold must be in 1..101, got {t}")
-    names = ("occupied_threshold", "robot_radius", "inflation_radius", "cost_scaling_factor")
-    given = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
-    for switch in ("allow_unknown", "inflate_unknown"):
-        if getattr(args, switch):
-            given[switch] = True
+        if v is None or v is False:  # not given (a switch can only switch on)
+            continue
+        why = SPECS[name].problem(v)
+        if why:
+            raise InputError(f"--{name.replace('_', '-')} {v!r} {why}")
+        given[name] = v
+    given.pop("goal_tolerance", None)
+    base = settings.mask_options() if settings is not None else MaskOptions(
+        **{k: v for k, v in CLI_NODE_DEFAULTS.items() if k != "goal_tolerance"})  # fmt: skip
     return dataclasses.replace(base, **given)
 
 

@@ -62,7 +62,8 @@ class Spec:
         else:
             ok = isinstance(value, str)
         if not ok:
-            return f"must be a {type(d).__name__ if not isinstance(d, float) else 'number'}"
+            kinds = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+            return f"must be {kinds[type(d)]}"
         if self.choices and value not in self.choices:
             return f"must be one of {', '.join(self.choices)}"
         if self.lo is not None:
@@ -137,6 +138,61 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
 )  # fmt: skip
 
 
+# What docs/NODE.md's parameter table says beyond each description (`parameters_table`).
+DOC_NOTES: dict[str, str] = {
+    "map_yaml": "Settable at run time: the file is read (and refused with the reader's reason "
+    "if unreadable), then published and planned on",
+    "robot_pose_topic": "(read-only)",
+    "robot_pose_transient_local": "(read-only)",
+    "occupied_threshold": "(map_server's trinary maps hold 0, 100 and -1)",
+    "allow_unknown": "Nav2's planners default to true on a costmap; here the OccupancyGrid's "
+    "unknown is usually the outside of the building, where ants would wander",
+    "inflate_unknown": "With false, unknown space is blocked (`allow_unknown: false`) but a "
+    "goal or path may pass next to it",
+    "robot_radius": "With `inflate_unknown`, blocked unknown cells are inflated too "
+    "(costmap_2d's default 0.1)",
+    "cost_scaling_factor": "Translated to percent as a published costmap (the value in Nav2's "
+    "shipped params)",
+    "goal_tolerance": "NavFn's default",
+    "smoothing": "A shortcut never runs through inscribed or lethal cells nor through a cell "
+    "costlier than the costliest of the grid stretch it replaces, so it keeps the grid "
+    "path's clearance",
+    "max_memory_mb": "(`pipeline.planning_bytes`: bytes per cell x cells, counting both workers "
+    "and every walker thread); the node keeps its previous map",
+    "epsilon": "The node's default suits `heuristic` geodesic; set the paper's 0.5 with "
+    "`euclidean`",
+    "heuristic": "**The node defaults to `geodesic`**: d is the exact shortest-path length "
+    "around obstacles under the plan's move rule, computed once per map and goal (a re-plan "
+    "from a moving robot to the same goal reuses it) and also used as the reachability "
+    "check. `euclidean` is the paper's straight-line d (the core's and the CLI's default)",
+    "cost_weight": "Smac's `cost_travel_multiplier`. **The node's default is 2.0**; 0 is the "
+    "paper's pure-length planning (the core's and the CLI's default)",
+    "time_budget": "Smac2D's `max_planning_time` default; the core's own default is 0",
+    "stop_at_optimum": "With `heuristic` geodesic the bound is the field's value at the start, "
+    "the optimum's cost under the plan's move model, so a plan ends with its first optimal "
+    "path; otherwise it is the octile distance. The core's default is false, so the paper's "
+    "experiments run every iteration",
+}
+
+
+def parameters_table() -> str:
+    """docs/NODE.md's parameter table (Markdown) from the table: one row a parameter."""
+    rows = ["| Name | Type | Default | Range | Description |", "| --- | --- | --- | --- | --- |"]
+    kinds = {bool: "bool", int: "int", float: "double", str: "string"}
+    for s in PARAMETERS:
+        if s.choices:
+            allowed = " \\| ".join(f"`{c}`" for c in s.choices)
+        elif s.lo is not None and not (s.lo_open or s.hi_open):
+            allowed = f"{s.lo:g} .. {s.hi:g}"
+        else:
+            allowed = s.range_text()
+        note = DOC_NOTES.get(s.name, "")
+        text = s.description + ((" " if note.startswith("(") else ". ") + note if note else "")
+        rows.append(f"| `{s.name}` | {kinds[type(s.default)]} | `{_yaml_value(s.default)}` | "
+                    f"{allowed} | {text} |")  # fmt: skip
+    return "\n".join(rows) + "\n"
+
+
 def colony_specs() -> tuple[Spec, ...]:
     """One Spec per ColonyParams field, from its declaration. `seed` is an int here, -1 for
     a new random seed per plan (a ROS parameter cannot be None)."""
@@ -163,14 +219,16 @@ def _yaml_entry(s: Spec) -> str:
         allowed = f" [{s.range_text()}]"
     elif s.lo_open or s.hi_open:
         allowed = f", in {s.range_text()}"
-    v = s.default
+    return f"    # {s.description}{allowed}\n    {s.name}: {_yaml_value(s.default)}\n"
+
+
+def _yaml_value(v: bool | int | float | str) -> str:
+    """A default as a ROS 2 parameters file writes it."""
     if isinstance(v, bool):
-        value = "true" if v else "false"
-    elif isinstance(v, str):
-        value = f'"{v}"'
-    else:
-        value = repr(v)  # a double keeps its decimal point, as ROS 2 requires
-    return f"    # {s.description}{allowed}\n    {s.name}: {value}\n"
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v)  # a double keeps its decimal point, as ROS 2 requires
 
 
 def planner_yaml(header: str) -> str:

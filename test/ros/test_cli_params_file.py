@@ -62,7 +62,7 @@ def test_params_file_errors_are_one_line_and_exit_2(tmp_path, capsys):
         ("/**:\n  ros__parameters:\n    robot_radius: 0.2\n    bogus: 1\n    rho2: 3\n",
          "unknown parameters: bogus, rho2"),
         ("/**:\n  ros__parameters:\n    rho: 1.0\n", "rho=1.0 must be in [0, 1)"),
-        ("/**:\n  ros__parameters:\n    smoothing: 3\n", "smoothing=3 must be a bool"),
+        ("/**:\n  ros__parameters:\n    smoothing: 3\n", "smoothing=3 must be true or false"),
         ("just text\n", "expected one"),
         ("a: [\n", "invalid YAML"),
     ]  # fmt: skip

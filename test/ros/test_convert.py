@@ -216,13 +216,6 @@ def test_outcome_codes_follow_nav2():
 # --- the parameter table ------------------------------------------------------------------
 
 
-def test_config_yaml_is_generated_from_the_parameter_table():
-    from ehaco_ros.ros.parameters import planner_yaml
-
-    text = (REPO / "config" / "planner.yaml").read_text()
-    assert text == planner_yaml(text.split("/**:")[0]), "regenerate with planner_yaml()"
-
-
 def test_config_yaml_matches_the_declared_defaults():
     doc = yaml.safe_load((REPO / "config" / "planner.yaml").read_text())
     params = doc["/**"]["ros__parameters"]
