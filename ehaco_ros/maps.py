@@ -38,7 +38,6 @@ import numpy as np
 import yaml
 from PIL import Image
 
-from ehaco_ros.core.grid import free_from_occupancy
 from ehaco_ros.core.params import InputError
 from ehaco_ros.mapgrid import MapGrid
 
@@ -308,9 +307,19 @@ class MapServerMap:
     def shape(self) -> tuple[int, int]:
         return self.occupancy.shape
 
-    def free_mask(self, allow_unknown: bool = False, occupied_threshold: int = 65) -> np.ndarray:
-        """Bool (H, W) free mask: 0 <= value < occupied_threshold, plus unknown if allowed."""
-        return free_from_occupancy(self.occupancy, occupied_threshold, allow_unknown)
+    def grid(self, frame_id: str = "map") -> MapGrid:
+        """The map model of this map as the node sees it: rows flipped once (row 0 = the
+        origin row) and the resolution an OccupancyGrid carries (float32: 0.1 arrives as
+        0.100000001), so that the file CLI and the node put a world point in the same
+        cell. Its `free_mask` is the one free-mask rule."""
+        res = float(np.float32(self.resolution))
+        return MapGrid.from_image(self.occupancy, res, self.origin, frame_id)
+
+
+def read_map_yaml(path: str | Path) -> MapGrid:
+    """A map_server map (YAML + image) as the MapGrid that nav2's map_server would publish
+    (`read_map_server_yaml` reads the file, `MapServerMap.grid` converts)."""
+    return read_map_server_yaml(path).grid()
 
 
 def _yaml_number(doc: dict, key: str, where: str) -> float:
@@ -544,9 +553,7 @@ def load_map(
         return LoadedMap(path, kind, MapGrid.from_free(free), free)
     if ext in (".yaml", ".yml"):
         m = read_map_server_yaml(path)
-        # The resolution an OccupancyGrid carries (float32: 0.1 arrives as 0.100000001), so
-        # that the file CLI and the node put a world point in the same cell
-        grid = MapGrid.from_image(m.occupancy, float(np.float32(m.resolution)), m.origin, "map")
+        grid = m.grid()
         return LoadedMap(
             path, "yaml", grid, grid.free_mask(occupied_threshold, allow_unknown), map_server=m
         )

@@ -329,15 +329,14 @@ class PlannerNode(Node):
         return SubscriptionEventCallbacks(incompatible_qos=cb, use_default_callbacks=False)
 
     def _load_map_yaml(self, path: str) -> MapGrid:
-        from ehaco_ros.maps import read_map_server_yaml
+        from ehaco_ros.maps import read_map_yaml
 
-        m = read_map_server_yaml(path)
+        grid = read_map_yaml(path)
         s = self._settings
-        problem = memory_problem(m.shape[1], m.shape[0], self._threads(s), s.memory_budget_mb)
+        problem = memory_problem(grid.width, grid.height, self._threads(s), s.memory_budget_mb)
         if problem:
             raise InputError(f"map_yaml {path}: {problem}")
-        grid = convert.grid_from_image(m.occupancy, m.resolution, m.origin, "map")
-        # What subscribers will see (float32 resolution), so our own echo is recognised.
+        # What subscribers will see (the origin through a quaternion), so our echo is recognised.
         return convert.grid_from_msg(convert.grid_to_msg(grid, self._now()))
 
     def _on_map(self, msg: OccupancyGrid) -> None:

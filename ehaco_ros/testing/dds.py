@@ -488,13 +488,9 @@ def map_queries(
     """
     from ehaco_ros.core import reachable
     from ehaco_ros.core.grid import free_from_occupancy, inflate
-    from ehaco_ros.maps import read_map_server_yaml
-    from ehaco_ros.ros import convert
+    from ehaco_ros.maps import read_map_yaml
 
-    m = read_map_server_yaml(yaml_path)
-    grid = convert.grid_from_msg(
-        convert.grid_to_msg(convert.grid_from_image(m.occupancy, m.resolution, m.origin), None)
-    )
+    grid = read_map_yaml(yaml_path)
     raw = free_from_occupancy(grid.values, occupied_threshold, False)
     free = ~inflate(~raw, robot_radius / grid.resolution * (1 + 1e-6))
     rng = np.random.default_rng(seed)
