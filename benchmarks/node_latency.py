@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/node_latency.py               # the bundled maps, 15 goals each
     .venv/bin/python benchmarks/node_latency.py --maps warehouse -p robot_radius:=0.0
     .venv/bin/python benchmarks/node_latency.py --pairs 5 --maps turtlebot3_world
+    .venv/bin/python benchmarks/node_latency.py --maps willow --upsample 3   # 3.1 M cells
 
 For each map the installed `planner` executable (or --exe) runs as a subprocess
 with `map_yaml:=<map>` and its default parameters (kernels compiled at start-up,
@@ -25,6 +26,11 @@ same queries, as references:
   move costs (single source, full tree; the graph build is not timed), whose optimum
   gives cost / optimum (the weighted cost against the weighted optimum).
 
+`--upsample K` plans on the chosen maps at K x their resolution (each pixel K x K
+pixels, nearest, written to a temporary map_server file): a stand-in for the 2-3 M-cell
+maps that robots with a finer map carry (Willow Garage x 3: 3.1 M cells at 3.3 cm),
+with the target far goal -> final path <= 0.35 s.
+
 Medians are printed with min and max, and the targets (TurtleBot3 map: first <= 50 ms,
 final <= 500 ms; warehouse map with robot_radius 0: first <= 0.5 s, final <= 1.5 s,
 cost <= 1.02 x optimum) with PASS or MISS. Nothing is asserted.
@@ -35,10 +41,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -51,6 +59,7 @@ MAPS = {
 }
 # (first, final) seconds, and the largest final cost / optimum (None = no target)
 TARGETS = {"turtlebot3_world": (0.050, 0.500, None), "warehouse": (0.500, 1.500, 1.02)}
+TARGET_UPSAMPLED = (0.350, 0.350, 1.02)  # 2-3 M-cell maps: each far goal's outcome
 
 
 def parse_args(argv):
@@ -74,6 +83,13 @@ def parse_args(argv):
         help="planner parameter for the node and the in-process reference",
     )
     ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument(
+        "--upsample",
+        type=int,
+        default=1,
+        metavar="K",
+        help="plan at K x the maps' resolution (default 1: as they are)",
+    )
     return ap.parse_args(argv)
 
 
@@ -90,16 +106,37 @@ def main(argv=None) -> int:
     print(f"planner: {exe}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}; "
           f"load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs")  # fmt: skip
     rclpy.init(args=[sys.argv[0]])  # our own options are not ROS arguments
+    tmp = tempfile.mkdtemp(prefix="ehaco-latency-")
     try:
         for name in args.maps:
-            bench_map(name, exe, args)
+            yaml_path = MAPS[name][0]
+            if args.upsample > 1:
+                yaml_path = upsampled(yaml_path, args.upsample, Path(tmp))
+            bench_map(name, exe, args, yaml_path)
     finally:
         rclpy.try_shutdown()
+        shutil.rmtree(tmp, ignore_errors=True)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
 
 
-def bench_map(name: str, exe: str, args) -> None:
+def upsampled(yaml_path: Path, k: int, out_dir: Path) -> Path:
+    """A copy of a map_server map at k x its resolution (nearest: each pixel k x k)."""
+    import yaml
+    from PIL import Image
+
+    doc = yaml.safe_load(yaml_path.read_text())
+    with Image.open(yaml_path.parent / doc["image"]) as img:
+        big = img.resize((img.width * k, img.height * k), Image.NEAREST)
+    image = out_dir / f"{yaml_path.stem}_x{k}.png"
+    big.save(image)
+    doc.update(image=image.name, resolution=doc["resolution"] / k)
+    out = out_dir / f"{yaml_path.stem}_x{k}.yaml"
+    out.write_text(yaml.safe_dump(doc))
+    return out
+
+
+def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
     import numpy as np
     from scipy.sparse.csgraph import dijkstra
 
@@ -117,8 +154,8 @@ def bench_map(name: str, exe: str, args) -> None:
         d = defaults[k]
         defaults[k] = (v.lower() == "true") if isinstance(d, bool) else type(d)(v)
     settings = Settings.from_values(defaults)
-    path, min_dist = MAPS[name]
-    grid, free, pairs = map_queries(path, args.pairs, args.seed, defaults["robot_radius"],
+    min_dist = MAPS[name][1]
+    grid, free, pairs = map_queries(yaml_path, args.pairs, args.seed, defaults["robot_radius"],
                                     min_dist, defaults["occupied_threshold"])  # fmt: skip
     print(f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
           f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
@@ -159,7 +196,7 @@ def bench_map(name: str, exe: str, args) -> None:
         core_first.append((first[0] if first else math.nan) - t0)
 
     # --- the node ---
-    cmd = [exe, "--ros-args", "-p", f"map_yaml:={MAPS[name][0]}", "-p", f"seed:={defaults['seed']}"]
+    cmd = [exe, "--ros-args", "-p", f"map_yaml:={yaml_path}", "-p", f"seed:={defaults['seed']}"]
     for p in args.param:
         cmd += ["-p", p]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -226,13 +263,20 @@ def bench_map(name: str, exe: str, args) -> None:
     if final_t:
         over = [final_t[k] - core_total[i] for k, i in enumerate(succ)]
         print(f"  {'node overhead: final path - core plan, per query':<48} {fmt(over)}")
-    if name in TARGETS and first_t:
-        tf, tt, tc = TARGETS[name]
+    target = TARGETS.get(name) if args.upsample == 1 else TARGET_UPSAMPLED
+    if target is not None and first_t:
+        tf, tt, tc = target
         mf, mt = statistics.median(first_t), statistics.median(final_t)
         print(f"  target first path <= {tf * 1e3:.0f} ms: {mf * 1e3:.1f} ms "
               f"{'PASS' if mf <= tf else 'MISS'}")  # fmt: skip
         print(f"  target final path <= {tt * 1e3:.0f} ms: {mt * 1e3:.1f} ms "
               f"{'PASS' if mt <= tt else 'MISS'}")  # fmt: skip
+        if args.upsample > 1:  # every far goal, not the median
+            worst = max(final_t)
+            print(
+                f"  target every final path <= {tt * 1e3:.0f} ms: max {worst * 1e3:.1f} ms "
+                f"{'PASS' if worst <= tt else 'MISS'}"
+            )
         if tc is not None and ratio:
             print(f"  target final cost <= {tc:g} x optimum: max {max(ratio):.4f} "
                   f"{'PASS' if max(ratio) <= tc else 'MISS'}")  # fmt: skip
