@@ -765,19 +765,27 @@ def _heap_pop(hk: np.ndarray, hv: np.ndarray, size: int) -> int:
     return size
 
 
-@nb.njit(inline="always", **_JIT)
-def add_move(moves: np.ndarray, a: int, k: int, wp: int, touched: np.ndarray, nt: int) -> int:
-    """Add move k from a to the move-union graph (bit k at a, OPP[k] at its target); cells
-    are listed in `touched` the first time they gain an edge. Returns the new count."""
-    b = a + DR[k] * wp + DC[k]
-    if moves[a] == 0:
-        touched[nt] = a
-        nt += 1
-    moves[a] |= np.uint8(1 << k)
-    if moves[b] == 0:
-        touched[nt] = b
-        nt += 1
-    moves[b] |= np.uint8(1 << OPP[k])
+@nb.njit(**_JIT)
+def add_moves(
+    moves: np.ndarray, log: np.ndarray, o: int, k: int, wp: int, touched: np.ndarray, nt: int
+) -> int:
+    """Add the logged moves log[o:o + k] (cur * 8 + move, see `walk`) to the move-union
+    graph (bit m at the cell for move m, OPP[m] at its target); cells are listed in `touched` the
+    first time they gain an edge. Returns the new count. One call for many moves: an
+    inlined helper with array arguments costs an atomic reference count increment and
+    decrement per call, which took 3.5 x as long as the moves themselves."""
+    for j in range(o, o + k):
+        a = log[j] >> 3
+        m = log[j] & 7
+        b = a + DR[m] * wp + DC[m]
+        if moves[a] == 0:
+            touched[nt] = a
+            nt += 1
+        moves[a] |= np.uint8(1 << m)
+        if moves[b] == 0:
+            touched[nt] = b
+            nt += 1
+        moves[b] |= np.uint8(1 << OPP[m])
     return nt
 
 
@@ -787,25 +795,74 @@ def add_path_moves(
 ) -> tuple:
     """OR the moves of path[:n] into the move-union graph; returns (touched, nt)."""
     off = offsets(grid.wp)
-    touched = grow(touched, nt + 2 * n)
+    log = np.empty(max(n - 1, 0), dtype=np.int64)
+    k = 0
     for i in range(n - 1):
         a = path[i]
         d = path[i + 1] - a
-        for k in range(8):
-            if off[k] == d:
-                nt = add_move(moves, a, k, grid.wp, touched, nt)
+        for m in range(8):
+            if off[m] == d:
+                log[k] = np.int64(a) * 8 + m
+                k += 1
                 break
-    return touched, nt
+    touched = grow(touched, nt + 2 * n)
+    return touched, add_moves(moves, log, np.int64(0), k, grid.wp, touched, nt)
 
 
 @nb.njit(inline="always", **_JIT)
-def _merge_h(v: int, wp: int, gr: int, gc: int, merge_h: np.ndarray, use_field: bool) -> float:
-    """The merge's A* heuristic at cell v (see `merge_paths`)."""
-    if use_field:
-        h = np.float64(merge_h[v])
-        if h < np.inf:
-            return h * (1.0 - 1e-6)
+def _merge_h(hf: float, v: int, wp: int, gr: int, gc: int) -> float:
+    """The merge's A* heuristic at cell v, given hf = merge_h[v] (inf without a field; see
+    `merge_paths`). Scalars only: an array argument costs an atomic reference count
+    increment and decrement at every inlined call."""
+    if hf < np.inf:
+        return hf * (1.0 - 1e-6)
     return heuristic(v // wp, v % wp, gr, gc, True)
+
+
+@nb.njit(**_JIT)
+def _merge_search(
+    grid: Grid, col: Colony, goal: int, merge_h: np.ndarray, hk: np.ndarray, hv: np.ndarray,
+    size: int,
+) -> tuple:  # fmt: skip
+    """The A* loop of `merge_paths` on the heap hk, hv[:size]. Returns (size, done): done
+    once the goal is popped or the heap is empty; not done, before popping, when the next
+    expansion (at most 8 pushes) might not fit, so that the caller grows the heap and
+    calls again (the same search: only the capacity changed). The loop never rebinds an
+    array: numba would then count references on every edge (2.5 x the search's time)."""
+    wp = grid.wp
+    off = offsets(wp)
+    cost = grid.cost
+    hw = grid.hw
+    dist = col.delta
+    moves = col.moves
+    parent = col.parent
+    gr = goal // wp
+    gc = goal % wp
+    use_field = merge_h.shape[0] > 0
+    cap = hk.shape[0]
+    while size > 0:
+        if size + 8 > cap:
+            return size, False
+        f = hk[0]
+        u = hv[0]
+        size = _heap_pop(hk, hv, size)
+        d = dist[u]
+        hu = _merge_h(np.float64(merge_h[u]) if use_field else np.inf, u, wp, gr, gc)
+        if f > d + hu + 1e-9:
+            continue  # stale heap entry
+        if u == goal:
+            break
+        bits = moves[u]
+        for k in range(8):
+            if bits & (1 << k):
+                v = u + off[k]
+                nd = d + move_cost(k, u, v, cost, hw)
+                if nd < dist[v] - 1e-12:
+                    dist[v] = nd
+                    parent[v] = k
+                    hf = np.float64(merge_h[v]) if use_field else np.inf
+                    size = _heap_push(hk, hv, size, nd + _merge_h(hf, v, wp, gr, gc), v)
+    return size, True
 
 
 @nb.njit(**_JIT)
@@ -832,46 +889,26 @@ def merge_paths(
     """
     wp = grid.wp
     off = offsets(wp)
-    cost = grid.cost
-    hw = grid.hw
     dist = col.delta
     moves = col.moves
     parent = col.parent
     m = 0
     gr = goal // wp
     gc = goal % wp
-    use_field = merge_h.shape[0] > 0
     if nt > 0 and moves[start] != 0 and moves[goal] != 0:
         for i in range(nt):
             dist[touched[i]] = np.inf
-        cap = 2 * nt + 16
-        hk = np.empty(cap, dtype=np.float64)
-        hv = np.empty(cap, dtype=np.int64)
-        size = 0
+        hk = np.empty(2 * nt + 16, dtype=np.float64)
+        hv = np.empty(2 * nt + 16, dtype=np.int64)
         dist[start] = 0.0
-        size = _heap_push(hk, hv, size, _merge_h(start, wp, gr, gc, merge_h, use_field), start)
-        while size > 0:
-            f = hk[0]
-            u = hv[0]
-            size = _heap_pop(hk, hv, size)
-            d = dist[u]
-            if f > d + _merge_h(u, wp, gr, gc, merge_h, use_field) + 1e-9:
-                continue  # stale heap entry
-            if u == goal:
+        hs = np.float64(merge_h[start]) if merge_h.shape[0] > 0 else np.inf
+        size = _heap_push(hk, hv, np.int64(0), _merge_h(hs, start, wp, gr, gc), start)
+        while True:
+            size, done = _merge_search(grid, col, goal, merge_h, hk, hv, size)
+            if done:
                 break
-            bits = moves[u]
-            for k in range(8):
-                if bits & (1 << k):
-                    v = u + off[k]
-                    nd = d + move_cost(k, u, v, cost, hw)
-                    if nd < dist[v] - 1e-12:
-                        dist[v] = nd
-                        parent[v] = k
-                        if size == hk.shape[0]:
-                            hk = grow(hk, size + 1)
-                            hv = grow(hv, size + 1)
-                        fv = nd + _merge_h(v, wp, gr, gc, merge_h, use_field)
-                        size = _heap_push(hk, hv, size, fv, v)
+            hk = grow(hk, size + 8)
+            hv = grow(hv, size + 8)
         if dist[goal] < np.inf:
             v = goal
             while v != start:
@@ -960,8 +997,7 @@ def settle_iteration(
             o = recs[i, REC_LOG_OFF]
             k = recs[i, REC_LOG_LEN]
             touched = grow(touched, nt + 2 * k)
-            for j in range(o, o + k):
-                nt = add_move(moves, log[j] >> 3, log[j] & 7, wp, touched, nt)
+            nt = add_moves(moves, log, o, k, wp, touched, nt)
     if not complete:
         return best, buf, dlist, touched
     m = 0
