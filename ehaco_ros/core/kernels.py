@@ -50,6 +50,7 @@ WALK_DEAD_END = 1  # blocked and not allowed to backtrack (traditional ACO: the 
 WALK_BACKTRACKED_OUT = 2  # backtracked past the start
 WALK_STEP_BUDGET = 3
 WALK_STOPPED = 4  # the caller raised the stop flag (time budget or cancel)
+WALK_FULL = 5  # internal to walk_ants: the path or move log buffer is full (see `walk`)
 
 # Columns of the per-ant records `walk_ants` returns.
 REC_OUTCOME, REC_STEPS, REC_RAW_OFF, REC_RAW_LEN, REC_OPT_OFF, REC_OPT_LEN = 0, 1, 2, 3, 4, 5
@@ -368,21 +369,22 @@ def geodesic_distances(
 
 @nb.njit(inline="always", **_JIT)
 def visibility_weight(
-    vis_mode: int, d_ij: float, h_i: float, hfield: np.ndarray, eps: float,
-    eta_field: np.ndarray, nbr: int,
-) -> float:  # fmt: skip
-    """eta_ij for the move to nbr of cost d_ij (`move_cost`); eq (8), eq (9), or the
+    vis_mode: int, d_ij: float, h_i: float, h_j: float, eps: float, eta_j: float
+) -> float:
+    """eta_ij for the move from i to j of cost d_ij (`move_cost`); eq (8), eq (9), or the
     baselines' rules.
 
-    h_i = d(i, T) and hfield[nbr] = d(j, T) (read only by eq 8/9).
+    h_i = d(i, T) and h_j = d(j, T) (read only by eq 8/9), eta_j = eta_field[j] (read
+    only by VIS_FIELD). Scalars only, as every helper of the walk's inner loop: an array
+    argument costs an atomic reference count increment and decrement per inlined call.
     """
     if vis_mode == VIS_EQ9:
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
-        return 1.0 / (d_ij + hfield[nbr] - h_i + eps)
+        return 1.0 / (d_ij + h_j - h_i + eps)
     if vis_mode == VIS_EQ8:
-        return 1.0 / (d_ij + hfield[nbr])
+        return 1.0 / (d_ij + h_j)
     if vis_mode == VIS_FIELD:
-        return eta_field[nbr]
+        return eta_j
     return 1.0 / d_ij
 
 
@@ -413,19 +415,23 @@ def step_back(n: int, steps: int) -> tuple:
 
 @nb.njit(**_JIT)
 def walk(
-    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, start: int, goal: int,
-    max_steps: int, x: np.uint64, stamp: np.ndarray, b: int, path: np.ndarray,
-    log: np.ndarray, n_log: int, stop: np.ndarray,
+    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, goal: int,
+    max_steps: int, x: np.uint64, stamp: np.ndarray, b: int, path: np.ndarray, n: int,
+    steps: int, entered: int, log: np.ndarray, n_log: int, stop: np.ndarray,
 ) -> tuple:  # fmt: skip
-    """One ant from start towards goal, Steps 2-5, with tabu base `b` (see `Slot`).
+    """One ant towards goal, Steps 2-5, with tabu base `b` (see `Slot`), from the state
+    (path[:n], steps, cells entered, log[:n_log], random state x) that `walk_ants` starts
+    it in: path[:1] = [start], stamped b.
 
     Candidates are eq (1): legal, unvisited neighbours, picked by `roulette` on the eq (3)
     weights tau^alpha * eta^beta. A blocked ant backtracks (Step 5): it pops its path;
     the popped cell stays tabu, so it is a proven dead end. With `rules.record_moves`,
     every forward move is logged as cur * 8 + k for path merging.
 
-    Returns (outcome, path_length, steps, cells_entered, path, log, n_log); `path` and
-    `log` are the buffers passed in, or larger copies.
+    Returns (outcome, n, steps, entered, n_log, x). WALK_FULL: `path` or `log` has no
+    room for another move, and the caller calls again with larger buffers and the state
+    returned, which goes on with the same walk. (Growing them here would rebind arrays in
+    the loop, which costs numba an atomic reference count update on every step.)
     """
     off = offsets(grid.wp)
     cand = np.empty(8, dtype=np.int64)
@@ -436,17 +442,14 @@ def walk(
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
-    path[0] = start
-    n = 1
-    entered = 1
-    stamp[start] = b
-    steps = 0
     use_restrict = rules.restrict.shape[0] > 0
     use_pdg = rules.pdg_gamma > 0.0 and rules.force_dir.shape[0] > 0
     # alpha = beta = 1 (the paper's EH-ACO setting): eq (3) weights are plain products,
     # accumulated while the candidates are collected; roulette is scale-free.
     unit_exp = rules.alpha == 1.0 and rules.beta == 1.0
     eq9 = rules.vis_mode == VIS_EQ9
+    eq8_9 = rules.vis_mode == VIS_EQ8 or eq9
+    by_field = rules.vis_mode == VIS_FIELD
     # Fields of a NamedTuple holding arrays are unpacked once: reading them inside the loop
     # (or passing the tuple on) costs reference counting on every step.
     vis_mode = rules.vis_mode
@@ -456,13 +459,15 @@ def walk(
     eta_field = rules.eta_field
     restrict = rules.restrict
     while True:
+        if n == path.shape[0] or (record and n_log == log.shape[0]):
+            return WALK_FULL, n, steps, entered, n_log, x
         cur = path[n - 1]
         if cur == goal:
-            return WALK_ARRIVED, n, steps, entered, path, log, n_log
+            return WALK_ARRIVED, n, steps, entered, n_log, x
         if steps >= max_steps:
-            return WALK_STEP_BUDGET, n, steps, entered, path, log, n_log
+            return WALK_STEP_BUDGET, n, steps, entered, n_log, x
         if steps % STOP_CHECK_STEPS == 0 and stop[0] != 0:
-            return WALK_STOPPED, n, steps, entered, path, log, n_log
+            return WALK_STOPPED, n, steps, entered, n_log, x
         h_i = hfield[cur] if eq9 else 0.0
         cnt = 0
         total = 0.0
@@ -476,7 +481,9 @@ def walk(
             if use_restrict and restrict[nbr] != restrict[cur] - 1:
                 continue
             d_ij = move_cost(k, cur, nbr, cost, hw)
-            e = visibility_weight(vis_mode, d_ij, h_i, hfield, eps, eta_field, nbr)
+            h_j = hfield[nbr] if eq8_9 else 0.0
+            eta_j = eta_field[nbr] if by_field else 0.0
+            e = visibility_weight(vis_mode, d_ij, h_i, h_j, eps, eta_j)
             cand[cnt] = nbr
             kk[cnt] = k
             ev[cnt] = e
@@ -486,10 +493,10 @@ def walk(
             cnt += 1
         if cnt == 0:
             if not backtracking:
-                return WALK_DEAD_END, n, steps, entered, path, log, n_log
+                return WALK_DEAD_END, n, steps, entered, n_log, x
             n, steps = step_back(n, steps)
             if n == 0:
-                return WALK_BACKTRACKED_OUT, 0, steps, entered, path, log, n_log
+                return WALK_BACKTRACKED_OUT, n, steps, entered, n_log, x
             continue
         # Otherwise, or if the sum is 0 or not finite, the weights are taken relative to
         # the best candidate so that large exponents (alpha = 50 in Sect. 4.1.3) neither
@@ -517,16 +524,12 @@ def walk(
                 if free[tgt] != 0:
                     radius = 1.5 * SQRT2
                     tau[tgt] += rules.pdg_gamma * tau[cur] * (radius - STEP[fd]) / radius
-        if n == path.shape[0]:
-            path = grow(path, n + 1)
         stamp[nxt] = b + n
         path[n] = nxt
         n += 1
         entered += 1
         steps += 1
         if record:
-            if n_log == log.shape[0]:
-                log = grow(log, n_log + 1)
             log[n_log] = cur * 8 + kk[pick]
             n_log += 1
 
@@ -648,10 +651,21 @@ def walk_ants(
         a = a0 + i
         b = claim_base(slot, span)
         log0 = n_log
-        outcome, n, steps, entered, path, log, n_log = walk(
-            grid, rules, hfield, tau, start, goal, max_steps, ant_stream(seed, iteration, a),
-            slot.stamp, b, path, log, n_log, stop,
-        )  # fmt: skip
+        path[0] = start
+        slot.stamp[start] = b
+        x = ant_stream(seed, iteration, a)
+        n, steps, entered = np.int64(1), np.int64(0), np.int64(1)
+        while True:
+            outcome, n, steps, entered, n_log, x = walk(
+                grid, rules, hfield, tau, goal, max_steps, x, slot.stamp, b, path, n, steps,
+                entered, log, n_log, stop,
+            )  # fmt: skip
+            if outcome != WALK_FULL:
+                break
+            if n == path.shape[0]:
+                path = grow(path, n + 1)
+            if rules.record_moves and n_log == log.shape[0]:
+                log = grow(log, n_log + 1)
         slot.base[0] = b + entered
         recs[i, REC_OUTCOME] = outcome
         recs[i, REC_STEPS] = steps
