@@ -6,6 +6,7 @@ Run from the repository root with the project's virtualenv:
     .venv/bin/python benchmarks/core.py            # full run, a few minutes
     .venv/bin/python benchmarks/core.py --quick    # CI smoke, < 60 s with a warm cache
     .venv/bin/python benchmarks/core.py --json results.json
+    .venv/bin/python benchmarks/core.py --only paris-paper   # one target, ~10 s
 
 Every figure is printed next to a reference measured in the same run, and every target
 with PASS or MISS (nothing is asserted; the exit status is 0 unless the benchmark fails):
@@ -24,6 +25,11 @@ with PASS or MISS (nothing is asserted; the exit status is 0 unless the benchmar
 5. in fresh subprocesses: the peak memory (VmHWM) of the CLI planning on a generated
    4096^2 Moving AI map, geodesic (<= 1000 MB) and paper mode; import + first plan
    with a warm cache (<= 3 s) and the cold compile (reported).
+
+`--only paris-paper` measures only the paper-mode target (`TARGET_PARIS_PAPER_S`): the
+colony's own `time_s` on the longest Paris row (`--scen-rows`), seeds 1..3 (`--seeds`),
+`--rounds` times, each plan right after a dijkstra call from the same start, so that
+the plan and its reference see the same load.
 
 Reference: `ehaco_ros.oracle.grid_graph` (8-connected, no corner cutting, costs 1 and
 sqrt 2) and `scipy.sparse.csgraph.dijkstra(directed=False, indices=start)`, the full
@@ -664,8 +670,89 @@ def _print_map(bm: BenchMap) -> None:
               f"{_mmm(q.dijkstra_s)} s{agree}")  # fmt: skip
 
 
+def run_paris_paper(paris: BenchMap, seeds: Sequence[int], rounds: int) -> dict:
+    """`--only paris-paper`: the paper-mode colony (`ColonyParams(seed=s)`, the core's
+    defaults) on the Paris queries, `rounds` times over (query, seed). Each plan follows
+    a dijkstra call from its start on the same graph, so that drifting load on a shared
+    machine moves both. The figure is the plan's own `result.time_s`."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from ehaco_ros.core import ColonyParams, plan
+    from ehaco_ros.oracle import grid_graph
+
+    w = paris.free.shape[1]
+    graph = grid_graph(paris.free)
+    runs = []
+    for rnd in range(rounds):
+        for q in paris.queries:
+            for seed in seeds:
+                t = time.perf_counter()
+                dijkstra(graph, directed=False, indices=q.start[0] * w + q.start[1])
+                dj = time.perf_counter() - t
+                r = plan(paris.free, q.start, q.goal, ColonyParams(seed=seed))
+                run = {
+                    "round": rnd,
+                    "query": q.name,
+                    "seed": seed,
+                    "time_s": r.time_s,
+                    "dijkstra_s": dj,
+                    "time_vs_dijkstra": r.time_s / dj,
+                    "cost": r.cost,
+                    "cost_ratio": r.cost / q.optimum,
+                    "ant_steps": r.ant_steps,
+                }
+                runs.append(run)
+                print(
+                    f"     round {rnd + 1}, {q.name} seed {seed}: plan {r.time_s:.3f} s, "
+                    f"dijkstra call {dj:.3f} s (x {r.time_s / dj:.2f}), cost/optimum "
+                    f"{run['cost_ratio']:.5f}, {r.ant_steps / 1e6:.2f} M steps"
+                )
+    del graph
+    return {
+        "runs": runs,
+        "time_s": _stats([r["time_s"] for r in runs]),
+        "dijkstra_s": _stats([r["dijkstra_s"] for r in runs]),
+        "time_vs_dijkstra": _stats([r["time_vs_dijkstra"] for r in runs]),
+    }
+
+
 def _ratio_summary(runs: Sequence[dict]) -> tuple[dict, dict]:
     return _stats([r["cost_ratio"] for r in runs]), _stats([r["time_vs_dijkstra"] for r in runs])
+
+
+def _finish(
+    out: dict,
+    targets: list,
+    t_start: float,
+    ticks0: tuple | None,
+    own0: float,
+    json_path: str | None,
+) -> int:
+    """Print the targets and the machine's load during the run; write the JSON file."""
+    print("\n== targets")
+    for name, value, target, ok in targets:
+        verdict = "" if ok is None else _verdict(ok)
+        print(f"   {name:<46} {value:>10.3f}   {target:<14} {verdict}")
+    out["targets"] = [{"name": n, "value": v, "target": t, "pass": ok} for n, v, t, ok in targets]
+    out["machine"]["loadavg_end"] = list(os.getloadavg())
+    out["total_s"] = time.perf_counter() - t_start
+    ticks1, own1 = cpu_ticks(), own_cpu_s()
+    other = None
+    if ticks0 and ticks1 and ticks1[1] > ticks0[1]:
+        # share of all CPUs' time that other processes kept busy while this ran
+        busy = ticks1[0] - ticks0[0] - (own1 - own0)
+        other = max(0.0, busy / (ticks1[1] - ticks0[1]))
+    out["machine"]["other_processes_cpu_share"] = other
+    load_end = " ".join(f"{x:.2f}" for x in out["machine"]["loadavg_end"])
+    busy_txt = "n/a" if other is None else f"{other:.0%}"
+    print(
+        f"\n   total {out['total_s']:.0f} s; load average at end {load_end}; other processes kept "
+        f"{busy_txt} of the {out['machine']['cpus']} CPUs busy during the run (0% = quiet machine)"
+    )
+    if json_path:
+        Path(json_path).write_text(json.dumps(out, indent=2, default=float) + "\n")
+        print(f"   figures written to {json_path}")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -680,6 +767,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--scen-rows", type=int, help="Paris scen rows (default 3, quick 1)")
     ap.add_argument("--paris", type=Path, default=PARIS, help="Paris_0_1024.map (+ .scen)")
     ap.add_argument("--memory-size", type=int, default=4096, help="side of the memory-test map")
+    ap.add_argument(
+        "--only",
+        choices=["paris-paper"],
+        help="measure one target only: paris-paper = the paper-mode Paris colony",
+    )
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=3,
+        help="with --only paris-paper: plans per (query, seed) (default 3)",
+    )
     ap.add_argument(
         "--skip-subprocess",
         action="store_true",
@@ -722,6 +820,46 @@ def main(argv: Sequence[str] | None = None) -> int:
     out["warmup_s"] = warm
     print(f"  in-process core.warmup() (compile or cache load): {warm:.2f} s; "
           f"threads default = {available_cores()} usable cores")  # fmt: skip
+
+    if args.only == "paris-paper":
+        paris = load_paris(args.paris, args.scen_rows or 1)
+        h, w = paris.free.shape
+        print(
+            f"\n== paper mode on {paris.name} ({h}x{w}, digest {map_digest(paris.free)}): "
+            f"ColonyParams(seed=s), seeds {seeds}, {args.rounds} rounds; reference: scipy "
+            f"dijkstra from the same start just before each plan"
+        )
+        for q in paris.queries:
+            print(f"   {q.name}: {q.start} -> {q.goal}, optimum {q.optimum:.3f}")
+        pp = run_paris_paper(paris, seeds, args.rounds)
+        out["paris_paper"] = pp
+        t_med = pp["time_s"]["median"]
+        ratio = _mmm(pp["time_vs_dijkstra"], fmt="{:.2f}")
+        print(
+            f"   plan time (result.time_s) {_mmm(pp['time_s'])} s, dijkstra call "
+            f"{_mmm(pp['dijkstra_s'])} s, plan / dijkstra {ratio}"
+        )
+        targets = [
+            (
+                "paper 10x50 colony on Paris (s, median)",
+                t_med,
+                f"<= {TARGET_PARIS_PAPER_S:g}",
+                t_med <= TARGET_PARIS_PAPER_S,
+            ),
+            (
+                "  scipy dijkstra call, same runs (s)",
+                pp["dijkstra_s"]["median"],
+                "(reference)",
+                None,
+            ),
+            (
+                "  plan time / dijkstra call",
+                pp["time_vs_dijkstra"]["median"],
+                "(report only)",
+                None,
+            ),
+        ]
+        return _finish(out, targets, t_start, ticks0, own0, args.json)
 
     # ---- maps and references
     print(f"\n== maps and reference (scipy dijkstra, full single-source tree, median of "
@@ -898,30 +1036,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ("cold compile: import + first plan (s)",
              sub["cold_compile"]["import_plus_plan_s"]["median"], "(report only)", None),
         ]  # fmt: skip
-    print("\n== targets")
-    for name, value, target, ok in targets:
-        verdict = "" if ok is None else _verdict(ok)
-        print(f"   {name:<46} {value:>10.3f}   {target:<14} {verdict}")
-    out["targets"] = [{"name": n, "value": v, "target": t, "pass": ok} for n, v, t, ok in targets]
-    out["machine"]["loadavg_end"] = list(os.getloadavg())
-    out["total_s"] = time.perf_counter() - t_start
-    ticks1, own1 = cpu_ticks(), own_cpu_s()
-    other = None
-    if ticks0 and ticks1 and ticks1[1] > ticks0[1]:
-        # share of all CPUs' time that other processes kept busy while this ran
-        busy = ticks1[0] - ticks0[0] - (own1 - own0)
-        other = max(0.0, busy / (ticks1[1] - ticks0[1]))
-    out["machine"]["other_processes_cpu_share"] = other
-    load_end = " ".join(f"{x:.2f}" for x in out["machine"]["loadavg_end"])
-    busy_txt = "n/a" if other is None else f"{other:.0%}"
-    print(
-        f"\n   total {out['total_s']:.0f} s; load average at end {load_end}; other processes kept "
-        f"{busy_txt} of the {info['cpus']} CPUs busy during the run (0% = quiet machine)"
-    )
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2, default=float) + "\n")
-        print(f"   figures written to {args.json}")
-    return 0
+    return _finish(out, targets, t_start, ticks0, own0, args.json)
 
 
 if __name__ == "__main__":
