@@ -50,6 +50,7 @@ WALK_DEAD_END = 1  # blocked and not allowed to backtrack (traditional ACO: the 
 WALK_BACKTRACKED_OUT = 2  # backtracked past the start
 WALK_STEP_BUDGET = 3
 WALK_STOPPED = 4  # the caller raised the stop flag (time budget or cancel)
+WALK_FULL = 5  # internal to walk_ants: the path or move log buffer is full (see `walk`)
 
 # Columns of the per-ant records `walk_ants` returns.
 REC_OUTCOME, REC_STEPS, REC_RAW_OFF, REC_RAW_LEN, REC_OPT_OFF, REC_OPT_LEN = 0, 1, 2, 3, 4, 5
@@ -375,21 +376,22 @@ def geodesic_distances(
 
 @nb.njit(inline="always", **_JIT)
 def visibility_weight(
-    vis_mode: int, d_ij: float, h_i: float, hfield: np.ndarray, eps: float,
-    eta_field: np.ndarray, nbr: int,
-) -> float:  # fmt: skip
-    """eta_ij for the move to nbr of cost d_ij (`move_cost`); eq (8), eq (9), or the
+    vis_mode: int, d_ij: float, h_i: float, h_j: float, eps: float, eta_j: float
+) -> float:
+    """eta_ij for the move from i to j of cost d_ij (`move_cost`); eq (8), eq (9), or the
     baselines' rules.
 
-    h_i = d(i, T) and hfield[nbr] = d(j, T) (read only by eq 8/9).
+    h_i = d(i, T) and h_j = d(j, T) (read only by eq 8/9), eta_j = eta_field[j] (read
+    only by VIS_FIELD). Scalars only, as every helper of the walk's inner loop: an array
+    argument costs an atomic reference count increment and decrement per inlined call.
     """
     if vis_mode == VIS_EQ9:
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
-        return 1.0 / (d_ij + hfield[nbr] - h_i + eps)
+        return 1.0 / (d_ij + h_j - h_i + eps)
     if vis_mode == VIS_EQ8:
-        return 1.0 / (d_ij + hfield[nbr])
+        return 1.0 / (d_ij + h_j)
     if vis_mode == VIS_FIELD:
-        return eta_field[nbr]
+        return eta_j
     return 1.0 / d_ij
 
 
@@ -420,19 +422,23 @@ def step_back(n: int, steps: int) -> tuple:
 
 @nb.njit(**_JIT)
 def walk(
-    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, start: int, goal: int,
-    max_steps: int, x: np.uint64, stamp: np.ndarray, b: int, path: np.ndarray,
-    log: np.ndarray, n_log: int, stop: np.ndarray,
+    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, goal: int,
+    max_steps: int, x: np.uint64, stamp: np.ndarray, b: int, path: np.ndarray, n: int,
+    steps: int, entered: int, log: np.ndarray, n_log: int, stop: np.ndarray,
 ) -> tuple:  # fmt: skip
-    """One ant from start towards goal, Steps 2-5, with tabu base `b` (see `Slot`).
+    """One ant towards goal, Steps 2-5, with tabu base `b` (see `Slot`), from the state
+    (path[:n], steps, cells entered, log[:n_log], random state x) that `walk_ants` starts
+    it in: path[:1] = [start], stamped b.
 
     Candidates are eq (1): legal, unvisited neighbours, picked by `roulette` on the eq (3)
     weights tau^alpha * eta^beta. A blocked ant backtracks (Step 5): it pops its path;
     the popped cell stays tabu, so it is a proven dead end. With `rules.record_moves`,
     every forward move is logged as cur * 8 + k for path merging.
 
-    Returns (outcome, path_length, steps, cells_entered, path, log, n_log); `path` and
-    `log` are the buffers passed in, or larger copies.
+    Returns (outcome, n, steps, entered, n_log, x). WALK_FULL: `path` or `log` has no
+    room for another move, and the caller calls again with larger buffers and the state
+    returned, which goes on with the same walk. (Growing them here would rebind arrays in
+    the loop, which costs numba an atomic reference count update on every step.)
     """
     off = offsets(grid.wp)
     cand = np.empty(8, dtype=np.int64)
@@ -443,17 +449,14 @@ def walk(
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
-    path[0] = start
-    n = 1
-    entered = 1
-    stamp[start] = b
-    steps = 0
     use_restrict = rules.restrict.shape[0] > 0
     use_pdg = rules.pdg_gamma > 0.0 and rules.force_dir.shape[0] > 0
     # alpha = beta = 1 (the paper's EH-ACO setting): eq (3) weights are plain products,
     # accumulated while the candidates are collected; roulette is scale-free.
     unit_exp = rules.alpha == 1.0 and rules.beta == 1.0
     eq9 = rules.vis_mode == VIS_EQ9
+    eq8_9 = rules.vis_mode == VIS_EQ8 or eq9
+    by_field = rules.vis_mode == VIS_FIELD
     # Fields of a NamedTuple holding arrays are unpacked once: reading them inside the loop
     # (or passing the tuple on) costs reference counting on every step.
     vis_mode = rules.vis_mode
@@ -463,13 +466,15 @@ def walk(
     eta_field = rules.eta_field
     restrict = rules.restrict
     while True:
+        if n == path.shape[0] or (record and n_log == log.shape[0]):
+            return WALK_FULL, n, steps, entered, n_log, x
         cur = path[n - 1]
         if cur == goal:
-            return WALK_ARRIVED, n, steps, entered, path, log, n_log
+            return WALK_ARRIVED, n, steps, entered, n_log, x
         if steps >= max_steps:
-            return WALK_STEP_BUDGET, n, steps, entered, path, log, n_log
+            return WALK_STEP_BUDGET, n, steps, entered, n_log, x
         if steps % STOP_CHECK_STEPS == 0 and stop[0] != 0:
-            return WALK_STOPPED, n, steps, entered, path, log, n_log
+            return WALK_STOPPED, n, steps, entered, n_log, x
         h_i = hfield[cur] if eq9 else 0.0
         cnt = 0
         total = 0.0
@@ -483,7 +488,9 @@ def walk(
             if use_restrict and restrict[nbr] != restrict[cur] - 1:
                 continue
             d_ij = move_cost(k, cur, nbr, cost, hw)
-            e = visibility_weight(vis_mode, d_ij, h_i, hfield, eps, eta_field, nbr)
+            h_j = hfield[nbr] if eq8_9 else 0.0
+            eta_j = eta_field[nbr] if by_field else 0.0
+            e = visibility_weight(vis_mode, d_ij, h_i, h_j, eps, eta_j)
             cand[cnt] = nbr
             kk[cnt] = k
             ev[cnt] = e
@@ -493,10 +500,10 @@ def walk(
             cnt += 1
         if cnt == 0:
             if not backtracking:
-                return WALK_DEAD_END, n, steps, entered, path, log, n_log
+                return WALK_DEAD_END, n, steps, entered, n_log, x
             n, steps = step_back(n, steps)
             if n == 0:
-                return WALK_BACKTRACKED_OUT, 0, steps, entered, path, log, n_log
+                return WALK_BACKTRACKED_OUT, n, steps, entered, n_log, x
             continue
         # Otherwise, or if the sum is 0 or not finite, the weights are taken relative to
         # the best candidate so that large exponents (alpha = 50 in Sect. 4.1.3) neither
@@ -524,16 +531,12 @@ def walk(
                 if free[tgt] != 0:
                     radius = 1.5 * SQRT2
                     tau[tgt] += rules.pdg_gamma * tau[cur] * (radius - STEP[fd]) / radius
-        if n == path.shape[0]:
-            path = grow(path, n + 1)
         stamp[nxt] = b + n
         path[n] = nxt
         n += 1
         entered += 1
         steps += 1
         if record:
-            if n_log == log.shape[0]:
-                log = grow(log, n_log + 1)
             log[n_log] = cur * 8 + kk[pick]
             n_log += 1
 
@@ -655,10 +658,21 @@ def walk_ants(
         a = a0 + i
         b = claim_base(slot, span)
         log0 = n_log
-        outcome, n, steps, entered, path, log, n_log = walk(
-            grid, rules, hfield, tau, start, goal, max_steps, ant_stream(seed, iteration, a),
-            slot.stamp, b, path, log, n_log, stop,
-        )  # fmt: skip
+        path[0] = start
+        slot.stamp[start] = b
+        x = ant_stream(seed, iteration, a)
+        n, steps, entered = np.int64(1), np.int64(0), np.int64(1)
+        while True:
+            outcome, n, steps, entered, n_log, x = walk(
+                grid, rules, hfield, tau, goal, max_steps, x, slot.stamp, b, path, n, steps,
+                entered, log, n_log, stop,
+            )  # fmt: skip
+            if outcome != WALK_FULL:
+                break
+            if n == path.shape[0]:
+                path = grow(path, n + 1)
+            if rules.record_moves and n_log == log.shape[0]:
+                log = grow(log, n_log + 1)
         slot.base[0] = b + entered
         recs[i, REC_OUTCOME] = outcome
         recs[i, REC_STEPS] = steps
@@ -772,19 +786,27 @@ def _heap_pop(hk: np.ndarray, hv: np.ndarray, size: int) -> int:
     return size
 
 
-@nb.njit(inline="always", **_JIT)
-def add_move(moves: np.ndarray, a: int, k: int, wp: int, touched: np.ndarray, nt: int) -> int:
-    """Add move k from a to the move-union graph (bit k at a, OPP[k] at its target); cells
-    are listed in `touched` the first time they gain an edge. Returns the new count."""
-    b = a + DR[k] * wp + DC[k]
-    if moves[a] == 0:
-        touched[nt] = a
-        nt += 1
-    moves[a] |= np.uint8(1 << k)
-    if moves[b] == 0:
-        touched[nt] = b
-        nt += 1
-    moves[b] |= np.uint8(1 << OPP[k])
+@nb.njit(**_JIT)
+def add_moves(
+    moves: np.ndarray, log: np.ndarray, o: int, k: int, wp: int, touched: np.ndarray, nt: int
+) -> int:
+    """Add the logged moves log[o:o + k] (cur * 8 + move, see `walk`) to the move-union
+    graph (bit m at the cell for move m, OPP[m] at its target); cells are listed in `touched` the
+    first time they gain an edge. Returns the new count. One call for many moves: an
+    inlined helper with array arguments costs an atomic reference count increment and
+    decrement per call, which took 3.5 x as long as the moves themselves."""
+    for j in range(o, o + k):
+        a = log[j] >> 3
+        m = log[j] & 7
+        b = a + DR[m] * wp + DC[m]
+        if moves[a] == 0:
+            touched[nt] = a
+            nt += 1
+        moves[a] |= np.uint8(1 << m)
+        if moves[b] == 0:
+            touched[nt] = b
+            nt += 1
+        moves[b] |= np.uint8(1 << OPP[m])
     return nt
 
 
@@ -794,25 +816,74 @@ def add_path_moves(
 ) -> tuple:
     """OR the moves of path[:n] into the move-union graph; returns (touched, nt)."""
     off = offsets(grid.wp)
-    touched = grow(touched, nt + 2 * n)
+    log = np.empty(max(n - 1, 0), dtype=np.int64)
+    k = 0
     for i in range(n - 1):
         a = path[i]
         d = path[i + 1] - a
-        for k in range(8):
-            if off[k] == d:
-                nt = add_move(moves, a, k, grid.wp, touched, nt)
+        for m in range(8):
+            if off[m] == d:
+                log[k] = np.int64(a) * 8 + m
+                k += 1
                 break
-    return touched, nt
+    touched = grow(touched, nt + 2 * n)
+    return touched, add_moves(moves, log, np.int64(0), k, grid.wp, touched, nt)
 
 
 @nb.njit(inline="always", **_JIT)
-def _merge_h(v: int, wp: int, gr: int, gc: int, merge_h: np.ndarray, use_field: bool) -> float:
-    """The merge's A* heuristic at cell v (see `merge_paths`)."""
-    if use_field:
-        h = np.float64(merge_h[v])
-        if h < np.inf:
-            return h * (1.0 - 1e-6)
+def _merge_h(hf: float, v: int, wp: int, gr: int, gc: int) -> float:
+    """The merge's A* heuristic at cell v, given hf = merge_h[v] (inf without a field; see
+    `merge_paths`). Scalars only: an array argument costs an atomic reference count
+    increment and decrement at every inlined call."""
+    if hf < np.inf:
+        return hf * (1.0 - 1e-6)
     return heuristic(v // wp, v % wp, gr, gc, True)
+
+
+@nb.njit(**_JIT)
+def _merge_search(
+    grid: Grid, col: Colony, goal: int, merge_h: np.ndarray, hk: np.ndarray, hv: np.ndarray,
+    size: int,
+) -> tuple:  # fmt: skip
+    """The A* loop of `merge_paths` on the heap hk, hv[:size]. Returns (size, done): done
+    once the goal is popped or the heap is empty; not done, before popping, when the next
+    expansion (at most 8 pushes) might not fit, so that the caller grows the heap and
+    calls again (the same search: only the capacity changed). The loop never rebinds an
+    array: numba would then count references on every edge (2.5 x the search's time)."""
+    wp = grid.wp
+    off = offsets(wp)
+    cost = grid.cost
+    hw = grid.hw
+    dist = col.delta
+    moves = col.moves
+    parent = col.parent
+    gr = goal // wp
+    gc = goal % wp
+    use_field = merge_h.shape[0] > 0
+    cap = hk.shape[0]
+    while size > 0:
+        if size + 8 > cap:
+            return size, False
+        f = hk[0]
+        u = hv[0]
+        size = _heap_pop(hk, hv, size)
+        d = dist[u]
+        hu = _merge_h(np.float64(merge_h[u]) if use_field else np.inf, u, wp, gr, gc)
+        if f > d + hu + 1e-9:
+            continue  # stale heap entry
+        if u == goal:
+            break
+        bits = moves[u]
+        for k in range(8):
+            if bits & (1 << k):
+                v = u + off[k]
+                nd = d + move_cost(k, u, v, cost, hw)
+                if nd < dist[v] - 1e-12:
+                    dist[v] = nd
+                    parent[v] = k
+                    hf = np.float64(merge_h[v]) if use_field else np.inf
+                    size = _heap_push(hk, hv, size, nd + _merge_h(hf, v, wp, gr, gc), v)
+    return size, True
 
 
 @nb.njit(**_JIT)
@@ -839,46 +910,26 @@ def merge_paths(
     """
     wp = grid.wp
     off = offsets(wp)
-    cost = grid.cost
-    hw = grid.hw
     dist = col.delta
     moves = col.moves
     parent = col.parent
     m = 0
     gr = goal // wp
     gc = goal % wp
-    use_field = merge_h.shape[0] > 0
     if nt > 0 and moves[start] != 0 and moves[goal] != 0:
         for i in range(nt):
             dist[touched[i]] = np.inf
-        cap = 2 * nt + 16
-        hk = np.empty(cap, dtype=np.float64)
-        hv = np.empty(cap, dtype=np.int64)
-        size = 0
+        hk = np.empty(2 * nt + 16, dtype=np.float64)
+        hv = np.empty(2 * nt + 16, dtype=np.int64)
         dist[start] = 0.0
-        size = _heap_push(hk, hv, size, _merge_h(start, wp, gr, gc, merge_h, use_field), start)
-        while size > 0:
-            f = hk[0]
-            u = hv[0]
-            size = _heap_pop(hk, hv, size)
-            d = dist[u]
-            if f > d + _merge_h(u, wp, gr, gc, merge_h, use_field) + 1e-9:
-                continue  # stale heap entry
-            if u == goal:
+        hs = np.float64(merge_h[start]) if merge_h.shape[0] > 0 else np.inf
+        size = _heap_push(hk, hv, np.int64(0), _merge_h(hs, start, wp, gr, gc), start)
+        while True:
+            size, done = _merge_search(grid, col, goal, merge_h, hk, hv, size)
+            if done:
                 break
-            bits = moves[u]
-            for k in range(8):
-                if bits & (1 << k):
-                    v = u + off[k]
-                    nd = d + move_cost(k, u, v, cost, hw)
-                    if nd < dist[v] - 1e-12:
-                        dist[v] = nd
-                        parent[v] = k
-                        if size == hk.shape[0]:
-                            hk = grow(hk, size + 1)
-                            hv = grow(hv, size + 1)
-                        fv = nd + _merge_h(v, wp, gr, gc, merge_h, use_field)
-                        size = _heap_push(hk, hv, size, fv, v)
+            hk = grow(hk, size + 8)
+            hv = grow(hv, size + 8)
         if dist[goal] < np.inf:
             v = goal
             while v != start:
@@ -967,8 +1018,7 @@ def settle_iteration(
             o = recs[i, REC_LOG_OFF]
             k = recs[i, REC_LOG_LEN]
             touched = grow(touched, nt + 2 * k)
-            for j in range(o, o + k):
-                nt = add_move(moves, log[j] >> 3, log[j] & 7, wp, touched, nt)
+            nt = add_moves(moves, log, o, k, wp, touched, nt)
     if not complete:
         return best, buf, dlist, touched
     m = 0
