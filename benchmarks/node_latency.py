@@ -44,6 +44,7 @@ import os
 import shutil
 import signal
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -56,6 +57,7 @@ MAPS = {
     "turtlebot3_world": (REPO / "config/maps/turtlebot3_world.yaml", 2.0),
     "willow": (REPO / "config/maps/willow-2010-02-18-0.10.yaml", 15.0),
     "warehouse": (REPO / "config/maps/warehouse.yaml", 40.0),
+    "depot": (REPO / "config/maps/depot.yaml", 10.0),
 }
 # (first, final) seconds, and the largest final cost / optimum (None = no target)
 TARGETS = {"turtlebot3_world": (0.050, 0.500, None), "warehouse": (0.500, 1.500, 1.02)}
@@ -64,7 +66,7 @@ TARGET_UPSAMPLED = (0.350, 0.350, 1.02)  # 2-3 M-cell maps: each far goal's outc
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--maps", nargs="+", default=list(MAPS), choices=list(MAPS))
+    ap.add_argument("--maps", nargs="+", default=list(MAPS)[:3], choices=list(MAPS))
     ap.add_argument("--pairs", type=int, default=15, help="goals per map (default %(default)s)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the start/goal draw")
     ap.add_argument(
@@ -290,6 +292,17 @@ def fmt(v) -> str:
             f"(min {min(v) * 1e3:.1f}, max {max(v) * 1e3:.1f}, n={len(v)})")  # fmt: skip
 
 
+def pose_count(raw: bytes) -> int:
+    """The number of poses of a serialised nav_msgs/Path (CDR): a 4-byte encapsulation
+    header, the Header (stamp: two 4-byte integers; frame_id: a 4-byte length, then the
+    characters and their terminating NUL), padding to 4 bytes, then the poses' count."""
+    order = "<" if raw[1] == 1 else ">"  # encapsulation 0x0001: little-endian CDR
+    (n,) = struct.unpack_from(order + "I", raw, 12)  # the frame_id's length, NUL included
+    at = 16 + n
+    at += -at % 4
+    return struct.unpack_from(order + "I", raw, at)[0]
+
+
 class Client:
     """Sends start + goal like RViz; records `plan` and /diagnostics arrivals."""
 
@@ -309,7 +322,10 @@ class Client:
         self.goal_pub = self.node.create_publisher(PoseStamped, "goal_pose", 10)
         self.start_pub = self.node.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
         self._subs = [
-            self.node.create_subscription(PathMsg, "plan", self._path, 10),
+            # raw: a Python client spends ~50 us per pose deserialising a path, 0.1 s for a
+            # long one, before it reads the outcome behind it (the client's time, not the
+            # node's); `pose_count` reads what it needs from the serialised message
+            self.node.create_subscription(PathMsg, "plan", self._path, 10, raw=True),
             self.node.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 10),
         ]
         self.executor = SingleThreadedExecutor()
@@ -325,10 +341,10 @@ class Client:
                 raise RuntimeError("the planner was not discovered")
             time.sleep(0.05)
 
-    def _path(self, msg) -> None:
+    def _path(self, raw: bytes) -> None:
         t = time.perf_counter()
         with self._cv:
-            self.paths.append((t, len(msg.poses)))
+            self.paths.append((t, pose_count(raw)))
             self._cv.notify_all()
 
     def _diag(self, msg) -> None:

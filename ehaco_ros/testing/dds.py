@@ -481,18 +481,19 @@ def map_queries(
     min_dist_m: float,
     occupied_threshold: int = 65,
 ) -> tuple:
-    """A map_server map as the node loads it, its free mask after robot_radius, and n
-    random (start, goal) cell pairs in its largest reachable region, >= min_dist_m apart.
+    """A map_server map as the node loads it, its free mask after robot_radius as the
+    node's pipeline builds it (the node's other defaults), and n random (start, goal) cell
+    pairs in its largest reachable region, >= min_dist_m apart.
 
     Returns (grid, free, pairs); the draw is seeded, so a seed gives the same pairs.
     """
     from ehaco_ros.core import reachable
-    from ehaco_ros.core.grid import free_from_occupancy, inflate
     from ehaco_ros.maps import read_map_yaml
+    from ehaco_ros.pipeline import MaskOptions, Pipeline
 
     grid = read_map_yaml(yaml_path)
-    raw = free_from_occupancy(grid.values, occupied_threshold, False)
-    free = ~inflate(~raw, robot_radius / grid.resolution * (1 + 1e-6))
+    options = MaskOptions(occupied_threshold=occupied_threshold, robot_radius=robot_radius)
+    _key, _raw, free = Pipeline(grid).masks(options)
     rng = np.random.default_rng(seed)
     cells = np.argwhere(free)
     # the largest reachable region: flood from a few random cells, keep the biggest
