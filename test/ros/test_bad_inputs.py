@@ -363,6 +363,12 @@ register("param_threads_too_many", "InvalidParameters", bad_param("threads", 100
 register("param_cost_weight_negative", "InvalidParameters",
          bad_param("cost_weight", -0.5, "range"))  # fmt: skip
 register("param_cost_weight_nan", "InvalidParameters", bad_param("cost_weight", NAN, "range"))
+register("param_planner_frequency_negative", "InvalidParameters",
+         bad_param("planner_frequency", -1.0, "range"))  # fmt: skip
+register("param_planner_frequency_too_high", "InvalidParameters",
+         bad_param("planner_frequency", 500.0, "range"))  # fmt: skip
+register("param_stop_at_optimum_wrong_type", "InvalidParameters",
+         bad_param("stop_at_optimum", "yes", "type"))  # fmt: skip
 register("param_cost_weight_too_big", "InvalidParameters",
          bad_param("cost_weight", 1000.0, "range"))  # fmt: skip
 register("param_inflation_radius_negative", "InvalidParameters",
