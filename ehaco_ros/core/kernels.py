@@ -63,7 +63,10 @@ INT32_MAX = 2**31 - 1
 _JIT = dict(nogil=True, cache=True)
 # A constant passed to a kernel, or a variable's first value in a loop, types as a
 # Literal and compiles one more specialisation of the callee; such arguments are cast
-# (np.int64(0), np.bool_(True)): 38 specialisations instead of 43 on a cold start.
+# (np.int64(0), np.bool_(True)). An array assigned to a slice compiles numba's
+# shape-mismatch message (see copy_into). So every kernel compiles once per argument
+# types: 32 specialisations for core.warmup's full set, and 27 here (+ 5 smoothing) for
+# the node's default configuration (benchmarks/cold_start.py).
 
 
 class Grid(NamedTuple):
@@ -148,8 +151,16 @@ def grow(buf: np.ndarray, need: int) -> np.ndarray:
     if need <= buf.shape[0]:
         return buf
     out = np.empty(max(need, 2 * buf.shape[0], 64), dtype=buf.dtype)
-    out[: buf.shape[0]] = buf
+    copy_into(out, 0, buf, 0, buf.shape[0])
     return out
+
+
+@nb.njit(inline="always", **_JIT)
+def copy_into(dst: np.ndarray, d0: int, src: np.ndarray, s0: int, n: int) -> None:
+    """dst[d0:d0 + n] = src[s0:s0 + n] as a loop: an array assigned to a slice compiles
+    numba's shape-mismatch message (string formatting), 3.7 s of a cold start."""
+    for i in range(n):
+        dst[d0 + i] = src[s0 + i]
 
 
 @nb.njit(**_JIT)
@@ -583,7 +594,7 @@ def shortcut(
     if weighted:
         pre[0] = 0.0
         for i in range(n - 1):
-            pre[i + 1] = pre[i] + path_cost(grid, path[i : i + 2], 2)
+            pre[i + 1] = pre[i] + path_cost(grid, path[i : i + 2], np.int64(2))
     out[o] = path[0]
     m = 1
     i = 0
@@ -661,7 +672,7 @@ def walk_ants(
             continue
         if rules.deposit_raw:
             paths = grow(paths, n_paths + n)
-            paths[n_paths : n_paths + n] = path[:n]
+            copy_into(paths, n_paths, path, 0, n)
             recs[i, REC_RAW_OFF] = n_paths
             recs[i, REC_RAW_LEN] = n
             raw_costs[i] = path_cost(grid, path, n)
@@ -670,7 +681,7 @@ def walk_ants(
         if rules.geometric:
             k = shortcut(grid, path, n, slot.stamp, b, paths, n_paths)
         else:
-            paths[n_paths : n_paths + n] = path[:n]
+            copy_into(paths, n_paths, path, 0, n)
             k = n
         recs[i, REC_OPT_OFF] = n_paths
         recs[i, REC_OPT_LEN] = k
@@ -805,7 +816,7 @@ def _merge_h(v: int, wp: int, gr: int, gc: int, merge_h: np.ndarray, use_field: 
         h = np.float64(merge_h[v])
         if h < np.inf:
             return h * (1.0 - 1e-6)
-    return heuristic(v // wp, v % wp, gr, gc, True)
+    return heuristic(v // wp, v % wp, gr, gc, np.bool_(True))
 
 
 @nb.njit(**_JIT)
@@ -847,7 +858,7 @@ def merge_paths(
         cap = 2 * nt + 16
         hk = np.empty(cap, dtype=np.float64)
         hv = np.empty(cap, dtype=np.int64)
-        size = 0
+        size = np.int64(0)  # see _JIT
         dist[start] = 0.0
         size = _heap_push(hk, hv, size, _merge_h(start, wp, gr, gc, merge_h, use_field), start)
         while size > 0:
@@ -934,7 +945,7 @@ def settle_iteration(
     stats = col.stats
     moves = col.moves
     m_ants = recs.shape[0]
-    nt = 0
+    nt = np.int64(0)  # see _JIT
     for i in range(m_ants):
         stats[2] += recs[i, REC_STEPS]
         outcome = recs[i, REC_OUTCOME]
@@ -953,7 +964,7 @@ def settle_iteration(
                 k = recs[i, REC_OPT_LEN]
                 o = recs[i, REC_OPT_OFF]
                 best = grow(best, k)
-                best[:k] = paths[o : o + k]
+                copy_into(best, 0, paths, o, k)
                 col.best_cost[0] = cost
                 col.best_len[0] = k
         if complete and rules.record_moves:
@@ -970,7 +981,7 @@ def settle_iteration(
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
         buf = grow(buf, 2 * nt + 2)
         m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
-    n_dl = 0
+    n_dl = np.int64(0)  # see _JIT
     for i in range(m_ants):
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:
             continue
@@ -1011,7 +1022,7 @@ def settle_iteration(
         if cost < col.best_cost[0] - 1e-12:
             k = merged.shape[0]
             best = grow(best, k)
-            best[:k] = merged
+            copy_into(best, 0, merged, 0, k)
             col.best_cost[0] = cost
             col.best_len[0] = k
     apply_pheromone(col, rho, dlist, n_dl, grid.free)
@@ -1271,7 +1282,7 @@ def run_iterations(
         if col.best_cost[0] < before:
             k = col.best_len[0]
             imp_paths = grow(imp_paths, imp_off[n_imp] + k)
-            imp_paths[imp_off[n_imp] : imp_off[n_imp] + k] = best[:k]
+            copy_into(imp_paths, imp_off[n_imp], best, 0, k)
             imp_off[n_imp + 1] = imp_off[n_imp] + k
             imp_it[n_imp] = it
             n_imp += 1

@@ -131,6 +131,21 @@ def _segment_walk(
     return total, top
 
 
+@nb.njit(inline="always", **_JIT)
+def _segment_of(cost: np.ndarray, w100: float, path: np.ndarray, i: int, j: int) -> tuple:
+    """`_segment_walk` from cell path[i] to cell path[j], their coordinates as float64
+    (exact): the segment kernels then compile once, for these and for `_polyline_cost`'s
+    float points."""
+    return _segment_walk(
+        cost,
+        w100,
+        np.float64(path[i, 0]),
+        np.float64(path[i, 1]),
+        np.float64(path[j, 0]),
+        np.float64(path[j, 1]),
+    )
+
+
 @nb.njit(**_JIT)
 def _smooth_indices(
     free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float
@@ -157,8 +172,7 @@ def _smooth_indices(
     pre = np.zeros(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
     if weighted:
         for i in range(n - 1):
-            pre[i + 1] = pre[i] + _segment_cost(cost, w100, path[i, 0], path[i, 1],
-                                                path[i + 1, 0], path[i + 1, 1])  # fmt: skip
+            pre[i + 1] = pre[i] + _segment_of(cost, w100, path, i, i + 1)[0]
     keep[0] = 0
     m = 1
     anchor = 0
@@ -172,8 +186,7 @@ def _smooth_indices(
             while top_to < k:
                 top_to += 1
                 top = max(top, int(cost[path[top_to, 0], path[top_to, 1]]))
-            seg, seg_top = _segment_walk(cost, w100, path[anchor, 0], path[anchor, 1],
-                                         path[k, 0], path[k, 1])  # fmt: skip
+            seg, seg_top = _segment_of(cost, w100, path, anchor, k)
             ok = seg <= pre[k] - pre[anchor] and seg_top <= top
         if ok:
             k += 1
