@@ -17,7 +17,11 @@ the "goal" worker thread (newest goal wins, a new goal or map preempts the plan
 in progress through the core's `cancel` hook, a generation counter drops every
 result for a superseded goal or map); `make_plan` requests are planned on a
 second worker, in order, and their callback waits (in a reentrant group) for
-the result while the other executor threads keep serving.
+the result while the other executor threads keep serving. At start-up the
+"warmup" thread compiles the numba kernels of the configured path
+(ehaco_ros.warmup) while the executor already serves; both workers wait for
+it, so goals and make_plan calls that arrive meanwhile are planned once the
+node is ready (its `ready:` line).
 """
 
 from __future__ import annotations
@@ -47,7 +51,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult, smoothing, warmup
+from ehaco_ros import warmup
+from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult, smoothing
 from ehaco_ros.core.colony import available_cores
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
@@ -155,22 +160,17 @@ class PlannerNode(Node):
         self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
         self._map_yaml_loaded: tuple[str, MapGrid] | None = None
         self._map_pub = None
+        # Set once the kernels of the configured path are compiled (`_warm_up`); the goal
+        # and make_plan workers wait for it. Requests that arrived earlier get their time
+        # budget from this moment on.
+        self._ready = False
+        self._ready_at = 0.0  # time.perf_counter() when the node became ready
 
         for s in PARAMETERS:
             self.declare_parameter(s.name, s.default, descriptor(s))
         self._settings = Settings.from_values(self._current_values())
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-
-        # The first start after an install compiles every kernel (over a minute on 2
-        # cores, benchmarks/cold_start.py); later starts load numba's on-disk cache.
-        self.get_logger().info("loading the numba kernels (compiled on the first start)")
-        t_core = warmup()
-        t_smooth = smoothing.warmup()
-        self.get_logger().info(
-            f"numba kernels compiled in {t_core + t_smooth:.2f} s "
-            f"(colony {t_core:.2f} s, smoothing {t_smooth:.2f} s)"
-        )
 
         latched = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
@@ -250,13 +250,50 @@ class PlannerNode(Node):
                 self._install_map(self._load_map_yaml(self._settings.map_yaml), "map_yaml")
             except InputError as e:
                 self._reject("map_yaml", Outcome.INVALID_MAP, str(e))
-        self.get_logger().info(
+        self._ready_line = (
             f"ready: planning on '{self.resolve_topic_name('map')}', goals on "
             f"'{self.resolve_topic_name('goal_pose')}', start on "
             f"'{self.resolve_topic_name('initialpose')}'"
             + (f" and '{self.resolve_topic_name(pose_topic)}'" if pose_topic else "")
             + f", service '{self.resolve_service_name('make_plan')}'"
         )
+        # Last: the kernels compile on their own thread while the executor serves.
+        self._warm_thread = threading.Thread(target=self._warm_up, name="ehaco-warmup", daemon=True)
+        self._warm_thread.start()
+
+    # --- readiness ----------------------------------------------------------------
+
+    def _warm_up(self) -> None:
+        """Compile the kernels of the configured path (or load them from numba's cache),
+        then let the workers plan. The first start after an install compiles them
+        (benchmarks/cold_start.py); other configurations compile on first use."""
+        with self._lock:
+            settings = self._settings
+        selection = warmup.Selection.of(settings.colony, settings.smoothing)
+        self.get_logger().info(
+            f"loading the numba kernels for {selection.describe()} (compiled on the first "
+            "start, then loaded from numba's cache); goals and make_plan calls wait until ready"
+        )
+        try:
+            summary = warmup.warm(settings.colony, settings.smoothing).summary()
+            if self._live():
+                self.get_logger().info(summary)
+        except Exception as e:  # a bug: plans still compile what they need on first use
+            if self._live():
+                self.get_logger().error(f"kernel warm-up failed: {type(e).__name__}: {e}")
+        with self._cond:
+            self._ready_at = time.perf_counter()
+            self._ready = True
+            self._cond.notify_all()
+        if self._live():
+            self.get_logger().info(self._ready_line)
+
+    def _wait_ready(self) -> bool:
+        """Block until the node is ready (True) or stopping (False)."""
+        with self._cond:
+            while not self._ready and not self._stopping:
+                self._cond.wait()
+            return not self._stopping
 
     # --- parameters ---------------------------------------------------------------
 
@@ -499,6 +536,8 @@ class PlannerNode(Node):
         return Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
 
     def _goal_loop(self) -> None:
+        if not self._wait_ready():
+            return
         while True:
             with self._cond:
                 while not self._pending and not self._stopping:
@@ -565,6 +604,7 @@ class PlannerNode(Node):
                     self._pheromone_pub.publish(msg)
 
     def _service_loop(self) -> None:
+        self._wait_ready()  # stopping: the queue ends with None, every job is released
         while True:
             job = self._service_queue.get()
             if job is None:
@@ -652,7 +692,8 @@ class PlannerNode(Node):
                 return
 
         budget = s.colony.time_budget
-        deadline = req.received + budget if budget > 0 else None
+        # a request that waited for the node to become ready is timed from then on
+        deadline = max(req.received, self._ready_at) + budget if budget > 0 else None
 
         def warm_start(key: tuple) -> np.ndarray | None:
             if s.reuse_pheromone and self._last_field is not None:

@@ -46,8 +46,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 REPO = Path(__file__).resolve().parents[2]  # the checkout (an editable install)
-# safety net: a start with a cold numba cache (a fresh install) compiles every kernel,
-# 65-96 s on this project's 2-core reference machine (benchmarks/cold_start.py)
+# safety net: a start with a cold numba cache (a fresh install) compiles the kernels of
+# its configuration, some 20 s on this project's 2-core machine (benchmarks/cold_start.py)
 READY_TIMEOUT = 300.0
 WAIT = 30.0  # generous safety net for one message to arrive
 

@@ -1,0 +1,97 @@
+"""A first start with an empty numba cache: requests sent while the kernels compile are
+planned once the node is ready, and the node serves meanwhile.
+
+The planner runs with NUMBA_CACHE_DIR set to a new empty directory, so it compiles its
+kernels (many seconds); the goal, the start and a make_plan call go out as soon as
+discovery has matched the planner's endpoints, long before its `ready:` line.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import yaml
+from checks import check_path
+from nav_msgs.srv import GetPlan
+from PIL import Image
+
+from ehaco_ros.testing.dds import (
+    READY_TIMEOUT,
+    GridMap,
+    PlannerProcess,
+    Probe,
+    planner_command,
+    pose,
+)
+
+H, W = 30, 40
+
+
+def values() -> np.ndarray:
+    v = np.zeros((H, W), dtype=np.int8)
+    v[15, 0:32] = 100  # a wall with a gap at its right end
+    return v
+
+
+MAP = GridMap(values(), resolution=0.25, origin=(0.0, 0.0, 0.0))
+START, GOAL = MAP.world(3, 3), MAP.world(27, 3)
+
+
+def write_map_yaml(folder) -> str:
+    """MAP as a map_server YAML + PGM (image row 0 = the top = the last grid row)."""
+    gray = np.where(MAP.values == 100, 0, 254).astype(np.uint8)
+    Image.fromarray(np.flipud(gray), mode="L").save(folder / "cold.pgm")
+    doc = {
+        "image": "cold.pgm",
+        "resolution": MAP.resolution,
+        "origin": list(MAP.origin),
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    (folder / "cold.yaml").write_text(yaml.safe_dump(doc))
+    return str(folder / "cold.yaml")
+
+
+def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path):
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    params = [f"map_yaml:={write_map_yaml(tmp_path)}", "robot_radius:=0.0"]
+    cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
+    planner = PlannerProcess(cmd, env)
+    probe = Probe()
+    try:
+        # the subscriptions and the service come up before the kernels compile
+        probe.wait_matched(READY_TIMEOUT)
+        probe.publish_start(*START)
+        t_goal = probe.publish_goal(*GOAL, 0.5)
+        req = GetPlan.Request(start=pose(*START), goal=pose(*GOAL, -0.5), tolerance=0.0)
+        call = probe.make_plan.call_async(req)
+        assert "ready:" not in planner.output(), "needs a cold start: the node was ready"
+        # the executor serves while the kernels compile
+        assert probe.get("ants") == {"ants": 10}
+        assert "ready:" not in planner.output(), "needs a cold start: the node became ready"
+
+        ready = planner.wait_line("ready:", READY_TIMEOUT)
+        o = probe.wait_outcome(t_goal, READY_TIMEOUT, source="goal_pose")
+        assert o.outcome == "Success", o.message
+        path = probe.wait(lambda: probe.paths_since(t_goal), what="a path")[-1]
+        check_path(path, MAP, START, GOAL, 0.5, any_angle=True)
+        probe.wait(call.done, READY_TIMEOUT, "the make_plan answer")
+        check_path(call.result().plan, MAP, START, GOAL, -0.5, any_angle=True)
+        o = probe.wait_outcome(t_goal, source="make_plan")
+        assert o.outcome == "Success", o.message
+        # one outcome per request: the goal waited for the node, it was not refused
+        assert [x for x, _ in probe.outcomes_since(t_goal)] == ["Success", "Success"]
+        # the warm-up says what it compiled, before the ready line
+        lines = planner.output().splitlines()
+        said = next(i for i, line in enumerate(lines) if "specialisations compiled" in line)
+        assert said < lines.index(ready)
+        assert "0 loaded from numba's cache" in lines[said], lines[said]
+        assert "algorithm ehaco, heuristic geodesic, a traversal cost, smoothing" in lines[said]
+    finally:
+        probe.close()
+        rc = planner.stop()
+    assert rc == 0, planner.output()
