@@ -1,16 +1,34 @@
 #!/usr/bin/env python3
-"""Cold start: the node's kernel warm-up with an empty numba cache, against a warm one.
+"""Cold start: what a fresh install's first start costs, against a start with numba's cache.
 
-    .venv/bin/python benchmarks/cold_start.py            # 2 cold + 2 warm runs
+    .venv/bin/python benchmarks/cold_start.py             # 2 cold + 2 warm runs of each part
     .venv/bin/python benchmarks/cold_start.py --repeats 1
+    .venv/bin/python benchmarks/cold_start.py --parts node  # only the start of the node
 
-A fresh install has no numba cache, so the node's first start compiles every kernel
-(`ehaco_ros.core.warmup` and `ehaco_ros.core.smoothing.warmup`, what
-`PlannerNode.__init__` runs before its `ready:` line). Each run is a fresh process
-with NUMBA_CACHE_DIR set to a new empty directory (cold), or to a directory that one
-discarded run filled (warm, the reference). Printed per run: wall and CPU seconds of
-the warm-up, and for a cold run the number of specialisations that numba compiled
-for the colony kernels (a warm run loads callees inside their callers, uncounted).
+A fresh install has no numba cache, so the node's first start compiles its kernels;
+later starts load them from numba's on-disk cache. Every run is a fresh process with
+NUMBA_CACHE_DIR set to a new empty directory (cold) or to one that a cold run filled
+(warm, the same-run reference). Parts (`--parts`, all by default):
+
+* `node`: what a user sees. The installed `planner` executable (the console script
+  next to this Python, as the ROS tests run it; EHACO_PLANNER overrides) starts with
+  `map_yaml` set to a 60 x 60 map (--size) and its default parameters, on a private
+  ROS_DOMAIN_ID (ROS_DOMAIN_ID if set) restricted to localhost. A client in this
+  process sends one make_plan call (explicit start) as soon as the service is
+  discovered; it is answered once the node is ready. Printed per run, from starting
+  the process: service discovered, the `ready:` line, the first make_plan Success (a
+  non-empty path); and what the node's warm-up log line says it compiled. Targets:
+  first Success <= 15 s cold, <= 2 s warm.
+* `warmup`: the node's warm-up alone (`ehaco_ros.warmup.warm` with the node's
+  defaults), wall and CPU seconds, and for a cold run the kernel specialisations
+  compiled.
+* `all`: every kernel of every configuration (`ehaco_ros.core.warmup` and
+  `smoothing.warmup`, the set the node compiled before it became ready until it
+  compiled only its own configuration), as the warm-up part.
+
+Printed at the end: the load average and the share of the CPUs that other processes
+kept busy during the run (compare figures only between quiet runs). Nothing is
+asserted.
 """
 
 from __future__ import annotations
@@ -18,61 +36,293 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
+REPO = Path(__file__).resolve().parents[1]
+PARTS = ("node", "warmup", "all")
+TARGETS = {"cold": 15.0, "warm": 2.0}  # s from start to the first make_plan Success
+
 _CHILD = """
-import json, time
+import json, sys, time
 c0, w0 = time.process_time(), time.perf_counter()
-from ehaco_ros.core import kernels, smoothing, warmup
-warmup()
-smoothing.warmup()
+from ehaco_ros.core import kernels, smoothing
+if sys.argv[1] == "warmup":
+    from ehaco_ros.core import ColonyParams
+    from ehaco_ros.ros.parameters import NODE_COLONY_DEFAULTS
+    from ehaco_ros.warmup import warm
+    kw = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
+    warm(ColonyParams(**kw).validate(), True)
+else:
+    from ehaco_ros.core import warmup
+    warmup()
+    smoothing.warmup()
 c1, w1 = time.process_time(), time.perf_counter()
-sigs = {n: len(f.signatures) for n, f in vars(kernels).items() if hasattr(f, "signatures")}
+sigs = {n: len(f.signatures) for m in (kernels, smoothing) for n, f in vars(m).items()
+        if hasattr(f, "signatures")}
 print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "specialisations": sum(sigs.values()),
                   "walk": sigs["walk"], "run_iterations": sigs["run_iterations"]}))
 """
 
 
-def run(cache: str) -> dict:
-    """One fresh process warming up with NUMBA_CACHE_DIR=cache; its JSON line."""
-    root = str(Path(__file__).resolve().parents[1])
+def child_env(cache: str) -> dict[str, str]:
     env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
-    out = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True,
-                         text=True, check=True, cwd=tempfile.gettempdir())  # fmt: skip
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH")) if p)
+    return env
+
+
+def warmup_run(part: str, cache: str) -> dict:
+    """One fresh process running the `part` warm-up with NUMBA_CACHE_DIR=cache."""
+    out = subprocess.run(
+        [sys.executable, "-c", _CHILD, part],
+        env=child_env(cache),
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tempfile.gettempdir(),
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def write_map(folder: Path, size: int) -> tuple[str, tuple[float, float], tuple[float, float]]:
+    """A size x size map_server map (0.1 m cells, origin 0): a wall across the middle with
+    a gap at its right end. Returns (yaml path, start, goal) in metres."""
+    import numpy as np
+    import yaml
+    from PIL import Image
+
+    occ = np.zeros((size, size), dtype=bool)  # row 0 = the bottom row (y = 0)
+    occ[size // 2, : size - size // 6] = True
+    gray = np.where(occ, 0, 254).astype(np.uint8)
+    Image.fromarray(np.flipud(gray), mode="L").save(folder / "cold_start.pgm")
+    doc = {
+        "image": "cold_start.pgm",
+        "resolution": 0.1,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    (folder / "cold_start.yaml").write_text(yaml.safe_dump(doc))
+    near, far = 0.1 * 5.5, 0.1 * (size - 4.5)
+    return str(folder / "cold_start.yaml"), (near, near), (near, far)
+
+
+def node_run(probe, cache: str, map_yaml: str, start, goal, timeout: float) -> dict:
+    """Start the planner with NUMBA_CACHE_DIR=cache; seconds from its start to: its first
+    log line (endpoints up), the make_plan service discovered, the `ready:` line, the
+    first make_plan Success. Also the planner's CPU seconds (until it is stopped) and the
+    latencies of parameter reads sent while it was not ready yet."""
+    from nav_msgs.srv import GetPlan
+
+    from ehaco_ros.testing.dds import PlannerProcess, planner_command, pose
+
+    req = GetPlan.Request(start=pose(*start), goal=pose(*goal), tolerance=0.0)
+    marks: dict = {"param_s": []}
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.monotonic()
+    proc = PlannerProcess(
+        planner_command() + ["--ros-args", "-p", f"map_yaml:={map_yaml}"], env=child_env(cache)
+    )
+
+    def watch(needle: str, key: str) -> None:
+        try:
+            marks[key + "_line"] = proc.wait_line(needle, timeout)
+            marks[key] = time.monotonic() - t0
+        except AssertionError:
+            pass
+
+    watchers = [
+        threading.Thread(target=watch, args=a, daemon=True)
+        for a in (
+            ("loading the numba kernels", "up"),
+            ("ready:", "ready"),
+            ("specialisations compiled", "kernels"),
+        )
+    ]
+    for w in watchers:
+        w.start()
+
+    def read_parameters() -> None:
+        """The executor serves while the kernels compile: time parameter reads."""
+        while "ready" not in marks and "success" not in marks and len(marks["param_s"]) < 40:
+            t = time.monotonic()
+            probe.get("ants")
+            if "ready" not in marks:
+                marks["param_s"].append(time.monotonic() - t)
+            time.sleep(0.25)
+
+    try:
+        if not probe.make_plan.wait_for_service(timeout):
+            raise RuntimeError(f"no make_plan service within {timeout} s:\n{proc.output()}")
+        marks["service"] = time.monotonic() - t0
+        reader = threading.Thread(target=read_parameters, daemon=True)
+        reader.start()
+        deadline = t0 + timeout
+        while "success" not in marks and time.monotonic() < deadline:
+            fut = probe.make_plan.call_async(req)
+            while not fut.done() and time.monotonic() < deadline:
+                time.sleep(0.002)
+            if fut.done() and fut.result().plan.poses:
+                marks["success"] = time.monotonic() - t0
+            elif fut.done():
+                time.sleep(0.1)  # answered without a path (not planned yet): ask again
+        for w in (*watchers, reader):
+            w.join(5)
+    finally:
+        proc.stop()
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    marks["cpu_s"] = cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime
+    # the next run must not find this planner's service still in the graph
+    gone = time.monotonic() + 10
+    while probe.make_plan.service_is_ready() and time.monotonic() < gone:
+        time.sleep(0.05)
+    if "success" not in marks:
+        raise RuntimeError(f"no make_plan Success within {timeout} s:\n{proc.output()}")
+    return marks
+
+
+def cpu_ticks() -> tuple[float, float] | None:
+    """(busy, total) seconds of all CPUs since boot from /proc/stat; None where unavailable."""
+    try:
+        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return None
+    hz = os.sysconf("SC_CLK_TCK")
+    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)
+    return (sum(fields[:8]) - idle) / hz, sum(fields[:8]) / hz
+
+
+def own_cpu_s() -> float:
+    """CPU seconds of this process and its reaped children."""
+    me, kids = (
+        resource.getrusage(resource.RUSAGE_SELF),
+        resource.getrusage(resource.RUSAGE_CHILDREN),
+    )
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def print_warmup(part: str, rows: list[tuple[str, dict]]) -> None:
+    what = {
+        "warmup": "the node's warm-up (ehaco_ros.warmup.warm, node defaults)",
+        "all": "every kernel (core.warmup + smoothing.warmup, the node's former warm-up)",
+    }
+    print(f"\n{what[part]}, fresh process per run")
+    for kind, r in rows:
+        counts = ""
+        if kind == "cold":
+            counts = (
+                f", {r['specialisations']} specialisations (walk {r['walk']}, "
+                f"run_iterations {r['run_iterations']})"
+            )
+        print(f"  {kind}: wall {r['wall_s']:6.2f} s, CPU {r['cpu_s']:6.2f} s{counts}")
+    cold = statistics.median(r["wall_s"] for k, r in rows if k == "cold")
+    warm = statistics.median(r["wall_s"] for k, r in rows if k == "warm")
+    print(f"  median: cold {cold:.2f} s, warm (reference) {warm:.2f} s, {cold / warm:.0f}x")
+
+
+def run_node_part(repeats: int, size: int, timeout: float) -> None:
+    import rclpy
+
+    from ehaco_ros.testing.dds import Probe, isolate_dds
+
+    isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
+    rclpy.init()
+    folder = Path(tempfile.mkdtemp(prefix="ehaco-cold-start-map-"))
+    probe = Probe()
+    rows = []
+    try:
+        map_yaml, start, goal = write_map(folder, size)
+        for _ in range(repeats):
+            cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+            try:
+                rows.append(("cold", node_run(probe, cache, map_yaml, start, goal, timeout)))
+                # warm: the cache the cold run filled
+                rows.append(("warm", node_run(probe, cache, map_yaml, start, goal, timeout)))
+            finally:
+                shutil.rmtree(cache, ignore_errors=True)
+    finally:
+        probe.close()
+        rclpy.try_shutdown()
+        shutil.rmtree(folder, ignore_errors=True)
+    print(
+        f"\nstart of the installed planner to the first make_plan Success ({size} x {size} "
+        "map via map_yaml, the call sent as soon as the service is discovered)"
+    )
+    nan = float("nan")
+    for kind, m in rows:
+        line = m.get("kernels_line", "")
+        said = line[line.find("ready in") :] if "ready in" in line else "(no warm-up line)"
+        lat = m["param_s"]
+        reads = (
+            f"{len(lat)} parameter reads meanwhile, median {statistics.median(lat) * 1e3:.0f} "
+            f"ms, max {max(lat) * 1e3:.0f} ms"
+            if lat
+            else "no parameter read before ready"
+        )
+        print(
+            f"  {kind}: endpoints up {m.get('up', nan):5.2f} s, service discovered "
+            f"{m['service']:5.2f} s, ready {m.get('ready', nan):5.2f} s, first Success "
+            f"{m['success']:5.2f} s; planner CPU {m['cpu_s']:5.2f} s; {reads}\n"
+            f"        node: {said}"
+        )
+    for kind in ("cold", "warm"):
+        med = statistics.median(m["success"] for k, m in rows if k == kind)
+        verdict = "PASS" if med <= TARGETS[kind] else "MISS"
+        ref = " (the same-run reference)" if kind == "warm" else ""
+        print(
+            f"  median {kind}: first Success {med:.2f} s, target <= {TARGETS[kind]:g} s: "
+            f"{verdict}{ref}"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
+    ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
+    ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
     args = ap.parse_args(argv)
-    rows = []
-    warm_dir = tempfile.mkdtemp(prefix="ehaco-numba-warm-")
-    try:
-        for _ in range(args.repeats):
-            cold_dir = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
-            try:
-                rows.append(("cold", run(cold_dir)))
-            finally:
-                shutil.rmtree(cold_dir, ignore_errors=True)
-        run(warm_dir)  # fills the warm cache; not counted
-        rows += [("warm", run(warm_dir)) for _ in range(args.repeats)]
-    finally:
-        shutil.rmtree(warm_dir, ignore_errors=True)
-    print("kernel warm-up of the node, fresh process per run")
-    for kind, r in rows:
-        counts = (f", {r['specialisations']} specialisations (walk {r['walk']}, "
-                  f"run_iterations {r['run_iterations']})" if kind == "cold" else "")  # fmt: skip
-        print(f"  {kind}: wall {r['wall_s']:6.2f} s, CPU {r['cpu_s']:6.2f} s{counts}")
-    cold = statistics.median(r["wall_s"] for k, r in rows if k == "cold")
-    warm = statistics.median(r["wall_s"] for k, r in rows if k == "warm")
-    print(f"median: cold {cold:.2f} s, warm (reference) {warm:.2f} s, {cold / warm:.0f}x")
+    ticks0, own0 = cpu_ticks(), own_cpu_s()
+    print(
+        f"cold start, {os.cpu_count()} CPUs, load average at start "
+        + " ".join(f"{x:.2f}" for x in os.getloadavg())
+    )
+    if "node" in args.parts:
+        run_node_part(args.repeats, args.size, args.timeout)
+    for part in ("warmup", "all"):
+        if part not in args.parts:
+            continue
+        rows = []
+        warm_dir = tempfile.mkdtemp(prefix="ehaco-numba-warm-")
+        try:
+            for _ in range(args.repeats):
+                cold_dir = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+                try:
+                    rows.append(("cold", warmup_run(part, cold_dir)))
+                finally:
+                    shutil.rmtree(cold_dir, ignore_errors=True)
+            warmup_run(part, warm_dir)  # fills the warm cache; not counted
+            rows += [("warm", warmup_run(part, warm_dir)) for _ in range(args.repeats)]
+        finally:
+            shutil.rmtree(warm_dir, ignore_errors=True)
+        print_warmup(part, rows)
+    ticks1, own1 = cpu_ticks(), own_cpu_s()
+    other = "n/a"
+    if ticks0 and ticks1 and ticks1[1] > ticks0[1]:
+        busy = ticks1[0] - ticks0[0] - (own1 - own0)
+        other = f"{max(0.0, busy / (ticks1[1] - ticks0[1])):.0%}"
+    print(
+        f"\nload average at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}; other "
+        f"processes kept {other} of the CPUs busy during the run (0% = quiet machine)"
+    )
     return 0
 
 
