@@ -45,6 +45,10 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ehaco_ros.testing.dds import Probe
 
 REPO = Path(__file__).resolve().parents[1]
 PARTS = ("node", "warmup", "all")
@@ -115,7 +119,14 @@ def write_map(folder: Path, size: int) -> tuple[str, tuple[float, float], tuple[
     return str(folder / "cold_start.yaml"), (near, near), (near, far)
 
 
-def node_run(probe, cache: str, map_yaml: str, start, goal, timeout: float) -> dict:
+def node_run(
+    probe: Probe,
+    cache: str,
+    map_yaml: str,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    timeout: float,
+) -> dict:
     """Start the planner with NUMBA_CACHE_DIR=cache; seconds from its start to: its first
     log line (endpoints up), the make_plan service discovered, the `ready:` line, the
     first make_plan Success. Also the planner's CPU seconds (until it is stopped) and the
