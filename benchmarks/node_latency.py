@@ -145,7 +145,7 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
     from ehaco_ros.core import plan, warmup
     from ehaco_ros.oracle import grid_graph
     from ehaco_ros.pipeline import MaskOptions, Pipeline
-    from ehaco_ros.ros.parameters import PARAMETERS, Settings
+    from ehaco_ros.settings import PARAMETERS, Settings
     from ehaco_ros.testing.dds import map_queries
 
     defaults = {s.name: s.default for s in PARAMETERS}

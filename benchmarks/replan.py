@@ -65,7 +65,7 @@ def reference(map_yaml: Path, start, goal) -> tuple[list[float], float]:
 
     from ehaco_ros.oracle import grid_graph
     from ehaco_ros.pipeline import MaskOptions, Pipeline
-    from ehaco_ros.ros.parameters import PARAMETERS, Settings
+    from ehaco_ros.settings import PARAMETERS, Settings
     from ehaco_ros.testing.dds import map_queries
 
     s = Settings.from_values({p.name: p.default for p in PARAMETERS})

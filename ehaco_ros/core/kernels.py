@@ -71,7 +71,10 @@ INT32_MAX = 2**31 - 1
 _JIT = dict(nogil=True, cache=True)
 # A constant passed to a kernel, or a variable's first value in a loop, types as a
 # Literal and compiles one more specialisation of the callee; such arguments are cast
-# (np.int64(0), np.bool_(True)): 38 specialisations instead of 43 on a cold start.
+# (np.int64(0), np.bool_(True)). An array assigned to a slice compiles numba's
+# shape-mismatch message (see copy_into). So every kernel compiles once per argument
+# types: 32 specialisations for core.warmup's full set, and 27 here (+ 5 smoothing) for
+# the node's default configuration (benchmarks/cold_start.py).
 
 
 class Grid(NamedTuple):
@@ -156,8 +159,16 @@ def grow(buf: np.ndarray, need: int) -> np.ndarray:
     if need <= buf.shape[0]:
         return buf
     out = np.empty(max(need, 2 * buf.shape[0], 64), dtype=buf.dtype)
-    out[: buf.shape[0]] = buf
+    copy_into(out, 0, buf, 0, buf.shape[0])
     return out
+
+
+@nb.njit(inline="always", **_JIT)
+def copy_into(dst: np.ndarray, d0: int, src: np.ndarray, s0: int, n: int) -> None:
+    """dst[d0:d0 + n] = src[s0:s0 + n] as a loop: an array assigned to a slice compiles
+    numba's shape-mismatch message (string formatting), 3.7 s of a cold start."""
+    for i in range(n):
+        dst[d0 + i] = src[s0 + i]
 
 
 @nb.njit(**_JIT)
@@ -593,7 +604,7 @@ def shortcut(
     if weighted:
         pre[0] = 0.0
         for i in range(n - 1):
-            pre[i + 1] = pre[i] + path_cost(grid, path[i : i + 2], 2)
+            pre[i + 1] = pre[i] + path_cost(grid, path[i : i + 2], np.int64(2))
     out[o] = path[0]
     m = 1
     i = 0
@@ -682,7 +693,7 @@ def walk_ants(
             continue
         if rules.deposit_raw:
             paths = grow(paths, n_paths + n)
-            paths[n_paths : n_paths + n] = path[:n]
+            copy_into(paths, n_paths, path, 0, n)
             recs[i, REC_RAW_OFF] = n_paths
             recs[i, REC_RAW_LEN] = n
             raw_costs[i] = path_cost(grid, path, n)
@@ -691,7 +702,7 @@ def walk_ants(
         if rules.geometric:
             k = shortcut(grid, path, n, slot.stamp, b, paths, n_paths)
         else:
-            paths[n_paths : n_paths + n] = path[:n]
+            copy_into(paths, n_paths, path, 0, n)
             k = n
         recs[i, REC_OPT_OFF] = n_paths
         recs[i, REC_OPT_LEN] = k
@@ -817,7 +828,7 @@ def add_path_moves(
     """OR the moves of path[:n] into the move-union graph; returns (touched, nt)."""
     off = offsets(grid.wp)
     log = np.empty(max(n - 1, 0), dtype=np.int64)
-    k = 0
+    k = np.int64(0)  # see _JIT: a literal 0 would compile add_moves once more
     for i in range(n - 1):
         a = path[i]
         d = path[i + 1] - a
@@ -837,7 +848,7 @@ def _merge_h(hf: float, v: int, wp: int, gr: int, gc: int) -> float:
     increment and decrement at every inlined call."""
     if hf < np.inf:
         return hf * (1.0 - 1e-6)
-    return heuristic(v // wp, v % wp, gr, gc, True)
+    return heuristic(v // wp, v % wp, gr, gc, np.bool_(True))
 
 
 @nb.njit(**_JIT)
@@ -992,7 +1003,7 @@ def settle_iteration(
     stats = col.stats
     moves = col.moves
     m_ants = recs.shape[0]
-    nt = 0
+    nt = np.int64(0)  # see _JIT
     for i in range(m_ants):
         stats[2] += recs[i, REC_STEPS]
         outcome = recs[i, REC_OUTCOME]
@@ -1011,7 +1022,7 @@ def settle_iteration(
                 k = recs[i, REC_OPT_LEN]
                 o = recs[i, REC_OPT_OFF]
                 best = grow(best, k)
-                best[:k] = paths[o : o + k]
+                copy_into(best, 0, paths, o, k)
                 col.best_cost[0] = cost
                 col.best_len[0] = k
         if complete and rules.record_moves:
@@ -1027,7 +1038,7 @@ def settle_iteration(
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
         buf = grow(buf, 2 * nt + 2)
         m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
-    n_dl = 0
+    n_dl = np.int64(0)  # see _JIT
     for i in range(m_ants):
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:
             continue
@@ -1068,7 +1079,7 @@ def settle_iteration(
         if cost < col.best_cost[0] - 1e-12:
             k = merged.shape[0]
             best = grow(best, k)
-            best[:k] = merged
+            copy_into(best, 0, merged, 0, k)
             col.best_cost[0] = cost
             col.best_len[0] = k
     apply_pheromone(col, rho, dlist, n_dl, grid.free)
@@ -1327,7 +1338,7 @@ def run_iterations(
         if col.best_cost[0] < before:
             k = col.best_len[0]
             imp_paths = grow(imp_paths, imp_off[n_imp] + k)
-            imp_paths[imp_off[n_imp] : imp_off[n_imp] + k] = best[:k]
+            copy_into(imp_paths, imp_off[n_imp], best, 0, k)
             imp_off[n_imp + 1] = imp_off[n_imp] + k
             imp_it[n_imp] = it
             n_imp += 1
