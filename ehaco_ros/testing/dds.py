@@ -44,6 +44,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 REPO = Path(__file__).resolve().parents[2]  # the checkout (an editable install)
 # safety net: a start with a cold numba cache (a fresh install) compiles the kernels of
@@ -173,6 +174,25 @@ class Stamped:
     msg: object
 
 
+class RawPath:
+    """A `plan` message as it arrived, deserialised on first use: a Python client spends
+    ~50 us a pose on it, a quarter of a second for a long path on a large map, and
+    while its executor does that the outcome behind it waits (the client's time would
+    be read as the node's)."""
+
+    __slots__ = ("t", "_raw", "_msg")
+
+    def __init__(self, t: float, raw: bytes) -> None:
+        self.t, self._raw, self._msg = t, raw, None
+
+    @property
+    def msg(self) -> PathMsg:
+        if self._msg is None:
+            self._msg = deserialize_message(self._raw, PathMsg)
+            self._raw = b""
+        return self._msg
+
+
 @dataclass
 class Outcome:
     """One DiagnosticStatus from the planner, flattened."""
@@ -197,14 +217,14 @@ class Probe:
         self.node = Node(f"ehaco_test_probe_{os.getpid()}_{id(self) % 10000}")
         n = self.node
         self._cv = threading.Condition()
-        self.paths: list[Stamped] = []
+        self.paths: list[RawPath] = []
         self.pheromone: list[Stamped] = []
         self.maps: list[Stamped] = []
         self.outcomes: list[Outcome] = []
         self.map_pub = n.create_publisher(OccupancyGrid, "map", LATCHED)
         self.goal_pub = n.create_publisher(PoseStamped, "goal_pose", 10)
         self.start_pub = n.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
-        self.plan_sub = n.create_subscription(PathMsg, "plan", self._rec(self.paths), 10)
+        self.plan_sub = n.create_subscription(PathMsg, "plan", self._rec_raw_path, 10, raw=True)
         self.pher_sub = n.create_subscription(
             OccupancyGrid, "pheromone_map", self._rec(self.pheromone), LATCHED
         )
@@ -222,6 +242,11 @@ class Probe:
         self.executor.add_node(n)
         self._spin = threading.Thread(target=self.executor.spin, daemon=True)
         self._spin.start()
+
+    def _rec_raw_path(self, raw: bytes) -> None:
+        with self._cv:
+            self.paths.append(RawPath(time.monotonic(), raw))
+            self._cv.notify_all()
 
     def _rec(self, store: list) -> Callable:
         def cb(msg) -> None:
