@@ -263,25 +263,44 @@ def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
 
 
 @nb.njit(**_JIT)
-def geodesic_distances(
-    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+def _bucket_ring(hw: float, spread: float) -> int:
+    """Buckets in the ring of a bucket queue whose keys grow by at most `spread` x the
+    costliest move (sqrt 2 x (1 + 198 hw): costs are <= 99 %) per relaxation, + 2, rounded
+    up to a power of two (so that the bucket of a key is a mask, not a division)."""
+    need = int(spread * SQRT2 * (1.0 + 198.0 * hw)) + 2
+    nr = 4
+    while nr < need:
+        nr *= 2
+    return nr
+
+
+@nb.njit(**_JIT)
+def _cost_table(hw: float) -> np.ndarray:
+    """move_cost for every move k and cost sum t = cu + cv (exactly its value: the sum of
+    two integers is exact) at k * 199 + t, read instead of computed in the inner loops;
+    empty without a traversal cost."""
+    weighted = hw != 0.0
+    tbl = np.empty(8 * 199 if weighted else 0, dtype=np.float64)
+    for k in range(8):
+        for t in range(199 if weighted else 0):
+            tbl[k * 199 + t] = STEP[k] * (1.0 + hw * np.float64(t))
+    return tbl
+
+
+@nb.njit(**_JIT)
+def geodesic_fill(
+    dist: np.ndarray,
+    grid: Grid,
+    source: int,
+    stop: np.ndarray,
+    until: int,
+    factor: float,
+    margin: float,
 ) -> tuple:
-    """Exact shortest-path cost from `source` to every cell over the legal moves of
-    `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
-    grid.hw > 0), +inf where unreachable; float64 (n,).
-
-    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (no move costs less
-    than 1), no cell of a bucket can improve another of the same bucket, so each bucket
-    is final once reached and needs no ordering inside. A move reaches at most
-    sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
-    without cost; rounded up to a power of two). Move costs are symmetric, so this is
-    also the cost from every cell to `source`.
-
-    With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
-    stops past factor * d + margin, and every cell further away stays +inf (tentative
-    distances included). Returns (dist, completed, limit): completed is False if
-    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
-    """
+    """`geodesic_distances` into `dist` (float64, one per padded cell, written here), so
+    that the caller allocates it: a numpy allocation of this size is backed by huge pages
+    (numpy asks for them), a numba one is not, and with 4 kB pages the search front of a
+    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit)."""
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
@@ -289,24 +308,15 @@ def geodesic_distances(
     limit = np.inf
     # Filled in blocks with a stop check between them: on a 100 M-cell map this first
     # touch of 800 MB takes seconds, as long as the node's whole time budget.
-    dist = np.empty(n, dtype=np.float64)
     for a in range(0, n, FILL_BLOCK):
         if a > 0 and stop[0] != 0:
-            return dist, False, limit
+            return False, limit
         dist[a : min(n, a + FILL_BLOCK)] = np.inf
     off = offsets(grid.wp)
-    need = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
-    nr = 4  # a power of two, so that the bucket of a distance is a mask, not a division
-    while nr < need:
-        nr *= 2
+    nr = _bucket_ring(hw, 1.0)
     ring_mask = nr - 1
     weighted = hw != 0.0
-    # move_cost for every move and cost sum cu + cv (exactly its value: the sum of two
-    # integers is exact), read instead of computed in the inner loop
-    tbl = np.empty(8 * 199 if weighted else 0, dtype=np.float64)
-    for k in range(8):
-        for t in range(199 if weighted else 0):
-            tbl[k * 199 + t] = STEP[k] * (1.0 + hw * np.float64(t))
+    tbl = _cost_table(hw)
     ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
@@ -336,7 +346,7 @@ def geodesic_distances(
                 continue  # a stale entry: u improved into an earlier bucket
             done += 1
             if (done & 65535) == 0 and stop[0] != 0:
-                return dist, False, limit
+                return False, limit
             if u == until:
                 limit = factor * du + margin
             bits = lmask[u]
@@ -363,7 +373,33 @@ def geodesic_distances(
         pending -= size[b]
         size[b] = 0
         bucket += 1
-    return dist, True, limit
+    return True, limit
+
+
+@nb.njit(**_JIT)
+def geodesic_distances(
+    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+) -> tuple:
+    """Exact shortest-path cost from `source` to every cell over the legal moves of
+    `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
+    grid.hw > 0), +inf where unreachable; float64 (n,).
+
+    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (no move costs less
+    than 1), no cell of a bucket can improve another of the same bucket, so each bucket
+    is final once reached and needs no ordering inside. A move reaches at most
+    sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
+    without cost; rounded up to a power of two). Move costs are symmetric, so this is
+    also the cost from every cell to `source`.
+
+    With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
+    stops past factor * d + margin, and every cell further away stays +inf (tentative
+    distances included). Returns (dist, completed, limit): completed is False if
+    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
+    (`geodesic_fill` is the same search into an array the caller allocates.)
+    """
+    dist = np.empty(grid.lmask.shape[0], dtype=np.float64)
+    complete, limit = geodesic_fill(dist, grid, source, stop, until, factor, margin)
+    return dist, complete, limit
 
 
 @nb.njit(inline="always", **_JIT)

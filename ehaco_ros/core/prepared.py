@@ -95,7 +95,10 @@ class PreparedGrid:
         self.allow_corner_cutting = bool(allow_corner_cutting)
         self.wp = w + 2
         self.free_p = pad(self.free)
-        self.lmask = K.legal_moves(self.free_p, self.wp, self.allow_corner_cutting)
+        # a numpy copy: numpy backs large arrays with huge pages, numba does not (the
+        # kernels' random reads of a large map then miss the TLB far less often)
+        self.lmask = np.empty(self.free_p.shape[0], dtype=np.uint8)
+        self.lmask[:] = K.legal_moves(self.free_p, self.wp, self.allow_corner_cutting)
         self.free_count = int(np.count_nonzero(self.free))
         self.cost: np.ndarray | None = None  # (H, W) uint8 view of cost_p
         self.cost_p = np.empty(0, dtype=np.uint8)
@@ -151,9 +154,9 @@ class PreparedGrid:
                     return f
         flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
         until = start if bounded else -1
-        dist, complete, limit = K.geodesic_distances(
-            grid, goal, flag, until, BOUND_FACTOR, BOUND_MARGIN
-        )
+        # a numpy allocation, not a numba one: numpy backs large arrays with huge pages
+        dist = np.empty(self.cells, dtype=np.float64)
+        complete, limit = K.geodesic_fill(dist, grid, goal, flag, until, BOUND_FACTOR, BOUND_MARGIN)
         if not complete:
             return None
         field = dist.astype(np.float32)
