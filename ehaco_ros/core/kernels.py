@@ -403,6 +403,152 @@ def geodesic_distances(
 
 
 @nb.njit(inline="always", **_JIT)
+def _octile(dr: int, dc: int) -> float:
+    """The octile length of a (dr, dc) offset, as `heuristic(..., octile=True)`."""
+    dr = abs(dr)
+    dc = abs(dc)
+    lo = min(dr, dc)
+    return float(max(dr, dc) - lo) + SQRT2 * lo
+
+
+@nb.njit(**_JIT)
+def geodesic_band(
+    dist: np.ndarray,
+    out: np.ndarray,
+    grid: Grid,
+    source: int,
+    target: int,
+    stop: np.ndarray,
+    slack: float,
+    margin: float,
+) -> tuple:
+    """The exact cost to `source` (the goal) on every cell that a path from `target` (the
+    start) costing at most (1 + slack) x the optimum + margin can enter, and an
+    admissible, consistent lower bound elsewhere; float32 into `out` (+inf on blocked
+    cells). `dist` (float64, one per cell) is scratch. Both arrays are the caller's.
+
+    A* from `source` towards `target` with h(c) = octile(c, target), which is admissible
+    and consistent (a move costs at least its length), over f = g + h in buckets one
+    unit wide. Unlike Dijkstra's keys, f may not grow along a move (a straight move
+    towards the target adds 1 to g and takes 1 from h), so a cell can improve another of
+    its own bucket: the current bucket is a FIFO that such a cell joins again (a closed
+    cell re-opens). Once a bucket is empty, every cell whose exact f is below its end is
+    closed with its exact g: f never decreases along a shortest path from the source, so
+    all of such a path was expanded in that bucket or before. A cell c on a path from the
+    target of cost C has g(c) + h(c) <= g(c) + d(c, target) <= C, so it is closed once
+    the buckets pass C. The search stops once `target` is closed at cost D and the
+    buckets pass L > (1 + slack) D + margin; then every cell that is not closed has
+    g >= L - h, and its value is max(L - h(c), octile(c, source)), a lower bound. That
+    bound is consistent too, also across the edge of the closed region (a closed c has
+    g(c) < L - h(c) <= L - h(c') + |move|), so eq (9)'s d(i,j) + d(j,T) - d(i,T) stays
+    >= 0 (up to the float32 rounding) on every move. If the search runs out of cells
+    first, every cell that is not closed is unreachable (+inf) and the field is exact.
+
+    Closed cells store -g in `dist` (-0.0 for the source), so no per-cell state array
+    is needed. Returns (completed, limit, exhausted): completed False if `stop[0]` was
+    raised (checked every 65536 cells), limit = L (cells c with out[c] + h(c) < L are
+    exact; inf if exhausted), exhausted True if every value is exact.
+    """
+    lmask = grid.lmask
+    cost = grid.cost
+    hw = grid.hw
+    wp = grid.wp
+    n = lmask.shape[0]
+    for a in range(0, n, FILL_BLOCK):
+        if a > 0 and stop[0] != 0:
+            return False, np.inf, False
+        dist[a : min(n, a + FILL_BLOCK)] = np.inf
+    off = offsets(wp)
+    # f grows by at most the move cost + 1 step of h per relaxation
+    nr = _bucket_ring(hw, 2.0)
+    ring_mask = nr - 1
+    weighted = hw != 0.0
+    tbl = _cost_table(hw)
+    tr = target // wp
+    tc = target % wp
+    inv_wp = 1.0 / wp
+    ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
+    size = np.zeros(nr, dtype=np.int64)
+    dist[source] = 0.0
+    bucket = int(_octile(source // wp - tr, source % wp - tc))
+    ring[bucket & ring_mask][0] = source
+    size[bucket & ring_mask] = 1
+    pending = 1
+    done = 0
+    stop_at = np.inf
+    while pending > 0:
+        if bucket > stop_at:
+            break
+        b = bucket & ring_mask
+        i = 0
+        while i < size[b]:
+            u = ring[b][i]
+            i += 1
+            du = dist[u]
+            # Closed (-g; -0.0 for the source): a stale or a repeated entry. An open cell
+            # popped here is always filed under this bucket: each change of its bucket
+            # files it again, and no key falls below the current bucket.
+            if math.copysign(1.0, du) < 0.0:
+                continue
+            dist[u] = -du
+            done += 1
+            if (done & 65535) == 0 and stop[0] != 0:
+                return False, np.inf, False
+            ru = int(u * inv_wp)  # u // wp without a division (exact after the fix-up)
+            cu_ = u - ru * wp
+            if cu_ < 0:
+                ru -= 1
+                cu_ += wp
+            elif cu_ >= wp:
+                ru += 1
+                cu_ -= wp
+            bits = lmask[u]
+            cu = np.int64(cost[u]) if weighted else 0
+            for k in range(8):
+                if (bits >> k) & 1 == 0:
+                    continue
+                v = u + off[k]
+                nd = du + (tbl[k * 199 + cu + np.int64(cost[v])] if weighted else STEP[k])
+                dv = dist[v]
+                closed = math.copysign(1.0, dv) < 0.0
+                if nd >= abs(dv):
+                    continue
+                hv = _octile(ru + DR[k] - tr, cu_ + DC[k] - tc)
+                t = int(nd + hv)
+                dist[v] = nd
+                if not closed and dv != np.inf and t == int(dv + hv):
+                    continue  # already filed under this bucket and not expanded yet
+                t &= ring_mask
+                if size[t] == ring[t].shape[0]:
+                    ring[t] = grow(ring[t], size[t] + 1)
+                ring[t][size[t]] = v
+                size[t] += 1
+                pending += 1
+        pending -= size[b]
+        size[b] = 0
+        bucket += 1
+        if stop_at == np.inf and math.copysign(1.0, dist[target]) < 0.0:
+            stop_at = -dist[target] * (1.0 + slack) + margin
+    exhausted = pending == 0
+    limit = np.inf if exhausted else float(bucket)
+    sr = source // wp
+    sc = source % wp
+    free = grid.free
+    for r in range(n // wp):
+        base = r * wp
+        for c in range(wp):
+            x = base + c
+            d = dist[x]
+            if math.copysign(1.0, d) < 0.0:
+                out[x] = -d
+            elif free[x] == 0 or exhausted:
+                out[x] = np.inf
+            else:
+                out[x] = max(limit - _octile(r - tr, c - tc), _octile(r - sr, c - sc))
+    return True, limit, exhausted
+
+
+@nb.njit(inline="always", **_JIT)
 def visibility_weight(
     vis_mode: int, d_ij: float, h_i: float, hfield: np.ndarray, eps: float,
     eta_field: np.ndarray, nbr: int,

@@ -10,8 +10,10 @@ it once and passes the `PreparedGrid` to `colony.plan` instead of the bool mask.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import OrderedDict
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,11 +24,47 @@ from ehaco_ros.core.params import InputError
 # Geodesic fields kept per prepared grid (one per goal; 4 bytes per cell each).
 FIELD_CACHE_SIZE = 2
 # Grids larger than this (a 2000 x 2000 map, where a full field takes about half a second)
-# compute bounded geodesic fields: to BOUND_FACTOR x d(start) + BOUND_MARGIN cells from the
-# goal.
+# compute band fields for a start (`kernels.geodesic_band`): exact on every cell that a
+# path from the start costing at most (1 + BAND_SLACK) x the optimum + BAND_MARGIN can
+# enter, a lower bound elsewhere.
 BOUNDED_FIELD_CELLS = 4_000_000
-BOUND_FACTOR = 1.5
-BOUND_MARGIN = 64.0
+BAND_SLACK = 0.005
+BAND_MARGIN = 16.0
+
+
+_band_warm = threading.Event()
+
+
+def warm_band() -> None:
+    """Compile (or load from numba's cache) the band field's kernel on a tiny grid, once
+    per process: a PreparedGrid that will compute band fields does it when it is
+    prepared (on the node's map worker), so that no plan's time budget pays for it."""
+    if _band_warm.is_set():
+        return
+    free_p = pad(np.ones((3, 3), dtype=bool))
+    n, wp, stop = free_p.shape[0], 5, np.zeros(1, dtype=np.uint8)
+    grid = K.Grid(free_p, K.legal_moves(free_p, wp, False), wp, np.zeros(n, np.uint8), 0.0)
+    for hw in (0.0, 0.01):
+        out = np.empty(n, dtype=np.float32)
+        g = grid._replace(hw=hw)
+        K.geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN)
+    _band_warm.set()
+
+
+class Field(NamedTuple):
+    """A geodesic field (`PreparedGrid.field`) and how much of it is exact.
+
+    Every value is admissible and consistent: at most the exact cost d(c, goal), and
+    d(c) <= cost of the move c -> c' + d(c') for every legal move, so eq (9)'s
+    denominator stays >= its epsilon. Values are float32 (the exact float64 cost
+    rounded to nearest), +inf on blocked cells and where the goal is unreachable.
+    """
+
+    values: np.ndarray  # float32 (n,) per padded cell: d(c, goal) or a lower bound of it
+    exact: bool  # every value is the exact cost (a full field)
+    exact_at_start: bool  # values[start] is the exact cost from the start: the optimum's
+    # cost, so a plan whose best path costs that much (up to the float32 rounding of
+    # values[start], a relative 2^-24) cannot improve. True whenever `exact`.
 
 
 def as_free(free: np.ndarray) -> np.ndarray:
@@ -108,8 +146,11 @@ class PreparedGrid:
             self.cost_p = cp.ravel()
             self.cost = cp[1:-1, 1:-1]
         self.grid = K.Grid(self.free_p, self.lmask, int(self.wp), np.empty(0, np.uint8), 0.0)
+        if self.cells > BOUNDED_FIELD_CELLS:
+            warm_band()
         self.field_computations = 0  # geodesic fields computed (not served from the cache)
-        self._fields: OrderedDict[tuple[int, float], tuple[np.ndarray, float]] = OrderedDict()
+        # (goal, hw) -> (values, start of a band field or -1, its limit, exact everywhere)
+        self._fields: OrderedDict[tuple[int, float], tuple] = OrderedDict()
         self._lock = threading.Lock()
 
     def weighted(self, cost_weight: float) -> K.Grid:
@@ -131,42 +172,87 @@ class PreparedGrid:
         self, goal: int, stop: np.ndarray | None = None, start: int | None = None,
         cost_weight: float = 0.0,
     ) -> np.ndarray | None:  # fmt: skip
-        """d(c, goal) for every padded cell c: the exact shortest-path cost in cells
-        under this grid's move rule (float32, +inf where unreachable), eq (8)/(9)'s d
-        read geodesically; with a `cost_weight` > 0 it is the cheapest weighted cost
-        (`weighted`). `goal` is a padded index. Cached per (goal, weight); None if
-        `stop[0]` was raised before the field was complete (nothing is cached then).
+        """`field(...).values` (None if the field was stopped): d(c, goal) per padded cell,
+        float32, exact or, on large grids away from near-optimal paths from `start`, a
+        lower bound (see `field`)."""
+        f = self.field(goal, stop, start, cost_weight)
+        return None if f is None else f.values
 
-        On grids of more than BOUNDED_FIELD_CELLS cells, with `start` given, the field is
-        bounded: computed outward from the goal only to BOUND_FACTOR x d(start) +
-        BOUND_MARGIN cells, +inf beyond (cells no near-shortest path enters). A cached
-        bounded field serves a later start only if that start lies within its bound.
+    def field(
+        self,
+        goal: int,
+        stop: np.ndarray | None = None,
+        start: int | None = None,
+        cost_weight: float = 0.0,
+    ) -> Field | None:
+        """The geodesic field of `goal` (a padded index): d(c, goal), the cheapest cost
+        from every padded cell c to the goal under this grid's move rule, lengths weighted
+        by the traversal cost with a `cost_weight` > 0 (`weighted`), eq (8)/(9)'s d read
+        geodesically; a `Field`. Cached per (goal, weight); None if `stop[0]` was raised
+        before the field was complete (nothing is cached then).
+
+        Without `start`, or on grids of at most BOUNDED_FIELD_CELLS cells, the field is
+        exact everywhere (`kernels.geodesic_fill`, a bucket Dijkstra). On larger grids,
+        with `start` given, it is a band field (`kernels.geodesic_band`, A* from the goal
+        towards the start): exact at the start and on every cell of every path from the
+        start costing at most (1 + BAND_SLACK) x the optimum + BAND_MARGIN (every cell an
+        ant on a near-optimal path reads), a lower bound elsewhere; `exact` is False then
+        (True if the search reached every cell it could, e.g. an unreachable start) and
+        `exact_at_start` True. A cached band field serves a later start only if that
+        start's band lies within it (a robot moving along its path); otherwise the field
+        is computed again for the new start.
         """
-        bounded = start is not None and self.cells > BOUNDED_FIELD_CELLS
+        band = start is not None and self.cells > BOUNDED_FIELD_CELLS
         grid = self.weighted(cost_weight)
         key = (goal, grid.hw)
         with self._lock:
             hit = self._fields.get(key)
             if hit is not None:
-                f, limit = hit
-                if not bounded or f[start] * BOUND_FACTOR + BOUND_MARGIN <= limit:
+                served = self._serve(hit, start if band else None)
+                if served is not None:
                     self._fields.move_to_end(key)
-                    return f
+                    return served
         flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
-        until = start if bounded else -1
-        # a numpy allocation, not a numba one: numpy backs large arrays with huge pages
-        dist = np.empty(self.cells, dtype=np.float64)
-        complete, limit = K.geodesic_fill(dist, grid, goal, flag, until, BOUND_FACTOR, BOUND_MARGIN)
+        n = self.cells
+        # numpy allocations, not numba ones: numpy backs large arrays with huge pages
+        dist = np.empty(n, dtype=np.float64)
+        if band:
+            values = np.empty(n, dtype=np.float32)
+            complete, limit, exact = K.geodesic_band(
+                dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN
+            )
+            entry = (values, start, limit, bool(exact))
+        else:
+            complete, _ = K.geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
+            values = dist.astype(np.float32) if complete else None
+            entry = (values, -1, math.inf, True)
+        del dist
         if not complete:
             return None
-        field = dist.astype(np.float32)
-        del dist
         with self._lock:
             self.field_computations += 1
-            self._fields[key] = (field, limit)
+            self._fields[key] = entry
             while len(self._fields) > FIELD_CACHE_SIZE:
                 self._fields.popitem(last=False)
-        return field
+        return Field(values, entry[3], True)
+
+    def _serve(self, entry: tuple, start: int | None) -> Field | None:
+        """The cached `entry` as the field for `start` (None: an exact field is asked
+        for), or None if it does not serve it."""
+        values, band_start, limit, exact = entry
+        if exact:
+            return Field(values, True, True)
+        if start is None:
+            return None
+        # start's band, costs up to (1 + slack) d(start) + margin, lies within the cached
+        # one: a cell c on such a path has d(c) + octile(c, band_start) <= that cost +
+        # octile(start, band_start) (triangle inequality); allow for values' rounding
+        d = float(values[start]) * (1.0 + 1e-6)
+        wp = self.wp
+        reach = K.heuristic(start // wp, start % wp, band_start // wp, band_start % wp, True)
+        if (1.0 + BAND_SLACK) * d + BAND_MARGIN + reach + 1e-3 < limit:
+            return Field(values, False, True)
+        return None
 
 
 def geodesic_distances(

@@ -1,0 +1,192 @@
+"""The geodesic field's two forms: the exact full field and the band field of large grids
+(`PreparedGrid.field`, `kernels.geodesic_fill`, `kernels.geodesic_band`).
+
+The band field is what grids of more than BOUNDED_FIELD_CELLS cells compute; the tests
+lower that threshold so that small random maps take the same path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ehaco_ros.core import ColonyParams, plan
+from ehaco_ros.core import kernels as K
+from ehaco_ros.core import prepared as P
+from ehaco_ros.core.prepared import Field, PreparedGrid
+from ehaco_ros.oracle import distances_from, optimal_cost
+
+
+@pytest.fixture
+def band_everywhere(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every grid computes band fields for a start, as a grid of > 4 M cells does."""
+    monkeypatch.setattr(P, "BOUNDED_FIELD_CELLS", 0)
+
+
+@st.composite
+def problems(draw) -> tuple:
+    h = draw(st.integers(1, 28))
+    w = draw(st.integers(1, 28))
+    density = draw(st.floats(0.0, 0.6))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31)))
+    free = rng.random((h, w)) >= density
+    goal = (draw(st.integers(0, h - 1)), draw(st.integers(0, w - 1)))
+    start = (draw(st.integers(0, h - 1)), draw(st.integers(0, w - 1)))
+    free[goal] = free[start] = True
+    weighted = draw(st.booleans())
+    cost = rng.integers(0, 100, (h, w)).astype(np.uint8) if weighted else None
+    weight = draw(st.sampled_from([1.0, 2.0, 5.0])) if weighted else 0.0
+    return free, start, goal, draw(st.booleans()), cost, weight
+
+
+def inner(grid: PreparedGrid, values: np.ndarray) -> np.ndarray:
+    h, w = grid.shape
+    return values.reshape(h + 2, w + 2)[1:-1, 1:-1]
+
+
+def inconsistency(grid: PreparedGrid, values: np.ndarray, weight: float) -> float:
+    """max over legal moves u -> v of values[u] - cost(u, v) - values[v] (<= 0: consistent)."""
+    kg = grid.weighted(weight)
+    off = K.offsets(grid.wp)
+    worst = -math.inf
+    v64 = values.astype(np.float64)
+    for k in range(8):
+        u = np.flatnonzero((grid.lmask >> k) & 1)
+        v = u + off[k]
+        step = np.full(len(u), K.STEP[k])
+        if kg.hw > 0:
+            step *= 1.0 + kg.hw * (kg.cost[u].astype(np.float64) + kg.cost[v])
+        fin = np.isfinite(v64[u])
+        if fin.any():
+            worst = max(worst, float(np.max(v64[u][fin] - step[fin] - v64[v][fin])))
+    return worst
+
+
+# band_everywhere patches a module constant for the whole test, every example alike
+@settings(
+    max_examples=200,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(problems())
+def test_the_band_field_is_exact_where_a_near_optimal_path_goes_and_a_lower_bound_elsewhere(
+    band_everywhere, problem
+):
+    free, start, goal, cut, cost, weight = problem
+    grid = PreparedGrid(free, cut, cost)
+    f = grid.field(grid.index(goal), None, grid.index(start), weight)
+    assert isinstance(f, Field) and f.values.dtype == np.float32 and f.exact_at_start
+    ours = inner(grid, f.values)
+    ref = distances_from(free, goal, cut, cost, weight)
+    ref[~free] = np.inf
+    ref32 = ref.astype(np.float32)
+    # a lower bound everywhere, +inf on blocked cells, exact at the start
+    assert np.all(ours[free] <= ref32[free])
+    assert np.all(np.isinf(ours[~free]))
+    assert ours[start] == ref32[start]
+    # exact on every cell of every path from the start within the band's slack
+    from_start = distances_from(free, start, cut, cost, weight)
+    d = ref[start]
+    near = free & (ref + from_start <= (1 + P.BAND_SLACK) * d + P.BAND_MARGIN - 1e-9)
+    assert np.array_equal(ours[near], ref32[near])
+    if f.exact:
+        assert np.array_equal(ours[free], ref32[free])
+    if not np.isfinite(d):  # unreachable: the search ran out of cells, every value exact
+        assert f.exact
+    # consistent: eq (9)'s d(i,j) + d(j,T) - d(i,T) >= 0 up to the float32 rounding
+    scale = max(1.0, float(ref[np.isfinite(ref)].max(initial=1.0)))
+    assert inconsistency(grid, f.values, weight) <= 1e-6 * scale
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problems())
+def test_the_exact_field_equals_scipy_dijkstra(problem):
+    free, _start, goal, cut, cost, weight = problem
+    grid = PreparedGrid(free, cut, cost)
+    f = grid.field(grid.index(goal), None, None, weight)
+    assert f.exact and f.exact_at_start
+    ours = inner(grid, f.values)
+    ref = distances_from(free, goal, cut, cost, weight)
+    ref[~free] = np.inf
+    assert np.array_equal(np.isinf(ours), np.isinf(ref))
+    fin = np.isfinite(ref)
+    assert np.allclose(ours[fin], ref[fin], rtol=1e-6, atol=0)
+    # the same search as kernels.geodesic_distances, into the caller's array
+    kg = grid.weighted(weight)
+    old, done, _ = K.geodesic_distances(kg, grid.index(goal), np.zeros(1, np.uint8), -1, 1.0, 0.0)
+    assert done and np.array_equal(f.values, old.astype(np.float32))
+
+
+def test_geodesic_field_returns_the_fields_values():
+    free = np.ones((30, 30), dtype=bool)
+    free[5:25, 12] = False
+    grid = PreparedGrid(free)
+    g = grid.index((29, 29))
+    assert np.array_equal(grid.geodesic_field(g), grid.field(g).values)
+    assert grid.field_computations == 1
+
+
+def test_a_band_field_serves_a_start_further_along_its_path_and_no_other(band_everywhere):
+    free = np.ones((200, 200), dtype=bool)
+    free[20:180, 100] = False
+    grid = PreparedGrid(free)
+    g = grid.index((199, 199))
+    a = grid.field(g, None, grid.index((0, 0)))
+    assert not a.exact and a.exact_at_start and grid.field_computations == 1
+    # the robot moved a little along its way: the same field, exact at the new start
+    b = grid.field(g, None, grid.index((3, 3)))
+    assert b.values is a.values and b.exact_at_start and grid.field_computations == 1
+    ref = distances_from(free, (199, 199))
+    assert inner(grid, b.values)[3, 3] == np.float32(ref[3, 3])
+    # a start far off the first one's band: computed again
+    c = grid.field(g, None, grid.index((199, 0)))
+    assert grid.field_computations == 2 and c.exact_at_start
+    assert inner(grid, c.values)[199, 0] == np.float32(ref[199, 0])
+    # without a start the exact field is asked for: a band field does not serve it
+    full = grid.field(g)
+    assert full.exact and grid.field_computations == 3
+    assert np.allclose(inner(grid, full.values)[free], ref[free], rtol=1e-6)
+    # and the exact field serves every start
+    assert grid.field(g, None, grid.index((0, 0))).exact and grid.field_computations == 3
+
+
+def test_a_stopped_band_field_is_none_and_not_cached(band_everywhere):
+    grid = PreparedGrid(np.ones((2100, 2100), dtype=bool))  # more than one fill block
+    stop = np.ones(1, dtype=np.uint8)
+    assert grid.field(grid.index((0, 0)), stop, grid.index((2099, 2099))) is None
+    assert grid.field_computations == 0 and not grid._fields
+
+
+def test_an_unreachable_start_gives_an_exact_band_field(band_everywhere):
+    free = np.ones((40, 40), dtype=bool)
+    free[:, 20] = False
+    grid = PreparedGrid(free)
+    f = grid.field(grid.index((0, 39)), None, grid.index((0, 0)))
+    assert f.exact and f.exact_at_start
+    assert np.all(np.isinf(inner(grid, f.values)[:, :21]))
+    r = plan(grid, (0, 0), (0, 39), ColonyParams.geodesic(seed=1))
+    assert r.stop_reason == "unreachable"
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_geodesic_ehaco_on_band_fields_reaches_the_optimum(band_everywhere, seed):
+    from ehaco_ros.bench import mapgen
+    from ehaco_ros.bench.common import corner_cells
+
+    free = mapgen.complex_map(120, seed=seed)
+    s, g = corner_cells(free)
+    opt = optimal_cost(free, s, g)
+    grid = PreparedGrid(free)
+    r = plan(grid, s, g, ColonyParams.geodesic(seed=seed))
+    assert not grid.field(grid.index(g), None, grid.index(s)).exact
+    assert r.success and r.cost <= opt * 1.01 + 1e-9
+
+
+def test_warm_band_compiles_once_without_preparing_a_large_grid(band_everywhere):
+    P.warm_band()
+    assert P._band_warm.is_set()
+    PreparedGrid(np.ones((3, 3), dtype=bool))  # would recurse if warming prepared a grid
