@@ -438,8 +438,9 @@ def geodesic_band(
     target of cost C has g(c) + h(c) <= g(c) + d(c, target) <= C, so it is closed once
     the buckets pass C. The search stops once `target` is closed at cost D and the
     buckets pass L > (1 + slack) D + margin; then every cell that is not closed has
-    g >= L - h, and its value is max(L - h(c), octile(c, source)), a lower bound. That
-    bound is consistent too, also across the edge of the closed region (a closed c has
+    g >= L - h, and its value is max(L - h(c), octile(c, source)) (lowered by a relative
+    1e-9 against the rounding of the float64 sums), a lower bound. That bound is
+    consistent too, also across the edge of the closed region (a closed c has
     g(c) < L - h(c) <= L - h(c') + |move|), so eq (9)'s d(i,j) + d(j,T) - d(i,T) stays
     >= 0 (up to the float32 rounding) on every move. If the search runs out of cells
     first, every cell that is not closed is unreachable (+inf) and the field is exact.
@@ -534,17 +535,26 @@ def geodesic_band(
     sr = source // wp
     sc = source % wp
     free = grid.free
+    diag = SQRT2 - 1.0
+    # The bound is lowered by a relative 1e-9: the float64 sums of the exact values may
+    # fall below the real costs by ~1e-12 (relative), and the bound must stay below them.
+    shrink = 1.0 - 1e-9
     for r in range(n // wp):
         base = r * wp
+        at = float(abs(r - tr))
+        ag = float(abs(r - sr))
         for c in range(wp):
             x = base + c
             d = dist[x]
-            if math.copysign(1.0, d) < 0.0:
+            bt = float(abs(c - tc))
+            bg = float(abs(c - sc))
+            lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bg) + diag * min(ag, bg))
+            if d <= 0.0:  # closed (open cells have g >= 1, unseen ones +inf)
                 out[x] = -d
             elif free[x] == 0 or exhausted:
                 out[x] = np.inf
             else:
-                out[x] = max(limit - _octile(r - tr, c - tc), _octile(r - sr, c - sc))
+                out[x] = lb * shrink
     return True, limit, exhausted
 
 
