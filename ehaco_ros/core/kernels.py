@@ -446,9 +446,10 @@ def geodesic_band(
     first, every cell that is not closed is unreachable (+inf) and the field is exact.
 
     Closed cells store -g in `dist` (-0.0 for the source), so no per-cell state array
-    is needed. Returns (completed, limit, exhausted): completed False if `stop[0]` was
-    raised (checked every 65536 cells), limit = L (cells c with out[c] + h(c) < L are
-    exact; inf if exhausted), exhausted True if every value is exact.
+    is needed. Returns (completed, limit, exhausted, closed): completed False if
+    `stop[0]` was raised (checked every 65536 cells), limit = L (inf if exhausted),
+    exhausted True if every value is exact, closed the number of cells with an exact
+    value that the search closed.
     """
     lmask = grid.lmask
     cost = grid.cost
@@ -457,7 +458,7 @@ def geodesic_band(
     n = lmask.shape[0]
     for a in range(0, n, FILL_BLOCK):
         if a > 0 and stop[0] != 0:
-            return False, np.inf, False
+            return False, np.inf, False, 0
         dist[a : min(n, a + FILL_BLOCK)] = np.inf
     off = offsets(wp)
     # f grows by at most the move cost + 1 step of h per relaxation
@@ -494,7 +495,7 @@ def geodesic_band(
             dist[u] = -du
             done += 1
             if (done & 65535) == 0 and stop[0] != 0:
-                return False, np.inf, False
+                return False, np.inf, False, 0
             ru = int(u * inv_wp)  # u // wp without a division (exact after the fix-up)
             cu_ = u - ru * wp
             if cu_ < 0:
@@ -539,6 +540,7 @@ def geodesic_band(
     # The bound is lowered by a relative 1e-9: the float64 sums of the exact values may
     # fall below the real costs by ~1e-12 (relative), and the bound must stay below them.
     shrink = 1.0 - 1e-9
+    closed = 0
     for r in range(n // wp):
         base = r * wp
         at = float(abs(r - tr))
@@ -551,11 +553,12 @@ def geodesic_band(
             lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bg) + diag * min(ag, bg))
             if d <= 0.0:  # closed (open cells have g >= 1, unseen ones +inf)
                 out[x] = -d
+                closed += 1
             elif free[x] == 0 or exhausted:
                 out[x] = np.inf
             else:
                 out[x] = lb * shrink
-    return True, limit, exhausted
+    return True, limit, exhausted, closed
 
 
 @nb.njit(inline="always", **_JIT)

@@ -26,9 +26,14 @@ FIELD_CACHE_SIZE = 2
 # Grids larger than this (a 2000 x 2000 map, where a full field takes about half a second)
 # compute band fields for a start (`kernels.geodesic_band`): exact on every cell that a
 # path from the start costing at most (1 + BAND_SLACK) x the optimum + BAND_MARGIN can
-# enter, a lower bound elsewhere.
+# enter, a lower bound elsewhere. An absolute margin covers what the ants use: on
+# 16 M-cell maps, 8 or 16 cells gave the same colony (ant steps and costs, 3 seeds x 10
+# iterations) as the exact field on benchmarks/field.py's three maps, while with no
+# margin the ants strayed over the band's edge (first iterations up to 1 % dearer); a
+# slack of 0.5 % on top closed 2.7 % more of the open map's cells (8.1 % instead of
+# 5.4 %) for the same colony.
 BOUNDED_FIELD_CELLS = 4_000_000
-BAND_SLACK = 0.005
+BAND_SLACK = 0.0
 BAND_MARGIN = 16.0
 
 
@@ -149,7 +154,8 @@ class PreparedGrid:
         if self.cells > BOUNDED_FIELD_CELLS:
             warm_band()
         self.field_computations = 0  # geodesic fields computed (not served from the cache)
-        # (goal, hw) -> (values, start of a band field or -1, its limit, exact everywhere)
+        # (goal, hw) -> (values, start of a band field or -1, its limit, exact everywhere,
+        # cells the band's search closed (-1 for a full field))
         self._fields: OrderedDict[tuple[int, float], tuple] = OrderedDict()
         self._lock = threading.Lock()
 
@@ -218,14 +224,14 @@ class PreparedGrid:
         dist = np.empty(n, dtype=np.float64)
         if band:
             values = np.empty(n, dtype=np.float32)
-            complete, limit, exact = K.geodesic_band(
+            complete, limit, exact, closed = K.geodesic_band(
                 dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN
             )
-            entry = (values, start, limit, bool(exact))
+            entry = (values, start, limit, bool(exact), int(closed))
         else:
             complete, _ = K.geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
             values = dist.astype(np.float32) if complete else None
-            entry = (values, -1, math.inf, True)
+            entry = (values, -1, math.inf, True, -1)
         del dist
         if not complete:
             return None
@@ -239,7 +245,7 @@ class PreparedGrid:
     def _serve(self, entry: tuple, start: int | None) -> Field | None:
         """The cached `entry` as the field for `start` (None: an exact field is asked
         for), or None if it does not serve it."""
-        values, band_start, limit, exact = entry
+        values, band_start, limit, exact, _closed = entry
         if exact:
             return Field(values, True, True)
         if start is None:
