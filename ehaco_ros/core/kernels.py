@@ -226,8 +226,17 @@ def legal(free: np.ndarray, cur: int, k: int, wp: int, allow_cut: bool) -> bool:
 @nb.njit(**_JIT)
 def legal_moves(free: np.ndarray, wp: int, allow_cut: bool) -> np.ndarray:
     """Per padded cell, the bit mask of its legal moves (bit k = move k, see `legal`)."""
+    out = np.empty(free.shape[0], dtype=np.uint8)
+    legal_moves_into(free, wp, allow_cut, out)
+    return out
+
+
+@nb.njit(**_JIT)
+def legal_moves_into(free: np.ndarray, wp: int, allow_cut: bool, out: np.ndarray) -> None:
+    """`legal_moves` into `out` (uint8, one per padded cell), so that the caller allocates
+    it (see `geodesic_fill`: numpy backs large arrays with huge pages)."""
     n = free.shape[0]
-    out = np.zeros(n, dtype=np.uint8)
+    out[:] = 0
     for c in range(wp + 1, n - wp - 1):
         if free[c] == 0:
             continue

@@ -48,7 +48,9 @@ def warm_band() -> None:
         return
     free_p = pad(np.ones((3, 3), dtype=bool))
     n, wp, stop = free_p.shape[0], 5, np.zeros(1, dtype=np.uint8)
-    grid = K.Grid(free_p, K.legal_moves(free_p, wp, False), wp, np.zeros(n, np.uint8), 0.0)
+    lmask = np.empty(n, dtype=np.uint8)
+    K.legal_moves_into(free_p, wp, False, lmask)
+    grid = K.Grid(free_p, lmask, wp, np.zeros(n, np.uint8), 0.0)
     for hw in (0.0, 0.01):
         out = np.empty(n, dtype=np.float32)
         g = grid._replace(hw=hw)
@@ -138,10 +140,10 @@ class PreparedGrid:
         self.allow_corner_cutting = bool(allow_corner_cutting)
         self.wp = w + 2
         self.free_p = pad(self.free)
-        # a numpy copy: numpy backs large arrays with huge pages, numba does not (the
+        # a numpy array: numpy backs large arrays with huge pages, numba does not (the
         # kernels' random reads of a large map then miss the TLB far less often)
         self.lmask = np.empty(self.free_p.shape[0], dtype=np.uint8)
-        self.lmask[:] = K.legal_moves(self.free_p, self.wp, self.allow_corner_cutting)
+        K.legal_moves_into(self.free_p, self.wp, self.allow_corner_cutting, self.lmask)
         self.free_count = int(np.count_nonzero(self.free))
         self.cost: np.ndarray | None = None  # (H, W) uint8 view of cost_p
         self.cost_p = np.empty(0, dtype=np.uint8)
