@@ -521,13 +521,13 @@ def geodesic_band(
                 v = u + off[k]
                 nd = du + (tbl[k * 199 + cu + np.int64(cost[v])] if weighted else STEP[k])
                 dv = dist[v]
-                closed = math.copysign(1.0, dv) < 0.0
+                was_closed = math.copysign(1.0, dv) < 0.0
                 if nd >= abs(dv):
                     continue
                 hv = _octile(ru + DR[k] - tr, cu_ + DC[k] - tc)
                 t = int(nd + hv)
                 dist[v] = nd
-                if not closed and dv != np.inf and t == int(dv + hv):
+                if not was_closed and dv != np.inf and t == int(dv + hv):
                     continue  # already filed under this bucket and not expanded yet
                 t &= ring_mask
                 if size[t] == ring[t].shape[0]:
