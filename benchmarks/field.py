@@ -44,7 +44,8 @@ calling thread in brackets, which other processes' load skews less):
    (the colony's callback) and to the outcome, the outcome, the stop reason and the
    iterations, cost / optimum, and length / octile distance of the grid path and of the
    smoothed path the node publishes (`smoothing.smooth_path`), next to the length of an
-   optimal path (steepest descent on scipy's distances).
+   optimal path (steepest descent on scipy's distances), and how long the smoothing took
+   (the node smooths every path it publishes, in the planning thread).
 
 With `--margins`, first: band fields for (slack, margin) = (0, 0), (0, 8), (0, 16),
 (0, 32), (0.005, 16) next to the exact field, the share of cells each search closed, and
@@ -325,9 +326,12 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
         cost=r.cost if r else math.inf,
         length=r.length if r else math.inf,
         smooth=math.inf,
+        smooth_s=math.nan,
     )
     if r is not None and r.success:
+        t = time.perf_counter()
         pts = smoothing.smooth_path(planned.free, r.path, planned.cost, 2.0)
+        row["smooth_s"] = time.perf_counter() - t
         row["smooth"] = smoothing.polyline_length(pts)
     return row
 
@@ -496,7 +500,8 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
                 f"/ octile: grid path {[round(r['length'] / oct_d, 3) for r in ok]}, "
                 f"smoothed {[round(r['smooth'] / oct_d, 3) for r in ok]} (median "
                 f"{smooth:.3f}; <= {TARGET_LENGTH}: "
-                f"{'PASS' if smooth <= TARGET_LENGTH else 'MISS'})"
+                f"{'PASS' if smooth <= TARGET_LENGTH else 'MISS'}); smoothing the path "
+                f"(after the plan, as the node does) {med(ok, 'smooth_s'):.3f} s"
             )
         cost_ratio = med(ok, "cost") / opt if ok else math.nan
         row[f"plan {label}"] = (took, med(rows, "first"), cost_ratio)
