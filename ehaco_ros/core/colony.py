@@ -546,22 +546,26 @@ def _geodesic(params: ColonyParams, rules: K.Rules) -> bool:
 def _visibility_field(
     params: ColonyParams, rules: K.Rules, grid: PreparedGrid, start: int, goal: int,
     stop_now: Callable[[], str | None] | None,
-) -> tuple[np.ndarray | None, bool]:  # fmt: skip
-    """d(., target) of eq (8)/(9) per cell (empty for the other rules), and whether the
-    goal is reachable from the start (the geodesic field answers that too). The field is
-    None if `stop_now` ended its computation."""
+) -> tuple[np.ndarray | None, bool, bool]:  # fmt: skip
+    """d(., target) of eq (8)/(9) per cell (empty for the other rules), whether the goal
+    is reachable from the start (the geodesic field answers that too), and whether the
+    field's value at the start is the optimum's cost (a geodesic field exact there). The
+    field is None if `stop_now` ended its computation."""
     eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
     if _geodesic(params, rules):
         field = _interruptible(
-            lambda stop: grid.geodesic_field(goal, stop, start, params.cost_weight), stop_now,
+            lambda stop: grid.field(goal, stop, start, params.cost_weight), stop_now,
             grid.cells > _WATCH_CELLS,
         )  # fmt: skip
-        return field, field is not None and bool(np.isfinite(field[start]))
+        if field is None:
+            return None, False, False
+        reach = bool(np.isfinite(field.values[start]))
+        return field.values, reach, field.exact_at_start
     if eq8_9:
         field = K.heuristic_field(grid.cells, grid.wp, goal, params.heuristic == "octile")
     else:
         field = np.empty(0, dtype=np.float64)
-    return field, K.reaches(grid.lmask, grid.wp, start, goal)
+    return field, K.reaches(grid.lmask, grid.wp, start, goal), False
 
 
 def _interruptible(
@@ -682,7 +686,7 @@ def plan(
         return no_path(why)
     rules = _rules(params, grid, g_idx)
     watched = stop_now if (cancel is not None or math.isfinite(deadline)) else None
-    hfield, reach = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
+    hfield, reach, exact_at_start = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
     if hfield is None:  # the deadline or a cancel ended the field
         return no_path(stop_now() or "time_budget")
     # Step 1 after the field: a field that the deadline ends leaves nothing to initialise
@@ -691,8 +695,14 @@ def plan(
         return no_path(stop_now() or "time_budget")
     if not reach:
         return no_path("unreachable")
-    bound[0] = lower_bound(hfield if _geodesic(params, rules) else None, start, goal, s_idx)
-    optimal = bound[0] * (1.0 + OPTIMAL_RTOL) if params.stop_at_optimum else -1.0
+    geodesic = _geodesic(params, rules)
+    bound[0] = lower_bound(hfield if geodesic else None, start, goal, s_idx)
+    # The stop needs the optimum's cost: a geodesic field exact at the start, or the
+    # octile distance, which only a path on it meets. A geodesic field that is only a
+    # lower bound there (a large map's band field, away from the band) reports its gap
+    # but never certifies.
+    certifies = exact_at_start or not geodesic
+    optimal = bound[0] * (1.0 + OPTIMAL_RTOL) if params.stop_at_optimum and certifies else -1.0
     if grid.weighted(params.cost_weight).hw > 0 and _geodesic(params, rules):
         rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.

@@ -245,8 +245,17 @@ def legal(free: np.ndarray, cur: int, k: int, wp: int, allow_cut: bool) -> bool:
 @nb.njit(**_JIT)
 def legal_moves(free: np.ndarray, wp: int, allow_cut: bool) -> np.ndarray:
     """Per padded cell, the bit mask of its legal moves (bit k = move k, see `legal`)."""
+    out = np.empty(free.shape[0], dtype=np.uint8)
+    legal_moves_into(free, wp, allow_cut, out)
+    return out
+
+
+@nb.njit(**_JIT)
+def legal_moves_into(free: np.ndarray, wp: int, allow_cut: bool, out: np.ndarray) -> None:
+    """`legal_moves` into `out` (uint8, one per padded cell), so that the caller allocates
+    it (see `geodesic_fill`: numpy backs large arrays with huge pages)."""
     n = free.shape[0]
-    out = np.zeros(n, dtype=np.uint8)
+    out[:] = 0
     for c in range(wp + 1, n - wp - 1):
         if free[c] == 0:
             continue
@@ -282,25 +291,44 @@ def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
 
 
 @nb.njit(**_JIT)
-def geodesic_distances(
-    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+def _bucket_ring(hw: float, spread: float) -> int:
+    """Buckets in the ring of a bucket queue whose keys grow by at most `spread` x the
+    costliest move (sqrt 2 x (1 + 198 hw): costs are <= 99 %) per relaxation, + 2, rounded
+    up to a power of two (so that the bucket of a key is a mask, not a division)."""
+    need = int(spread * SQRT2 * (1.0 + 198.0 * hw)) + 2
+    nr = 4
+    while nr < need:
+        nr *= 2
+    return nr
+
+
+@nb.njit(**_JIT)
+def _cost_table(hw: float) -> np.ndarray:
+    """move_cost for every move k and cost sum t = cu + cv (exactly its value: the sum of
+    two integers is exact) at k * 199 + t, read instead of computed in the inner loops;
+    empty without a traversal cost."""
+    weighted = hw != 0.0
+    tbl = np.empty(8 * 199 if weighted else 0, dtype=np.float64)
+    for k in range(8):
+        for t in range(199 if weighted else 0):
+            tbl[k * 199 + t] = STEP[k] * (1.0 + hw * np.float64(t))
+    return tbl
+
+
+@nb.njit(**_JIT)
+def geodesic_fill(
+    dist: np.ndarray,
+    grid: Grid,
+    source: int,
+    stop: np.ndarray,
+    until: int,
+    factor: float,
+    margin: float,
 ) -> tuple:
-    """Exact shortest-path cost from `source` to every cell over the legal moves of
-    `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
-    grid.hw > 0), +inf where unreachable; float64 (n,).
-
-    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (no move costs less
-    than 1), no cell of a bucket can improve another of the same bucket, so each bucket
-    is final once reached and needs no ordering inside. A move reaches at most
-    sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
-    without cost; rounded up to a power of two). Move costs are symmetric, so this is
-    also the cost from every cell to `source`.
-
-    With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
-    stops past factor * d + margin, and every cell further away stays +inf (tentative
-    distances included). Returns (dist, completed, limit): completed is False if
-    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
-    """
+    """`geodesic_distances` into `dist` (float64, one per padded cell, written here), so
+    that the caller allocates it: a numpy allocation of this size is backed by huge pages
+    (numpy asks for them), a numba one is not, and with 4 kB pages the search front of a
+    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit)."""
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
@@ -308,24 +336,15 @@ def geodesic_distances(
     limit = np.inf
     # Filled in blocks with a stop check between them: on a 100 M-cell map this first
     # touch of 800 MB takes seconds, as long as the node's whole time budget.
-    dist = np.empty(n, dtype=np.float64)
     for a in range(0, n, FILL_BLOCK):
         if a > 0 and stop[0] != 0:
-            return dist, False, limit
+            return False, limit
         dist[a : min(n, a + FILL_BLOCK)] = np.inf
     off = offsets(grid.wp)
-    need = int(SQRT2 * (1.0 + 198.0 * hw)) + 2  # costs are <= 99 %, so no move costs more
-    nr = 4  # a power of two, so that the bucket of a distance is a mask, not a division
-    while nr < need:
-        nr *= 2
+    nr = _bucket_ring(hw, 1.0)
     ring_mask = nr - 1
     weighted = hw != 0.0
-    # move_cost for every move and cost sum cu + cv (exactly its value: the sum of two
-    # integers is exact), read instead of computed in the inner loop
-    tbl = np.empty(8 * 199 if weighted else 0, dtype=np.float64)
-    for k in range(8):
-        for t in range(199 if weighted else 0):
-            tbl[k * 199 + t] = STEP[k] * (1.0 + hw * np.float64(t))
+    tbl = _cost_table(hw)
     ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
@@ -355,7 +374,7 @@ def geodesic_distances(
                 continue  # a stale entry: u improved into an earlier bucket
             done += 1
             if (done & 65535) == 0 and stop[0] != 0:
-                return dist, False, limit
+                return False, limit
             if u == until:
                 limit = factor * du + margin
             bits = lmask[u]
@@ -382,7 +401,192 @@ def geodesic_distances(
         pending -= size[b]
         size[b] = 0
         bucket += 1
-    return dist, True, limit
+    return True, limit
+
+
+@nb.njit(**_JIT)
+def geodesic_distances(
+    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+) -> tuple:
+    """Exact shortest-path cost from `source` to every cell over the legal moves of
+    `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
+    grid.hw > 0), +inf where unreachable; float64 (n,).
+
+    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (no move costs less
+    than 1), no cell of a bucket can improve another of the same bucket, so each bucket
+    is final once reached and needs no ordering inside. A move reaches at most
+    sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
+    without cost; rounded up to a power of two). Move costs are symmetric, so this is
+    also the cost from every cell to `source`.
+
+    With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
+    stops past factor * d + margin, and every cell further away stays +inf (tentative
+    distances included). Returns (dist, completed, limit): completed is False if
+    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
+    (`geodesic_fill` is the same search into an array the caller allocates.)
+    """
+    dist = np.empty(grid.lmask.shape[0], dtype=np.float64)
+    complete, limit = geodesic_fill(dist, grid, source, stop, until, factor, margin)
+    return dist, complete, limit
+
+
+@nb.njit(inline="always", **_JIT)
+def _octile(dr: int, dc: int) -> float:
+    """The octile length of a (dr, dc) offset, as `heuristic(..., octile=True)`."""
+    dr = abs(dr)
+    dc = abs(dc)
+    lo = min(dr, dc)
+    return float(max(dr, dc) - lo) + SQRT2 * lo
+
+
+@nb.njit(**_JIT)
+def geodesic_band(
+    dist: np.ndarray,
+    out: np.ndarray,
+    grid: Grid,
+    source: int,
+    target: int,
+    stop: np.ndarray,
+    slack: float,
+    margin: float,
+) -> tuple:
+    """The exact cost to `source` (the goal) on every cell that a path from `target` (the
+    start) costing at most (1 + slack) x the optimum + margin can enter, and an
+    admissible, consistent lower bound elsewhere; float32 into `out` (+inf on blocked
+    cells). `dist` (float64, one per cell) is scratch. Both arrays are the caller's.
+
+    A* from `source` towards `target` with h(c) = octile(c, target), which is admissible
+    and consistent (a move costs at least its length), over f = g + h in buckets one
+    unit wide. Unlike Dijkstra's keys, f may not grow along a move (a straight move
+    towards the target adds 1 to g and takes 1 from h), so a cell can improve another of
+    its own bucket: the current bucket is a FIFO that such a cell joins again (a closed
+    cell re-opens). Once a bucket is empty, every cell whose exact f is below its end is
+    closed with its exact g: f never decreases along a shortest path from the source, so
+    all of such a path was expanded in that bucket or before. A cell c on a path from the
+    target of cost C has g(c) + h(c) <= g(c) + d(c, target) <= C, so it is closed once
+    the buckets pass C. The search stops once `target` is closed at cost D and the
+    buckets pass L > (1 + slack) D + margin; then every cell that is not closed has
+    g >= L - h, and its value is max(L - h(c), octile(c, source)) (lowered by a relative
+    1e-9 against the rounding of the float64 sums), a lower bound. That bound is
+    consistent too, also across the edge of the closed region (a closed c has
+    g(c) < L - h(c) <= L - h(c') + |move|), so eq (9)'s d(i,j) + d(j,T) - d(i,T) stays
+    >= 0 (up to the float32 rounding) on every move. If the search runs out of cells
+    first, every cell that is not closed is unreachable (+inf) and the field is exact.
+
+    Closed cells store -g in `dist` (-0.0 for the source), so no per-cell state array
+    is needed. Returns (completed, limit, exhausted, closed): completed False if
+    `stop[0]` was raised (checked every 65536 cells), limit = L (inf if exhausted),
+    exhausted True if every value is exact, closed the number of cells with an exact
+    value that the search closed.
+    """
+    lmask = grid.lmask
+    cost = grid.cost
+    hw = grid.hw
+    wp = grid.wp
+    n = lmask.shape[0]
+    for a in range(0, n, FILL_BLOCK):
+        if a > 0 and stop[0] != 0:
+            return False, np.inf, False, 0
+        dist[a : min(n, a + FILL_BLOCK)] = np.inf
+    off = offsets(wp)
+    # f grows by at most the move cost + 1 step of h per relaxation
+    nr = _bucket_ring(hw, 2.0)
+    ring_mask = nr - 1
+    weighted = hw != 0.0
+    tbl = _cost_table(hw)
+    tr = target // wp
+    tc = target % wp
+    inv_wp = 1.0 / wp
+    ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
+    size = np.zeros(nr, dtype=np.int64)
+    dist[source] = 0.0
+    bucket = int(_octile(source // wp - tr, source % wp - tc))
+    ring[bucket & ring_mask][0] = source
+    size[bucket & ring_mask] = 1
+    pending = 1
+    done = 0
+    stop_at = np.inf
+    while pending > 0:
+        if bucket > stop_at:
+            break
+        b = bucket & ring_mask
+        i = 0
+        while i < size[b]:
+            u = ring[b][i]
+            i += 1
+            du = dist[u]
+            # Closed (-g; -0.0 for the source): a stale or a repeated entry. An open cell
+            # popped here is always filed under this bucket: each change of its bucket
+            # files it again, and no key falls below the current bucket.
+            if math.copysign(1.0, du) < 0.0:
+                continue
+            dist[u] = -du
+            done += 1
+            if (done & 65535) == 0 and stop[0] != 0:
+                return False, np.inf, False, 0
+            ru = int(u * inv_wp)  # u // wp without a division (exact after the fix-up)
+            cu_ = u - ru * wp
+            if cu_ < 0:
+                ru -= 1
+                cu_ += wp
+            elif cu_ >= wp:
+                ru += 1
+                cu_ -= wp
+            bits = lmask[u]
+            cu = np.int64(cost[u]) if weighted else 0
+            for k in range(8):
+                if (bits >> k) & 1 == 0:
+                    continue
+                v = u + off[k]
+                nd = du + (tbl[k * 199 + cu + np.int64(cost[v])] if weighted else STEP[k])
+                dv = dist[v]
+                was_closed = math.copysign(1.0, dv) < 0.0
+                if nd >= abs(dv):
+                    continue
+                hv = _octile(ru + DR[k] - tr, cu_ + DC[k] - tc)
+                t = int(nd + hv)
+                dist[v] = nd
+                if not was_closed and dv != np.inf and t == int(dv + hv):
+                    continue  # already filed under this bucket and not expanded yet
+                t &= ring_mask
+                if size[t] == ring[t].shape[0]:
+                    ring[t] = grow(ring[t], size[t] + 1)
+                ring[t][size[t]] = v
+                size[t] += 1
+                pending += 1
+        pending -= size[b]
+        size[b] = 0
+        bucket += 1
+        if stop_at == np.inf and math.copysign(1.0, dist[target]) < 0.0:
+            stop_at = -dist[target] * (1.0 + slack) + margin
+    exhausted = pending == 0
+    limit = np.inf if exhausted else float(bucket)
+    sr = source // wp
+    sc = source % wp
+    free = grid.free
+    diag = SQRT2 - 1.0
+    # The bound is lowered by a relative 1e-9: the float64 sums of the exact values may
+    # fall below the real costs by ~1e-12 (relative), and the bound must stay below them.
+    shrink = 1.0 - 1e-9
+    closed = 0
+    for r in range(n // wp):
+        base = r * wp
+        at = float(abs(r - tr))
+        ag = float(abs(r - sr))
+        for c in range(wp):
+            x = base + c
+            d = dist[x]
+            bt = float(abs(c - tc))
+            bg = float(abs(c - sc))
+            lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bg) + diag * min(ag, bg))
+            if d <= 0.0:  # closed (open cells have g >= 1, unseen ones +inf)
+                out[x] = -d
+                closed += 1
+            elif free[x] == 0 or exhausted:
+                out[x] = np.inf
+            else:
+                out[x] = lb * shrink
+    return True, limit, exhausted, closed
 
 
 @nb.njit(inline="always", **_JIT)
