@@ -37,7 +37,7 @@ calling thread in brackets, which other processes' load skews less):
    share of cells that are exact, and the peak memory it added (VmHWM after resetting it
    through /proc/self/clear_refs, minus the resident memory before);
 3. whole plans: `Pipeline.plan_cells` at the node's defaults
-   (`ColonyParams.geodesic(cost_weight=2.0, time_budget=2.0, seed=s)`,
+   (`ColonyParams.geodesic(cost_weight=2.0, time_budget=2.0, stop_at_optimum=True, seed=s)`,
    `MaskOptions(robot_radius=0.1)`, `deadline=t0 + 2.0` with t0 taken just before the
    call, the field not cached), seeds 1..`--seeds`, with the field of HEAD (bounded),
    of this change (band) and of option (c): seconds from the request to the first path
@@ -298,7 +298,9 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
     prepared._fields.clear()
     if field_fn is not None:
         prepared.field = types.MethodType(field_fn, prepared)
-    params = ColonyParams.geodesic(cost_weight=2.0, time_budget=BUDGET_S, seed=seed)
+    params = ColonyParams.geodesic(
+        cost_weight=2.0, time_budget=BUDGET_S, seed=seed, stop_at_optimum=True
+    )  # the node's defaults
     first: list[float] = []
 
     def cb(_planned, _it, path, _cost) -> None:
