@@ -20,6 +20,7 @@ unit: metres for a metric map, cells for a grid file. Cells are (row, col) of
 from __future__ import annotations
 
 import threading
+import time
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -391,6 +392,7 @@ class Pipeline:
             def cb(iteration: int, path: np.ndarray | None, cost: float) -> None:
                 callback(planned, iteration, path, cost)
 
+        deadline = self._colony_deadline(deadline, params, smooth)
         result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
                       initial_pheromone=initial, deadline=deadline)  # fmt: skip
         if result.stop_reason == "unreachable" and tol_cells > 0:
@@ -403,6 +405,25 @@ class Pipeline:
         if result.success:
             planned.route = route(planned, result.path, smooth, params.cost_weight)
         return self._outcome(planned, params)
+
+    # Smoothing a path takes up to ~5 ns x (H + W)^2 (a path of ~H + W cells whose every
+    # vertex tries lines of sight along it): 0.04 s on the Nav2 warehouse, 0.3 s on a
+    # 4000 x 4000 map. A smoothed plan's colony stops that much before the time budget, at
+    # most a quarter of it, so that the final path is smoothed within the budget.
+    SMOOTH_S_PER_CELL2 = 5e-9
+
+    def _colony_deadline(self, deadline: float | None, params: ColonyParams,
+                         smooth: bool) -> float | None:  # fmt: skip
+        """The colony's deadline (a `time.perf_counter()` value): the request's, or the
+        plan's own time budget from now, less the time to smooth the final path."""
+        now = time.perf_counter()
+        if params.time_budget > 0:
+            own = now + params.time_budget
+            deadline = own if deadline is None else min(deadline, own)
+        if deadline is None or not smooth:
+            return deadline
+        reserve = self.SMOOTH_S_PER_CELL2 * float(sum(self.grid.shape)) ** 2
+        return deadline - min(reserve, 0.25 * max(0.0, deadline - now))
 
     def _outcome(self, planned: Planned, params: ColonyParams) -> Planned:
         r, g = planned.result, self.grid

@@ -21,10 +21,10 @@ NODE = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
 # the node's default path: map (legal moves, traversal cost), goal tolerance, geodesic
 # field, both iteration forms, smoothing and the smoothed path's cost
 NODE_KERNELS = (
-    "legal_moves",
+    "legal_moves_into",
     "distance_lookup",
     "bfs_steps",
-    "geodesic_distances",
+    "geodesic_fill",
     "run_iterations",
     "walk_ants",
     "settle_iteration",
@@ -99,7 +99,7 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
 
     plain = got["euclidean"]["compiled"]
     assert plain.get("heuristic_field") == 1 and plain.get("reaches") == 1, plain
-    for kernel in ("geodesic_distances", "distance_lookup", "_smooth_indices", "_segment_walk"):
+    for kernel in ("geodesic_fill", "distance_lookup", "_smooth_indices", "_segment_walk"):
         assert kernel not in plain, (kernel, plain)
     assert got["euclidean"]["steps"][-1] == "path cost"
 
