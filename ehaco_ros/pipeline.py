@@ -19,6 +19,7 @@ unit: metres for a metric map, cells for a grid file. Cells are (row, col) of
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import OrderedDict
@@ -127,12 +128,17 @@ class Route:
     length: float
 
 
-def route(planned: Planned, cells: np.ndarray, smooth: bool, cost_weight: float) -> Route:
+def route(
+    planned: Planned, cells: np.ndarray, smooth: bool, cost_weight: float, shortcut: bool = True
+) -> Route:
     """The published form of a grid path `cells` (n, 2) of `planned`: with `smooth`,
-    any-angle shortcuts through its free cells that never raise its weighted cost,
-    resampled at one cell (core.smoothing), else the grid path itself."""
+    any-angle shortcuts through its free cells that never raise its weighted cost
+    (without `shortcut`, the grid path's own segments), resampled at one cell
+    (core.smoothing); else the grid path itself."""
     if smooth and len(cells) > 1:
-        points = smoothing.smooth_path(planned.free, cells, planned.cost, cost_weight)
+        points = np.asarray(cells, dtype=np.float64)
+        if shortcut:
+            points = smoothing.smooth_path(planned.free, cells, planned.cost, cost_weight)
         points = smoothing.resample(points, 1.0)
     else:
         points = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
@@ -152,6 +158,7 @@ class Planned:
     target_cell: Cell | None = None  # the goal planned to (moved by the tolerance)
     result: PlanResult | None = None
     route: Route | None = None  # the final path as published (`route`)
+    late: bool = False  # the budget ended before the final path could be smoothed
     detail: str = ""
 
 
@@ -386,44 +393,58 @@ class Pipeline:
             raise PlannerCancelled("cancelled before the colony started", planned)
         prepared = self.prepared(key, free, allow_cut, cost)
         initial = initial_pheromone(key) if initial_pheromone is not None else None
+        reserve, last_call, end = 0.0, math.inf, math.inf
+        if smooth:
+            reserve, end = self._smoothing_reserve(deadline, params)
+            last_call = end - reserve
         cb = None
         if callback is not None:
 
             def cb(iteration: int, path: np.ndarray | None, cost: float) -> None:
-                callback(planned, iteration, path, cost)
+                # inside the smoothing reserve the final path is due: an intermediate one
+                # would be smoothed for nothing, in the time the final one needs
+                if time.perf_counter() < last_call:
+                    callback(planned, iteration, path, cost)
 
-        deadline = self._colony_deadline(deadline, params, smooth)
         result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
-                      initial_pheromone=initial, deadline=deadline)  # fmt: skip
+                      initial_pheromone=initial, deadline=deadline, reserve=reserve)  # fmt: skip
         if result.stop_reason == "unreachable" and tol_cells > 0:
             near = nearest_free(reachable(free, start, allow_cut), goal, tol_cells)
             if near is not None:
                 target = near
                 result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
-                              initial_pheromone=initial, deadline=deadline)  # fmt: skip
+                              initial_pheromone=initial, deadline=deadline,
+                              reserve=reserve)  # fmt: skip
         planned.result, planned.target_cell = result, target
         if result.success:
-            planned.route = route(planned, result.path, smooth, params.cost_weight)
+            # past the budget (a large map's last iteration or field overran it) the grid
+            # path goes out without shortcuts (resampled as a smoothed one would be): a
+            # valid path on time rather than a smoother one late
+            planned.late = smooth and time.perf_counter() >= end
+            planned.route = route(planned, result.path, smooth, params.cost_weight,
+                                  shortcut=not planned.late)  # fmt: skip
         return self._outcome(planned, params)
 
     # Smoothing a path takes up to ~5 ns x (H + W)^2 (a path of ~H + W cells whose every
     # vertex tries lines of sight along it): 0.04 s on the Nav2 warehouse, 0.3 s on a
-    # 4000 x 4000 map. A smoothed plan's colony stops that much before the time budget, at
-    # most a quarter of it, so that the final path is smoothed within the budget.
+    # 4000 x 4000 map. Once a smoothed plan has a path, its colony stops that much before
+    # the time budget (at most a quarter of it), so that the final path is smoothed
+    # within the budget.
     SMOOTH_S_PER_CELL2 = 5e-9
 
-    def _colony_deadline(self, deadline: float | None, params: ColonyParams,
-                         smooth: bool) -> float | None:  # fmt: skip
-        """The colony's deadline (a `time.perf_counter()` value): the request's, or the
-        plan's own time budget from now, less the time to smooth the final path."""
+    def _smoothing_reserve(
+        self, deadline: float | None, params: ColonyParams
+    ) -> tuple[float, float]:
+        """(seconds kept for smoothing the final path, `colony.plan`'s `reserve`; the
+        plan's deadline, the request's or its own time budget from now, inf if none)."""
         now = time.perf_counter()
         if params.time_budget > 0:
             own = now + params.time_budget
             deadline = own if deadline is None else min(deadline, own)
-        if deadline is None or not smooth:
-            return deadline
+        if deadline is None:
+            return 0.0, math.inf
         reserve = self.SMOOTH_S_PER_CELL2 * float(sum(self.grid.shape)) ** 2
-        return deadline - min(reserve, 0.25 * max(0.0, deadline - now))
+        return min(reserve, 0.25 * max(0.0, deadline - now)), deadline
 
     def _outcome(self, planned: Planned, params: ColonyParams) -> Planned:
         r, g = planned.result, self.grid
@@ -437,7 +458,8 @@ class Pipeline:
             size = f"length {path.length * res:.2f} {u}"
             if params.cost_weight > 0:
                 size += f", weighted cost {path.cost * res:.2f} {u}"
-            planned.detail = f"{size}{shifted} ({r.stop_reason})"
+            late = ", not smoothed: the time budget ended first" if planned.late else ""
+            planned.detail = f"{size}{shifted}{late} ({r.stop_reason})"
             return planned
         if r.stop_reason == "time_budget":
             raise PlannerTimedOut(

@@ -55,3 +55,36 @@ def test_a_goal_near_unknown_space_on_willow_is_planned_as_nav2_would():
     assert planned.result.success
     with pytest.raises(GoalOccupied, match="within robot_radius 0.25 m of an obstacle"):
         pipe.plan_world(start, goal, params, MaskOptions(robot_radius=0.25, inflate_unknown=True))
+
+
+def test_a_plan_past_its_budget_publishes_the_grid_path_resampled_unshortcut(monkeypatch):
+    from ehaco_ros.core.grid import path_cost
+    from ehaco_ros.pipeline import route
+
+    v = np.zeros((40, 40), dtype=np.int8)
+    v[10:30, 20] = 100
+    pipe = Pipeline(MapGrid(v, 0.1, 0.0, 0.0, 0.0, "map"))
+    params = ColonyParams.geodesic(seed=1, stop_at_optimum=True)
+    planned = pipe.plan_cells((5, 5), (35, 35), params, MaskOptions(), smooth=True)
+    assert not planned.late and planned.route.length < planned.result.length
+    cells = planned.result.path
+    late = route(planned, cells, True, 0.0, shortcut=False)
+    steps = np.hypot(*np.diff(late.points, axis=0).T)
+    assert steps.max() <= 1.0 + 1e-9, "resampled at one cell, as a smoothed path"
+    assert late.length == pytest.approx(path_cost(cells)), "the grid path's own segments"
+    # a plan that ends past its budget takes that form and says so (the pipeline's clock
+    # jumps 10 s between the reserve and the end of the plan; the colony's is real)
+    import ehaco_ros.pipeline as P
+
+    class Clock:
+        t = 0.0
+
+        def perf_counter(self) -> float:
+            self.t += 10.0
+            return self.t
+
+    monkeypatch.setattr(P, "time", Clock())
+    late_plan = pipe.plan_cells((5, 5), (35, 35), params.replace(time_budget=2.0), MaskOptions(),
+                                smooth=True)  # fmt: skip
+    assert late_plan.late and "not smoothed: the time budget ended first" in late_plan.detail
+    assert late_plan.route.length == pytest.approx(late_plan.result.length)

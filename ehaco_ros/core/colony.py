@@ -602,6 +602,7 @@ def plan(
     initial_pheromone: np.ndarray | None = None,
     deadline: float | None = None,
     cost: np.ndarray | None = None,
+    reserve: float = 0.0,
 ) -> PlanResult:
     """Plan a path from `start` to `goal` (both (row, col)) on a bool free mask.
 
@@ -622,7 +623,10 @@ def plan(
     integer percent 0..99, is the cells' traversal cost for a bool mask (a
     `PreparedGrid` brings its own): with `params.cost_weight` > 0 every move costs
     length x (1 + cost_weight x the mean c = percent / 100 of its cells), see
-    kernels.Grid; without a cost the weight has no effect.
+    kernels.Grid; without a cost the weight has no effect. `reserve` (seconds): once a
+    path exists, the iterations stop this long before the deadline, for the caller's
+    work on the final path (the node's smoothing); the field and the search for a first
+    path may use the whole budget.
     Raises InputError / ParamError on bad input.
     """
     t0 = time.perf_counter()
@@ -643,12 +647,20 @@ def plan(
     own = t0 + params.time_budget if params.time_budget > 0 else math.inf
     deadline = min(own, deadline) if deadline is not None else own
 
+    found = [math.inf]  # the deadline once a path exists: `reserve` before the budget's
+
     def stop_now() -> str | None:
         if cancel is not None and cancel():
             return "cancelled"
-        if time.perf_counter() >= deadline:
+        if time.perf_counter() >= min(deadline, found[0]):
             return "time_budget"
         return None
+
+    def first_path(it: int, path: np.ndarray | None, cost: float) -> None:
+        if path is not None and math.isinf(found[0]):
+            found[0] = deadline - reserve
+        if callback is not None:
+            callback(it, path, cost)
 
     init = _initial_field(grid, initial_pheromone)
     h, w = grid.shape
@@ -709,7 +721,7 @@ def plan(
     token = cancel if isinstance(cancel, CancelToken) else None
     chunked = cancel is None or token is not None
     run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked, optimal)
-    reason = run.loop(callback)
+    reason = run.loop(first_path if reserve > 0 else callback)
     path = run.best_path()
     visited = run.walks.visited()
     run.walks = None
