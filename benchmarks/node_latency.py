@@ -218,7 +218,7 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
         if not ready.wait(args.timeout) or proc.poll() is not None:
             print("error: planner not ready:\n" + "\n".join(lines[-20:]))
             return
-        compiled = next((x for x in lines if "compiled in" in x), "")
+        compiled = next((x for x in lines if "numba kernels for" in x), "")
         print("node: " + compiled.split("]: ", 1)[-1])
         client = Client(args.timeout)
         first_t, final_t, node_t, cost, outcomes = [], [], [], [], []
