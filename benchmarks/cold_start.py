@@ -47,6 +47,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ehaco_ros.bench.common import cpu_ticks, own_cpu_s
+
 if TYPE_CHECKING:
     from ehaco_ros.testing.dds import Probe
 
@@ -198,26 +200,6 @@ def node_run(
     if "success" not in marks:
         raise RuntimeError(f"no make_plan Success within {timeout} s:\n{proc.output()}")
     return marks
-
-
-def cpu_ticks() -> tuple[float, float] | None:
-    """(busy, total) seconds of all CPUs since boot from /proc/stat; None where unavailable."""
-    try:
-        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    except (OSError, ValueError):
-        return None
-    hz = os.sysconf("SC_CLK_TCK")
-    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)
-    return (sum(fields[:8]) - idle) / hz, sum(fields[:8]) / hz
-
-
-def own_cpu_s() -> float:
-    """CPU seconds of this process and its reaped children."""
-    me, kids = (
-        resource.getrusage(resource.RUSAGE_SELF),
-        resource.getrusage(resource.RUSAGE_CHILDREN),
-    )
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def print_warmup(part: str, rows: list[tuple[str, dict]]) -> None:

@@ -63,7 +63,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ehaco_ros.bench.common import cpu_model
+from ehaco_ros.bench.common import cpu_model, cpu_ticks, own_cpu_s
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -118,27 +118,6 @@ def _git_commit() -> str:
         return head + ("+dirty(ehaco_ros/core)" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-
-
-def cpu_ticks() -> tuple[float, float] | None:
-    """(busy, total) seconds of all CPUs since boot from /proc/stat; None where unavailable."""
-    try:
-        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    except (OSError, ValueError):
-        return None
-    hz = os.sysconf("SC_CLK_TCK")
-    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)  # idle + iowait
-    total = sum(fields[:8])  # user nice system idle iowait irq softirq steal
-    return (total - idle) / hz, total / hz
-
-
-def own_cpu_s() -> float:
-    """CPU seconds of this process and of its reaped children."""
-    import resource
-
-    me = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def machine_info() -> dict:
