@@ -45,12 +45,19 @@ REPO = Path(__file__).resolve().parents[1]
 def parse_args(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--weights", type=float, nargs="+", default=[2.0, 5.0, 10.0])
-    ap.add_argument("--inflation", type=float, nargs="+", default=[0.55, 1.0],
-                    help="inflation_radius values, m")  # fmt: skip
-    ap.add_argument("--scaling", type=float, nargs="+", default=[1.0, 3.0, 6.0, 10.0],
-                    help="cost_scaling_factor values, 1/m")  # fmt: skip
-    ap.add_argument("--maps", nargs="+", default=None,
-                    help="maps of Exp. 11 (default: all of them)")  # fmt: skip
+    ap.add_argument(
+        "--inflation", type=float, nargs="+", default=[0.55, 1.0], help="inflation_radius values, m"
+    )
+    ap.add_argument(
+        "--scaling",
+        type=float,
+        nargs="+",
+        default=[1.0, 3.0, 6.0, 10.0],
+        help="cost_scaling_factor values, 1/m",
+    )
+    ap.add_argument(
+        "--maps", nargs="+", default=None, help="maps of Exp. 11 (default: all of them)"
+    )
     return ap.parse_args(argv)
 
 
@@ -67,14 +74,19 @@ def main(argv=None) -> int:
     names = args.maps or list(C.MAP_INDEX)
     unknown = [n for n in names if n not in C.MAP_INDEX]
     if unknown:
-        print(f"clearance_sweep: unknown map {', '.join(unknown)}; the maps are "
-              f"{', '.join(C.MAP_INDEX)}", file=sys.stderr)  # fmt: skip
+        print(
+            f"clearance_sweep: unknown map {', '.join(unknown)}; the maps are "
+            f"{', '.join(C.MAP_INDEX)}",
+            file=sys.stderr,
+        )
         return 2
     settings = list(itertools.product(args.weights, args.inflation, args.scaling))
-    print(f"clearance_sweep: {datetime.datetime.now().isoformat(timespec='seconds')}, "
-          f"{os.cpu_count()} CPUs; {len(settings)} settings; target: >= "
-          f"{C.TARGET_CLEARANCE_M} m where >= {C.WIDE_M} m wide, length <= "
-          f"{C.TARGET_LENGTH_RATIO} x shortest")  # fmt: skip
+    print(
+        f"clearance_sweep: {datetime.datetime.now().isoformat(timespec='seconds')}, "
+        f"{os.cpu_count()} CPUs; {len(settings)} settings; target: >= "
+        f"{C.TARGET_CLEARANCE_M} m where >= {C.WIDE_M} m wide, length <= "
+        f"{C.TARGET_LENGTH_RATIO} x shortest"
+    )
     t_start = time.perf_counter()
     met: dict = {s: [] for s in settings}
     reference = []
@@ -82,8 +94,7 @@ def main(argv=None) -> int:
         grid = C.load_grid(name)
         pipe = Pipeline(grid)
         _key, _raw, free = pipe.masks(C.mask_options())
-        index = C.ObstacleIndex(C.obstacle_mask(grid.values, C.OCCUPIED_THRESHOLD),
-                                grid.resolution)  # fmt: skip
+        index = C.ObstacleIndex(C.obstacle_mask(grid.values, C.OCCUPIED_THRESHOLD), grid.resolution)
         # the cells a path that keeps the target avoids, two ways. "centre": the centre is
         # in wide space and nearer than the target, the target's own band read at cell
         # centres. "safe": some corner or the centre is in wide space and the centre is
@@ -106,11 +117,15 @@ def main(argv=None) -> int:
         # keeps only its last one, and the pairs would otherwise recompute it
         costs = {
             (infl, scale): pipe.traversal_cost(
-                MaskOptions(robot_radius=C.ROBOT_RADIUS_M, inflation_radius=infl,
-                            cost_scaling_factor=scale, occupied_threshold=C.OCCUPIED_THRESHOLD)
+                MaskOptions(
+                    robot_radius=C.ROBOT_RADIUS_M,
+                    inflation_radius=infl,
+                    cost_scaling_factor=scale,
+                    occupied_threshold=C.OCCUPIED_THRESHOLD,
+                )
             )
             for infl, scale in dict.fromkeys((i, k) for _w, i, k in settings)
-        }  # fmt: skip
+        }
         trim = C.TRIM_M / grid.resolution
 
         def measure(mask, path, cost, w, shortest, index=index):
@@ -132,8 +147,9 @@ def main(argv=None) -> int:
                 allowed = free & ~(forbidden[kind] & ~ends)
                 ref = C.optimal_path(allowed, s, g, None, 0.0)
                 found = len(ref) > 0
-                row.append(measure(allowed, ref, None, 0.0, shortest) if found
-                           else (None, math.inf, False))  # fmt: skip
+                row.append(
+                    measure(allowed, ref, None, 0.0, shortest) if found else (None, math.inf, False)
+                )
             reference.append(row)
             for st in settings:
                 w, infl, scale = st
@@ -147,8 +163,9 @@ def main(argv=None) -> int:
     print("\nweighted optimum per setting (cost_weight, inflation_radius m, cost_scaling_factor):")
     for st, rows in met.items():
         n = sum(r[3] for r in rows)
-        print(f"  w {st[0]:g}, inflation {st[1]:g}, scaling {st[2]:g}: target met on "
-              f"{n}/{len(rows)}")  # fmt: skip
+        print(
+            f"  w {st[0]:g}, inflation {st[1]:g}, scaling {st[2]:g}: target met on {n}/{len(rows)}"
+        )
         for label, wide, ratio, ok in rows:
             if not ok:
                 print(f"      miss {label}: min where wide {fmt(wide)}, length {ratio:.3f} x")

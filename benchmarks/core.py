@@ -108,13 +108,26 @@ def _git_commit() -> str:
     try:
         head = subprocess.run(
             ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
-            capture_output=True, text=True, check=True, timeout=10,
-        ).stdout.strip()  # fmt: skip
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "--no-optional-locks", "-C", str(REPO), "diff", "--quiet", "HEAD", "--",
-             "ehaco_ros/core"],
-            capture_output=True, timeout=10,
-        ).returncode  # fmt: skip
+            [
+                "git",
+                "--no-optional-locks",
+                "-C",
+                str(REPO),
+                "diff",
+                "--quiet",
+                "HEAD",
+                "--",
+                "ehaco_ros/core",
+            ],
+            capture_output=True,
+            timeout=10,
+        ).returncode
         return head + ("+dirty(ehaco_ros/core)" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -284,8 +297,12 @@ def load_trap(seed: int) -> BenchMap:
 
     free = complex_map(1000, seed)
     s, g = corner_cells(free)
-    return BenchMap(f"trap 1000x1000 seed {seed}", free, [Query("corner to corner", s, g)],
-                    f"ehaco_ros.bench.mapgen.complex_map(1000, {seed})")  # fmt: skip
+    return BenchMap(
+        f"trap 1000x1000 seed {seed}",
+        free,
+        [Query("corner to corner", s, g)],
+        f"ehaco_ros.bench.mapgen.complex_map(1000, {seed})",
+    )
 
 
 def write_movingai(free: np.ndarray, path: Path) -> None:
@@ -356,8 +373,13 @@ def phase_timers() -> Iterator[dict]:
     from ehaco_ros.core import colony
     from ehaco_ros.core import kernels as K
 
-    acc = {"walk_ants_s": 0.0, "walk_ants_calls": 0, "walk_steps": 0,
-           "walks_run_s": 0.0, "walks_run_calls": 0}  # fmt: skip
+    acc = {
+        "walk_ants_s": 0.0,
+        "walk_ants_calls": 0,
+        "walk_steps": 0,
+        "walks_run_s": 0.0,
+        "walks_run_calls": 0,
+    }
     lock = threading.Lock()
     walk_ants, run = K.walk_ants, colony._Walks.run
 
@@ -400,18 +422,34 @@ def one_plan(free: np.ndarray, q: Query, params: object) -> tuple[dict, object]:
         cpu = time.process_time() - c
     dj = q.dijkstra_s.get("median", math.nan)
     return {
-        "query": q.name, "seed": params.seed, "threads": params.threads,
-        "heuristic": params.heuristic, "success": bool(r.success), "wall_s": wall,
-        "cpu_s": cpu, "cost": r.cost, "optimum": q.optimum, "cost_ratio": r.cost / q.optimum,
-        "dijkstra_s": dj, "time_vs_dijkstra": wall / dj, "iterations": r.iterations,
-        "ant_steps": r.ant_steps, "lost_ants": r.lost_ants, "stop_reason": r.stop_reason,
-        "steps_per_s": r.ant_steps / wall, **acc,
+        "query": q.name,
+        "seed": params.seed,
+        "threads": params.threads,
+        "heuristic": params.heuristic,
+        "success": bool(r.success),
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "cost": r.cost,
+        "optimum": q.optimum,
+        "cost_ratio": r.cost / q.optimum,
+        "dijkstra_s": dj,
+        "time_vs_dijkstra": wall / dj,
+        "iterations": r.iterations,
+        "ant_steps": r.ant_steps,
+        "lost_ants": r.lost_ants,
+        "stop_reason": r.stop_reason,
+        "steps_per_s": r.ant_steps / wall,
+        **acc,
         "walk_steps_per_s": acc["walk_steps"] / max(acc["walk_ants_s"], 1e-12),
-    }, r  # fmt: skip
+    }, r
 
 
-def run_colonies(bm: BenchMap, make: Callable[[int], object], seeds: Sequence[int],
-                 queries: Sequence[Query] | None = None) -> list[dict]:  # fmt: skip
+def run_colonies(
+    bm: BenchMap,
+    make: Callable[[int], object],
+    seeds: Sequence[int],
+    queries: Sequence[Query] | None = None,
+) -> list[dict]:
     """One plan per (query, seed) with params `make(seed)`; prints a line per plan."""
     runs = []
     for q in queries if queries is not None else bm.queries:
@@ -419,10 +457,12 @@ def run_colonies(bm: BenchMap, make: Callable[[int], object], seeds: Sequence[in
             run, _ = one_plan(bm.free, q, make(seed))
             run["map"] = bm.name
             runs.append(run)
-            print(f"     {q.name} seed {seed}: {run['wall_s']:.3f} s = "
-                  f"{run['time_vs_dijkstra']:.2f} x dijkstra ({run['dijkstra_s']:.3f} s), "
-                  f"cost/optimum {run['cost_ratio']:.5f}, {run['ant_steps'] / 1e6:.2f} M steps, "
-                  f"{run['lost_ants']} lost, {run['stop_reason']}")  # fmt: skip
+            print(
+                f"     {q.name} seed {seed}: {run['wall_s']:.3f} s = "
+                f"{run['time_vs_dijkstra']:.2f} x dijkstra ({run['dijkstra_s']:.3f} s), "
+                f"cost/optimum {run['cost_ratio']:.5f}, {run['ant_steps'] / 1e6:.2f} M steps, "
+                f"{run['lost_ants']} lost, {run['stop_reason']}"
+            )
     return runs
 
 
@@ -471,18 +511,23 @@ def thread_case(name: str, free: np.ndarray, q: Query, params: object) -> dict:
         del r
     a, b = results[1], results[2]
     identical = bool(
-        np.array_equal(a.path, b.path) and a.cost == b.cost and a.ant_steps == b.ant_steps
+        np.array_equal(a.path, b.path)
+        and a.cost == b.cost
+        and a.ant_steps == b.ant_steps
         and runs[1]["digest"] == runs[2]["digest"]
-    )  # fmt: skip
+    )
     del results, a, b
     one, two = runs[1], runs[2]
     return {
-        "case": name, "query": q.name, "heuristic": params.heuristic, "runs": [one, two],
+        "case": name,
+        "query": q.name,
+        "heuristic": params.heuristic,
+        "runs": [one, two],
         "identical": identical,
         "walk_share_1": one["walks_run_s"] / one["wall_s"],
         "walk_speedup": one["walks_run_s"] / max(two["walks_run_s"], 1e-12),
         "plan_speedup": one["wall_s"] / two["wall_s"],
-    }  # fmt: skip
+    }
 
 
 # --------------------------------------------------------------------------- subprocesses
@@ -549,9 +594,12 @@ def run_child(code: str, args: Sequence[str] = (), env: dict | None = None) -> d
     with tempfile.TemporaryFile() as err:
         t = time.perf_counter()
         p = subprocess.Popen(
-            [sys.executable, "-c", code, *args], stdout=subprocess.PIPE, stderr=err,
-            env=env, cwd=tempfile.gettempdir(),
-        )  # fmt: skip
+            [sys.executable, "-c", code, *args],
+            stdout=subprocess.PIPE,
+            stderr=err,
+            env=env,
+            cwd=tempfile.gettempdir(),
+        )
         out = p.stdout.read() if p.stdout else b""
         _, status, usage = os.wait4(p.pid, 0)
         wall = time.perf_counter() - t
@@ -609,8 +657,13 @@ def measure_memory(size: int, heuristics: Sequence[str]) -> dict:
     /proc/self/status (VmHWM = peak RSS of the process, imports and map reading included).
     """
     free, attempts = generate_obstacle_map(size, blocked_fraction=MEMORY_BLOCKED)
-    out = {"size": size, "digest": map_digest(free), "attempts": attempts,
-           "blocked": float(1 - free.mean()), "runs": {}}  # fmt: skip
+    out = {
+        "size": size,
+        "digest": map_digest(free),
+        "attempts": attempts,
+        "blocked": float(1 - free.mean()),
+        "runs": {},
+    }
     with tempfile.TemporaryDirectory(prefix="ehaco-bench-") as tmp:
         path = Path(tmp) / f"generated_{size}.map"
         write_movingai(free, path)
@@ -618,8 +671,22 @@ def measure_memory(size: int, heuristics: Sequence[str]) -> dict:
         out["file_bytes"] = path.stat().st_size
         for h in heuristics:
             g = f"{size - 1},{size - 1}"
-            res = run_child(_CLI_CHILD, ["plan", str(path), "--start", "0,0", "--goal", g,
-                                         "--heuristic", h, "--seed", "1", "--json"])  # fmt: skip
+            res = run_child(
+                _CLI_CHILD,
+                [
+                    "plan",
+                    str(path),
+                    "--start",
+                    "0,0",
+                    "--goal",
+                    g,
+                    "--heuristic",
+                    h,
+                    "--seed",
+                    "1",
+                    "--json",
+                ],
+            )
             res["peak_bytes"] = res["end"]["VmHWM"]
             out["runs"][h] = res
     return out
@@ -644,13 +711,20 @@ def _mb(b: float) -> str:
 
 def _print_map(bm: BenchMap) -> None:
     h, w = bm.free.shape
-    print(f"\n   {bm.name}: {h}x{w}, {1 - bm.free.mean():.1%} blocked, digest "
-          f"{map_digest(bm.free)}, {bm.source}; graph build {_mmm(bm.build_s)} s")  # fmt: skip
+    print(
+        f"\n   {bm.name}: {h}x{w}, {1 - bm.free.mean():.1%} blocked, digest "
+        f"{map_digest(bm.free)}, {bm.source}; graph build {_mmm(bm.build_s)} s"
+    )
     for q in bm.queries:
-        agree = "" if q.optimum == q.dijkstra_cost else (
-            f", dijkstra cost/optimum {q.dijkstra_cost / q.optimum:.6f}")  # fmt: skip
-        print(f"     {q.name}: {q.start} -> {q.goal}, optimum {q.optimum:.3f}, dijkstra call "
-              f"{_mmm(q.dijkstra_s)} s{agree}")  # fmt: skip
+        agree = (
+            ""
+            if q.optimum == q.dijkstra_cost
+            else (f", dijkstra cost/optimum {q.dijkstra_cost / q.optimum:.6f}")
+        )
+        print(
+            f"     {q.name}: {q.start} -> {q.goal}, optimum {q.optimum:.3f}, dijkstra call "
+            f"{_mmm(q.dijkstra_s)} s{agree}"
+        )
 
 
 def run_paris_paper(paris: BenchMap, seeds: Sequence[int], rounds: int) -> dict:
@@ -766,7 +840,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="skip the fresh-process measurements (first plan, cold, memory)",
     )
-    args = ap.parse_args(argv)  # fmt: skip
+    args = ap.parse_args(argv)
 
     quick = args.quick
     n_seeds = args.seeds or (1 if quick else 3)
@@ -801,8 +875,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     warm = core.warmup()
     out["warmup_s"] = warm
-    print(f"  in-process core.warmup() (compile or cache load): {warm:.2f} s; "
-          f"threads default = {available_cores()} usable cores")  # fmt: skip
+    print(
+        f"  in-process core.warmup() (compile or cache load): {warm:.2f} s; "
+        f"threads default = {available_cores()} usable cores"
+    )
 
     if args.only == "paris-paper":
         paris = load_paris(args.paris, args.scen_rows or 1)
@@ -845,8 +921,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _finish(out, targets, t_start, ticks0, own0, args.json)
 
     # ---- maps and references
-    print(f"\n== maps and reference (scipy dijkstra, full single-source tree, median of "
-          f"{repeats})")  # fmt: skip
+    print(f"\n== maps and reference (scipy dijkstra, full single-source tree, median of {repeats})")
     t = time.perf_counter()
     maps = [load_warehouse(n_far), load_paris(args.paris, n_rows)]
     maps += [load_trap(s) for s in traps]
@@ -854,32 +929,53 @@ def main(argv: Sequence[str] | None = None) -> int:
         time_reference(bm, repeats)
         _print_map(bm)
     print(f"   (maps, queries and references: {time.perf_counter() - t:.1f} s)")
-    out["maps"] = [{
-        "name": bm.name, "shape": list(bm.free.shape), "blocked": float(1 - bm.free.mean()),
-        "digest": map_digest(bm.free), "source": bm.source, "build_s": bm.build_s,
-        "queries": [{"name": q.name, "start": q.start, "goal": q.goal, "optimum": q.optimum,
-                     "dijkstra_s": q.dijkstra_s, "dijkstra_cost": q.dijkstra_cost}
-                    for q in bm.queries],
-    } for bm in maps]  # fmt: skip
+    out["maps"] = [
+        {
+            "name": bm.name,
+            "shape": list(bm.free.shape),
+            "blocked": float(1 - bm.free.mean()),
+            "digest": map_digest(bm.free),
+            "source": bm.source,
+            "build_s": bm.build_s,
+            "queries": [
+                {
+                    "name": q.name,
+                    "start": q.start,
+                    "goal": q.goal,
+                    "optimum": q.optimum,
+                    "dijkstra_s": q.dijkstra_s,
+                    "dijkstra_cost": q.dijkstra_cost,
+                }
+                for q in bm.queries
+            ],
+        }
+        for bm in maps
+    ]
     by_name = {bm.name: bm for bm in maps}
     wh, paris = by_name["warehouse"], by_name["Paris_0_1024"]
 
     # ---- 1. geodesic default colony
-    print(f"\n== 1. the CLI's geodesic default colony: ColonyParams.geodesic(seed=s, "
-          f"stop_at_optimum=True) (epsilon {ColonyParams.geodesic().epsilon:g}, threads "
-          f"default), seeds {seeds}; plan time includes preparing the grid and the geodesic "
-          f"field")  # fmt: skip
+    print(
+        f"\n== 1. the CLI's geodesic default colony: ColonyParams.geodesic(seed=s, "
+        f"stop_at_optimum=True) (epsilon {ColonyParams.geodesic().epsilon:g}, threads "
+        f"default), seeds {seeds}; plan time includes preparing the grid and the geodesic "
+        f"field"
+    )
     geo: list[dict] = []
     for bm in maps:
         print(f"   {bm.name}")
-        geo += run_colonies(bm, lambda s: ColonyParams.geodesic(seed=s, stop_at_optimum=True),
-                            seeds)  # fmt: skip
+        geo += run_colonies(
+            bm, lambda s: ColonyParams.geodesic(seed=s, stop_at_optimum=True), seeds
+        )
     cr, tr = _ratio_summary(geo)
     geo_ok = cr["median"] <= TARGET_RATIO_MEDIAN and cr["max"] <= TARGET_RATIO_MAX
-    certified = all(r["stop_reason"] == "optimal" and r["cost_ratio"] <= 1 + OPTIMAL_RTOL
-                    for r in geo)  # fmt: skip
-    print(f"   all {cr['n']} plans: cost/optimum {_mmm(cr, fmt='{:.7f}')} [target median <= "
-          f"{TARGET_RATIO_MEDIAN}, max <= {TARGET_RATIO_MAX}: {_verdict(geo_ok)}]")  # fmt: skip
+    certified = all(
+        r["stop_reason"] == "optimal" and r["cost_ratio"] <= 1 + OPTIMAL_RTOL for r in geo
+    )
+    print(
+        f"   all {cr['n']} plans: cost/optimum {_mmm(cr, fmt='{:.7f}')} [target median <= "
+        f"{TARGET_RATIO_MEDIAN}, max <= {TARGET_RATIO_MAX}: {_verdict(geo_ok)}]"
+    )
     print(
         f"   stop 'optimal' at the optimum (1e-6): "
         f"{sum(r['stop_reason'] == 'optimal' for r in geo)}/{len(geo)} "
@@ -894,12 +990,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"   {kind}: plan time / dijkstra call median {statistics.median(rs):.2f}, max "
             f"{max(rs):.2f} [target every plan <= {limit:g}x: {_verdict(ok)}]"
         )
-    out["geodesic"] = {"runs": geo, "cost_ratio": cr, "time_vs_dijkstra": tr,
-                       "certified": certified}  # fmt: skip
+    out["geodesic"] = {
+        "runs": geo,
+        "cost_ratio": cr,
+        "time_vs_dijkstra": tr,
+        "certified": certified,
+    }
 
     # ---- 2. paper mode
-    print(f"\n== 2. paper mode: ColonyParams(seed=s) (Euclidean d, epsilon "
-          f"{ColonyParams().epsilon:g}, threads default), seeds {seeds}")  # fmt: skip
+    print(
+        f"\n== 2. paper mode: ColonyParams(seed=s) (Euclidean d, epsilon "
+        f"{ColonyParams().epsilon:g}, threads default), seeds {seeds}"
+    )
     paper: dict[str, list[dict]] = {}
     if not quick:  # 1.5 to 2 minutes a plan: one seed
         print(f"   {wh.name} (far query only, seed {seeds[0]})")
@@ -911,8 +1013,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for key, runs in paper.items():
         c, tt = _ratio_summary(runs)
         w_ = _stats([r["wall_s"] for r in runs])
-        print(f"   {key}: time {_mmm(w_)} s = {_mmm(tt, fmt='{:.1f}')} x dijkstra, "
-              f"cost/optimum {_mmm(c, fmt='{:.4f}')} (report only)")  # fmt: skip
+        print(
+            f"   {key}: time {_mmm(w_)} s = {_mmm(tt, fmt='{:.1f}')} x dijkstra, "
+            f"cost/optimum {_mmm(c, fmt='{:.4f}')} (report only)"
+        )
     out["paper"] = paper
 
     # ---- 3 + 4. steps/s and thread scaling
@@ -921,33 +1025,47 @@ def main(argv: Sequence[str] | None = None) -> int:
         "(walk = wall time of colony._Walks.run calls; steps/s in walk_ants at threads=1)"
     )
     ceiling = machine_scaling()
-    print(f"   machine ceiling, same run: a pure-compute numba loop (no memory traffic) runs "
-          f"{ceiling:.2f}x as fast on 2 threads as on 1 (2.00 = two full cores)")  # fmt: skip
+    print(
+        f"   machine ceiling, same run: a pure-compute numba loop (no memory traffic) runs "
+        f"{ceiling:.2f}x as fast on 2 threads as on 1 (2.00 = two full cores)"
+    )
     cases = [("paper, Paris longest row", paris.free, paris.queries[0], ColonyParams(seed=1))]
     big = 1024 if quick else 4096
     free_big, _ = generate_obstacle_map(big, blocked_fraction=MEMORY_BLOCKED)
     q_big = Query("corner to corner", (0, 0), (big - 1, big - 1))
     time_reference(BenchMap(f"generated {big}", free_big, [q_big], ""), 1)
-    cases.append((f"geodesic, generated {big}^2 (blocked {MEMORY_BLOCKED:.0%}, seed {MAP_SEED})",
-                  free_big, q_big, ColonyParams.geodesic(seed=1)))  # fmt: skip
+    cases.append(
+        (
+            f"geodesic, generated {big}^2 (blocked {MEMORY_BLOCKED:.0%}, seed {MAP_SEED})",
+            free_big,
+            q_big,
+            ColonyParams.geodesic(seed=1),
+        )
+    )
     scaling = []
     for name, free, q, params in cases:
         c = thread_case(name, free, q, params)
         scaling.append(c)
         one, two = c["runs"]
-        print(f"   {name}: cost/optimum {one['cost_ratio']:.4f}, {one['ant_steps'] / 1e6:.1f} M "
-              f"steps, dijkstra call {one['dijkstra_s']:.3f} s")  # fmt: skip
+        print(
+            f"   {name}: cost/optimum {one['cost_ratio']:.4f}, {one['ant_steps'] / 1e6:.1f} M "
+            f"steps, dijkstra call {one['dijkstra_s']:.3f} s"
+        )
         for r in (one, two):
-            print(f"     threads={r['threads']}: plan {r['wall_s']:.3f} s "
-                  f"({r['steps_per_s'] / 1e6:.2f} M steps/s whole colony), walk phase "
-                  f"{r['walks_run_s']:.3f} s ({r['walks_run_s'] / r['wall_s']:.0%} of the plan), "
-                  f"walk_ants {r['walk_ants_s']:.3f} s summed over {r['walk_ants_calls']} calls "
-                  f"= {r['walk_steps_per_s'] / 1e6:.2f} M steps/s")  # fmt: skip
-        print(f"     identical results (path, cost, ant_steps, pheromone): "
-              f"{'yes' if c['identical'] else 'NO'}; speed-up walk "
-              f"{c['walk_speedup']:.2f}x [target >= {TARGET_WALK_SPEEDUP}: "
-              f"{_verdict(c['walk_speedup'] >= TARGET_WALK_SPEEDUP)}], whole plan "
-              f"{c['plan_speedup']:.2f}x")  # fmt: skip
+            print(
+                f"     threads={r['threads']}: plan {r['wall_s']:.3f} s "
+                f"({r['steps_per_s'] / 1e6:.2f} M steps/s whole colony), walk phase "
+                f"{r['walks_run_s']:.3f} s ({r['walks_run_s'] / r['wall_s']:.0%} of the plan), "
+                f"walk_ants {r['walk_ants_s']:.3f} s summed over {r['walk_ants_calls']} calls "
+                f"= {r['walk_steps_per_s'] / 1e6:.2f} M steps/s"
+            )
+        print(
+            f"     identical results (path, cost, ant_steps, pheromone): "
+            f"{'yes' if c['identical'] else 'NO'}; speed-up walk "
+            f"{c['walk_speedup']:.2f}x [target >= {TARGET_WALK_SPEEDUP}: "
+            f"{_verdict(c['walk_speedup'] >= TARGET_WALK_SPEEDUP)}], whole plan "
+            f"{c['plan_speedup']:.2f}x"
+        )
     del free_big
     out["scaling"] = scaling
     out["machine_ceiling_2_threads"] = ceiling
@@ -956,10 +1074,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     colony_sps = statistics.median(r["steps_per_s"] for r in walk1)
     dominated = [c for c in scaling if c["walk_share_1"] >= 0.5]
     speedups = [c["walk_speedup"] for c in (dominated or scaling)]
-    print(f"   inside walk_ants, threads=1, median over the cases: {walk_sps / 1e6:.2f} M "
-          f"steps/s [target >= {TARGET_WALK_STEPS_PER_S / 1e6:.0f} M: "
-          f"{_verdict(walk_sps >= TARGET_WALK_STEPS_PER_S)}]; whole colony "
-          f"{colony_sps / 1e6:.2f} M steps/s")  # fmt: skip
+    print(
+        f"   inside walk_ants, threads=1, median over the cases: {walk_sps / 1e6:.2f} M "
+        f"steps/s [target >= {TARGET_WALK_STEPS_PER_S / 1e6:.0f} M: "
+        f"{_verdict(walk_sps >= TARGET_WALK_STEPS_PER_S)}]; whole colony "
+        f"{colony_sps / 1e6:.2f} M steps/s"
+    )
 
     # ---- 5 + 6. fresh subprocesses
     sub: dict = {}
@@ -969,47 +1089,82 @@ def main(argv: Sequence[str] | None = None) -> int:
         mem = measure_memory(args.memory_size, hs)
         sub["memory"] = mem
         n = mem["size"]
-        print(f"   CLI plan on generated {n}^2 (seed {MAP_SEED}, {mem['blocked']:.1%} blocked, "
-              f"digest {mem['digest']}, .map file {_mb(mem['file_bytes'])}), (0,0) -> "
-              f"({n - 1},{n - 1}), --seed 1:")  # fmt: skip
+        print(
+            f"   CLI plan on generated {n}^2 (seed {MAP_SEED}, {mem['blocked']:.1%} blocked, "
+            f"digest {mem['digest']}, .map file {_mb(mem['file_bytes'])}), (0,0) -> "
+            f"({n - 1},{n - 1}), --seed 1:"
+        )
         for h, r in mem["runs"].items():
-            print(f"     --heuristic {h}: plan {r['time_s']:.2f} s (CLI {r['cli_wall_s']:.2f} s), "
-                  f"cost {r['cost']:.1f}, {r['ant_steps'] / 1e6:.1f} M steps; RSS after "
-                  f"import {_mb(r['after_import']['VmRSS'])}, peak VmHWM "
-                  f"{_mb(r['peak_bytes'])}")  # fmt: skip
+            print(
+                f"     --heuristic {h}: plan {r['time_s']:.2f} s (CLI {r['cli_wall_s']:.2f} s), "
+                f"cost {r['cost']:.1f}, {r['ant_steps'] / 1e6:.1f} M steps; RSS after "
+                f"import {_mb(r['after_import']['VmRSS'])}, peak VmHWM "
+                f"{_mb(r['peak_bytes'])}"
+            )
         fp = measure_first_plan(2 if quick else 5)
         sub["first_plan_warm"] = fp
-        print(f"   warm cache: import ehaco_ros.core {_mmm(fp['import_s'])} s + first plan "
-              f"(64x64) {_mmm(fp['plan_s'])} s = {_mmm(fp['import_plus_plan_s'])} s; "
-              f"whole process {_mmm(fp['process_wall_s'])} s")  # fmt: skip
+        print(
+            f"   warm cache: import ehaco_ros.core {_mmm(fp['import_s'])} s + first plan "
+            f"(64x64) {_mmm(fp['plan_s'])} s = {_mmm(fp['import_plus_plan_s'])} s; "
+            f"whole process {_mmm(fp['process_wall_s'])} s"
+        )
         cold = measure_cold_compile(1 if quick else 2)
         sub["cold_compile"] = cold
-        print(f"   cold cache (empty NUMBA_CACHE_DIR): import + first plan "
-              f"{_mmm(cold['import_plus_plan_s'])} s, whole process "
-              f"{_mmm(cold['process_wall_s'])} s")  # fmt: skip
+        print(
+            f"   cold cache (empty NUMBA_CACHE_DIR): import + first plan "
+            f"{_mmm(cold['import_plus_plan_s'])} s, whole process "
+            f"{_mmm(cold['process_wall_s'])} s"
+        )
     out["subprocess"] = sub
 
     paris_paper = statistics.median(r["wall_s"] for r in paper["paris"])
     targets = [
-        ("geodesic cost/optimum, median", cr["median"], f"<= {TARGET_RATIO_MEDIAN}",
-         cr["median"] <= TARGET_RATIO_MEDIAN),
-        ("geodesic cost/optimum, max", cr["max"], f"<= {TARGET_RATIO_MAX}",
-         cr["max"] <= TARGET_RATIO_MAX),
-        ("geodesic stop 'optimal' at the optimum, every plan", float(certified), "= 1",
-         certified),
-        ("geodesic plan time / dijkstra call, max", tr["max"],
-         "<= 0.5 (warehouse, Paris), 2 (trap)", time_ok),
-        ("M ant-steps/s inside walk_ants, 1 thread", walk_sps / 1e6,
-         f">= {TARGET_WALK_STEPS_PER_S / 1e6:.0f}", walk_sps >= TARGET_WALK_STEPS_PER_S),
+        (
+            "geodesic cost/optimum, median",
+            cr["median"],
+            f"<= {TARGET_RATIO_MEDIAN}",
+            cr["median"] <= TARGET_RATIO_MEDIAN,
+        ),
+        (
+            "geodesic cost/optimum, max",
+            cr["max"],
+            f"<= {TARGET_RATIO_MAX}",
+            cr["max"] <= TARGET_RATIO_MAX,
+        ),
+        ("geodesic stop 'optimal' at the optimum, every plan", float(certified), "= 1", certified),
+        (
+            "geodesic plan time / dijkstra call, max",
+            tr["max"],
+            "<= 0.5 (warehouse, Paris), 2 (trap)",
+            time_ok,
+        ),
+        (
+            "M ant-steps/s inside walk_ants, 1 thread",
+            walk_sps / 1e6,
+            f">= {TARGET_WALK_STEPS_PER_S / 1e6:.0f}",
+            walk_sps >= TARGET_WALK_STEPS_PER_S,
+        ),
         ("  whole colony, 1 thread (M/s)", colony_sps / 1e6, "(report only)", None),
-        ("walk speed-up, 2 threads (min, walk-bound)", min(speedups),
-         f">= {TARGET_WALK_SPEEDUP}", min(speedups) >= TARGET_WALK_SPEEDUP),
+        (
+            "walk speed-up, 2 threads (min, walk-bound)",
+            min(speedups),
+            f">= {TARGET_WALK_SPEEDUP}",
+            min(speedups) >= TARGET_WALK_SPEEDUP,
+        ),
         ("  machine ceiling, pure compute, 2 threads", ceiling, "(reference)", None),
-        ("threads=1 and 2 give identical results", float(all(c["identical"] for c in scaling)),
-         "= 1", all(c["identical"] for c in scaling)),
-        ("paper 10x50 colony on Paris (s, median)", paris_paper,
-         f"<= {TARGET_PARIS_PAPER_S:g}", paris_paper <= TARGET_PARIS_PAPER_S),
-    ]  # fmt: skip
+        (
+            "threads=1 and 2 give identical results",
+            float(all(c["identical"] for c in scaling)),
+            "= 1",
+            all(c["identical"] for c in scaling),
+        ),
+        (
+            "paper 10x50 colony on Paris (s, median)",
+            paris_paper,
+            f"<= {TARGET_PARIS_PAPER_S:g}",
+            paris_paper <= TARGET_PARIS_PAPER_S,
+        ),
+    ]
     if sub:
         mem = sub["memory"]
         peak = mem["runs"]["geodesic"]["peak_bytes"]
@@ -1032,11 +1187,19 @@ def main(argv: Sequence[str] | None = None) -> int:
                 )
             )
         targets += [
-            ("import + first plan, warm cache (s)", fp, f"<= {TARGET_IMPORT_PLAN_S:g}",
-             fp <= TARGET_IMPORT_PLAN_S),
-            ("cold compile: import + first plan (s)",
-             sub["cold_compile"]["import_plus_plan_s"]["median"], "(report only)", None),
-        ]  # fmt: skip
+            (
+                "import + first plan, warm cache (s)",
+                fp,
+                f"<= {TARGET_IMPORT_PLAN_S:g}",
+                fp <= TARGET_IMPORT_PLAN_S,
+            ),
+            (
+                "cold compile: import + first plan (s)",
+                sub["cold_compile"]["import_plus_plan_s"]["median"],
+                "(report only)",
+                None,
+            ),
+        ]
     return _finish(out, targets, t_start, ticks0, own0, args.json)
 
 

@@ -112,13 +112,18 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
     stop = np.zeros(1, dtype=np.uint8)
     kgrids = {w: g.weighted(w) for w in (0.0, 2.0)}
     field = timed_alternating(
-        {w: lambda kg=kg: K.geodesic_distances(kg, g.index(goal), stop, -1, 1.0, 0.0)
-         for w, kg in kgrids.items()}, repeats,
-    )  # fmt: skip
+        {
+            w: lambda kg=kg: K.geodesic_distances(kg, g.index(goal), stop, -1, 1.0, 0.0)
+            for w, kg in kgrids.items()
+        },
+        repeats,
+    )
     graph = grid_graph(free, False, cost, 2.0)
     h, wd = free.shape
-    t_dij, _ = timed(lambda: dijkstra(graph, directed=False, indices=goal[0] * wd + goal[1]),
-                     max(1, repeats // 2))  # fmt: skip
+    t_dij, _ = timed(
+        lambda: dijkstra(graph, directed=False, indices=goal[0] * wd + goal[1]),
+        max(1, repeats // 2),
+    )
     runs = {}
     touched = np.flatnonzero(g.lmask != 0).astype(np.int32)
     n = g.cells
@@ -131,11 +136,17 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
             moves = np.zeros(n, dtype=np.uint8)
             moves[touched] = g.lmask[touched]
             col = K.Colony(
-                tau=np.ones(0), sigma=np.ones(1), delta=np.zeros(n), dstamp=np.zeros(0, np.int64),
-                moves=moves, parent=np.zeros(n, np.uint8), best_cost=np.full(1, np.inf),
-                best_len=np.zeros(1, np.int64), stats=np.zeros(6, np.int64),
+                tau=np.ones(0),
+                sigma=np.ones(1),
+                delta=np.zeros(n),
+                dstamp=np.zeros(0, np.int64),
+                moves=moves,
+                parent=np.zeros(n, np.uint8),
+                best_cost=np.full(1, np.inf),
+                best_len=np.zeros(1, np.int64),
+                stats=np.zeros(6, np.int64),
                 iteration_best=np.full(1, np.inf),
-            )  # fmt: skip
+            )
             out = np.empty(len(touched) + 2, dtype=np.int32)
             t0 = time.perf_counter()
             K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out, mh)
@@ -154,13 +165,16 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
     rows = [
         ("inflation cost (numba)", t_cost, f"scipy distance_transform_edt {t_edt * 1e3:.1f} ms"),
         ("geodesic field, unweighted", field[0.0], ""),
-        ("geodesic field, cost_weight 2", field[2.0],
-         f"x {field[2.0] / field[0.0]:.2f}; scipy weighted dijkstra {t_dij * 1e3:.1f} ms"),
+        (
+            "geodesic field, cost_weight 2",
+            field[2.0],
+            f"x {field[2.0] / field[0.0]:.2f}; scipy weighted dijkstra {t_dij * 1e3:.1f} ms",
+        ),
         ("merge A* over every move, unweighted", merge[0.0], ""),
         ("merge A* over every move, cost_weight 2", merge[2.0], f"x {merge[2.0] / merge[0.0]:.2f}"),
         ("whole plan, unweighted", plans[0.0], ""),
         ("whole plan, cost_weight 2", plans[2.0], f"x {plans[2.0] / plans[0.0]:.2f}"),
-    ]  # fmt: skip
+    ]
     for label, t, note in rows:
         print(f"  {label:<42} {t * 1e3:9.1f} ms  {note}")
     return {"field": (field[0.0], field[2.0]), "merge": (merge[0.0], merge[2.0])}
@@ -175,9 +189,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from ehaco_ros.core import warmup
 
-    print(f"cost: {datetime.datetime.now().isoformat(timespec='seconds')}, "
-          f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
-          f"{os.getloadavg()[0]:.2f}")  # fmt: skip
+    print(
+        f"cost: {datetime.datetime.now().isoformat(timespec='seconds')}, "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average "
+        f"{os.getloadavg()[0]:.2f}"
+    )
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
     warmup()
     grid_of("turtlebot3_world")

@@ -64,8 +64,9 @@ def first_touch_seconds(cells: int) -> tuple[float, float, float]:
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-c", _TOUCH_CHILD, str(cells)], check=True,
-                         capture_output=True, text=True).stdout.split()  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", _TOUCH_CHILD, str(cells)], check=True, capture_output=True, text=True
+    ).stdout.split()
     return float(out[0]), float(out[1]), float(out[2])
 
 
@@ -119,17 +120,23 @@ def main(argv: list[str] | None = None) -> int:
                 time.sleep(0.5)
                 peak = vm(proc.proc.pid, "VmHWM")
                 print(f"\n== {side} x {side} ({side * side / 1e6:.0f} M cells), max_memory_mb {mb}")
-                print(f"   map published -> installed: {install:.2f} s (conversion and "
-                      f"per-map preparation, on the map worker)")  # fmt: skip
-                print(f"   goal -> outcome {o.outcome}: {took:.3f} s, budget {BUDGET_S:g} s, "
-                      f"overrun {took - BUDGET_S:+.3f} s (target <= +0.5 s: "
-                      f"{'PASS' if took <= BUDGET_S + 0.5 else 'MISS'}); "
-                      f"{o.message[:90]}")  # fmt: skip
+                print(
+                    f"   map published -> installed: {install:.2f} s (conversion and "
+                    f"per-map preparation, on the map worker)"
+                )
+                print(
+                    f"   goal -> outcome {o.outcome}: {took:.3f} s, budget {BUDGET_S:g} s, "
+                    f"overrun {took - BUDGET_S:+.3f} s (target <= +0.5 s: "
+                    f"{'PASS' if took <= BUDGET_S + 0.5 else 'MISS'}); "
+                    f"{o.message[:90]}"
+                )
                 first, again, idle = first_touch_seconds(side * side)
-                print(f"   reference: one {side * side * 8 / 2**20:.0f} MB float64 array in a "
-                      f"fresh process, allocated and filled: {first:.3f} s the first time, "
-                      f"{again:.3f} s again at once after freeing it, {idle:.3f} s after 5 s "
-                      f"idle")  # fmt: skip
+                print(
+                    f"   reference: one {side * side * 8 / 2**20:.0f} MB float64 array in a "
+                    f"fresh process, allocated and filled: {first:.3f} s the first time, "
+                    f"{again:.3f} s again at once after freeing it, {idle:.3f} s after 5 s "
+                    f"idle"
+                )
                 print(
                     f"   node RSS before the map {base / 2**20:.0f} MB, peak VmHWM "
                     f"{peak / 2**20:.0f} MB: planning added {(peak - base) / 2**20:.0f} MB"

@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         help="max GetPlan latency during the burst, s (default %(default)s)",
     )
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE")
-    args = ap.parse_args(argv)  # fmt: skip
+    args = ap.parse_args(argv)
 
     import rclpy
 
@@ -53,8 +53,10 @@ def main(argv: list[str] | None = None) -> int:
         ros_args += ["-p", f"{k}:={FAST[k]}"]
     for p in args.param:
         ros_args += ["-p", p]
-    print(f"load: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
-          f"load average {os.getloadavg()[0]:.2f}")  # fmt: skip
+    print(
+        f"load: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
+        f"load average {os.getloadavg()[0]:.2f}"
+    )
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
     print(f"planner parameters: {' '.join(ros_args)}")
     dds.isolate_dds()  # before rclpy.init: private domain, localhost only
@@ -76,8 +78,14 @@ def main(argv: list[str] | None = None) -> int:
         print("log: " + line)
     lat = max(rep.service_latency_s, default=float("inf"))
     expected = {"Success", "PlannerCancelled"}
-    ok = (rep.last_goal_ok and not rep.log_problems and rc == 0 and rep.service_empty == 0
-          and lat <= args.bound and set(rep.outcomes) <= expected)  # fmt: skip
+    ok = (
+        rep.last_goal_ok
+        and not rep.log_problems
+        and rc == 0
+        and rep.service_empty == 0
+        and lat <= args.bound
+        and set(rep.outcomes) <= expected
+    )
     print(f"held: {'yes' if ok else 'NO'} (GetPlan bound {args.bound:g} s)")
     return 0 if ok else 1
 

@@ -105,8 +105,10 @@ def main(argv=None) -> int:
     isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
 
     exe = args.exe or str(Path(sys.executable).parent / "planner")
-    print(f"planner: {exe}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}; "
-          f"load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs")  # fmt: skip
+    print(
+        f"planner: {exe}; ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}; "
+        f"load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs"
+    )
     rclpy.init(args=[sys.argv[0]])  # our own options are not ROS arguments
     tmp = tempfile.mkdtemp(prefix="ehaco-latency-")
     try:
@@ -157,22 +159,34 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
         defaults[k] = (v.lower() == "true") if isinstance(d, bool) else type(d)(v)
     settings = Settings.from_values(defaults)
     min_dist = MAPS[name][1]
-    grid, free, pairs = map_queries(yaml_path, args.pairs, args.seed, defaults["robot_radius"],
-                                    min_dist, defaults["occupied_threshold"])  # fmt: skip
-    print(f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
-          f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
-          f"{len(pairs)} goals >= {MAPS[name][1]:g} m apart; colony {settings.colony.ants} ants"
-          f" x {settings.colony.iterations} iterations, time_budget "
-          f"{settings.colony.time_budget:g} s")  # fmt: skip
+    grid, free, pairs = map_queries(
+        yaml_path,
+        args.pairs,
+        args.seed,
+        defaults["robot_radius"],
+        min_dist,
+        defaults["occupied_threshold"],
+    )
+    print(
+        f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
+        f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
+        f"{len(pairs)} goals >= {MAPS[name][1]:g} m apart; colony {settings.colony.ants} ants"
+        f" x {settings.colony.iterations} iterations, time_budget "
+        f"{settings.colony.time_budget:g} s"
+    )
 
     # --- references, in-process ---
     warmup()
     # the node's traversal cost (its defaults: cost_weight 2 on Nav2's inflation), so the
     # in-process colony and the optimum are the node's weighted problem
     weight = settings.colony.cost_weight
-    opts = MaskOptions(settings.occupied_threshold, settings.allow_unknown,
-                       settings.robot_radius, settings.inflation_radius,
-                       settings.cost_scaling_factor)  # fmt: skip
+    opts = MaskOptions(
+        settings.occupied_threshold,
+        settings.allow_unknown,
+        settings.robot_radius,
+        settings.inflation_radius,
+        settings.cost_scaling_factor,
+    )
     cost = Pipeline(grid).traversal_cost(opts) if weight > 0 else None
     print(
         f"traversal cost: cost_weight {weight:g}, inflation_radius "
@@ -245,9 +259,10 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
                 proc.kill()
 
     ok = sum(o == "Success" for o in outcomes)
-    print(f"outcomes: {ok}/{len(outcomes)} Success" + (
-        "" if ok == len(outcomes) else f" (others: {[o for o in outcomes if o != 'Success']})"
-    ))  # fmt: skip
+    print(
+        f"outcomes: {ok}/{len(outcomes)} Success"
+        + ("" if ok == len(outcomes) else f" (others: {[o for o in outcomes if o != 'Success']})")
+    )
     succ = [i for i, o in enumerate(outcomes) if o == "Success"]
     ratio = [cost[k] / optimum[i] for k, i in enumerate(succ)]
     rows = [
@@ -260,8 +275,12 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
     ]
     for label, v in rows:
         print(f"  {label:<48} {fmt(v)}")
-    print(f"  {'cost / dijkstra optimum':<48} median {statistics.median(ratio):.3f}, "
-          f"max {max(ratio):.3f}" if ratio else "")  # fmt: skip
+    print(
+        f"  {'cost / dijkstra optimum':<48} median {statistics.median(ratio):.3f}, "
+        f"max {max(ratio):.3f}"
+        if ratio
+        else ""
+    )
     if final_t:
         over = [final_t[k] - core_total[i] for k, i in enumerate(succ)]
         print(f"  {'node overhead: final path - core plan, per query':<48} {fmt(over)}")
@@ -269,10 +288,14 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
     if target is not None and first_t:
         tf, tt, tc = target
         mf, mt = statistics.median(first_t), statistics.median(final_t)
-        print(f"  target first path <= {tf * 1e3:.0f} ms: {mf * 1e3:.1f} ms "
-              f"{'PASS' if mf <= tf else 'MISS'}")  # fmt: skip
-        print(f"  target final path <= {tt * 1e3:.0f} ms: {mt * 1e3:.1f} ms "
-              f"{'PASS' if mt <= tt else 'MISS'}")  # fmt: skip
+        print(
+            f"  target first path <= {tf * 1e3:.0f} ms: {mf * 1e3:.1f} ms "
+            f"{'PASS' if mf <= tf else 'MISS'}"
+        )
+        print(
+            f"  target final path <= {tt * 1e3:.0f} ms: {mt * 1e3:.1f} ms "
+            f"{'PASS' if mt <= tt else 'MISS'}"
+        )
         if args.upsample > 1:  # every far goal, not the median
             worst = max(final_t)
             print(
@@ -280,16 +303,20 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
                 f"{'PASS' if worst <= tt else 'MISS'}"
             )
         if tc is not None and ratio:
-            print(f"  target final cost <= {tc:g} x optimum: max {max(ratio):.4f} "
-                  f"{'PASS' if max(ratio) <= tc else 'MISS'}")  # fmt: skip
+            print(
+                f"  target final cost <= {tc:g} x optimum: max {max(ratio):.4f} "
+                f"{'PASS' if max(ratio) <= tc else 'MISS'}"
+            )
 
 
 def fmt(v) -> str:
     v = [x for x in v if not math.isnan(x)]
     if not v:
         return "n/a"
-    return (f"median {statistics.median(v) * 1e3:8.1f} ms  "
-            f"(min {min(v) * 1e3:.1f}, max {max(v) * 1e3:.1f}, n={len(v)})")  # fmt: skip
+    return (
+        f"median {statistics.median(v) * 1e3:8.1f} ms  "
+        f"(min {min(v) * 1e3:.1f}, max {max(v) * 1e3:.1f}, n={len(v)})"
+    )
 
 
 def pose_count(raw: bytes) -> int:
@@ -372,12 +399,24 @@ class Client:
         deadline = time.monotonic() + self.timeout
         with self._cv:
             while True:
-                o = next((d for t, d in self.outcomes if t >= t0
-                          and (d.get("goal_x"), d.get("goal_y")) == key), None)  # fmt: skip
+                o = next(
+                    (
+                        d
+                        for t, d in self.outcomes
+                        if t >= t0 and (d.get("goal_x"), d.get("goal_y")) == key
+                    ),
+                    None,
+                )
                 final = None
                 if o is not None and o.get("outcome") == "Success":
-                    final = next((t for t, n in self.paths if t >= t0 and n == int(o["poses"])
-                                  and t >= self._last_path_time(t0)), None)  # fmt: skip
+                    final = next(
+                        (
+                            t
+                            for t, n in self.paths
+                            if t >= t0 and n == int(o["poses"]) and t >= self._last_path_time(t0)
+                        ),
+                        None,
+                    )
                 if o is not None and (o.get("outcome") != "Success" or final is not None):
                     break
                 if time.monotonic() > deadline:

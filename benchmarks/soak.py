@@ -45,8 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     ros_args = ["-p", f"map_yaml:={TB3_YAML}"]
     for p in args.param:
         ros_args += ["-p", p]
-    print(f"soak: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
-          f"load average {os.getloadavg()[0]:.2f}")  # fmt: skip
+    print(
+        f"soak: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
+        f"load average {os.getloadavg()[0]:.2f}"
+    )
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
     print(f"planner parameters: {' '.join(ros_args)}")
     dds.isolate_dds()  # before rclpy.init: private domain, localhost only
@@ -54,8 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     planner = dds.start_planner(*ros_args)
     probe = None
     try:
-        radius = next((float(p.split(":=")[1]) for p in args.param
-                       if p.startswith("robot_radius:=")), 0.1)  # fmt: skip
+        radius = next(
+            (float(p.split(":=")[1]) for p in args.param if p.startswith("robot_radius:=")), 0.1
+        )
         probe = TrackedProbe(Geometry(robot_radius=radius))
         probe.wait_matched()
 
@@ -63,8 +66,15 @@ def main(argv: list[str] | None = None) -> int:
             if done % 100 == 0:
                 print(f"  {done} plans, VmRSS {rep.rss_kb[-1][1] / 1024:.1f} MB", flush=True)
 
-        rep = run_soak(planner, probe, args.plans, warmup=args.warmup,
-                       robot_radius=radius, seed=args.seed, progress=progress)  # fmt: skip
+        rep = run_soak(
+            planner,
+            probe,
+            args.plans,
+            warmup=args.warmup,
+            robot_radius=radius,
+            seed=args.seed,
+            progress=progress,
+        )
     finally:
         if probe is not None:
             probe.close()
@@ -76,8 +86,12 @@ def main(argv: list[str] | None = None) -> int:
         Path(args.rss_csv).write_text(
             "plans,vmrss_kb\n" + "".join(f"{n},{kb}\n" for n, kb in rep.rss_kb)
         )
-    ok = (rep.successes == rep.plans and not rep.log_problems and rc == 0
-          and rep.growth_mb < args.target_mb)  # fmt: skip
+    ok = (
+        rep.successes == rep.plans
+        and not rep.log_problems
+        and rc == 0
+        and rep.growth_mb < args.target_mb
+    )
     for line in rep.log_problems[:10]:
         print("log: " + line)
     return 0 if ok else 1

@@ -79,13 +79,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_node_options(masks)
     node = p.add_argument_group("the node's path")
-    node.add_argument("--params-file", metavar="FILE",
-                      help="a ROS 2 parameters YAML in the node's format (config/planner.yaml): "
-                      "plan with the node's parameters, its defaults where FILE has none; "
-                      "options given here override it")  # fmt: skip
-    node.add_argument("--smooth", action=argparse.BooleanOptionalAction,
-                      help="report the final path smoothed as the node publishes it (default: "
-                      "off, or the params file's smoothing)")  # fmt: skip
+    node.add_argument(
+        "--params-file",
+        metavar="FILE",
+        help="a ROS 2 parameters YAML in the node's format (config/planner.yaml): "
+        "plan with the node's parameters, its defaults where FILE has none; "
+        "options given here override it",
+    )
+    node.add_argument(
+        "--smooth",
+        action=argparse.BooleanOptionalAction,
+        help="report the final path smoothed as the node publishes it (default: "
+        "off, or the params file's smoothing)",
+    )
     out = p.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--png", metavar="FILE", help="draw map, pheromone and path (matplotlib)")
@@ -120,8 +126,12 @@ def add_node_options(group: argparse._ArgumentGroup) -> None:
             group.add_argument(flag, action="store_true", help=spec.description)
             continue
         allowed = f"; {spec.range_text()}" if spec.range_text() else ""
-        group.add_argument(flag, type=type(default), metavar=name.split("_")[-1][0].upper(),
-                           help=f"{spec.description} (default {default}{allowed})")  # fmt: skip
+        group.add_argument(
+            flag,
+            type=type(default),
+            metavar=name.split("_")[-1][0].upper(),
+            help=f"{spec.description} (default {default}{allowed})",
+        )
 
 
 def colony_flag(f: dataclasses.Field) -> str:
@@ -142,8 +152,9 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
         m, kind, flag = f.metadata, kind_of(f), colony_flag(f)
         if kind == "bool" and m["negatable"]:
             both = argparse.BooleanOptionalAction  # --name and --no-name, default None
-            switches.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, action=both,
-                                  help=m["help"])  # fmt: skip
+            switches.add_argument(
+                f"--{f.name.replace('_', '-')}", dest=f.name, action=both, help=m["help"]
+            )
             continue
         if kind == "bool":
             text = f"switch off: {m['help']}" if f.default else m["help"]
@@ -158,8 +169,9 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
         if m["choices"]:
             values.add_argument(flag, dest=f.name, choices=m["choices"], help=text + ")")
         else:
-            values.add_argument(flag, dest=f.name, type=types[kind], metavar=f.name.upper(),
-                                help=text + ")")  # fmt: skip
+            values.add_argument(
+                flag, dest=f.name, type=types[kind], metavar=f.name.upper(), help=text + ")"
+            )
 
 
 def node_settings(args: argparse.Namespace) -> Settings | None:
@@ -242,8 +254,11 @@ def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> 
             raise InputError(f"--{name.replace('_', '-')} {v!r} {why}")
         given[name] = v
     given.pop("goal_tolerance", None)
-    base = settings.mask_options() if settings is not None else MaskOptions(
-        **{k: v for k, v in CLI_NODE_DEFAULTS.items() if k != "goal_tolerance"})  # fmt: skip
+    base = (
+        settings.mask_options()
+        if settings is not None
+        else MaskOptions(**{k: v for k, v in CLI_NODE_DEFAULTS.items() if k != "goal_tolerance"})
+    )
     return dataclasses.replace(base, **given)
 
 
@@ -435,10 +450,23 @@ def write_png(
         dpi=120,
         layout="constrained",
     )
-    ax.imshow(background, cmap="gray", vmin=0.0, vmax=1.0, extent=extent, origin=image_origin,
-              interpolation="nearest")  # fmt: skip
-    im = ax.imshow(shown, cmap="viridis", norm=norm, extent=extent, origin=image_origin,
-                   interpolation="nearest")  # fmt: skip
+    ax.imshow(
+        background,
+        cmap="gray",
+        vmin=0.0,
+        vmax=1.0,
+        extent=extent,
+        origin=image_origin,
+        interpolation="nearest",
+    )
+    im = ax.imshow(
+        shown,
+        cmap="viridis",
+        norm=norm,
+        extent=extent,
+        origin=image_origin,
+        interpolation="nearest",
+    )
     fig.colorbar(im, ax=ax, shrink=0.7, label="pheromone (free cells)")
     if len(cells):
         px, py = xy(cells)
@@ -498,14 +526,20 @@ def _plan(args: argparse.Namespace) -> int:
     pipeline = Pipeline(m.grid)
     try:
         if m.is_metric:
-            planned = pipeline.plan_world(start_xy, goal_xy, params, options, tolerance,
-                                          smooth=smooth)  # fmt: skip
+            planned = pipeline.plan_world(
+                start_xy, goal_xy, params, options, tolerance, smooth=smooth
+            )
         else:
             planned = pipeline.plan_cells(
-                m.point_to_cell(*start_xy), m.point_to_cell(*goal_xy), params, options,
-                tolerance, start_label=_fmt_point(m, start_xy),
-                goal_label=_fmt_point(m, goal_xy), smooth=smooth,
-            )  # fmt: skip
+                m.point_to_cell(*start_xy),
+                m.point_to_cell(*goal_xy),
+                params,
+                options,
+                tolerance,
+                start_label=_fmt_point(m, start_xy),
+                goal_label=_fmt_point(m, goal_xy),
+                smooth=smooth,
+            )
     except (StartOutsideMapBounds, GoalOutsideMapBounds) as e:
         raise InputError(f"{e} ({_bounds(m)})") from None
     except (PlannerTimedOut, NoValidPathCouldBeFound) as e:

@@ -545,8 +545,11 @@ def load_map(
     """
     path = Path(path)
     ext = path.suffix.lower()
-    readers = {".map": ("movingai", read_movingai_map), ".txt": ("text", read_text_grid),
-               ".npy": ("npy", read_npy_grid)}  # fmt: skip
+    readers = {
+        ".map": ("movingai", read_movingai_map),
+        ".txt": ("text", read_text_grid),
+        ".npy": ("npy", read_npy_grid),
+    }
     if ext in readers:
         kind, read = readers[ext]
         free = read(path)

@@ -15,9 +15,11 @@ import numpy as np
 
 
 def grid_graph(
-    free: np.ndarray, allow_corner_cutting: bool = False, cost: np.ndarray | None = None,
+    free: np.ndarray,
+    allow_corner_cutting: bool = False,
+    cost: np.ndarray | None = None,
     cost_weight: float = 0.0,
-):  # fmt: skip
+):
     """The move graph of a bool free mask as a scipy CSR matrix over flat row-major cells
     (edge weights: move lengths, weighted by `cost` (H, W, percent) with `cost_weight`)."""
     from scipy.sparse import csr_matrix
@@ -53,9 +55,12 @@ def grid_graph(
 
 
 def distances_from(
-    free: np.ndarray, source: tuple[int, int], allow_corner_cutting: bool = False,
-    cost: np.ndarray | None = None, cost_weight: float = 0.0,
-) -> np.ndarray:  # fmt: skip
+    free: np.ndarray,
+    source: tuple[int, int],
+    allow_corner_cutting: bool = False,
+    cost: np.ndarray | None = None,
+    cost_weight: float = 0.0,
+) -> np.ndarray:
     """(H, W) shortest-path costs from `source` (inf where unreachable): lengths, or
     weighted costs with `cost` and `cost_weight` > 0."""
     from scipy.sparse.csgraph import dijkstra

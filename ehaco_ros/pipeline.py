@@ -240,14 +240,20 @@ class Pipeline:
 
     def masks(self, options: MaskOptions) -> tuple[tuple, np.ndarray, np.ndarray]:
         """(key, raw free, inflated free) for these options."""
-        key = (options.occupied_threshold, options.allow_unknown, options.robot_radius,
-               options.inflate_unknown)  # fmt: skip
+        key = (
+            options.occupied_threshold,
+            options.allow_unknown,
+            options.robot_radius,
+            options.inflate_unknown,
+        )
         with self._lock:
             if self._mask_key == key and self._mask_val is not None:
                 return key, *self._mask_val
         raw = self.grid.free_mask(options.occupied_threshold, options.allow_unknown)
-        grown = inflate(options.obstacles(self.grid.values, raw),
-                        radius_cells(options.robot_radius, self.grid.resolution))  # fmt: skip
+        grown = inflate(
+            options.obstacles(self.grid.values, raw),
+            radius_cells(options.robot_radius, self.grid.resolution),
+        )
         free = raw & ~grown
         with self._lock:
             self._mask_key, self._mask_val = key, (raw, free)
@@ -258,17 +264,26 @@ class Pipeline:
         map's own costmap values (1..occupied_threshold - 1) and Nav2's inflation of its
         obstacles (`core.grid.inflation_cost`, inscribed radius = robot_radius). Cached,
         so it is computed once per map and option set."""
-        key = (options.occupied_threshold, options.allow_unknown, options.robot_radius,
-               options.inflate_unknown, options.inflation_radius,
-               options.cost_scaling_factor)  # fmt: skip
+        key = (
+            options.occupied_threshold,
+            options.allow_unknown,
+            options.robot_radius,
+            options.inflate_unknown,
+            options.inflation_radius,
+            options.cost_scaling_factor,
+        )
         with self._lock:
             if self._cost_key == key and self._cost_val is not None:
                 return self._cost_val
         _key, raw, _free = self.masks(options)
         g = self.grid
-        cost = inflation_cost(options.obstacles(g.values, raw), g.resolution,
-                              options.robot_radius, options.inflation_radius,
-                              options.cost_scaling_factor)  # fmt: skip
+        cost = inflation_cost(
+            options.obstacles(g.values, raw),
+            g.resolution,
+            options.robot_radius,
+            options.inflation_radius,
+            options.cost_scaling_factor,
+        )
         np.maximum(cost, costmap_cost(g.values, options.occupied_threshold), out=cost)
         with self._lock:
             self._cost_key, self._cost_val = key, cost
@@ -318,15 +333,25 @@ class Pipeline:
         return f"is in an obstacle (value {v} >= occupied_threshold {options.occupied_threshold})"
 
     def plan_world(
-        self, start: tuple[float, float], goal: tuple[float, float], params: ColonyParams,
-        options: MaskOptions = MaskOptions(), goal_tolerance: float = 0.0, **kw,
-    ) -> Planned:  # fmt: skip
+        self,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+        params: ColonyParams,
+        options: MaskOptions = MaskOptions(),
+        goal_tolerance: float = 0.0,
+        **kw,
+    ) -> Planned:
         """`plan_cells` for world points (x, y) in the map frame."""
         return self.plan_cells(
-            self.grid.world_to_cell(*start), self.grid.world_to_cell(*goal), params, options,
-            goal_tolerance, start_label=f"({start[0]:.3f}, {start[1]:.3f})",
-            goal_label=f"({goal[0]:.3f}, {goal[1]:.3f})", **kw,
-        )  # fmt: skip
+            self.grid.world_to_cell(*start),
+            self.grid.world_to_cell(*goal),
+            params,
+            options,
+            goal_tolerance,
+            start_label=f"({start[0]:.3f}, {start[1]:.3f})",
+            goal_label=f"({goal[0]:.3f}, {goal[1]:.3f})",
+            **kw,
+        )
 
     def plan_cells(
         self,
@@ -406,23 +431,41 @@ class Pipeline:
                 if time.perf_counter() < last_call:
                     callback(planned, iteration, path, cost)
 
-        result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
-                      initial_pheromone=initial, deadline=deadline, reserve=reserve)  # fmt: skip
+        result = plan(
+            prepared,
+            start,
+            target,
+            params,
+            callback=cb,
+            cancel=cancel,
+            initial_pheromone=initial,
+            deadline=deadline,
+            reserve=reserve,
+        )
         if result.stop_reason == "unreachable" and tol_cells > 0:
             near = nearest_free(reachable(free, start, allow_cut), goal, tol_cells)
             if near is not None:
                 target = near
-                result = plan(prepared, start, target, params, callback=cb, cancel=cancel,
-                              initial_pheromone=initial, deadline=deadline,
-                              reserve=reserve)  # fmt: skip
+                result = plan(
+                    prepared,
+                    start,
+                    target,
+                    params,
+                    callback=cb,
+                    cancel=cancel,
+                    initial_pheromone=initial,
+                    deadline=deadline,
+                    reserve=reserve,
+                )
         planned.result, planned.target_cell = result, target
         if result.success:
             # past the budget (a large map's last iteration or field overran it) the grid
             # path goes out without shortcuts (resampled as a smoothed one would be): a
             # valid path on time rather than a smoother one late
             planned.late = smooth and time.perf_counter() >= end
-            planned.route = route(planned, result.path, smooth, params.cost_weight,
-                                  shortcut=not planned.late)  # fmt: skip
+            planned.route = route(
+                planned, result.path, smooth, params.cost_weight, shortcut=not planned.late
+            )
         return self._outcome(planned, params)
 
     # Smoothing a path takes up to ~5 ns x (H + W)^2 (a path of ~H + W cells whose every

@@ -93,49 +93,96 @@ NODE_COLONY_DEFAULTS: dict[str, object] = {
 NODE_PARAMETERS: tuple[Spec, ...] = (
     # node
     Spec("map_yaml", "", "map_server YAML file the node loads and publishes on `map` ('' = off)"),
-    Spec("robot_pose_topic", "amcl_pose",
-         "PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)",
-         read_only=True),
-    Spec("robot_pose_transient_local", True,
-         "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
-         read_only=True),
+    Spec(
+        "robot_pose_topic",
+        "amcl_pose",
+        "PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)",
+        read_only=True,
+    ),
+    Spec(
+        "robot_pose_transient_local",
+        True,
+        "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
+        read_only=True,
+    ),
     Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 101),
     Spec("allow_unknown", False, "plan through unknown (-1) cells"),
-    Spec("inflate_unknown", False,
-         "inflate blocked unknown cells by robot_radius and the inflation cost, as lethal "
-         "ones (false: Nav2's inflation layer default, only known obstacles are inflated)"),
+    Spec(
+        "inflate_unknown",
+        False,
+        "inflate blocked unknown cells by robot_radius and the inflation cost, as lethal "
+        "ones (false: Nav2's inflation layer default, only known obstacles are inflated)",
+    ),
     Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
-    Spec("inflation_radius", 0.55,
-         "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
-         "inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0",
-         0.0, 100.0),
-    Spec("cost_scaling_factor", 3.0,
-         "1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d", 0.0, 1e6),
-    Spec("goal_tolerance", 0.5,
-         "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
-         "within this distance (topic goals; make_plan uses the request's tolerance)", 0.0, 1e6),
-    Spec("smoothing", True,
-         "any-angle shortcuts through free cells that never raise the weighted cost, poses "
-         "resampled at map resolution (false: the grid path)"),
+    Spec(
+        "inflation_radius",
+        0.55,
+        "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
+        "inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0",
+        0.0,
+        100.0,
+    ),
+    Spec(
+        "cost_scaling_factor",
+        3.0,
+        "1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d",
+        0.0,
+        1e6,
+    ),
+    Spec(
+        "goal_tolerance",
+        0.5,
+        "m: a goal in an obstacle or unreachable is moved to the nearest reachable free cell "
+        "within this distance (topic goals; make_plan uses the request's tolerance)",
+        0.0,
+        1e6,
+    ),
+    Spec(
+        "smoothing",
+        True,
+        "any-angle shortcuts through free cells that never raise the weighted cost, poses "
+        "resampled at map resolution (false: the grid path)",
+    ),
     Spec("publish_intermediate", True, "publish the best path so far as it improves"),
-    Spec("intermediate_min_period", 0.1,
-         "s between two intermediate paths (the first and the final are never held back)",
-         0.0, 3600.0),
+    Spec(
+        "intermediate_min_period",
+        0.1,
+        "s between two intermediate paths (the first and the final are never held back)",
+        0.0,
+        3600.0,
+    ),
     Spec("replan_on_map_update", True, "re-plan the current goal when a new map arrives"),
-    Spec("planner_frequency", 0.0,
-         "Hz: re-plan the current goal from the newest start at this rate and publish each "
-         "path, until a new goal, the start within goal_tolerance of the goal or an "
-         "unreachable goal (0 = plan each goal once; move_base's planner_frequency)",
-         0.0, 100.0),
+    Spec(
+        "planner_frequency",
+        0.0,
+        "Hz: re-plan the current goal from the newest start at this rate and publish each "
+        "path, until a new goal, the start within goal_tolerance of the goal or an "
+        "unreachable goal (0 = plan each goal once; move_base's planner_frequency)",
+        0.0,
+        100.0,
+    ),
     Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
-    Spec("reuse_pheromone", False,
-         "warm-start a re-plan on the same map from the previous pheromone field"),
-    Spec("pheromone_decay", 0.5,
-         "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)", 0.0, 1.0),
-    Spec("max_memory_mb", 0,
-         "memory budget in MiB: a map whose planning would need more is refused as InvalidMap "
-         "(0 = 40 % of the machine's memory)", 0, 10_000_000),
-)  # fmt: skip
+    Spec(
+        "reuse_pheromone",
+        False,
+        "warm-start a re-plan on the same map from the previous pheromone field",
+    ),
+    Spec(
+        "pheromone_decay",
+        0.5,
+        "reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse)",
+        0.0,
+        1.0,
+    ),
+    Spec(
+        "max_memory_mb",
+        0,
+        "memory budget in MiB: a map whose planning would need more is refused as InvalidMap "
+        "(0 = 40 % of the machine's memory)",
+        0,
+        10_000_000,
+    ),
+)
 
 
 # What docs/NODE.md's parameter table says beyond each description (`parameters_table`).
@@ -188,8 +235,10 @@ def parameters_table() -> str:
             allowed = s.range_text()
         note = DOC_NOTES.get(s.name, "")
         text = s.description + ((" " if note.startswith("(") else ". ") + note if note else "")
-        rows.append(f"| `{s.name}` | {kinds[type(s.default)]} | `{_yaml_value(s.default)}` | "
-                    f"{allowed} | {text} |")  # fmt: skip
+        rows.append(
+            f"| `{s.name}` | {kinds[type(s.default)]} | `{_yaml_value(s.default)}` | "
+            f"{allowed} | {text} |"
+        )
     return "\n".join(rows) + "\n"
 
 
@@ -204,8 +253,19 @@ def colony_specs() -> tuple[Spec, ...]:
         lo_open, hi_open = m["lo_open"], m["hi_open"]
         if f.name == "seed":
             lo, hi, text = -1, _INT_MAX, "random seed (-1 = a new random seed per plan)"
-        out.append(Spec(f.name, default, text, lo, hi, tuple(m["choices"]), colony=True,
-                        lo_open=lo_open, hi_open=hi_open))  # fmt: skip
+        out.append(
+            Spec(
+                f.name,
+                default,
+                text,
+                lo,
+                hi,
+                tuple(m["choices"]),
+                colony=True,
+                lo_open=lo_open,
+                hi_open=hi_open,
+            )
+        )
     return tuple(out)
 
 
@@ -235,11 +295,12 @@ def planner_yaml(header: str) -> str:
     """config/planner.yaml from the table: `header` (comment lines), then every parameter
     with its description and range as a comment."""
     return (
-        header + "/**:\n  ros__parameters:\n\n    # --- node ---\n"
+        header
+        + "/**:\n  ros__parameters:\n\n    # --- node ---\n"
         + "".join(_yaml_entry(s) for s in NODE_PARAMETERS)
         + "\n    # --- EH-ACO colony (ehaco_ros.core.ColonyParams; the node's defaults) ---\n"
         + "".join(_yaml_entry(s) for s in colony_specs())
-    )  # fmt: skip
+    )
 
 
 @dataclass(frozen=True)
@@ -267,9 +328,14 @@ class Settings:
 
     def mask_options(self) -> MaskOptions:
         """The pipeline's mask options of these settings."""
-        return MaskOptions(self.occupied_threshold, self.allow_unknown, self.robot_radius,
-                           self.inflation_radius, self.cost_scaling_factor,
-                           self.inflate_unknown)  # fmt: skip
+        return MaskOptions(
+            self.occupied_threshold,
+            self.allow_unknown,
+            self.robot_radius,
+            self.inflation_radius,
+            self.cost_scaling_factor,
+            self.inflate_unknown,
+        )
 
     @property
     def memory_budget_mb(self) -> int:
@@ -286,8 +352,14 @@ class Settings:
         kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
         kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
         colony = ColonyParams(**kw).validate()
-        for name in ("robot_radius", "inflation_radius", "cost_scaling_factor", "goal_tolerance",
-                     "pheromone_decay", "planner_frequency"):  # fmt: skip
+        for name in (
+            "robot_radius",
+            "inflation_radius",
+            "cost_scaling_factor",
+            "goal_tolerance",
+            "pheromone_decay",
+            "planner_frequency",
+        ):
             if not math.isfinite(float(values[name])):
                 raise ParamError(f"{name}={values[name]!r}: must be finite")
         node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}

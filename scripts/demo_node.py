@@ -65,7 +65,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="extra planner parameter, repeatable (e.g. -p smoothing:=true)",
     )
     ap.add_argument("--timeout", type=float, default=120.0, help="s to wait for each step")
-    return ap.parse_args(argv)  # fmt: skip
+    return ap.parse_args(argv)
 
 
 def planner_exe(arg: str | None) -> str:
@@ -123,12 +123,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"outcome   {outcome.get('outcome')}  ({outcome.get('message')})")
         if outcome.get("outcome") != "Success":
             return 1
-        print(f"cost      {float(outcome['cost_m']):.3f} m  (path length "
-              f"{float(outcome['path_length_m']):.3f} m)")  # fmt: skip
+        print(
+            f"cost      {float(outcome['cost_m']):.3f} m  (path length "
+            f"{float(outcome['path_length_m']):.3f} m)"
+        )
         print(f"poses     {len(path.poses)}")
-        print(f"time      {float(outcome['time_s']) * 1e3:.1f} ms in the node "
-              f"({outcome['iterations']} iterations, {outcome['lost_ants']} lost ants); "
-              f"goal -> final path received {elapsed * 1e3:.1f} ms")  # fmt: skip
+        print(
+            f"time      {float(outcome['time_s']) * 1e3:.1f} ms in the node "
+            f"({outcome['iterations']} iterations, {outcome['lost_ants']} lost ants); "
+            f"goal -> final path received {elapsed * 1e3:.1f} ms"
+        )
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         draw(out, grid_msg, pheromone, path, args.start, args.goal, outcome)
@@ -158,8 +162,11 @@ class DemoClient:
         from rclpy.node import Node
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         self.node = Node(f"ehaco_demo_{os.getpid()}")
         self._cv = threading.Condition()
         self.paths: list[tuple[float, object]] = []
@@ -235,26 +242,33 @@ class DemoClient:
         gx, gy = f"{goal[0]:.6f}", f"{goal[1]:.6f}"
         found = self.wait(
             lambda: next(
-                (o for t, o in self.outcomes
-                 if t >= t0 and o.get("goal_x") == gx and o.get("goal_y") == gy),
+                (
+                    o
+                    for t, o in self.outcomes
+                    if t >= t0 and o.get("goal_x") == gx and o.get("goal_y") == gy
+                ),
                 None,
             ),
-            timeout, "the outcome on /diagnostics",
-        )  # fmt: skip
+            timeout,
+            "the outcome on /diagnostics",
+        )
         if found is None:
             return None
         if found.get("outcome") != "Success":
             return found, None, None, grid_msg, 0.0
         n = int(found["poses"])
         final = self.wait(
-            lambda: next(((t, p) for t, p in reversed(self.paths)
-                          if t >= t0 and len(p.poses) == n), None),
-            timeout, "the final path",
-        )  # fmt: skip
+            lambda: next(
+                ((t, p) for t, p in reversed(self.paths) if t >= t0 and len(p.poses) == n), None
+            ),
+            timeout,
+            "the final path",
+        )
         ph = self.wait(
             lambda: next((m for t, m in reversed(self.pheromone) if t >= t0), None),
-            timeout, "the pheromone map",
-        )  # fmt: skip
+            timeout,
+            "the pheromone map",
+        )
         if final is None or ph is None:
             return None
         return found, final[1], ph, grid_msg, final[0] - t0
@@ -282,19 +296,34 @@ def draw(out: Path, grid_msg, pheromone, path, start, goal, outcome: dict) -> No
     extent = (ox + c0 * res, ox + c1 * res, oy + r0 * res, oy + r1 * res)
     grey = np.where(occ < 0, 0.75, 1.0 - np.clip(occ, 0, 100) / 100.0)[r0:r1, c0:c1]
     fig, ax = plt.subplots(figsize=(7, 7 * (r1 - r0) / max(c1 - c0, 1) + 0.6), dpi=130)
-    ax.imshow(grey, cmap="gray", vmin=0, vmax=1, origin="lower", extent=extent,
-              interpolation="nearest")  # fmt: skip
+    ax.imshow(
+        grey, cmap="gray", vmin=0, vmax=1, origin="lower", extent=extent, interpolation="nearest"
+    )
     field = np.ma.masked_where(ph[r0:r1, c0:c1] <= 0, ph[r0:r1, c0:c1])
-    im = ax.imshow(field, cmap="turbo", vmin=1, vmax=100, alpha=0.6, origin="lower",
-                   extent=extent, interpolation="nearest")  # fmt: skip
+    im = ax.imshow(
+        field,
+        cmap="turbo",
+        vmin=1,
+        vmax=100,
+        alpha=0.6,
+        origin="lower",
+        extent=extent,
+        interpolation="nearest",
+    )
     fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="pheromone_map (0..100)")
     xy = np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
     ax.plot(xy[:, 0], xy[:, 1], "-", color="black", lw=3.2)
     ax.plot(xy[:, 0], xy[:, 1], "-", color="white", lw=1.6, label="plan")
     ax.plot(*start, "o", color="lime", mec="black", ms=9, label="start")
     ax.plot(goal[0], goal[1], "*", color="red", mec="black", ms=14, label="goal")
-    ax.arrow(goal[0], goal[1], 0.35 * math.cos(goal[2]), 0.35 * math.sin(goal[2]),
-             width=0.03, color="red")  # fmt: skip
+    ax.arrow(
+        goal[0],
+        goal[1],
+        0.35 * math.cos(goal[2]),
+        0.35 * math.sin(goal[2]),
+        width=0.03,
+        color="red",
+    )
     ax.set_xlabel("x [m] (map frame)")
     ax.set_ylabel("y [m]")
     ax.set_title(

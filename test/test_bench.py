@@ -199,8 +199,11 @@ def test_python_m_ehaco_ros_bench_help():
         pytest.skip("the CLI is not wired yet")
     p = subprocess.run(
         [sys.executable, "-m", "ehaco_ros", "bench", "--help"],
-        capture_output=True, text=True, cwd=REPO, timeout=120,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     assert "visibility" in p.stdout and "sensitivity" in p.stdout
 
@@ -255,11 +258,14 @@ def test_summary_and_components():
 
 def test_claim_verdicts():
     def alg(success, ratio, t):
-        return dict(success_rate=success, ratio_stats=dict(median=ratio),
-                    time_stats=dict(median=t))  # fmt: skip
+        return dict(success_rate=success, ratio_stats=dict(median=ratio), time_stats=dict(median=t))
 
-    good = dict(aco=alg(0.0, None, 0.1), **{"aco-pdg": alg(0.2, 1.5, 0.1)},
-                **{"two-stage": alg(1.0, 1.02, 0.2)}, ehaco=alg(1.0, 1.01, 0.5))  # fmt: skip
+    good = dict(
+        aco=alg(0.0, None, 0.1),
+        **{"aco-pdg": alg(0.2, 1.5, 0.1)},
+        **{"two-stage": alg(1.0, 1.02, 0.2)},
+        ehaco=alg(1.0, 1.01, 0.5),
+    )
     assert claim_row("general", "c", good)[3] == "**agrees**"
     assert claim_row("complex", "c", good)[3] == (
         "cost: **agrees**; slower: **agrees** (2.5 x, more than 'a little')"

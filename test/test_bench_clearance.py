@@ -254,10 +254,24 @@ def test_the_clearance_sweep_script_reports_each_setting_and_the_references():
 
     root = Path(__file__).resolve().parents[1]
     r = subprocess.run(
-        [sys.executable, str(root / "benchmarks" / "clearance_sweep.py"), "--maps", "room",
-         "--weights", "0", "2", "--inflation", "0.55", "--scaling", "3"],
-        capture_output=True, text=True, timeout=600, cwd=root,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(root / "benchmarks" / "clearance_sweep.py"),
+            "--maps",
+            "room",
+            "--weights",
+            "0",
+            "2",
+            "--inflation",
+            "0.55",
+            "--scaling",
+            "3",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=root,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     out = r.stdout
     # cost_weight 0 is the shortest path, which grazes the shelf; the default keeps away

@@ -382,9 +382,21 @@ def test_cost_weight_plans_a_dearer_but_clearer_path(capsys):
     from scipy.ndimage import distance_transform_edt
 
     m = load_map(MAPS / "turtlebot3_world.yaml")
-    args = ["plan", str(MAPS / "turtlebot3_world.yaml"), "--start", "-1.9,-0.5", "--goal",
-            "1.8,0.5", "--heuristic", "geodesic", "--robot-radius", "0.1", "--seed", "3",
-            "--json"]  # fmt: skip
+    args = [
+        "plan",
+        str(MAPS / "turtlebot3_world.yaml"),
+        "--start",
+        "-1.9,-0.5",
+        "--goal",
+        "1.8,0.5",
+        "--heuristic",
+        "geodesic",
+        "--robot-radius",
+        "0.1",
+        "--seed",
+        "3",
+        "--json",
+    ]
     docs = {}
     for w in ("0", "5"):
         assert cli.main([*args, "--cost-weight", w]) == 0
@@ -434,9 +446,17 @@ def test_png_is_written(tmp_path):
 def test_png_for_yaml_and_for_no_path(tmp_path, capsys):
     out = tmp_path / "tb3.png"
     rc, _ = main_json(
-        capsys, "plan", MAPS / "tb3_sandbox.yaml", "--start", "-2,-0.5", "--goal", "1.8,0.5",
-        *FAST, "--png", out,
-    )  # fmt: skip
+        capsys,
+        "plan",
+        MAPS / "tb3_sandbox.yaml",
+        "--start",
+        "-2,-0.5",
+        "--goal",
+        "1.8,0.5",
+        *FAST,
+        "--png",
+        out,
+    )
     assert rc == 0 and out.stat().st_size > 10_000
     wall = tmp_path / "wall.txt"
     wall.write_text("0 1 0\n0 1 0\n")
@@ -476,13 +496,39 @@ def test_bench_dispatches_to_bench_main(monkeypatch):
 
 
 def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):
-    rc, doc = main_json(capsys, "plan", LIU, "--start", "0,0", "--goal", "19,19", "--seed", "3",
-                        "--heuristic", "geodesic", "--threads", "2")  # fmt: skip
+    rc, doc = main_json(
+        capsys,
+        "plan",
+        LIU,
+        "--start",
+        "0,0",
+        "--goal",
+        "19,19",
+        "--seed",
+        "3",
+        "--heuristic",
+        "geodesic",
+        "--threads",
+        "2",
+    )
     assert rc == 0 and doc["success"] is True
     assert doc["params"]["heuristic"] == "geodesic" and doc["params"]["threads"] == 2
     assert doc["params"]["epsilon"] == GEODESIC_EPSILON  # geodesic's own epsilon unless given
-    rc, doc = main_json(capsys, "plan", LIU, "--start", "0,0", "--goal", "19,19", "--seed", "3",
-                        "--heuristic", "geodesic", "--epsilon", "0.3")  # fmt: skip
+    rc, doc = main_json(
+        capsys,
+        "plan",
+        LIU,
+        "--start",
+        "0,0",
+        "--goal",
+        "19,19",
+        "--seed",
+        "3",
+        "--heuristic",
+        "geodesic",
+        "--epsilon",
+        "0.3",
+    )
     assert rc == 0 and doc["params"]["epsilon"] == 0.3
 
 
@@ -515,9 +561,14 @@ def test_every_colony_field_has_a_cli_option_from_its_declaration():
 
 @pytest.mark.parametrize(
     "flag, value",
-    [("--rho", "1"), ("--q", "0"), ("--ants", "100001"), ("--time-budget", "4000"),
-     ("--pdg-gamma", "-1")],
-)  # fmt: skip
+    [
+        ("--rho", "1"),
+        ("--q", "0"),
+        ("--ants", "100001"),
+        ("--time-budget", "4000"),
+        ("--pdg-gamma", "-1"),
+    ],
+)
 def test_values_outside_the_declared_range_exit_2(flag, value, capsys):
     rc = cli.main(["plan", str(LIU), "--start", "0,0", "--goal", "19,19", f"{flag}={value}"])
     err = capsys.readouterr().err

@@ -84,7 +84,8 @@ def test_a_plan_past_its_budget_publishes_the_grid_path_resampled_unshortcut(mon
             return self.t
 
     monkeypatch.setattr(P, "time", Clock())
-    late_plan = pipe.plan_cells((5, 5), (35, 35), params.replace(time_budget=2.0), MaskOptions(),
-                                smooth=True)  # fmt: skip
+    late_plan = pipe.plan_cells(
+        (5, 5), (35, 35), params.replace(time_budget=2.0), MaskOptions(), smooth=True
+    )
     assert late_plan.late and "not smoothed: the time budget ended first" in late_plan.detail
     assert late_plan.route.length == pytest.approx(late_plan.result.length)

@@ -22,11 +22,17 @@ def test_the_shipped_params_file_reads_back_as_the_defaults():
 
 @pytest.mark.parametrize(
     "name, value, words",
-    [("rho", 1.0, "[0, 1)"), ("q", 0.0, "(0, 1e+09]"), ("ants", 0, "[1 .. 100000]"),
-     ("ants", 2.5, "must be an integer"), ("smoothing", 1, "must be true or false"),
-     ("heuristic", "manhattan", "one of"), ("robot_radius", float("nan"), "must be in"),
-     ("planner_frequency", -1.0, "[0 .. 100]")],
-)  # fmt: skip
+    [
+        ("rho", 1.0, "[0, 1)"),
+        ("q", 0.0, "(0, 1e+09]"),
+        ("ants", 0, "[1 .. 100000]"),
+        ("ants", 2.5, "must be an integer"),
+        ("smoothing", 1, "must be true or false"),
+        ("heuristic", "manhattan", "one of"),
+        ("robot_radius", float("nan"), "must be in"),
+        ("planner_frequency", -1.0, "[0 .. 100]"),
+    ],
+)
 def test_a_value_outside_its_declaration_is_refused(name, value, words):
     assert words in SPECS[name].problem(value)
 

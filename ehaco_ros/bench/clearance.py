@@ -309,8 +309,9 @@ def path_clearance(
     idx = _index(obstacle, resolution)
     pts = path_samples(points, idx.resolution, trim_m=trim_m)
     if len(pts) == 0:
-        return dict(n=0, min=None, mean=None, share_ok=None, min_wide=None, share_wide=None,
-                    worst_wide=None)  # fmt: skip
+        return dict(
+            n=0, min=None, mean=None, share_ok=None, min_wide=None, share_wide=None, worst_wide=None
+        )
     c = clearance(pts, idx)
     wide = wide_space(pts, idx, width_m=width_m)
     j = int(np.argmin(np.where(wide, c, np.inf))) if wide.any() else None
@@ -330,8 +331,9 @@ def path_clearance(
 
 def _grid(occ: np.ndarray, resolution: float) -> MapGrid:
     """An int8 OccupancyGrid array (row 0 = origin row) -> MapGrid with origin (0, 0)."""
-    return MapGrid(np.ascontiguousarray(occ, dtype=np.int8), float(resolution), 0.0, 0.0, 0.0,
-                   "map")  # fmt: skip
+    return MapGrid(
+        np.ascontiguousarray(occ, dtype=np.int8), float(resolution), 0.0, 0.0, 0.0, "map"
+    )
 
 
 def room_grid(resolution: float = ROOM_RESOLUTION) -> MapGrid:
@@ -393,8 +395,9 @@ def load_grid(name: str) -> MapGrid:
     return load_map(ROS_MAPS / f"{name}.yaml", occupied_threshold=OCCUPIED_THRESHOLD).grid
 
 
-def far_pairs(free: np.ndarray, n: int, seed: int, separation: float = PAIR_SEPARATION
-              ) -> list[tuple[Cell, Cell]]:  # fmt: skip
+def far_pairs(
+    free: np.ndarray, n: int, seed: int, separation: float = PAIR_SEPARATION
+) -> list[tuple[Cell, Cell]]:
     """`n` seeded start/goal cells in the largest connected region of `free` (the inflated
     planning mask), at least `separation` x the larger side of that region's bounding box
     apart (Euclidean, centres)."""
@@ -416,8 +419,9 @@ def far_pairs(free: np.ndarray, n: int, seed: int, separation: float = PAIR_SEPA
 # --------------------------------------------------------------------------- the runs
 
 
-def experiment_pairs(name: str, grid: MapGrid, free: np.ndarray, n: int = PAIRS
-                     ) -> list[tuple[Cell, Cell]]:  # fmt: skip
+def experiment_pairs(
+    name: str, grid: MapGrid, free: np.ndarray, n: int = PAIRS
+) -> list[tuple[Cell, Cell]]:
     """The experiment's start/goal cells on one map: the room's fixed `ROOM_PAIRS`, or
     `n` seeded `far_pairs` of `free` (the inflated planning mask) elsewhere."""
     if name == "room":
@@ -474,8 +478,14 @@ class MapRuns:
     paths: dict[tuple[int, float], np.ndarray]  # (pair, weight) -> final path (first seed)
 
 
-def _run_map(cfg: BenchConfig, name: str, weights: tuple[float, ...], n_pairs: int,
-             seeds: list[int], rows: list[dict[str, Any]]) -> MapRuns:  # fmt: skip
+def _run_map(
+    cfg: BenchConfig,
+    name: str,
+    weights: tuple[float, ...],
+    n_pairs: int,
+    seeds: list[int],
+    rows: list[dict[str, Any]],
+) -> MapRuns:
     from ehaco_ros.core import ColonyParams
     from ehaco_ros.core.smoothing import polyline_cost, polyline_length, resample, smooth_path
     from ehaco_ros.oracle import optimal_cost
@@ -514,8 +524,11 @@ def _run_map(cfg: BenchConfig, name: str, weights: tuple[float, ...], n_pairs: i
             cost = planned.cost if w > 0 else None
             ref = optimal_path(planned.free, start, goal, cost, w)
             ref_pts = resample(smooth_path(planned.free, ref, cost, w), 1.0)
-            reference[(i, w)] = (path_clearance(ref_pts, index), polyline_length(ref_pts),
-                                 polyline_cost(ref_pts, cost, w))  # fmt: skip
+            reference[(i, w)] = (
+                path_clearance(ref_pts, index),
+                polyline_length(ref_pts),
+                polyline_cost(ref_pts, cost, w),
+            )
         ref_m, ref_len, ref_cost = reference[(i, w)]
         ends = clearance(np.asarray([start, goal], dtype=np.float64), index)
         if worst:
@@ -526,8 +539,9 @@ def _run_map(cfg: BenchConfig, name: str, weights: tuple[float, ...], n_pairs: i
                 worst_from_goal_m=float(np.hypot(*(wp - goal))) * res,
             )
         else:
-            worst_diag = dict(worst_free_width_m=None, worst_from_start_m=None,
-                              worst_from_goal_m=None)  # fmt: skip
+            worst_diag = dict(
+                worst_free_width_m=None, worst_from_start_m=None, worst_from_goal_m=None
+            )
         rows.append(
             dict(
                 map=name,
@@ -617,8 +631,14 @@ def exp_clearance(cfg: BenchConfig) -> dict[str, Any]:
     figures = []
     pairs = {}
     for name in names:
-        runs = _run_map(cfg, name, weights, len(ROOM_PAIRS) if name == "room" and not cfg.quick
-                        else n_pairs, seeds, rows)  # fmt: skip
+        runs = _run_map(
+            cfg,
+            name,
+            weights,
+            len(ROOM_PAIRS) if name == "room" and not cfg.quick else n_pairs,
+            seeds,
+            rows,
+        )
         pairs[name] = [[list(s), list(g)] for s, g in runs.pairs]
         fig_name = f"clearance_{name}.png"
         _figure(cfg, runs, weights, fig_name)
@@ -674,8 +694,14 @@ def _figure(cfg: BenchConfig, runs: MapRuns, weights: tuple[float, ...], name: s
             for w in weights:
                 p = runs.paths.get((i, w))
                 if p is not None and len(p):
-                    ax.plot(p[:, 1], p[:, 0], "-", lw=1.3, color=WEIGHT_COLORS.get(w, "k"),
-                            label=f"cost_weight {w:g}")  # fmt: skip
+                    ax.plot(
+                        p[:, 1],
+                        p[:, 0],
+                        "-",
+                        lw=1.3,
+                        color=WEIGHT_COLORS.get(w, "k"),
+                        label=f"cost_weight {w:g}",
+                    )
             ax.plot(s[1], s[0], "o", color="red", ms=5, mec="k", zorder=5)
             ax.plot(g[1], g[0], "o", color="lime", ms=5, mec="k", zorder=5)
             ax.set_title(f"{runs.name}, pair {i}", fontsize=9)

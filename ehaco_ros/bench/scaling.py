@@ -127,19 +127,53 @@ def exp_scaling(cfg: BenchConfig) -> dict[str, Any]:
             points.append(_point(cfg, kind, side, seeds))
     rows = []
     for p in points:
-        rows.append([p["kind"], p["side"], p["cells"], DIJKSTRA, "", p["optimum"], 1.0,
-                     p["dijkstra_s"], p["graph_build_s"], ""])  # fmt: skip
+        rows.append(
+            [
+                p["kind"],
+                p["side"],
+                p["cells"],
+                DIJKSTRA,
+                "",
+                p["optimum"],
+                1.0,
+                p["dijkstra_s"],
+                p["graph_build_s"],
+                "",
+            ]
+        )
         for alg, a in p["algorithms"].items():
             for i, (c, t) in enumerate(zip(a["cost"], a["time"], strict=True)):
-                rows.append([p["kind"], p["side"], p["cells"], alg, cfg.seed + i, c,
-                             c / p["optimum"], t, "", a["stop_reason"][i]])  # fmt: skip
+                rows.append(
+                    [
+                        p["kind"],
+                        p["side"],
+                        p["cells"],
+                        alg,
+                        cfg.seed + i,
+                        c,
+                        c / p["optimum"],
+                        t,
+                        "",
+                        a["stop_reason"][i],
+                    ]
+                )
     write_csv(
         cfg,
         "scaling",
-        ["kind", "side", "cells", "algorithm", "seed", "cost", "cost_ratio", "time_s",
-         "graph_build_s", "stop_reason"],
+        [
+            "kind",
+            "side",
+            "cells",
+            "algorithm",
+            "seed",
+            "cost",
+            "cost_ratio",
+            "time_s",
+            "graph_build_s",
+            "stop_reason",
+        ],
         rows,
-    )  # fmt: skip
+    )
     _figure(cfg, points)
     d = dict(
         sides=list(sides),

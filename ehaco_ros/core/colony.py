@@ -197,9 +197,20 @@ def _result(
 class _Walks:
     """The walk phase of one iteration over the walker slots (see the module docstring)."""
 
-    def __init__(self, grid: PreparedGrid, kgrid: K.Grid, rules: K.Rules, hfield: np.ndarray,
-                 tau: np.ndarray, start: int, goal: int, seed: np.uint64, ants: int,
-                 stamps: list[np.ndarray], stop_now: Callable[[], str | None]) -> None:  # fmt: skip
+    def __init__(
+        self,
+        grid: PreparedGrid,
+        kgrid: K.Grid,
+        rules: K.Rules,
+        hfield: np.ndarray,
+        tau: np.ndarray,
+        start: int,
+        goal: int,
+        seed: np.uint64,
+        ants: int,
+        stamps: list[np.ndarray],
+        stop_now: Callable[[], str | None],
+    ) -> None:
         self.grid, self.kgrid, self.rules, self.hfield, self.tau = grid, kgrid, rules, hfield, tau
         self.start, self.goal, self.seed, self.ants = start, goal, seed, ants
         self.span = grid.free_count + 1
@@ -211,9 +222,22 @@ class _Walks:
         self.inline = grid.cells < _INLINE_CELLS
 
     def _call(self, it: int, a0: int, a1: int, max_steps: int, slot: K.Slot) -> tuple:
-        return K.walk_ants(self.kgrid, self.rules, self.hfield, self.tau, self.start,
-                           self.goal, self.seed, it, a0, a1, max_steps, self.span, slot,
-                           self.stop)  # fmt: skip
+        return K.walk_ants(
+            self.kgrid,
+            self.rules,
+            self.hfield,
+            self.tau,
+            self.start,
+            self.goal,
+            self.seed,
+            it,
+            a0,
+            a1,
+            max_steps,
+            self.span,
+            slot,
+            self.stop,
+        )
 
     def run(self, it: int, max_steps: int) -> tuple[tuple, bool]:
         """Walk every ant of iteration `it`; returns (walk_ants output, complete)."""
@@ -348,10 +372,20 @@ class CancelToken:
 class _Run:
     """One colony run after its checks: the state of Steps 1-8 and the named steps."""
 
-    def __init__(self, params: ColonyParams, grid: PreparedGrid, start: int, goal: int,
-                 tau: np.ndarray, rules: K.Rules, hfield: np.ndarray,
-                 stop_now: Callable[[], str | None], token: CancelToken | None,
-                 chunked: bool, optimal: float) -> None:  # fmt: skip
+    def __init__(
+        self,
+        params: ColonyParams,
+        grid: PreparedGrid,
+        start: int,
+        goal: int,
+        tau: np.ndarray,
+        rules: K.Rules,
+        hfield: np.ndarray,
+        stop_now: Callable[[], str | None],
+        token: CancelToken | None,
+        chunked: bool,
+        optimal: float,
+    ) -> None:
         self.params, self.grid, self.start, self.goal = params, grid, start, goal
         self.optimal = optimal  # a best cost <= this is proven optimal (-1: no such stop)
         self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
@@ -363,8 +397,19 @@ class _Run:
         # so they walk one after another; every other rule only reads shared state.
         walkers = 1 if rules.pdg_gamma > 0.0 else max(1, min(threads, params.ants))
         self.scratch = _scratch(grid, walkers, rules)
-        self.walks = _Walks(grid, self.kgrid, rules, hfield, tau, start, goal, seed, params.ants,
-                            self.scratch.stamps, stop_now)  # fmt: skip
+        self.walks = _Walks(
+            grid,
+            self.kgrid,
+            rules,
+            hfield,
+            tau,
+            start,
+            goal,
+            seed,
+            params.ants,
+            self.scratch.stamps,
+            stop_now,
+        )
         self.col = K.Colony(
             tau=tau,
             sigma=np.ones(1, dtype=np.float64),
@@ -402,10 +447,20 @@ class _Run:
         col.iteration_best[0] = np.inf
         walked, complete = self.walks.run(self.it, int(self.steps[0]))
         self.best, *rest = K.settle_iteration(
-            self.kgrid, self.rules, col, self.walks.slots[0], *walked,
-            1 + self.it * p.ants, self.it, self.start, self.goal, complete, float(p.rho),
-            self.best, *self.buffers,
-        )  # fmt: skip
+            self.kgrid,
+            self.rules,
+            col,
+            self.walks.slots[0],
+            *walked,
+            1 + self.it * p.ants,
+            self.it,
+            self.start,
+            self.goal,
+            complete,
+            float(p.rho),
+            self.best,
+            *self.buffers,
+        )
         self.buffers = tuple(rest)
         self.history.append(float(col.best_cost[0]))
         self.it_best.append(float(col.iteration_best[0]))
@@ -420,13 +475,26 @@ class _Run:
         p, it0 = self.params, self.it
         before = self.best_path()
         stop = self.token.flag if self.token is not None else self.walks.stop
-        query = np.array([self.start, self.goal, it0, k, p.ants, p.stop_at_first_success],
-                         dtype=np.int64)  # fmt: skip
+        query = np.array(
+            [self.start, self.goal, it0, k, p.ants, p.stop_at_first_success], dtype=np.int64
+        )
         done, status, hist, itb, imp, self.best, self.buffers = K.run_iterations(
-            self.kgrid, self.rules, self.hfield, self.col, self.walks.slots[0], query,
-            self.walks.seed, self.steps, float(p.step_budget_factor), float(p.rho),
-            self.optimal, stop, self.first_arr, self.best, self.buffers,
-        )  # fmt: skip
+            self.kgrid,
+            self.rules,
+            self.hfield,
+            self.col,
+            self.walks.slots[0],
+            query,
+            self.walks.seed,
+            self.steps,
+            float(p.step_budget_factor),
+            float(p.rho),
+            self.optimal,
+            stop,
+            self.first_arr,
+            self.best,
+            self.buffers,
+        )
         self.history += hist.tolist()
         self.it_best += itb.tolist()
         self.it += done
@@ -513,9 +581,11 @@ def _initial_field(grid: PreparedGrid, initial: np.ndarray | None) -> np.ndarray
 
 
 def _initial_tau(
-    grid: PreparedGrid, tau0: float, init: np.ndarray | None,
+    grid: PreparedGrid,
+    tau0: float,
+    init: np.ndarray | None,
     stop_now: Callable[[], str | None] | None = None,
-) -> np.ndarray | None:  # fmt: skip
+) -> np.ndarray | None:
     """Step 1: tau0 on every free cell, or the warm-start field `init` (H, W) where it is
     positive; None if `stop_now()` said stop first. Written in blocks of _TAU_BLOCK cells
     with a stop check between them: on a 100 M-cell map this first touch of 800 MB took
@@ -544,9 +614,13 @@ def _geodesic(params: ColonyParams, rules: K.Rules) -> bool:
 
 
 def _visibility_field(
-    params: ColonyParams, rules: K.Rules, grid: PreparedGrid, start: int, goal: int,
+    params: ColonyParams,
+    rules: K.Rules,
+    grid: PreparedGrid,
+    start: int,
+    goal: int,
     stop_now: Callable[[], str | None] | None,
-) -> tuple[np.ndarray | None, bool, bool]:  # fmt: skip
+) -> tuple[np.ndarray | None, bool, bool]:
     """d(., target) of eq (8)/(9) per cell (empty for the other rules), whether the goal
     is reachable from the start (the geodesic field answers that too), and whether the
     field's value at the start is the optimum's cost (a geodesic field exact there). The
@@ -554,9 +628,10 @@ def _visibility_field(
     eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
     if _geodesic(params, rules):
         field = _interruptible(
-            lambda stop: grid.field(goal, stop, start, params.cost_weight), stop_now,
+            lambda stop: grid.field(goal, stop, start, params.cost_weight),
+            stop_now,
             grid.cells > _WATCH_CELLS,
-        )  # fmt: skip
+        )
         if field is None:
             return None, False, False
         reach = bool(np.isfinite(field.values[start]))
@@ -668,18 +743,40 @@ def plan(
 
     bound = [math.nan]  # the plan's lower bound, once known
 
-    def done(path: np.ndarray, cost: float, run: _Run | None, reason: str, visited: int,
-             stats: np.ndarray) -> PlanResult:  # fmt: skip
+    def done(
+        path: np.ndarray,
+        cost: float,
+        run: _Run | None,
+        reason: str,
+        visited: int,
+        stats: np.ndarray,
+    ) -> PlanResult:
         if tau is None:  # stopped before the colony began: no pheromone to report
             pheromone = np.empty((0, 0), dtype=np.float64)
         else:
             sigma = run.col.sigma[0] if run is not None else 1.0
             np.multiply(tau, sigma, out=tau)  # in place: no (H, W) copy of the pheromone
             pheromone = tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
-        it, hist, it_best, first = (run.it, run.history, run.it_best, run.first) if run else (
-            0, [], [], 0 if len(path) else -1)  # fmt: skip
-        return _result(params, path, cost, it, hist, it_best, first, stats, visited, pheromone,
-                       t0, reason, bound[0])  # fmt: skip
+        it, hist, it_best, first = (
+            (run.it, run.history, run.it_best, run.first)
+            if run
+            else (0, [], [], 0 if len(path) else -1)
+        )
+        return _result(
+            params,
+            path,
+            cost,
+            it,
+            hist,
+            it_best,
+            first,
+            stats,
+            visited,
+            pheromone,
+            t0,
+            reason,
+            bound[0],
+        )
 
     s_idx, g_idx = grid.index(start), grid.index(goal)
     no_stats = np.zeros(6, dtype=np.int64)
@@ -755,6 +852,11 @@ def warmup() -> float:
         _INLINE_CELLS = inline
     reachable(free, (0, 0))
     cost = inflation_cost(~free, 1.0, 0.5, 2.0, 1.0)  # the traversal cost's kernel
-    plan(free, (0, 0), (5, 5), ColonyParams.geodesic(ants=2, iterations=2, seed=1,
-                                                     cost_weight=2.0), cost=cost)  # fmt: skip
+    plan(
+        free,
+        (0, 0),
+        (5, 5),
+        ColonyParams.geodesic(ants=2, iterations=2, seed=1, cost_weight=2.0),
+        cost=cost,
+    )
     return time.perf_counter() - t0

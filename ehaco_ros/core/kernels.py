@@ -637,10 +637,23 @@ def step_back(n: int, steps: int) -> tuple:
 
 @nb.njit(**_JIT)
 def walk(
-    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, goal: int,
-    max_steps: int, x: np.uint64, stamp: np.ndarray, b: int, path: np.ndarray, n: int,
-    steps: int, entered: int, log: np.ndarray, n_log: int, stop: np.ndarray,
-) -> tuple:  # fmt: skip
+    grid: Grid,
+    rules: Rules,
+    hfield: np.ndarray,
+    tau: np.ndarray,
+    goal: int,
+    max_steps: int,
+    x: np.uint64,
+    stamp: np.ndarray,
+    b: int,
+    path: np.ndarray,
+    n: int,
+    steps: int,
+    entered: int,
+    log: np.ndarray,
+    n_log: int,
+    stop: np.ndarray,
+) -> tuple:
     """One ant towards goal, Steps 2-5, with tabu base `b` (see `Slot`), from the state
     (path[:n], steps, cells entered, log[:n_log], random state x) that `walk_ants` starts
     it in: path[:1] = [start], stamped b.
@@ -847,10 +860,21 @@ def claim_base(slot: Slot, span: int) -> int:
 
 @nb.njit(**_JIT)
 def walk_ants(
-    grid: Grid, rules: Rules, hfield: np.ndarray, tau: np.ndarray, start: int, goal: int,
-    seed: np.uint64, iteration: int, a0: int, a1: int, max_steps: int, span: int,
-    slot: Slot, stop: np.ndarray,
-) -> tuple:  # fmt: skip
+    grid: Grid,
+    rules: Rules,
+    hfield: np.ndarray,
+    tau: np.ndarray,
+    start: int,
+    goal: int,
+    seed: np.uint64,
+    iteration: int,
+    a0: int,
+    a1: int,
+    max_steps: int,
+    span: int,
+    slot: Slot,
+    stop: np.ndarray,
+) -> tuple:
     """Ants a0..a1-1 of one iteration: walk (Steps 2-5) and optimise (Step 6), writing
     nothing shared (ACO-PDG's in-walk diffusion aside, which is why it walks alone).
 
@@ -879,9 +903,23 @@ def walk_ants(
         n, steps, entered = np.int64(1), np.int64(0), np.int64(1)
         while True:
             outcome, n, steps, entered, n_log, x = walk(
-                grid, rules, hfield, tau, goal, max_steps, x, slot.stamp, b, path, n, steps,
-                entered, log, n_log, stop,
-            )  # fmt: skip
+                grid,
+                rules,
+                hfield,
+                tau,
+                goal,
+                max_steps,
+                x,
+                slot.stamp,
+                b,
+                path,
+                n,
+                steps,
+                entered,
+                log,
+                n_log,
+                stop,
+            )
             if outcome != WALK_FULL:
                 break
             if n == path.shape[0]:
@@ -917,9 +955,16 @@ def walk_ants(
 
 @nb.njit(**_JIT)
 def diffuse_deposit(
-    grid: Grid, rules: Rules, col: Colony, path: np.ndarray, n: int, amount: float, duid: int,
-    dlist: np.ndarray, n_dlist: int,
-) -> tuple:  # fmt: skip
+    grid: Grid,
+    rules: Rules,
+    col: Colony,
+    path: np.ndarray,
+    n: int,
+    amount: float,
+    duid: int,
+    dlist: np.ndarray,
+    n_dlist: int,
+) -> tuple:
     """Add one ant's deposit to `col.delta`; returns (dlist, n_dlist), the cells touched.
 
     Without diffusion: eq (5), `amount` = Q/L on each path cell. With diffusion:
@@ -1057,9 +1102,14 @@ def _merge_h(hf: float, v: int, wp: int, gr: int, gc: int) -> float:
 
 @nb.njit(**_JIT)
 def _merge_search(
-    grid: Grid, col: Colony, goal: int, merge_h: np.ndarray, hk: np.ndarray, hv: np.ndarray,
+    grid: Grid,
+    col: Colony,
+    goal: int,
+    merge_h: np.ndarray,
+    hk: np.ndarray,
+    hv: np.ndarray,
     size: int,
-) -> tuple:  # fmt: skip
+) -> tuple:
     """The A* loop of `merge_paths` on the heap hk, hv[:size]. Returns (size, done): done
     once the goal is popped or the heap is empty; not done, before popping, when the next
     expansion (at most 8 pushes) might not fit, so that the caller grows the heap and
@@ -1103,9 +1153,15 @@ def _merge_search(
 
 @nb.njit(**_JIT)
 def merge_paths(
-    grid: Grid, col: Colony, touched: np.ndarray, nt: int, start: int, goal: int,
-    out: np.ndarray, merge_h: np.ndarray,
-) -> int:  # fmt: skip
+    grid: Grid,
+    col: Colony,
+    touched: np.ndarray,
+    nt: int,
+    start: int,
+    goal: int,
+    out: np.ndarray,
+    merge_h: np.ndarray,
+) -> int:
     """Path merging (Step 6, eq 12-13): the shortest path over the union of every move
     the iteration's ants made (dead-end branches included) and the best path so far.
 
@@ -1186,11 +1242,26 @@ def apply_pheromone(
 
 @nb.njit(**_JIT)
 def settle_iteration(
-    grid: Grid, rules: Rules, col: Colony, slot: Slot, recs: np.ndarray, costs: np.ndarray,
-    raw_costs: np.ndarray, paths: np.ndarray, log: np.ndarray, uid_base: int,
-    iteration: int, start: int, goal: int, complete: bool, rho: float, best: np.ndarray,
-    buf: np.ndarray, dlist: np.ndarray, touched: np.ndarray,
-) -> tuple:  # fmt: skip
+    grid: Grid,
+    rules: Rules,
+    col: Colony,
+    slot: Slot,
+    recs: np.ndarray,
+    costs: np.ndarray,
+    raw_costs: np.ndarray,
+    paths: np.ndarray,
+    log: np.ndarray,
+    uid_base: int,
+    iteration: int,
+    start: int,
+    goal: int,
+    complete: bool,
+    rho: float,
+    best: np.ndarray,
+    buf: np.ndarray,
+    dlist: np.ndarray,
+    touched: np.ndarray,
+) -> tuple:
     """The rest of one iteration after its walks, ants in index order (Steps 6-7).
 
     Every arrived ant may improve the best path; then, if the iteration is `complete`
@@ -1252,16 +1323,30 @@ def settle_iteration(
             o = recs[i, REC_RAW_OFF]
             k = recs[i, REC_RAW_LEN]
             dlist, n_dl = diffuse_deposit(
-                grid, rules, col, paths[o : o + k], k, rules.q / raw_costs[i], 2 * uid, dlist,
+                grid,
+                rules,
+                col,
+                paths[o : o + k],
+                k,
+                rules.q / raw_costs[i],
+                2 * uid,
+                dlist,
                 n_dl,
-            )  # fmt: skip
+            )
         k = recs[i, REC_OPT_LEN]
         if k > 1:
             o = recs[i, REC_OPT_OFF]
             dlist, n_dl = diffuse_deposit(
-                grid, rules, col, paths[o : o + k], k, rules.q / costs[i], 2 * uid + 1, dlist,
+                grid,
+                rules,
+                col,
+                paths[o : o + k],
+                k,
+                rules.q / costs[i],
+                2 * uid + 1,
+                dlist,
                 n_dl,
-            )  # fmt: skip
+            )
     if m > 0:
         merged = buf[:m]
         if rules.geometric:
@@ -1277,9 +1362,16 @@ def settle_iteration(
             col.iteration_best[0] = cost
         # The merged path deposits once per iteration, like an elitist ant.
         dlist, n_dl = diffuse_deposit(
-            grid, rules, col, merged, merged.shape[0], rules.q / cost, -(iteration + 1), dlist,
+            grid,
+            rules,
+            col,
+            merged,
+            merged.shape[0],
+            rules.q / cost,
+            -(iteration + 1),
+            dlist,
             n_dl,
-        )  # fmt: skip
+        )
         if cost < col.best_cost[0] - 1e-12:
             k = merged.shape[0]
             best = grow(best, k)
@@ -1486,10 +1578,22 @@ def potential_force_dir(
 
 @nb.njit(**_JIT)
 def run_iterations(
-    grid: Grid, rules: Rules, hfield: np.ndarray, col: Colony, slot: Slot, query: np.ndarray,
-    seed: np.uint64, steps: np.ndarray, factor: float, rho: float, optimal: float,
-    stop: np.ndarray, first: np.ndarray, best: np.ndarray, bufs: tuple,
-) -> tuple:  # fmt: skip
+    grid: Grid,
+    rules: Rules,
+    hfield: np.ndarray,
+    col: Colony,
+    slot: Slot,
+    query: np.ndarray,
+    seed: np.uint64,
+    steps: np.ndarray,
+    factor: float,
+    rho: float,
+    optimal: float,
+    stop: np.ndarray,
+    first: np.ndarray,
+    best: np.ndarray,
+    bufs: tuple,
+) -> tuple:
     """Several whole iterations in one call (walk and settle, all ants on `slot`), so a
     small map's plan takes the GIL once per chunk instead of twice per iteration.
 
@@ -1526,17 +1630,46 @@ def run_iterations(
         stats[4] = 0
         col.iteration_best[0] = np.inf
         recs, costs, raw, paths, log = walk_ants(
-            grid, rules, hfield, col.tau, start, goal, seed, it, np.int64(0), ants, steps[0],
-            grid.free.shape[0], slot, stop,
-        )  # fmt: skip
+            grid,
+            rules,
+            hfield,
+            col.tau,
+            start,
+            goal,
+            seed,
+            it,
+            np.int64(0),
+            ants,
+            steps[0],
+            grid.free.shape[0],
+            slot,
+            stop,
+        )
         complete = np.bool_(True)
         for i in range(recs.shape[0]):
             if recs[i, REC_OUTCOME] == WALK_STOPPED:
                 complete = False
         best, buf, dlist, touched = settle_iteration(
-            grid, rules, col, slot, recs, costs, raw, paths, log, 1 + it * ants, it, start,
-            goal, complete, rho, best, buf, dlist, touched,
-        )  # fmt: skip
+            grid,
+            rules,
+            col,
+            slot,
+            recs,
+            costs,
+            raw,
+            paths,
+            log,
+            1 + it * ants,
+            it,
+            start,
+            goal,
+            complete,
+            rho,
+            best,
+            buf,
+            dlist,
+            touched,
+        )
         hist[j] = col.best_cost[0]
         itb[j] = col.iteration_best[0]
         if col.best_cost[0] < before:

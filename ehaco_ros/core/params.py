@@ -91,8 +91,16 @@ def param(
     config/planner.yaml all derive from it. `cli` overrides the CLI flag ('' = none);
     a `negatable` switch gets both --name and --no-name (its CLI default may depend on
     other options)."""
-    meta = dict(help=help, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
-                cli=cli, negatable=negatable)  # fmt: skip
+    meta = dict(
+        help=help,
+        lo=lo,
+        hi=hi,
+        lo_open=lo_open,
+        hi_open=hi_open,
+        choices=choices,
+        cli=cli,
+        negatable=negatable,
+    )
     return field(default=default, metadata=meta)
 
 
@@ -113,55 +121,76 @@ class ColonyParams:
     beta: float = param(1.0, "visibility exponent, eq (3)", lo=0.0, hi=100.0)
     rho: float = param(0.1, "evaporation rate, eq (4)", lo=0.0, hi=1.0, hi_open=True)
     q: float = param(1.0, "deposit constant Q, eq (5)/(11)", lo=0.0, hi=1e9, lo_open=True)
-    tau0: float = param(1.0, "initial pheromone on every free cell", lo=0.0, hi=1e9,
-                        lo_open=True)  # fmt: skip
+    tau0: float = param(1.0, "initial pheromone on every free cell", lo=0.0, hi=1e9, lo_open=True)
     epsilon: float = param(0.5, "eq (9) denominator offset", lo=0.0, hi=1e9, lo_open=True)
     # The paper's straight-line "euclidean", "octile", or "geodesic": the exact shortest-path
     # length around obstacles (computed once per map and goal; the node's default).
-    heuristic: str = param("euclidean", "metric of d(., target) in eq (8)/(9)",
-                           choices=HEURISTICS)  # fmt: skip
+    heuristic: str = param("euclidean", "metric of d(., target) in eq (8)/(9)", choices=HEURISTICS)
     # Traversal cost (Smac's cost_travel_multiplier): a move costs its length x
     # (1 + cost_weight x c), c in [0, 1) the mean cost of its two cells, in L of eq (2)/(7),
     # the deposits Q/L, the geodesic d, merging and shortcutting alike. 0 = the paper.
-    cost_weight: float = param(0.0, "a move costs length x (1 + cost_weight x c), c in [0, 1) "
-                               "the mean traversal cost of its two cells (0 = length only, "
-                               "the paper)",
-                               lo=0.0, hi=100.0)  # fmt: skip
-    enhanced_visibility: bool = param(True, "eq (9) visibility (false: eq (8))",
-                                      cli="--no-visibility")  # fmt: skip
+    cost_weight: float = param(
+        0.0,
+        "a move costs length x (1 + cost_weight x c), c in [0, 1) "
+        "the mean traversal cost of its two cells (0 = length only, "
+        "the paper)",
+        lo=0.0,
+        hi=100.0,
+    )
+    enhanced_visibility: bool = param(
+        True, "eq (9) visibility (false: eq (8))", cli="--no-visibility"
+    )
     diffusion: bool = param(True, "pheromone diffusion, eq (10)/(11) (false: eq (5))")
-    diffusion_combine: str = param("sum", "how overlapping diffusion kernels of one ant combine",
-                                   choices=DIFFUSION_COMBINE)  # fmt: skip
+    diffusion_combine: str = param(
+        "sum", "how overlapping diffusion kernels of one ant combine", choices=DIFFUSION_COMBINE
+    )
     backtracking: bool = param(True, "backtracking strategy (Step 5)")
     merging: bool = param(True, "path merging strategy (Step 6, eq (12)-(13))")
     geometric: bool = param(True, "geometric shortcutting of ant paths (Step 6)")
     allow_corner_cutting: bool = param(False, "diagonal moves past a blocked side cell")
-    max_steps: int = param(0, "per-ant step budget, forward + backward moves (0 = 2 x free cells)",
-                           lo=0, hi=2**31 - 1)  # fmt: skip
+    max_steps: int = param(
+        0, "per-ant step budget, forward + backward moves (0 = 2 x free cells)", lo=0, hi=2**31 - 1
+    )
     step_budget_factor: float = param(
-        4.0, "after the first arrivals, cap ant walks at this x their mean (0 = off)",
-        lo=0.0, hi=1e6,
-    )  # fmt: skip
-    time_budget: float = param(0.0, "wall-clock seconds per plan; the best path so far is final "
-                               "when it ends (0 = none)", lo=0.0, hi=3600.0)  # fmt: skip
+        4.0,
+        "after the first arrivals, cap ant walks at this x their mean (0 = off)",
+        lo=0.0,
+        hi=1e6,
+    )
+    time_budget: float = param(
+        0.0,
+        "wall-clock seconds per plan; the best path so far is final when it ends (0 = none)",
+        lo=0.0,
+        hi=3600.0,
+    )
     stop_at_first_success: bool = param(False, "end the run as soon as one ant arrives")
     # The certified stop: the plan's lower bound (the exact geodesic field at the start,
     # else the octile distance) is the optimum's cost once a path meets it, so the
     # iterations after that prove nothing new. Off here so that the paper's experiments
     # run their K iterations; on in the node and the CLI's geodesic plans.
-    stop_at_optimum: bool = param(False, "end the run once the best cost meets the plan's "
-                                  "lower bound (stop_reason optimal; on in the node and "
-                                  "for geodesic CLI plans)", negatable=True)  # fmt: skip
+    stop_at_optimum: bool = param(
+        False,
+        "end the run once the best cost meets the plan's "
+        "lower bound (stop_reason optimal; on in the node and "
+        "for geodesic CLI plans)",
+        negatable=True,
+    )
     seed: int | None = param(None, "random seed (None = a new random seed per plan)")
-    threads: int = param(0, "walker threads per plan (0 = every usable core); results do not "
-                         "depend on it", lo=0, hi=MAX_THREADS)  # fmt: skip
+    threads: int = param(
+        0,
+        "walker threads per plan (0 = every usable core); results do not depend on it",
+        lo=0,
+        hi=MAX_THREADS,
+    )
     # Baseline-specific knobs (ignored by ehaco), see core/baselines.py.
-    pdg_gamma: float = param(0.01, "ACO-PDG diffusion coefficient (algorithm aco-pdg)", lo=0.0,
-                             hi=1e9)  # fmt: skip
+    pdg_gamma: float = param(
+        0.01, "ACO-PDG diffusion coefficient (algorithm aco-pdg)", lo=0.0, hi=1e9
+    )
     two_stage_reading: str = param(
-        "A", "Two-stage ACO reading (algorithm two-stage): A hard 1-minus restriction, B scent "
-        "as eta", choices=("A", "B"),
-    )  # fmt: skip
+        "A",
+        "Two-stage ACO reading (algorithm two-stage): A hard 1-minus restriction, B scent as eta",
+        choices=("A", "B"),
+    )
 
     @staticmethod
     def fields_info() -> tuple[dataclasses.Field, ...]:

@@ -193,9 +193,12 @@ class PreparedGrid:
         return to_index(cell, self.shape[1])
 
     def geodesic_field(
-        self, goal: int, stop: np.ndarray | None = None, start: int | None = None,
+        self,
+        goal: int,
+        stop: np.ndarray | None = None,
+        start: int | None = None,
         cost_weight: float = 0.0,
-    ) -> np.ndarray | None:  # fmt: skip
+    ) -> np.ndarray | None:
         """`field(...).values` (None if the field was stopped): d(c, goal) per padded cell,
         float32, exact or, on large grids away from near-optimal paths from `start`, a
         lower bound (see `field`)."""
@@ -280,9 +283,12 @@ class PreparedGrid:
 
 
 def geodesic_distances(
-    free: np.ndarray, goal: Cell, allow_corner_cutting: bool = False,
-    cost: np.ndarray | None = None, cost_weight: float = 0.0,
-) -> np.ndarray:  # fmt: skip
+    free: np.ndarray,
+    goal: Cell,
+    allow_corner_cutting: bool = False,
+    cost: np.ndarray | None = None,
+    cost_weight: float = 0.0,
+) -> np.ndarray:
     """(H, W) float64: the exact shortest-path cost in cells from every cell to `goal`
     over legal 8-connected moves (lengths 1 and sqrt 2, weighted by the traversal
     `cost` in percent with `cost_weight` as in `PreparedGrid`), +inf where unreachable."""

@@ -198,9 +198,12 @@ def pheromone_msg(grid: MapGrid, pheromone: np.ndarray, free: np.ndarray, stamp)
 
 
 def path_msg(
-    grid: MapGrid, points: np.ndarray, goal_orientation: Quaternion | None, stamp,
+    grid: MapGrid,
+    points: np.ndarray,
+    goal_orientation: Quaternion | None,
+    stamp,
     pool: list[PoseStamped] | None = None,
-) -> Path:  # fmt: skip
+) -> Path:
     """Cell-coordinate points (k, 2) -> nav_msgs/Path in the map frame.
 
     Every pose faces the next one (tangent yaw, in the map frame); the last pose

@@ -184,10 +184,15 @@ class PlannerNode(Node):
 
         group = MutuallyExclusiveCallbackGroup()
         self.create_subscription(
-            OccupancyGrid, "map", self._on_map, latched, callback_group=group,
-            event_callbacks=self._qos_hint("map", "reliable + transient local",
-                                           ": publish the map reliable + transient local"),
-        )  # fmt: skip
+            OccupancyGrid,
+            "map",
+            self._on_map,
+            latched,
+            callback_group=group,
+            event_callbacks=self._qos_hint(
+                "map", "reliable + transient local", ": publish the map reliable + transient local"
+            ),
+        )
         # No QoS event handlers on goal_pose, not even rclpy's default ones: an event handler
         # is a waitable that stays in the executor's wait set while a goal taken from the
         # wait set waits for an executor thread, and the DDS reader's unread data then wakes
@@ -196,13 +201,20 @@ class PlannerNode(Node):
         # got the GIL only at the interpreter's forced switch (5 ms): under a 50 Hz goal
         # burst DDS dropped up to 65 % of the goals (docs/RELIABILITY.md, bug 6).
         self.create_subscription(
-            PoseStamped, "goal_pose", self._on_goal, 10, callback_group=group,
+            PoseStamped,
+            "goal_pose",
+            self._on_goal,
+            10,
+            callback_group=group,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
-        )  # fmt: skip
+        )
         self.create_subscription(
-            PoseWithCovarianceStamped, "initialpose",
-            lambda m: self._on_start(m, "initialpose"), 10, callback_group=group,
-        )  # fmt: skip
+            PoseWithCovarianceStamped,
+            "initialpose",
+            lambda m: self._on_start(m, "initialpose"),
+            10,
+            callback_group=group,
+        )
         pose_topic = str(self.get_parameter("robot_pose_topic").value)
         if pose_topic:
             tl = bool(self.get_parameter("robot_pose_transient_local").value)
@@ -214,10 +226,15 @@ class PlannerNode(Node):
             )
             hint = "reliable + " + ("transient local" if tl else "volatile")
             self.create_subscription(
-                PoseWithCovarianceStamped, pose_topic, lambda m: self._on_start(m, pose_topic),
-                qos, callback_group=group, event_callbacks=self._qos_hint(
-                    pose_topic, hint, ": see the parameter robot_pose_transient_local"),
-            )  # fmt: skip
+                PoseWithCovarianceStamped,
+                pose_topic,
+                lambda m: self._on_start(m, pose_topic),
+                qos,
+                callback_group=group,
+                event_callbacks=self._qos_hint(
+                    pose_topic, hint, ": see the parameter robot_pose_transient_local"
+                ),
+            )
         # A deep request queue: the default service QoS keeps 10 requests, and a request is
         # only taken from it when an executor thread is free; with more than 10 calls at
         # once (6 threads each wait for their plan) the oldest would be dropped and their
@@ -229,9 +246,12 @@ class PlannerNode(Node):
             durability=DurabilityPolicy.VOLATILE,
         )
         self.create_service(
-            GetPlan, "make_plan", self._on_make_plan, qos_profile=service_qos,
+            GetPlan,
+            "make_plan",
+            self._on_make_plan,
+            qos_profile=service_qos,
             callback_group=ReentrantCallbackGroup(),
-        )  # fmt: skip
+        )
 
         self._service_queue: queue.Queue[_ServiceJob | None] = queue.Queue()
         self._waiting_jobs: set[_ServiceJob] = set()
@@ -408,8 +428,11 @@ class PlannerNode(Node):
                 grid = convert.grid_from_msg(msg)
                 del msg
                 pipeline = Pipeline(grid)
-                pipeline.prepare(settings.mask_options(), settings.colony.allow_corner_cutting,
-                                 settings.colony.cost_weight > 0)  # fmt: skip
+                pipeline.prepare(
+                    settings.mask_options(),
+                    settings.colony.allow_corner_cutting,
+                    settings.colony.cost_weight > 0,
+                )
             except Exception as e:
                 self._reject_map(e)
                 continue
@@ -463,8 +486,9 @@ class PlannerNode(Node):
         with self._lock:
             if self._goal is not None and not self._goal_taken:
                 # A goal replaced before the worker took it still gets its outcome.
-                dropped = Report(Outcome.CANCELLED, "preempted by a new goal before its plan "
-                                 "started", self._goal)  # fmt: skip
+                dropped = Report(
+                    Outcome.CANCELLED, "preempted by a new goal before its plan started", self._goal
+                )
                 self._publish_outcome(dropped)
             self._goal_seq += 1
             self._goal = Request("goal_pose", f"goal#{self._goal_seq}", goal, None, None)
@@ -767,12 +791,17 @@ class PlannerNode(Node):
 
         try:
             planned = snap.pipeline.plan_world(
-                (start.x, start.y), (req.goal.x, req.goal.y), s.colony,
+                (start.x, start.y),
+                (req.goal.x, req.goal.y),
+                s.colony,
                 s.mask_options(),
                 s.goal_tolerance if req.tolerance is None else req.tolerance,
-                cancel=cancel, callback=on_iteration if improved is not None else None,
-                initial_pheromone=warm_start, deadline=deadline, smooth=s.smoothing,
-            )  # fmt: skip
+                cancel=cancel,
+                callback=on_iteration if improved is not None else None,
+                initial_pheromone=warm_start,
+                deadline=deadline,
+                smooth=s.smoothing,
+            )
         except PlannerCancelled:
             raise _Cancelled from None
         except PlanningError as e:
@@ -788,8 +817,9 @@ class PlannerNode(Node):
         # The goal worker publishes each path before it builds the next, so its paths fill
         # one pool of poses; a make_plan answer is sent after its worker has moved on.
         pool = self._goal_poses if report.request.source != "make_plan" else None
-        return convert.path_msg(report.grid, path.points, report.request.goal.orientation,
-                                self._now(), pool)  # fmt: skip
+        return convert.path_msg(
+            report.grid, path.points, report.request.goal.orientation, self._now(), pool
+        )
 
     # --- outputs ------------------------------------------------------------------
 

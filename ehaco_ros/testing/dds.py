@@ -233,8 +233,9 @@ class Probe:
         # A deep response queue: with the default (keep last 10), a burst of more than 10
         # calls in flight loses responses whenever this probe's spin thread falls behind,
         # and their futures never complete.
-        deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)  # fmt: skip
+        deep = QoSProfile(
+            depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+        )
         self.make_plan = n.create_client(GetPlan, "make_plan", qos_profile=deep)
         self.set_params = n.create_client(SetParameters, f"/{planner_name}/set_parameters")
         self.get_params = n.create_client(GetParameters, f"/{planner_name}/get_parameters")

@@ -162,8 +162,7 @@ class Tracker:
     # --- checking -------------------------------------------------------------------
 
     def masks(self, grid: MapGrid, g: Geometry) -> Masks:
-        key = (id(grid), g.occupied_threshold, g.allow_unknown, g.robot_radius,
-               g.inflate_unknown)  # fmt: skip
+        key = (id(grid), g.occupied_threshold, g.allow_unknown, g.robot_radius, g.inflate_unknown)
         m = self._masks.get(key)
         if m is None:
             raw = free_from_occupancy(grid.values, g.occupied_threshold, g.allow_unknown)

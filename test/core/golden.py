@@ -42,9 +42,16 @@ def _maps() -> dict[str, tuple[np.ndarray, tuple[int, int], tuple[int, int]]]:
         return (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))
 
     out = {}
-    for name, free in (("g20", g20), ("liu", liu), ("room32", room), ("maze32", maze),
-                       ("random64", rnd), ("obstacle60", obst), ("trap80", trap),
-                       ("rooms70", rooms)):  # fmt: skip
+    for name, free in (
+        ("g20", g20),
+        ("liu", liu),
+        ("room32", room),
+        ("maze32", maze),
+        ("random64", rnd),
+        ("obstacle60", obst),
+        ("trap80", trap),
+        ("rooms70", rooms),
+    ):
         s, g = corners(free)
         out[name] = (free, s, g)
     return out
@@ -70,8 +77,9 @@ def configurations() -> list[tuple[str, str, dict[str, Any]]]:
     for m in ("g20", "random64", "trap80", "rooms70"):
         for alg in ("aco", "aco-pdg", "two-stage"):
             out.append((f"{m}/{alg}", m, dict(base, algorithm=alg)))
-        out.append((f"{m}/two-stage-B", m, dict(base, algorithm="two-stage",
-                                                 two_stage_reading="B")))  # fmt: skip
+        out.append(
+            (f"{m}/two-stage-B", m, dict(base, algorithm="two-stage", two_stage_reading="B"))
+        )
     return out
 
 

@@ -58,8 +58,13 @@ def test_params_for_gives_table4(alg, alpha, beta):
     # rho, Q, tau0, move model and step budget are the same for every algorithm
     d = ColonyParams()
     assert (p.rho, p.q, p.tau0, p.allow_corner_cutting, p.max_steps, p.step_budget_factor) == (
-        d.rho, d.q, d.tau0, d.allow_corner_cutting, d.max_steps, d.step_budget_factor,
-    )  # fmt: skip
+        d.rho,
+        d.q,
+        d.tau0,
+        d.allow_corner_cutting,
+        d.max_steps,
+        d.step_budget_factor,
+    )
 
 
 def test_params_for_switches():

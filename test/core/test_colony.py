@@ -118,10 +118,9 @@ def test_enhanced_visibility_visits_fewer_cells():
     visited = {}
     for enhanced in (False, True):
         runs = [
-            plan(free, (49, 0), (0, 49),
-                 ColonyParams(seed=s, enhanced_visibility=enhanced, **kw))
+            plan(free, (49, 0), (0, 49), ColonyParams(seed=s, enhanced_visibility=enhanced, **kw))
             for s in range(30)
-        ]  # fmt: skip
+        ]
         assert all(r.stop_reason == "first_success" and r.iterations == 1 for r in runs)
         visited[enhanced] = np.mean([r.visited_cells for r in runs])
     assert visited[True] < 0.8 * visited[False], visited
@@ -130,9 +129,17 @@ def test_enhanced_visibility_visits_fewer_cells():
 def _one_ant_field(combine: str, diffusion: bool) -> tuple:
     free = np.ones((7, 7), dtype=bool)
     p = ColonyParams(
-        seed=2, ants=1, iterations=1, rho=0.0, merging=False, geometric=False,
-        diffusion=diffusion, diffusion_combine=combine, tau0=1.0, q=1.0,
-    )  # fmt: skip
+        seed=2,
+        ants=1,
+        iterations=1,
+        rho=0.0,
+        merging=False,
+        geometric=False,
+        diffusion=diffusion,
+        diffusion_combine=combine,
+        tau0=1.0,
+        q=1.0,
+    )
     r = plan(free, (3, 0), (3, 6), p)
     return r, free
 
@@ -189,8 +196,13 @@ def test_evaporation_eq4():
 def test_callback_sees_every_iteration_and_improving_paths():
     free = classic("aco_G20_classic")
     seen = []
-    plan(free, (0, 0), (19, 19), ColonyParams(seed=4, iterations=8),
-         callback=lambda i, p, c: seen.append((i, None if p is None else p.copy(), c)))  # fmt: skip
+    plan(
+        free,
+        (0, 0),
+        (19, 19),
+        ColonyParams(seed=4, iterations=8),
+        callback=lambda i, p, c: seen.append((i, None if p is None else p.copy(), c)),
+    )
     assert [s[0] for s in seen] == list(range(8))
     costs = [s[2] for s in seen]
     assert costs == sorted(costs, reverse=True)
@@ -201,8 +213,14 @@ def test_callback_sees_every_iteration_and_improving_paths():
 def test_cancel_stops_between_iterations():
     free = classic("aco_G20_classic")
     calls = []
-    r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1),
-             callback=lambda i, p, c: calls.append(i), cancel=lambda: len(calls) >= 3)  # fmt: skip
+    r = plan(
+        free,
+        (0, 0),
+        (19, 19),
+        ColonyParams(seed=1),
+        callback=lambda i, p, c: calls.append(i),
+        cancel=lambda: len(calls) >= 3,
+    )
     assert r.stop_reason == "cancelled" and r.iterations == 3 and r.success
 
 
@@ -286,12 +304,14 @@ def test_bad_inputs_raise_input_error():
 def test_warm_start_uses_the_given_field():
     free = classic("aco_G20_classic")
     cold = plan(free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5))
-    warm = plan(free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5),
-                initial_pheromone=cold.pheromone)  # fmt: skip
+    warm = plan(
+        free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5), initial_pheromone=cold.pheromone
+    )
     assert warm.ant_steps != cold.ant_steps or not np.array_equal(warm.pheromone, cold.pheromone)
     bad = np.full(free.shape, np.nan)
-    nan_start = plan(free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5),
-                     initial_pheromone=bad)  # fmt: skip
+    nan_start = plan(
+        free, (0, 0), (19, 19), ColonyParams(seed=5, iterations=5), initial_pheromone=bad
+    )
     assert nan_start.ant_steps == cold.ant_steps, "non-finite warm values fall back to tau0"
 
 
@@ -359,8 +379,11 @@ def test_chunked_iterations_give_the_same_run_as_one_at_a_time():
     from ehaco_ros.core import CancelToken
 
     free = classic("aco_G20_classic")
-    for p in (ColonyParams(seed=9, iterations=20), ColonyParams.geodesic(seed=9, iterations=20),
-              ColonyParams(seed=9, iterations=20, stop_at_first_success=True)):  # fmt: skip
+    for p in (
+        ColonyParams(seed=9, iterations=20),
+        ColonyParams.geodesic(seed=9, iterations=20),
+        ColonyParams(seed=9, iterations=20, stop_at_first_success=True),
+    ):
         one_at_a_time = plan(free, (0, 0), (19, 19), p, cancel=lambda: False)
         for cancel in (None, CancelToken()):
             seen = []

@@ -98,11 +98,17 @@ def test_weighted_merge_over_every_move_is_scipy_weighted_optimum(problem, weigh
         return
     moves[touched] = g.lmask[touched]
     col = K.Colony(
-        tau=np.ones(n), sigma=np.ones(1), delta=np.zeros(n), dstamp=np.zeros(0, np.int64),
-        moves=moves, parent=np.zeros(n, np.uint8), best_cost=np.full(1, np.inf),
-        best_len=np.zeros(1, np.int64), stats=np.zeros(6, np.int64),
+        tau=np.ones(n),
+        sigma=np.ones(1),
+        delta=np.zeros(n),
+        dstamp=np.zeros(0, np.int64),
+        moves=moves,
+        parent=np.zeros(n, np.uint8),
+        best_cost=np.full(1, np.inf),
+        best_len=np.zeros(1, np.int64),
+        stats=np.zeros(6, np.int64),
         iteration_best=np.full(1, np.inf),
-    )  # fmt: skip
+    )
     out = np.empty(len(touched) + 2, dtype=np.int32)
     h = g.geodesic_field(g.index(goal), None, None, weight) if field_h else np.empty(0, np.float32)
     m = K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out, h)
@@ -150,8 +156,9 @@ def test_a_weight_keeps_the_path_off_the_walls():
         r = plan(free, (30, 5), (30, 85), ColonyParams.geodesic(seed=2, cost_weight=w), cost=cost)
         assert r.success
         clear[w] = float(d[tuple(r.path[5:-5].T)].min())
-        assert r.cost == pytest.approx(optimal_cost(free, (30, 5), (30, 85), False, cost, w),
-                                       rel=0.02)  # fmt: skip
+        assert r.cost == pytest.approx(
+            optimal_cost(free, (30, 5), (30, 85), False, cost, w), rel=0.02
+        )
     assert clear[0.0] <= 2.0  # the shortest path grazes the wall's end
     assert clear[5.0] >= 5.0  # the weighted one keeps 5 cells (0.25 m) and more
 

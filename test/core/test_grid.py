@@ -66,9 +66,12 @@ def test_path_cost_and_problems():
 
 @pytest.mark.parametrize(
     "start, goal, words",
-    [((5, 0), (0, 0), "start (row 5, col 0) is outside"), ((0, 0), (0, 1), "goal"),
-     ((0, -1), (0, 0), "outside")],
-)  # fmt: skip
+    [
+        ((5, 0), (0, 0), "start (row 5, col 0) is outside"),
+        ((0, 0), (0, 1), "goal"),
+        ((0, -1), (0, 0), "outside"),
+    ],
+)
 def test_endpoint_errors_are_one_line(start, goal, words):
     free = np.array([[True, False], [True, True]])
     with pytest.raises(InputError) as e:

@@ -65,9 +65,19 @@ def test_shortcut_never_lengthens_and_stays_legal(problem, seed, cut):
     free, start, goal = problem
     if math.isinf(optimal_cost(free, start, goal, cut)):
         return
-    raw = plan(free, start, goal,
-               ColonyParams(seed=seed, ants=1, iterations=1, merging=False, geometric=False,
-                            allow_corner_cutting=cut))  # fmt: skip
+    raw = plan(
+        free,
+        start,
+        goal,
+        ColonyParams(
+            seed=seed,
+            ants=1,
+            iterations=1,
+            merging=False,
+            geometric=False,
+            allow_corner_cutting=cut,
+        ),
+    )
     grid = PreparedGrid(free, cut)
     w = free.shape[1]
     wp = w + 2

@@ -34,9 +34,17 @@ CONFIGS = (
 )
 # Recorded before the traversal cost and Nav2's unknown-space convention: cost_weight 0,
 # smoothing off and unknown space inflated must still give these.
-DEFAULTS = {"smoothing": False, "cost_weight": 0.0, "robot_radius": 0.1, "heuristic": "geodesic",
-            "epsilon": 0.05, "algorithm": "ehaco", "alpha": 1.0, "beta": 1.0,
-            "inflate_unknown": True}  # fmt: skip
+DEFAULTS = {
+    "smoothing": False,
+    "cost_weight": 0.0,
+    "robot_radius": 0.1,
+    "heuristic": "geodesic",
+    "epsilon": 0.05,
+    "algorithm": "ehaco",
+    "alpha": 1.0,
+    "beta": 1.0,
+    "inflate_unknown": True,
+}
 
 
 def _queries(n: int, seed: int, in_obstacle: bool) -> list[list[float]]:
@@ -59,8 +67,9 @@ def _queries(n: int, seed: int, in_obstacle: bool) -> list[list[float]]:
     while len(out) < n:
         s = pts[rng.integers(len(pts))]
         g = blocked[rng.integers(len(blocked))] if in_obstacle else pts[rng.integers(len(pts))]
-        if in_obstacle and not (region[max(g[0] - 3, 0) : g[0] + 4, max(g[1] - 3, 0) : g[1] + 4]
-                                .any()):  # fmt: skip
+        if in_obstacle and not (
+            region[max(g[0] - 3, 0) : g[0] + 4, max(g[1] - 3, 0) : g[1] + 4].any()
+        ):
             continue
         if math.dist(s, g) * grid.resolution < 1.5:
             continue
@@ -73,10 +82,13 @@ def answer(probe: dds.Probe, q: list[float], tol: float) -> list[list[float]]:
     sx, sy, gx, gy = q
     path = probe.plan_service(dds.pose(gx, gy, 0.3), dds.pose(sx, sy), tol)
     return [
-        [round(p.pose.position.x, 6), round(p.pose.position.y, 6),
-         round(dds.yaw_of(p.pose.orientation), 6)]
+        [
+            round(p.pose.position.x, 6),
+            round(p.pose.position.y, 6),
+            round(dds.yaw_of(p.pose.orientation), 6),
+        ]
         for p in path.poses
-    ]  # fmt: skip
+    ]
 
 
 def replay(stored: dict | None = None, own_context: bool = True) -> dict:
@@ -94,8 +106,11 @@ def replay(stored: dict | None = None, own_context: bool = True) -> dict:
         for i, (name, changes, n, tol, in_obstacle) in enumerate(CONFIGS):
             probe.set_ok(**{**DEFAULTS, **changes})
             queries = stored[name]["queries"] if stored else _queries(n, 100 + i, in_obstacle)
-            out[name] = {"queries": queries, "tolerance": tol,
-                         "paths": [answer(probe, q, tol) for q in queries]}  # fmt: skip
+            out[name] = {
+                "queries": queries,
+                "tolerance": tol,
+                "paths": [answer(probe, q, tol) for q in queries],
+            }
     finally:
         probe.close()
         proc.stop()

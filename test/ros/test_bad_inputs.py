@@ -130,15 +130,15 @@ def register(id, outcome, run, log="ERROR") -> None:
 # goal / start geometry
 register("goal_outside_map_right", "GoalOutsideMapBounds", goal_case((5, 75), "outside"))
 register("goal_outside_map_below", "GoalOutsideMapBounds", goal_case((-3, 5), "outside"))
-register("goal_huge_coordinates", "GoalOutsideMapBounds",
-         goal_case((1.7e308, -1.7e308), "outside"))  # fmt: skip
+register("goal_huge_coordinates", "GoalOutsideMapBounds", goal_case((1.7e308, -1.7e308), "outside"))
 register("start_outside_map", "StartOutsideMapBounds", start_case((5, -4), "outside"))
 register("goal_in_obstacle", "GoalOccupied", goal_case((18, 14), "obstacle"))
 register("start_in_obstacle", "StartOccupied", start_case((18, 14), "obstacle"))
 register("goal_in_unknown", "GoalOccupied", goal_case((2, 56), "unknown"))
 register("start_in_unknown", "StartOccupied", start_case((3, 52), "unknown"))
-register("goal_unreachable", "NoValidPathCouldBeFound", goal_case((34, 54), "not reachable"),
-         log="WARN")  # fmt: skip
+register(
+    "goal_unreachable", "NoValidPathCouldBeFound", goal_case((34, 54), "not reachable"), log="WARN"
+)
 
 
 @case("goal_in_inflation_without_tolerance", "GoalOccupied")
@@ -195,13 +195,22 @@ NAN, INF = float("nan"), float("inf")
 register("goal_nan_x", "InvalidGoal", bad_goal_msg(_set("pose.position.x", NAN), "finite"))
 register("goal_inf_y", "InvalidGoal", bad_goal_msg(_set("pose.position.y", -INF), "finite"))
 register("goal_inf_z", "InvalidGoal", bad_goal_msg(_set("pose.position.z", INF), "finite"))
-register("goal_nan_orientation", "InvalidGoal",
-         bad_goal_msg(_set("pose.orientation.z", NAN), "orientation"))  # fmt: skip
-register("goal_zero_quaternion", "InvalidGoal",
-         bad_goal_msg(_set("pose.orientation.w", 0.0), "zero quaternion"))  # fmt: skip
+register(
+    "goal_nan_orientation",
+    "InvalidGoal",
+    bad_goal_msg(_set("pose.orientation.z", NAN), "orientation"),
+)
+register(
+    "goal_zero_quaternion",
+    "InvalidGoal",
+    bad_goal_msg(_set("pose.orientation.w", 0.0), "zero quaternion"),
+)
 register("start_nan_x", "InvalidStart", bad_start_msg(_set("pose.pose.position.x", NAN), "finite"))
-register("start_inf_orientation", "InvalidStart",
-         bad_start_msg(_set("pose.pose.orientation.x", INF), "orientation"))  # fmt: skip
+register(
+    "start_inf_orientation",
+    "InvalidStart",
+    bad_start_msg(_set("pose.pose.orientation.x", INF), "orientation"),
+)
 
 
 @case("goal_in_another_frame", "InvalidGoal")
@@ -255,8 +264,9 @@ register("map_data_length_mismatch", "InvalidMap", bad_map(_short, "width*height
 register("map_huge_declared_20000x20000", "InvalidMap", bad_map(_huge, "width*height"))
 register("map_huge_declared_uint32_max", "InvalidMap", bad_map(_huge_uint32, "width*height"))
 register("map_zero_resolution", "InvalidMap", bad_map(_set("info.resolution", 0.0), "resolution"))
-register("map_negative_resolution", "InvalidMap",
-         bad_map(_set("info.resolution", -0.1), "resolution"))  # fmt: skip
+register(
+    "map_negative_resolution", "InvalidMap", bad_map(_set("info.resolution", -0.1), "resolution")
+)
 register("map_nan_resolution", "InvalidMap", bad_map(_set("info.resolution", NAN), "resolution"))
 register("map_inf_origin", "InvalidMap", bad_map(_set("info.origin.position.y", INF), "origin"))
 register("map_tilted_origin", "InvalidMap", bad_map(_tilted, "roll/pitch"))
@@ -292,8 +302,12 @@ register(
 # (a valid map): 10 um cells make robot_radius 0.1 m 10000 cells. Before the fix in
 # core.grid.inflate this stalled the goal worker for minutes and allocated gigabytes.
 TINY = GridMap(scenario_values(), resolution=1e-5, origin=(0.0, 0.0, 0.0))
-register("map_tiny_resolution_huge_inflation", "Success",
-         map_then_goal(TINY, TINY.world(5, 3), TINY.world(36, 5)), log="INFO")  # fmt: skip
+register(
+    "map_tiny_resolution_huge_inflation",
+    "Success",
+    map_then_goal(TINY, TINY.world(5, 3), TINY.world(36, 5)),
+    log="INFO",
+)
 
 
 @case("map_replaced_during_a_plan", "PlannerCancelled", log="INFO")
@@ -345,42 +359,61 @@ def bad_param(name: str, value, *words: str):
 
 register("param_rho_1", "InvalidParameters", bad_param("rho", 1.0, "[0, 1)"))
 register("param_ants_0", "InvalidParameters", bad_param("ants", 0, "range"))
-register("param_iterations_too_many", "InvalidParameters",
-         bad_param("iterations", 2**40, "range"))  # fmt: skip
-register("param_robot_radius_negative", "InvalidParameters",
-         bad_param("robot_radius", -1.0, "range"))  # fmt: skip
+register("param_iterations_too_many", "InvalidParameters", bad_param("iterations", 2**40, "range"))
+register(
+    "param_robot_radius_negative", "InvalidParameters", bad_param("robot_radius", -1.0, "range")
+)
 register("param_robot_radius_nan", "InvalidParameters", bad_param("robot_radius", NAN, "range"))
 register("param_time_budget_inf", "InvalidParameters", bad_param("time_budget", INF, "range"))
-register("param_occupied_threshold_0", "InvalidParameters",
-         bad_param("occupied_threshold", 0, "range"))  # fmt: skip
-register("param_algorithm_unknown", "InvalidParameters",
-         bad_param("algorithm", "dijkstra", "one of"))  # fmt: skip
+register(
+    "param_occupied_threshold_0", "InvalidParameters", bad_param("occupied_threshold", 0, "range")
+)
+register(
+    "param_algorithm_unknown", "InvalidParameters", bad_param("algorithm", "dijkstra", "one of")
+)
 register("param_wrong_type", "InvalidParameters", bad_param("ants", "ten", "type"))
-register("param_heuristic_unknown", "InvalidParameters",
-         bad_param("heuristic", "manhattan", "one of"))  # fmt: skip
+register(
+    "param_heuristic_unknown", "InvalidParameters", bad_param("heuristic", "manhattan", "one of")
+)
 register("param_threads_negative", "InvalidParameters", bad_param("threads", -1, "range"))
 register("param_threads_too_many", "InvalidParameters", bad_param("threads", 1000, "range"))
-register("param_cost_weight_negative", "InvalidParameters",
-         bad_param("cost_weight", -0.5, "range"))  # fmt: skip
+register("param_cost_weight_negative", "InvalidParameters", bad_param("cost_weight", -0.5, "range"))
 register("param_cost_weight_nan", "InvalidParameters", bad_param("cost_weight", NAN, "range"))
-register("param_planner_frequency_negative", "InvalidParameters",
-         bad_param("planner_frequency", -1.0, "range"))  # fmt: skip
-register("param_planner_frequency_too_high", "InvalidParameters",
-         bad_param("planner_frequency", 500.0, "range"))  # fmt: skip
-register("param_stop_at_optimum_wrong_type", "InvalidParameters",
-         bad_param("stop_at_optimum", "yes", "type"))  # fmt: skip
-register("param_cost_weight_too_big", "InvalidParameters",
-         bad_param("cost_weight", 1000.0, "range"))  # fmt: skip
-register("param_inflation_radius_negative", "InvalidParameters",
-         bad_param("inflation_radius", -0.1, "range"))  # fmt: skip
-register("param_inflation_radius_inf", "InvalidParameters",
-         bad_param("inflation_radius", INF, "range"))  # fmt: skip
-register("param_cost_scaling_factor_negative", "InvalidParameters",
-         bad_param("cost_scaling_factor", -3.0, "range"))  # fmt: skip
-register("param_cost_weight_wrong_type", "InvalidParameters",
-         bad_param("cost_weight", "heavy", "type"))  # fmt: skip
-register("param_read_only", "InvalidParameters",
-         bad_param("robot_pose_topic", "odom", "read-only"))  # fmt: skip
+register(
+    "param_planner_frequency_negative",
+    "InvalidParameters",
+    bad_param("planner_frequency", -1.0, "range"),
+)
+register(
+    "param_planner_frequency_too_high",
+    "InvalidParameters",
+    bad_param("planner_frequency", 500.0, "range"),
+)
+register(
+    "param_stop_at_optimum_wrong_type",
+    "InvalidParameters",
+    bad_param("stop_at_optimum", "yes", "type"),
+)
+register(
+    "param_cost_weight_too_big", "InvalidParameters", bad_param("cost_weight", 1000.0, "range")
+)
+register(
+    "param_inflation_radius_negative",
+    "InvalidParameters",
+    bad_param("inflation_radius", -0.1, "range"),
+)
+register(
+    "param_inflation_radius_inf", "InvalidParameters", bad_param("inflation_radius", INF, "range")
+)
+register(
+    "param_cost_scaling_factor_negative",
+    "InvalidParameters",
+    bad_param("cost_scaling_factor", -3.0, "range"),
+)
+register(
+    "param_cost_weight_wrong_type", "InvalidParameters", bad_param("cost_weight", "heavy", "type")
+)
+register("param_read_only", "InvalidParameters", bad_param("robot_pose_topic", "odom", "read-only"))
 
 
 @case("param_robot_radius_at_its_maximum", "Success", log="INFO")
@@ -420,8 +453,11 @@ register(
     service_case(pose(*GOALS[0]), None, -1.0, "tolerance"),
 )
 register("make_plan_nan_goal", "InvalidGoal", service_case(pose(NAN, 0.0), None, 0.0, "finite"))
-register("make_plan_goal_outside_map", "GoalOutsideMapBounds",
-         service_case(pose(*BASE.world(60, 5)), None, 0.0, "outside"))  # fmt: skip
+register(
+    "make_plan_goal_outside_map",
+    "GoalOutsideMapBounds",
+    service_case(pose(*BASE.world(60, 5)), None, 0.0, "outside"),
+)
 
 
 @case("make_plan_burst_of_concurrent_calls", "Success", log="INFO")
@@ -577,10 +613,13 @@ def no_exceptions(planner) -> None:
 
 def planner_args() -> tuple[str, ...]:
     return (
-        "-p", f"robot_radius:={RADIUS}",
-        "-p", f"iterations:={FAST['iterations']}",
-        "-p", f"time_budget:={FAST['time_budget']}",
-    )  # fmt: skip
+        "-p",
+        f"robot_radius:={RADIUS}",
+        "-p",
+        f"iterations:={FAST['iterations']}",
+        "-p",
+        f"time_budget:={FAST['time_budget']}",
+    )
 
 
 @pytest.mark.parametrize("c", FRESH, ids=[c.id for c in FRESH])

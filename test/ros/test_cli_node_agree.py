@@ -18,8 +18,16 @@ SEED = 5
 
 @pytest.fixture(scope="module")
 def node():
-    proc = dds.start_planner("-p", f"map_yaml:={MAP}", "-p", f"seed:={SEED}",
-                                 "-p", "time_budget:=0.0", "-p", "smoothing:=false")  # fmt: skip
+    proc = dds.start_planner(
+        "-p",
+        f"map_yaml:={MAP}",
+        "-p",
+        f"seed:={SEED}",
+        "-p",
+        "time_budget:=0.0",
+        "-p",
+        "smoothing:=false",
+    )
     probe = dds.Probe()
     try:
         probe.wait_matched()
@@ -32,29 +40,72 @@ def node():
 @pytest.mark.parametrize(
     "node_params, cli_args",
     [
-        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 0.0},
-         ["--heuristic", "geodesic", "--robot-radius", "0.1"]),
-        ({"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.1, "cost_weight": 0.0},
-         ["--heuristic", "euclidean", "--epsilon", "0.5", "--robot-radius", "0.1"]),
-        ({"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.0, "diffusion": False,
-          "cost_weight": 0.0},
-         ["--robot-radius", "0", "--no-diffusion"]),
+        (
+            {"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 0.0},
+            ["--heuristic", "geodesic", "--robot-radius", "0.1"],
+        ),
+        (
+            {"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.1, "cost_weight": 0.0},
+            ["--heuristic", "euclidean", "--epsilon", "0.5", "--robot-radius", "0.1"],
+        ),
+        (
+            {
+                "heuristic": "euclidean",
+                "epsilon": 0.5,
+                "robot_radius": 0.0,
+                "diffusion": False,
+                "cost_weight": 0.0,
+            },
+            ["--robot-radius", "0", "--no-diffusion"],
+        ),
         # the node's shipped traversal cost (its inflation defaults are the CLI's too)
-        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 2.0},
-         ["--heuristic", "geodesic", "--robot-radius", "0.1", "--cost-weight", "2"]),
-        ({"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 5.0,
-          "inflation_radius": 0.3, "cost_scaling_factor": 10.0},
-         ["--heuristic", "geodesic", "--robot-radius", "0.1", "--cost-weight", "5",
-          "--inflation-radius", "0.3", "--cost-scaling-factor", "10"]),
+        (
+            {"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 2.0},
+            ["--heuristic", "geodesic", "--robot-radius", "0.1", "--cost-weight", "2"],
+        ),
+        (
+            {
+                "heuristic": "geodesic",
+                "epsilon": 0.05,
+                "robot_radius": 0.1,
+                "cost_weight": 5.0,
+                "inflation_radius": 0.3,
+                "cost_scaling_factor": 10.0,
+            },
+            [
+                "--heuristic",
+                "geodesic",
+                "--robot-radius",
+                "0.1",
+                "--cost-weight",
+                "5",
+                "--inflation-radius",
+                "0.3",
+                "--cost-scaling-factor",
+                "10",
+            ],
+        ),
     ],
-)  # fmt: skip
+)
 def test_cli_and_make_plan_give_the_same_path(node, capsys, node_params, cli_args):
     node.set_ok(**node_params)
     for sx, sy, gx, gy in golden_node._queries(3, SEED, False):
         poses = golden_node.answer(node, [sx, sy, gx, gy], 0.0)
         assert poses, "the node found a path"
-        rc = cli.main(["plan", str(MAP), "--start", f"{sx},{sy}", "--goal", f"{gx},{gy}",
-                       "--seed", str(SEED), "--json", *cli_args])  # fmt: skip
+        rc = cli.main(
+            [
+                "plan",
+                str(MAP),
+                "--start",
+                f"{sx},{sy}",
+                "--goal",
+                f"{gx},{gy}",
+                "--seed",
+                str(SEED),
+                "--json",
+                *cli_args,
+            ]
+        )
         doc = json.loads(capsys.readouterr().out)
         assert rc == 0 and doc["success"]
         world = doc["path_world"]

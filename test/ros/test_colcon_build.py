@@ -38,14 +38,19 @@ def workspace(tmp_path_factory) -> Path:
     colcon = Path(sys.executable).parent / "colcon"
     cmd = [
         str(colcon) if colcon.exists() else "colcon",
-        "--log-base", str(ws / "log"),
+        "--log-base",
+        str(ws / "log"),
         "build",
-        "--base-paths", str(ws / "src"),
-        "--build-base", str(ws / "build"),
-        "--install-base", str(ws / "install"),
+        "--base-paths",
+        str(ws / "src"),
+        "--build-base",
+        str(ws / "build"),
+        "--install-base",
+        str(ws / "install"),
         "--merge-install",
-        "--event-handlers", "console_direct-",
-    ]  # fmt: skip
+        "--event-handlers",
+        "console_direct-",
+    ]
     r = subprocess.run(cmd, cwd=ws, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, f"colcon build failed:\n{r.stdout}\n{r.stderr}"
     return ws
@@ -82,17 +87,23 @@ def test_installed_executable_runs_with_map_yaml_from_the_install(workspace):
     env["AMENT_PREFIX_PATH"] = str(install)
     where = subprocess.run(
         [sys.executable, "-c", "import ehaco_ros; print(ehaco_ros.__file__)"],
-        env=env, cwd=workspace, capture_output=True, text=True, check=True,
-    ).stdout.strip()  # fmt: skip
+        env=env,
+        cwd=workspace,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     assert where.startswith(str(install)), f"ehaco_ros imported from {where}"
     share = install / "share" / "ehaco_ros"
     t = time.monotonic()
     p = start_planner(
-        "--params-file", str(share / "config" / "planner.yaml"),
-        "-p", f"map_yaml:={share / 'config' / 'maps' / 'turtlebot3_world.yaml'}",
+        "--params-file",
+        str(share / "config" / "planner.yaml"),
+        "-p",
+        f"map_yaml:={share / 'config' / 'maps' / 'turtlebot3_world.yaml'}",
         cmd=[str(install / "lib" / "ehaco_ros" / "planner")],
         env=env,
-    )  # fmt: skip
+    )
     try:
         probe = Probe()
         try:

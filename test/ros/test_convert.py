@@ -197,9 +197,15 @@ def test_path_tangents_include_the_origin_yaw():
 
 def test_outcome_codes_follow_nav2():
     nav2 = {
-        "NONE": 0, "UNKNOWN": 200, "START_OUTSIDE_MAP": 203, "GOAL_OUTSIDE_MAP": 204,
-        "START_OCCUPIED": 205, "GOAL_OCCUPIED": 206, "TIMEOUT": 207, "NO_VALID_PATH": 208,
-    }  # fmt: skip
+        "NONE": 0,
+        "UNKNOWN": 200,
+        "START_OUTSIDE_MAP": 203,
+        "GOAL_OUTSIDE_MAP": 204,
+        "START_OCCUPIED": 205,
+        "GOAL_OCCUPIED": 206,
+        "TIMEOUT": 207,
+        "NO_VALID_PATH": 208,
+    }
     for name, code in nav2.items():
         assert Outcome[name] == code
     assert Outcome.GOAL_OCCUPIED.label == "GoalOccupied"
@@ -305,8 +311,9 @@ def test_any_pose_converts_or_is_refused(pos, quat):
         assert str(e) and "\n" not in str(e)
         return
     assert math.isfinite(q.x + q.y + q.yaw)
-    n = math.sqrt(sum(v * v for v in (q.orientation.x, q.orientation.y, q.orientation.z,
-                                      q.orientation.w)))  # fmt: skip
+    n = math.sqrt(
+        sum(v * v for v in (q.orientation.x, q.orientation.y, q.orientation.z, q.orientation.w))
+    )
     assert n == pytest.approx(1.0)
 
 

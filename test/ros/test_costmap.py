@@ -35,8 +35,14 @@ def room_msg():
 
 @pytest.fixture(scope="module")
 def probe():
-    proc = start_planner("--params-file", str(REPO / "config" / "planner.yaml"),
-                         "-p", "seed:=3", "-p", "time_budget:=0.0")  # fmt: skip
+    proc = start_planner(
+        "--params-file",
+        str(REPO / "config" / "planner.yaml"),
+        "-p",
+        "seed:=3",
+        "-p",
+        "time_budget:=0.0",
+    )
     pr = TrackedProbe()  # the node's default geometry: robot_radius 0.1, smoothing on
     try:
         pr.wait_matched()
@@ -64,8 +70,7 @@ def shortest_m(start, goal) -> float:
 
 
 def clearance_of(path) -> dict:
-    pts = np.array([ROOM.world_to_point(p.pose.position.x, p.pose.position.y)
-                    for p in path.poses])  # fmt: skip
+    pts = np.array([ROOM.world_to_point(p.pose.position.x, p.pose.position.y) for p in path.poses])
     return path_clearance(pts, obstacle_mask(ROOM.values), ROOM.resolution)
 
 

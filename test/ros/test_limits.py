@@ -56,8 +56,12 @@ def test_a_start_sent_while_a_big_map_is_installed_is_used(planner_and_probe):
     deadline = time.monotonic() + 30
     while True:
         t = probe.publish_goal(*world(30, 60))
-        o = probe.wait(lambda t=t: [x for x in probe.outcomes if x.t >= t and
-                                    x.values.get("source") == "goal_pose"], 60)[0]  # fmt: skip
+        o = probe.wait(
+            lambda t=t: [
+                x for x in probe.outcomes if x.t >= t and x.values.get("source") == "goal_pose"
+            ],
+            60,
+        )[0]
         if o.outcome != "NoStart" or time.monotonic() > deadline:
             break
         time.sleep(0.5)

@@ -28,11 +28,15 @@ THREAD_SLACK = 8
 @pytest.fixture(scope="module")
 def planner():
     p = start_planner(
-        "-p", "robot_radius:=0.1",
-        "-p", f"iterations:={FAST['iterations']}",
-        "-p", f"ants:={FAST['ants']}",
-        "-p", f"time_budget:={FAST['time_budget']}",
-    )  # fmt: skip
+        "-p",
+        "robot_radius:=0.1",
+        "-p",
+        f"iterations:={FAST['iterations']}",
+        "-p",
+        f"ants:={FAST['ants']}",
+        "-p",
+        f"time_budget:={FAST['time_budget']}",
+    )
     yield p
     assert p.stop() == 0, p.output()
 

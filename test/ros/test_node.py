@@ -44,14 +44,19 @@ GOAL = BASE.world(*GOAL_CELL)
 @pytest.fixture(scope="module")
 def planner():
     p = start_planner(
-        "--params-file", str(REPO / "config" / "planner.yaml"),
-        "-p", f"robot_radius:={RADIUS}",
-        "-p", "time_budget:=5.0",
+        "--params-file",
+        str(REPO / "config" / "planner.yaml"),
+        "-p",
+        f"robot_radius:={RADIUS}",
+        "-p",
+        "time_budget:=5.0",
         # these tests check grid paths and their lengths: no traversal cost, no smoothing
         # (the shipped defaults are checked in test_costmap.py)
-        "-p", "cost_weight:=0.0",
-        "-p", "smoothing:=false",
-    )  # fmt: skip
+        "-p",
+        "cost_weight:=0.0",
+        "-p",
+        "smoothing:=false",
+    )
     yield p
     rc = p.stop()
     assert rc == 0, f"planner exited with {rc}:\n{p.output()}"
@@ -396,9 +401,10 @@ def test_executor_answers_while_planning_and_a_new_goal_preempts(probe):
     # after B's first path, no path for the superseded goal A
     since_b = probe.paths_since(tb)
     first_b = next(
-        i for i, p in enumerate(since_b)
+        i
+        for i, p in enumerate(since_b)
         if BASE.cell(p.poses[-1].pose.position.x, p.poses[-1].pose.position.y) == GOAL_CELL
-    )  # fmt: skip
+    )
     for p in since_b[first_b:]:
         end = BASE.cell(p.poses[-1].pose.position.x, p.poses[-1].pose.position.y)
         assert end == GOAL_CELL, "a path for the superseded goal A was published"

@@ -24,11 +24,15 @@ POCKET = BASE.world(33, 53)  # inside the closed pocket: never reachable
 @pytest.fixture(scope="module")
 def probe():
     planner = start_planner(
-        "-p", f"robot_radius:={RADIUS}",
-        "-p", f"planner_frequency:={HZ}",
-        "-p", "goal_tolerance:=0.3",
-        "-p", "time_budget:=5.0",
-    )  # fmt: skip
+        "-p",
+        f"robot_radius:={RADIUS}",
+        "-p",
+        f"planner_frequency:={HZ}",
+        "-p",
+        "goal_tolerance:=0.3",
+        "-p",
+        "time_budget:=5.0",
+    )
     pr = TrackedProbe(Geometry(robot_radius=RADIUS, goal_tolerance=0.3))
     pr.wait_matched()
     pr.publish_map(BASE.msg())
@@ -42,9 +46,10 @@ def probe():
 
 def replans(probe: TrackedProbe, since: float, rid: str) -> list:
     return [
-        o for o in probe.outcomes
+        o
+        for o in probe.outcomes
         if o.t >= since and o.values.get("request", "").startswith(rid + "/replan#")
-    ]  # fmt: skip
+    ]
 
 
 def first_cell(path) -> tuple[int, int]:

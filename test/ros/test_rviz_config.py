@@ -12,8 +12,10 @@ from rclpy.qos import DurabilityPolicy
 from ehaco_ros.testing.dds import REPO, Probe, start_planner
 
 CONFIG = REPO / "config" / "ehaco.rviz"
-DURABILITY = {"Transient Local": DurabilityPolicy.TRANSIENT_LOCAL,
-              "Volatile": DurabilityPolicy.VOLATILE}  # fmt: skip
+DURABILITY = {
+    "Transient Local": DurabilityPolicy.TRANSIENT_LOCAL,
+    "Volatile": DurabilityPolicy.VOLATILE,
+}
 
 
 @pytest.fixture(scope="module")
@@ -28,13 +30,17 @@ def endpoints():
         pubs, subs = {}, {}
         while time.monotonic() < deadline:
             for topic in ("/map", "/pheromone_map", "/plan"):
-                pubs[topic] = [i.qos_profile.durability for i in
-                               node.get_publishers_info_by_topic(topic)
-                               if i.node_name == "ehaco_planner"]  # fmt: skip
+                pubs[topic] = [
+                    i.qos_profile.durability
+                    for i in node.get_publishers_info_by_topic(topic)
+                    if i.node_name == "ehaco_planner"
+                ]
             for topic in ("/goal_pose", "/initialpose", "/map"):
-                subs[topic] = [i.qos_profile.durability for i in
-                               node.get_subscriptions_info_by_topic(topic)
-                               if i.node_name == "ehaco_planner"]  # fmt: skip
+                subs[topic] = [
+                    i.qos_profile.durability
+                    for i in node.get_subscriptions_info_by_topic(topic)
+                    if i.node_name == "ehaco_planner"
+                ]
             if all(pubs.values()) and all(subs.values()):
                 break
             time.sleep(0.2)
@@ -61,8 +67,10 @@ def test_rviz_config_matches_the_nodes_topics_qos_and_frame(endpoints):
         if want == DurabilityPolicy.TRANSIENT_LOCAL:
             assert pubs[topic] == [DurabilityPolicy.TRANSIENT_LOCAL], topic
     tools = {t["Class"]: t for t in vm["Tools"]}
-    for cls, topic in (("rviz_default_plugins/SetGoal", "/goal_pose"),
-                       ("rviz_default_plugins/SetInitialPose", "/initialpose")):  # fmt: skip
+    for cls, topic in (
+        ("rviz_default_plugins/SetGoal", "/goal_pose"),
+        ("rviz_default_plugins/SetInitialPose", "/initialpose"),
+    ):
         assert tools[cls]["Topic"]["Value"] == topic
         assert subs[topic], f"the node subscribes {topic}"
         # RViz's tools publish volatile; the node's subscriptions must accept that

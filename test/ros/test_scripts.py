@@ -17,8 +17,12 @@ def test_demo_node_script_writes_a_picture(tmp_path):
     out = tmp_path / "demo.png"
     r = subprocess.run(
         [sys.executable, str(REPO / "scripts" / "demo_node.py"), "--out", str(out)],
-        capture_output=True, text=True, timeout=300, env=_env(), cwd=REPO,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+        cwd=REPO,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "outcome   Success" in r.stdout and "cost " in r.stdout and "poses " in r.stdout
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -26,10 +30,24 @@ def test_demo_node_script_writes_a_picture(tmp_path):
 
 def test_demo_node_script_fails_on_an_unreachable_goal(tmp_path):
     r = subprocess.run(
-        [sys.executable, str(REPO / "scripts" / "demo_node.py"), "--out", str(tmp_path / "x.png"),
-         "--goal", "0.0", "0.0", "0.0", "-p", "goal_tolerance:=0.0"],
-        capture_output=True, text=True, timeout=300, env=_env(), cwd=REPO,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(REPO / "scripts" / "demo_node.py"),
+            "--out",
+            str(tmp_path / "x.png"),
+            "--goal",
+            "0.0",
+            "0.0",
+            "0.0",
+            "-p",
+            "goal_tolerance:=0.0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+        cwd=REPO,
+    )
     assert r.returncode == 1, r.stdout + r.stderr
     assert "GoalOccupied" in r.stdout
     assert not (tmp_path / "x.png").exists()
@@ -37,10 +55,20 @@ def test_demo_node_script_fails_on_an_unreachable_goal(tmp_path):
 
 def test_node_latency_benchmark_runs(tmp_path):
     r = subprocess.run(
-        [sys.executable, str(REPO / "benchmarks" / "node_latency.py"), "--pairs", "2",
-         "--maps", "turtlebot3_world"],
-        capture_output=True, text=True, timeout=300, env=_env(), cwd=REPO,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(REPO / "benchmarks" / "node_latency.py"),
+            "--pairs",
+            "2",
+            "--maps",
+            "turtlebot3_world",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+        cwd=REPO,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "outcomes: 2/2 Success" in r.stdout
     assert "goal -> first path received" in r.stdout and "target final path" in r.stdout

@@ -27,11 +27,15 @@ GROWTH_BOUND_MB = 40.0
 @pytest.fixture(scope="module")
 def planner():
     p = start_planner(
-        "-p", f"map_yaml:={TB3_YAML}",
-        "-p", "iterations:=10",
-        "-p", "time_budget:=5.0",
-        "-p", "seed:=1",  # fixed queries (seed 0) and colony seed: the same plans every run
-    )  # fmt: skip
+        "-p",
+        f"map_yaml:={TB3_YAML}",
+        "-p",
+        "iterations:=10",
+        "-p",
+        "time_budget:=5.0",
+        "-p",
+        "seed:=1",  # fixed queries (seed 0) and colony seed: the same plans every run
+    )
     yield p
     assert p.stop() == 0, p.output()
 
