@@ -333,16 +333,19 @@ def test_parameters_apply_to_the_next_plan(probe):
     probe.set_ok(iterations=3, ants=4, time_budget=5.0)
     o, path, _ = goal_plan(probe, yaw=0.4)
     assert o.num("iterations") <= 3
-    probe.set_ok(iterations=1, ants=2, stop_at_first_success=True)
-    o, path, _ = goal_plan(probe, yaw=0.4)
-    assert o.values["stop_reason"] == "first_success"
-    probe.set_ok(stop_at_first_success=False)
+    # without the certified stop, which ends a run whose first path is already optimal
+    probe.set_ok(iterations=1, ants=2, stop_at_first_success=True, stop_at_optimum=False)
+    try:
+        o, path, _ = goal_plan(probe, yaw=0.4)
+        assert o.values["stop_reason"] == "first_success"
+    finally:
+        probe.set_ok(stop_at_first_success=False, stop_at_optimum=True)
 
 
 def test_the_node_stops_at_the_proven_optimum_and_reports_the_bound(probe):
     from ehaco_ros.oracle import optimal_cost
 
-    probe.set_ok(iterations=50, ants=10, time_budget=5.0, seed=4)
+    probe.set_ok(iterations=50, ants=10, time_budget=5.0, seed=4, stop_at_first_success=False)
     assert probe.get("stop_at_optimum")["stop_at_optimum"] is True  # the node's default
     o, path, _ = goal_plan(probe, yaw=0.1)
     free = BASE.free(radius_m=RADIUS)
