@@ -431,32 +431,25 @@ class Pipeline:
                 if time.perf_counter() < last_call:
                     callback(planned, iteration, path, cost)
 
-        result = plan(
-            prepared,
-            start,
-            target,
-            params,
-            callback=cb,
-            cancel=cancel,
-            initial_pheromone=initial,
-            deadline=deadline,
-            reserve=reserve,
-        )
+        def colony(to: Cell) -> PlanResult:
+            return plan(
+                prepared,
+                start,
+                to,
+                params,
+                callback=cb,
+                cancel=cancel,
+                initial_pheromone=initial,
+                deadline=deadline,
+                reserve=reserve,
+            )
+
+        result = colony(target)
         if result.stop_reason == "unreachable" and tol_cells > 0:
             near = nearest_free(reachable(free, start, allow_cut), goal, tol_cells)
             if near is not None:
                 target = near
-                result = plan(
-                    prepared,
-                    start,
-                    target,
-                    params,
-                    callback=cb,
-                    cancel=cancel,
-                    initial_pheromone=initial,
-                    deadline=deadline,
-                    reserve=reserve,
-                )
+                result = colony(target)
         planned.result, planned.target_cell = result, target
         if result.success:
             # past the budget (a large map's last iteration or field overran it) the grid
