@@ -50,12 +50,12 @@ def warm_all() -> None:
     import numpy as np
 
     from ehaco_ros.core import plan, warmup
-    from ehaco_ros.core.baselines import params_for
+    from ehaco_ros.core.variants import names, params_for
 
     warmup()
     free = np.ones((6, 6), dtype=bool)
     free[2, 1:4] = False
-    for alg in ("aco", "aco-pdg", "two-stage", "ehaco"):
+    for alg in names():
         plan(free, (0, 0), (5, 5), params_for(alg, ants=2, iterations=2, seed=1))
     plan(
         free,

@@ -26,8 +26,10 @@ import numpy as np
 
 from ehaco_ros.core import ColonyParams, PlanResult, plan
 from ehaco_ros.core.grid import path_problem
+from ehaco_ros.core.variants import paper_algorithms
 
-ALGORITHMS = ("aco", "aco-pdg", "two-stage", "ehaco")
+# The paper's four algorithms in its Table 4 column order (core/variants.py).
+ALGORITHMS = paper_algorithms()
 # EH-ACO with the geodesic d of eq (8)/(9) and epsilon GEODESIC_EPSILON (the node's
 # default, `ColonyParams.geodesic`); not the paper's algorithm, shown beside it.
 GEODESIC = "ehaco-geodesic"

@@ -1,8 +1,8 @@
 """The EH-ACO loop (Sect. 3.5, Steps 1-8) over the kernels, plus reachability helpers.
 
 `plan` is the one entry point: a free mask (or a `PreparedGrid`) in, a PlanResult out.
-Cells are (row, col). The four algorithms differ only in the `kernels.Rules` handed to
-the same kernels (see core/baselines.py for the baselines' rules).
+Cells are (row, col). The algorithms differ only in the `kernels.Rules` handed to the
+same kernels, composed by their entry of the variant registry (core/variants.py).
 
 Each iteration walks its ants first (`kernels.walk_ants`: in this thread on small maps,
 otherwise spread over `params.threads` worker threads that also let the time budget and
@@ -26,6 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ehaco_ros.core import kernels as K
+from ehaco_ros.core import variants
 from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
 from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.prepared import PreparedGrid, as_free, pad, to_cells, to_index
@@ -118,36 +119,8 @@ def nearest_free(mask: np.ndarray, cell: Cell, radius_cells: float) -> Cell | No
     return int(rows[i]), int(cols[i])
 
 
-def ehaco_rules(params: ColonyParams) -> K.Rules:
-    """The kernels' rules for EH-ACO with `params`' switches (eq 3, 8/9, 10/11)."""
-    empty_i = np.empty(0, dtype=np.int64)
-    return K.Rules(
-        vis_mode=K.VIS_EQ9 if params.enhanced_visibility else K.VIS_EQ8,
-        alpha=float(params.alpha),
-        beta=float(params.beta),
-        eps=float(params.epsilon),
-        q=float(params.q),
-        backtracking=bool(params.backtracking),
-        geometric=bool(params.geometric),
-        record_moves=bool(params.merging),
-        diffusion=bool(params.diffusion),
-        combine_max=params.diffusion_combine == "max",
-        deposit_raw=False,
-        pdg_gamma=0.0,
-        restrict=empty_i,
-        eta_field=np.empty(0, dtype=np.float64),
-        force_dir=empty_i,
-        merge_h=np.empty(0, dtype=np.float32),
-    )
-
-
 def _rules(params: ColonyParams, grid: PreparedGrid, goal: int) -> K.Rules:
-    rules = ehaco_rules(params)
-    if params.algorithm != "ehaco":
-        from ehaco_ros.core import baselines
-
-        rules = baselines.rules_for(rules, params, grid.free_p, grid.wp, goal)
-    return rules
+    return variants.rules_for(params, grid.free_p, grid.wp, goal)
 
 
 def _result(
@@ -180,10 +153,10 @@ def _result(
         history=np.asarray(history, dtype=np.float64),
         iteration_best=np.asarray(it_best, dtype=np.float64),
         first_success_iteration=first,
-        lost_ants=int(stats[1]),
-        successful_ants=int(stats[0]),
+        lost_ants=int(stats[K.STAT_LOST]),
+        successful_ants=int(stats[K.STAT_SUCCESSES]),
         visited_cells=visited,
-        ant_steps=int(stats[2]),
+        ant_steps=int(stats[K.STAT_STEPS]),
         pheromone=pheromone,
         time_s=time.perf_counter() - t0,
         stop_reason=reason,
@@ -335,7 +308,9 @@ def _scratch(grid: PreparedGrid, walkers: int, rules: K.Rules) -> _Scratch:
     else new ones (np.full, not np.zeros: written once here, sequentially, the pages are
     not faulted in one by one where a path first touches them)."""
     n = grid.cells
-    key = (walkers, rules.combine_max, rules.record_moves)
+    combine_max = rules.deposit == K.Deposit.DIFFUSE_MAX
+    merging = rules.merging != K.Merging.NONE
+    key = (walkers, combine_max, merging)
     spare = grid.take_spare(key)
     if spare is not None:
         for a in (spare.delta, spare.dstamp, spare.moves, spare.parent, *spare.stamps):
@@ -344,9 +319,9 @@ def _scratch(grid: PreparedGrid, walkers: int, rules: K.Rules) -> _Scratch:
     return _Scratch(
         key,
         delta=np.full(n, 0.0, dtype=np.float64),
-        dstamp=np.full(n if rules.combine_max else 0, 0, dtype=np.int64),
-        moves=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
-        parent=np.full(n if rules.record_moves else 0, 0, dtype=np.uint8),
+        dstamp=np.full(n if combine_max else 0, 0, dtype=np.int64),
+        moves=np.full(n if merging else 0, 0, dtype=np.uint8),
+        parent=np.full(n if merging else 0, 0, dtype=np.uint8),
         stamps=[np.full(n, 0, dtype=np.int32) for _ in range(walkers)],
     )
 
@@ -387,15 +362,14 @@ class _Run:
         optimal: float,
     ) -> None:
         self.params, self.grid, self.start, self.goal = params, grid, start, goal
-        self.optimal = optimal  # a best cost <= this is proven optimal (-1: no such stop)
         self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
         self.token, self.chunked = token, chunked
         threads = params.threads if params.threads > 0 else available_cores()
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
         self.kgrid = grid.weighted(params.cost_weight)
-        # ACO-PDG's ants write pheromone while they walk and see the earlier ants' writes,
-        # so they walk one after another; every other rule only reads shared state.
-        walkers = 1 if rules.pdg_gamma > 0.0 else max(1, min(threads, params.ants))
+        # A spread (ACO-PDG) writes pheromone during the walk and the next ant sees it,
+        # so the ants walk one after another; every other rule only reads shared state.
+        walkers = 1 if rules.spread != K.Spread.NONE else max(1, min(threads, params.ants))
         self.scratch = _scratch(grid, walkers, rules)
         self.walks = _Walks(
             grid,
@@ -410,6 +384,10 @@ class _Run:
             self.scratch.stamps,
             stop_now,
         )
+        # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
+        # bounds every walk; max_steps can only lower that.
+        natural = 2 * grid.free_count
+        hard = min(params.max_steps, natural) if params.max_steps > 0 else natural
         self.col = K.Colony(
             tau=tau,
             sigma=np.ones(1, dtype=np.float64),
@@ -419,34 +397,36 @@ class _Run:
             parent=self.scratch.parent,
             best_cost=np.full(1, np.inf, dtype=np.float64),
             best_len=np.zeros(1, dtype=np.int64),
-            stats=np.zeros(6, dtype=np.int64),
+            stats=np.zeros(K.N_STATS, dtype=np.int64),
             iteration_best=np.full(1, np.inf, dtype=np.float64),
+            steps=np.array([hard, hard], dtype=np.int64),
+            first=np.full(1, -1, dtype=np.int64),
+        )
+        self.sched = K.Schedule(
+            rho=float(params.rho),
+            step_factor=float(params.step_budget_factor),
+            optimal=float(optimal),  # a best cost <= this is proven optimal (-1: off)
+            stop_at_first=bool(params.stop_at_first_success),
         )
         # growable buffers of settle_iteration: best path, merge output, deposit and graph lists
         self.best = np.empty(0, dtype=np.int32)
         self.buffers = (np.empty(0, dtype=np.int32),) * 3
-        # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
-        # bounds every walk; max_steps can only lower that.
-        natural = 2 * grid.free_count
-        hard = min(params.max_steps, natural) if params.max_steps > 0 else natural
-        self.steps = np.array([hard, hard], dtype=np.int64)  # current and hard step budget
         self.history: list[float] = []
         self.it_best: list[float] = []
-        self.first_arr = np.full(1, -1, dtype=np.int64)
         self.it = 0
 
     @property
     def first(self) -> int:
-        return int(self.first_arr[0])
+        """The first iteration with an arrival, -1 before it."""
+        return int(self.col.first[0])
 
-    def iterate(self) -> bool:
-        """One iteration: the ants walk (Steps 2-5), then settle in ant order (Steps 6-7).
-        False if it was cut short by the time budget or a cancel."""
+    def iterate(self) -> int:
+        """One iteration on the walker threads: the ants walk (Steps 2-5), then settle in
+        ant order (Steps 6-8, `kernels.settle_iteration`, which keeps the step budget and
+        the first arrival as `run_iterations` does). Returns its RUN_* status."""
         col, p = self.col, self.params
-        col.stats[4] = 0
-        col.iteration_best[0] = np.inf
-        walked, complete = self.walks.run(self.it, int(self.steps[0]))
-        self.best, *rest = K.settle_iteration(
+        walked, complete = self.walks.run(self.it, int(col.steps[0]))
+        status, self.best, *rest = K.settle_iteration(
             self.kgrid,
             self.rules,
             col,
@@ -457,17 +437,15 @@ class _Run:
             self.start,
             self.goal,
             complete,
-            float(p.rho),
+            self.sched,
             self.best,
             *self.buffers,
         )
         self.buffers = tuple(rest)
         self.history.append(float(col.best_cost[0]))
         self.it_best.append(float(col.iteration_best[0]))
-        if self.first < 0 and col.stats[4] > 0:
-            self.first_arr[0] = self.it
         self.it += 1
-        return complete
+        return int(status)
 
     def iterate_chunk(self, k: int, callback: Callback | None) -> str | None:
         """Up to k iterations in one kernel call (`kernels.run_iterations`), then the
@@ -475,9 +453,9 @@ class _Run:
         p, it0 = self.params, self.it
         before = self.best_path()
         stop = self.token.flag if self.token is not None else self.walks.stop
-        query = np.array(
-            [self.start, self.goal, it0, k, p.ants, p.stop_at_first_success], dtype=np.int64
-        )
+        query = np.empty(K.N_QUERY, dtype=np.int64)
+        query[K.Q_START], query[K.Q_GOAL] = self.start, self.goal
+        query[K.Q_FIRST_ITERATION], query[K.Q_ITERATIONS], query[K.Q_ANTS] = it0, k, p.ants
         done, status, hist, itb, imp, self.best, self.buffers = K.run_iterations(
             self.kgrid,
             self.rules,
@@ -486,12 +464,8 @@ class _Run:
             self.walks.slots[0],
             query,
             self.walks.seed,
-            self.steps,
-            float(p.step_budget_factor),
-            float(p.rho),
-            self.optimal,
+            self.sched,
             stop,
-            self.first_arr,
             self.best,
             self.buffers,
         )
@@ -509,15 +483,6 @@ class _Run:
                     nxt += 1
                 callback(it0 + j, path, float(hist[j]))
         return _CHUNK_REASON[status]
-
-    def adapt_step_budget(self) -> None:
-        """Adaptive step budget: once ants have arrived, a later ant that needs many times
-        the mean walk of the arrived ants is exhausting a pocket (a backtracking DFS of a
-        large dead-end region); it is counted as lost."""
-        stats, factor = self.col.stats, self.params.step_budget_factor
-        if factor > 0 and stats[0] > 0:
-            mean_ok = stats[5] / stats[0]
-            self.steps[0] = min(self.steps[1], max(64, int(factor * mean_ok)))
 
     def best_path(self) -> np.ndarray | None:
         bl = int(self.col.best_len[0])
@@ -539,17 +504,15 @@ class _Run:
                 if reason:
                     return reason
             else:
-                if not self.iterate():
+                status = self.iterate()
+                if status == K.RUN_INTERRUPTED:
                     # An interrupted iteration still counts for the paths it found, but its
                     # deposits and merging are skipped.
                     return self.walks.reason or "cancelled"
-                self.adapt_step_budget()
                 if callback is not None:
                     callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
-                if self.col.best_cost[0] <= self.optimal:
-                    return "optimal"
-                if p.stop_at_first_success and self.first >= 0:
-                    return "first_success"
+                if status != K.RUN_GO_ON:
+                    return _CHUNK_REASON[status]
             if self.it < p.iterations:
                 why = self.stop_now()
                 if why:
@@ -610,7 +573,7 @@ def _initial_tau(
 
 def _geodesic(params: ColonyParams, rules: K.Rules) -> bool:
     """Whether the plan reads eq (8)/(9)'s d from the geodesic field."""
-    return rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic"
+    return rules.visibility in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic"
 
 
 def _visibility_field(
@@ -625,7 +588,7 @@ def _visibility_field(
     is reachable from the start (the geodesic field answers that too), and whether the
     field's value at the start is the optimum's cost (a geodesic field exact there). The
     field is None if `stop_now` ended its computation."""
-    eq8_9 = rules.vis_mode in (K.VIS_EQ8, K.VIS_EQ9)
+    eq8_9 = rules.visibility in (K.VIS_EQ8, K.VIS_EQ9)
     if _geodesic(params, rules):
         field = _interruptible(
             lambda stop: grid.field(goal, stop, start, params.cost_weight),
@@ -779,7 +742,7 @@ def plan(
         )
 
     s_idx, g_idx = grid.index(start), grid.index(goal)
-    no_stats = np.zeros(6, dtype=np.int64)
+    no_stats = np.zeros(K.N_STATS, dtype=np.int64)
 
     def no_path(reason: str) -> PlanResult:
         """The result of a plan that ended before its colony ran."""

@@ -16,17 +16,24 @@ give the same result for any number of threads:
 * `walk_ants` (Steps 2-6 of each ant, read-only on the shared arrays): each walker has
   its own `Slot` (tabu stamps); an ant's outcome, its optimised path and the moves it
   made are returned as records, never written to shared state.
-* `settle_iteration` (Steps 6-7, one call, ants in index order): best path, move-union
-  graph, merging, deposits and evaporation.
+* `settle_iteration` (Steps 6-8, one call, ants in index order): best path, move-union
+  graph, merging, deposits and evaporation, then the run's bookkeeping (first arrival,
+  adaptive step budget, whether the run ends), for both iteration drivers: the chunks
+  of `run_iterations` and core/colony.py's walker threads.
 
 Kernels take a few named structures instead of long argument lists: `Grid` (the map
-and its legal moves), `Rules` (what distinguishes the algorithms, plus the constants of
-eq 3-11), `Slot` (one walker's scratch) and `Colony` (pheromone, deposits, best path).
+and its legal moves), `Rules` (one value per rule component, the constants of eq 3-11
+and the fields some components read), `Schedule` (what ends or adapts the run), `Slot`
+(one walker's scratch) and `Colony` (pheromone, deposits, best path, counters). An
+algorithm is a composition of rule components (core/variants.py); the kernels dispatch
+on the components, never on an algorithm. Array columns have names: REC_* (per-ant
+records), STAT_* (`Colony.stats`), Q_* (`run_iterations`' query), and statuses RUN_*.
 """
 
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 from typing import NamedTuple
 
 import numba as nb
@@ -38,11 +45,84 @@ DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
 OPP = np.array([1, 0, 3, 2, 7, 6, 5, 4], dtype=np.int64)
 STEP = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2], dtype=np.float64)
 
-# Visibility rules (the only thing besides switches that distinguishes the algorithms).
-VIS_EQ8 = 0  # eta = 1 / (d(i,j) + d(j,T)), eq (8)
-VIS_EQ9 = 1  # eta = 1 / (d(i,j) + d(j,T) - d(i,T) + eps), eq (9)
-VIS_FIELD = 2  # eta = eta_field[j] (Two-stage ACO reading B: scent as heuristic)
-VIS_STEP = 3  # eta = 1 / d(i,j) (Two-stage ACO reading A)
+# Rule components. An algorithm (core/variants.py) is a composition of one value per
+# component; the kernels dispatch on these values, never on the algorithm. The
+# components are IntEnums for the Python side; the kernels compare against the plain
+# ints below them (numba freezes a global int as a compile-time constant, so a named
+# value compiles exactly as the bare number would).
+
+
+class Visibility(IntEnum):
+    """The heuristic eta_ij of the transition rule, eq (3)."""
+
+    EQ8 = 0  # eta = 1 / (d(i,j) + d(j,T)), eq (8)
+    EQ9 = 1  # eta = 1 / (d(i,j) + d(j,T) - d(i,T) + eps), eq (9)
+    FIELD = 2  # eta = eta_field[j] (Two-stage ACO reading B: scent as heuristic)
+    STEP = 3  # eta = 1 / d(i,j) (Two-stage ACO reading A)
+
+
+class Candidates(IntEnum):
+    """Which neighbours an ant may move to (before the roulette of eq 3)."""
+
+    TABU = 0  # eq (1): legal and not yet entered by this ant
+    DESCENT = 1  # eq (1) and one scent step closer to the goal (Two-stage A's "1-minus")
+
+
+class DeadEnd(IntEnum):
+    """What an ant with no candidate does."""
+
+    DIE = 0  # the ant is lost (traditional ACO)
+    BACKTRACK = 1  # Step 5: it steps back; the cell it leaves stays tabu
+
+
+class Spread(IntEnum):
+    """Pheromone that an ant moves while it walks (writes shared state: ants walk alone)."""
+
+    NONE = 0
+    FORCE = 1  # ACO-PDG: tau[cur] spreads along the potential-field force (Liu 2017 3.2)
+
+
+class Optimise(IntEnum):
+    """What becomes of an arrived ant's path before it deposits (Step 6)."""
+
+    NONE = 0
+    SHORTCUT = 1  # geometric optimisation: jump to the farthest later path cell in reach
+
+
+class Deposit(IntEnum):
+    """How one path lays pheromone (Step 7)."""
+
+    PATH = 0  # eq (5): Q/L on each path cell
+    DIFFUSE_SUM = 1  # eq (10)/(11): the eq (10) kernels of the path cells summed
+    DIFFUSE_MAX = 2  # eq (10)/(11) with overlapping kernels of one path combined by max
+
+
+class DepositPaths(IntEnum):
+    """Which paths of an arrived ant deposit."""
+
+    OPTIMISED = 0  # its path after Step 6
+    RAW_AND_OPTIMISED = 1  # ACO-PDG: its raw path too (Liu 2017 Steps 8 and 10)
+
+
+class Merging(IntEnum):
+    """Path merging (Step 6, eq 12-13)."""
+
+    NONE = 0
+    MOVE_UNION = 1  # the shortest path over every move of the iteration's ants
+
+
+VIS_EQ8 = int(Visibility.EQ8)
+VIS_EQ9 = int(Visibility.EQ9)
+VIS_FIELD = int(Visibility.FIELD)
+VIS_STEP = int(Visibility.STEP)
+CAND_DESCENT = int(Candidates.DESCENT)
+DEAD_END_BACKTRACK = int(DeadEnd.BACKTRACK)
+SPREAD_FORCE = int(Spread.FORCE)
+OPTIMISE_SHORTCUT = int(Optimise.SHORTCUT)
+DEPOSIT_PATH = int(Deposit.PATH)
+DEPOSIT_DIFFUSE_MAX = int(Deposit.DIFFUSE_MAX)
+DEPOSIT_RAW_TOO = int(DepositPaths.RAW_AND_OPTIMISED)
+MERGE_MOVE_UNION = int(Merging.MOVE_UNION)
 
 # Walk outcomes.
 WALK_ARRIVED = 0
@@ -57,12 +137,28 @@ REC_OUTCOME, REC_STEPS, REC_RAW_OFF, REC_RAW_LEN, REC_OPT_OFF, REC_OPT_LEN = 0, 
 REC_LOG_OFF, REC_LOG_LEN = 6, 7
 N_REC = 8
 
-# How a chunk of iterations (`run_iterations`) ended
-RUN_GO_ON = 0  # every iteration of the chunk ran
-RUN_INTERRUPTED = 1  # `stop` interrupted its last iteration
+# How an iteration left the run (`settle_iteration`) and how a chunk ended (`run_iterations`)
+RUN_GO_ON = 0  # the run goes on (a chunk: every iteration of it ran)
+RUN_INTERRUPTED = 1  # `stop` interrupted the (last) iteration
 RUN_FIRST_SUCCESS = 2  # the first arrival ended the run (stop_at_first_success)
-RUN_STOPPED = 3  # `stop` was raised after a complete iteration
+RUN_STOPPED = 3  # `stop` was raised after a complete iteration (chunks only)
 RUN_OPTIMAL = 4  # the best cost met the plan's lower bound (stop_at_optimum)
+
+# Columns of `Colony.stats`, the run's counters (int64, N_STATS).
+STAT_SUCCESSES = 0  # ants that arrived, over the run
+STAT_LOST = 1  # ants that did not (dead end, backtracked out, step budget)
+STAT_STEPS = 2  # forward + backward moves of all ants, over the run
+STAT_ARRIVALS = 3  # ants that arrived in the current iteration
+STAT_SUCCESS_STEPS = 4  # moves of the arrived ants, over the run (the step budget's mean)
+N_STATS = 5
+
+# Columns of `run_iterations`' int64 `query`.
+Q_START = 0  # the start's padded index
+Q_GOAL = 1  # the goal's padded index
+Q_FIRST_ITERATION = 2  # the chunk's first iteration (0-based, over the run)
+Q_ITERATIONS = 3  # iterations in the chunk at most
+Q_ANTS = 4  # ants per iteration
+N_QUERY = 5
 
 STOP_CHECK_STEPS = 1024  # a walk polls the stop flag once per this many steps
 FILL_BLOCK = 1 << 22  # cells of a large per-plan array first written between stop checks
@@ -96,24 +192,36 @@ class Grid(NamedTuple):
 
 
 class Rules(NamedTuple):
-    """What an algorithm hands the kernels: its visibility rule, switches and constants."""
+    """What an algorithm hands the kernels: one value per rule component (the IntEnums
+    above; core/variants.py composes them per algorithm), the constants of eq (3)-(11),
+    and the per-plan fields that some components read."""
 
-    vis_mode: int  # VIS_*
+    visibility: int  # Visibility: eta of eq (3)
+    candidates: int  # Candidates: the moves eq (3) picks from
+    dead_end: int  # DeadEnd: a blocked ant dies or backtracks (Step 5)
+    spread: int  # Spread: pheromone moved during the walk
+    optimise: int  # Optimise: an arrived ant's path before it deposits (Step 6)
+    deposit: int  # Deposit: eq (5) or eq (10)/(11)
+    deposit_paths: int  # DepositPaths: which paths of an ant deposit
+    merging: int  # Merging: Step 6, eq (12)-(13)
     alpha: float  # pheromone exponent, eq (3)
     beta: float  # visibility exponent, eq (3)
     eps: float  # eq (9) offset
     q: float  # deposit constant Q, eq (5)/(11)
-    backtracking: bool  # Step 5
-    geometric: bool  # Step 6 shortcutting
-    record_moves: bool  # keep the ants' moves for path merging (Step 6, eq 12-13)
-    diffusion: bool  # eq (10)/(11) deposit instead of eq (5)
-    combine_max: bool  # overlapping eq (10) kernels of one ant: max instead of sum
-    deposit_raw: bool  # ACO-PDG: the raw path deposits too
-    pdg_gamma: float  # ACO-PDG in-walk diffusion coefficient (0 = off)
-    restrict: np.ndarray  # int64 (n,) or empty: only moves to restrict[cur] - 1 (Two-stage A)
-    eta_field: np.ndarray  # float64 (n,) or empty: eta per cell (Two-stage B)
-    force_dir: np.ndarray  # int64 (n,) or empty: ACO-PDG force direction per cell
+    spread_gamma: float  # Spread.FORCE coefficient (ACO-PDG's gamma)
+    restrict: np.ndarray  # int64 (n,), Candidates.DESCENT: scent steps per cell, else empty
+    eta_field: np.ndarray  # float64 (n,), Visibility.FIELD: eta per cell, else empty
+    force_dir: np.ndarray  # int64 (n,), Spread.FORCE: force direction per cell, else empty
     merge_h: np.ndarray  # float32 (n,) or empty: the merge's A* heuristic (else octile)
+
+
+class Schedule(NamedTuple):
+    """How the run goes on after each iteration (Step 8), read by `settle_iteration`."""
+
+    rho: float  # evaporation rate, eq (4)
+    step_factor: float  # adaptive step budget: factor x the arrived ants' mean walk (0 = off)
+    optimal: float  # a best cost <= this ends the run (the certified stop; -1 = off)
+    stop_at_first: bool  # the first arrival ends the run
 
 
 class Slot(NamedTuple):
@@ -134,15 +242,15 @@ class Colony(NamedTuple):
     tau: np.ndarray  # float64 (n,): pheromone / sigma
     sigma: np.ndarray  # float64 (1,): global evaporation scale, eq (4)
     delta: np.ndarray  # float64 (n,): this iteration's deposits (and the merge's distances)
-    dstamp: np.ndarray  # int64 (n,) with combine_max, else empty
-    moves: np.ndarray  # uint8 (n,): the move-union graph of merging
-    parent: np.ndarray  # uint8 (n,): the merge search's move into each cell
+    dstamp: np.ndarray  # int64 (n,) with Deposit.DIFFUSE_MAX, else empty
+    moves: np.ndarray  # uint8 (n,) with merging, else empty: the move-union graph
+    parent: np.ndarray  # uint8 (n,) with merging, else empty: the merge search's moves
     best_cost: np.ndarray  # float64 (1,)
     best_len: np.ndarray  # int64 (1,)
-    stats: (
-        np.ndarray
-    )  # int64: successes, lost, steps, -, arrivals this iteration, steps of successes
-    iteration_best: np.ndarray  # float64 (1,)
+    stats: np.ndarray  # int64 (N_STATS,): the STAT_* counters
+    iteration_best: np.ndarray  # float64 (1,): the best cost of the current iteration
+    steps: np.ndarray  # int64 (2,): an ant's step budget now, and its hard limit
+    first: np.ndarray  # int64 (1,): the first iteration with an arrival, -1 before it
 
 
 @nb.njit(**_JIT)
@@ -591,7 +699,7 @@ def geodesic_band(
 
 @nb.njit(inline="always", **_JIT)
 def visibility_weight(
-    vis_mode: int, d_ij: float, h_i: float, h_j: float, eps: float, eta_j: float
+    visibility: int, d_ij: float, h_i: float, h_j: float, eps: float, eta_j: float
 ) -> float:
     """eta_ij for the move from i to j of cost d_ij (`move_cost`); eq (8), eq (9), or the
     baselines' rules.
@@ -600,12 +708,12 @@ def visibility_weight(
     only by VIS_FIELD). Scalars only, as every helper of the walk's inner loop: an array
     argument costs an atomic reference count increment and decrement per inlined call.
     """
-    if vis_mode == VIS_EQ9:
+    if visibility == VIS_EQ9:
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
         return 1.0 / (d_ij + h_j - h_i + eps)
-    if vis_mode == VIS_EQ8:
+    if visibility == VIS_EQ8:
         return 1.0 / (d_ij + h_j)
-    if vis_mode == VIS_FIELD:
+    if visibility == VIS_FIELD:
         return eta_j
     return 1.0 / d_ij
 
@@ -660,7 +768,7 @@ def walk(
 
     Candidates are eq (1): legal, unvisited neighbours, picked by `roulette` on the eq (3)
     weights tau^alpha * eta^beta. A blocked ant backtracks (Step 5): it pops its path;
-    the popped cell stays tabu, so it is a proven dead end. With `rules.record_moves`,
+    the popped cell stays tabu, so it is a proven dead end. With `Merging.MOVE_UNION`,
     every forward move is logged as cur * 8 + k for path merging.
 
     Returns (outcome, n, steps, entered, n_log, x). WALK_FULL: `path` or `log` has no
@@ -677,20 +785,20 @@ def walk(
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
-    use_restrict = rules.restrict.shape[0] > 0
-    use_pdg = rules.pdg_gamma > 0.0 and rules.force_dir.shape[0] > 0
+    use_restrict = rules.candidates == CAND_DESCENT
+    use_pdg = rules.spread == SPREAD_FORCE
     # alpha = beta = 1 (the paper's EH-ACO setting): eq (3) weights are plain products,
     # accumulated while the candidates are collected; roulette is scale-free.
     unit_exp = rules.alpha == 1.0 and rules.beta == 1.0
-    eq9 = rules.vis_mode == VIS_EQ9
-    eq8_9 = rules.vis_mode == VIS_EQ8 or eq9
-    by_field = rules.vis_mode == VIS_FIELD
+    eq9 = rules.visibility == VIS_EQ9
+    eq8_9 = rules.visibility == VIS_EQ8 or eq9
+    by_field = rules.visibility == VIS_FIELD
     # Fields of a NamedTuple holding arrays are unpacked once: reading them inside the loop
     # (or passing the tuple on) costs reference counting on every step.
-    vis_mode = rules.vis_mode
+    visibility = rules.visibility
     eps = rules.eps
-    backtracking = rules.backtracking
-    record = rules.record_moves
+    backtracking = rules.dead_end == DEAD_END_BACKTRACK
+    record = rules.merging == MERGE_MOVE_UNION
     eta_field = rules.eta_field
     restrict = rules.restrict
     while True:
@@ -718,7 +826,7 @@ def walk(
             d_ij = move_cost(k, cur, nbr, cost, hw)
             h_j = hfield[nbr] if eq8_9 else 0.0
             eta_j = eta_field[nbr] if by_field else 0.0
-            e = visibility_weight(vis_mode, d_ij, h_i, h_j, eps, eta_j)
+            e = visibility_weight(visibility, d_ij, h_i, h_j, eps, eta_j)
             cand[cnt] = nbr
             kk[cnt] = k
             ev[cnt] = e
@@ -758,7 +866,7 @@ def walk(
                 tgt = cur + off[fd]
                 if free[tgt] != 0:
                     radius = 1.5 * SQRT2
-                    tau[tgt] += rules.pdg_gamma * tau[cur] * (radius - STEP[fd]) / radius
+                    tau[tgt] += rules.spread_gamma * tau[cur] * (radius - STEP[fd]) / radius
         stamp[nxt] = b + n
         path[n] = nxt
         n += 1
@@ -881,17 +989,19 @@ def walk_ants(
     `span` bounds the cells one ant can enter (the free cells + 1). Returns
     (records, costs, raw_costs, paths, log): records[i] holds the REC_* columns of ant
     a0 + i; its optimised path is paths[opt_off:opt_off + opt_len] (and its raw path
-    at raw_off when `rules.deposit_raw`), its logged moves log[log_off:...]; costs are
+    at raw_off with `DepositPaths.RAW_AND_OPTIMISED`), its logged moves log[log_off:...]; costs are
     eq (7) lengths of those paths.
     """
     m = a1 - a0
+    record = rules.merging == MERGE_MOVE_UNION
+    raw_too = rules.deposit_paths == DEPOSIT_RAW_TOO
     recs = np.zeros((m, N_REC), dtype=np.int64)
     costs = np.full(m, np.inf, dtype=np.float64)
     raw_costs = np.full(m, np.inf, dtype=np.float64)
     path = np.empty(min(span, 1024), dtype=np.int32)
     paths = np.empty(min(span, 1024), dtype=np.int32)
     n_paths = 0
-    log = np.empty(1024 if rules.record_moves else 0, dtype=np.int64)
+    log = np.empty(1024 if record else 0, dtype=np.int64)
     n_log = np.int64(0)  # see _JIT
     for i in range(m):
         a = a0 + i
@@ -924,7 +1034,7 @@ def walk_ants(
                 break
             if n == path.shape[0]:
                 path = grow(path, n + 1)
-            if rules.record_moves and n_log == log.shape[0]:
+            if record and n_log == log.shape[0]:
                 log = grow(log, n_log + 1)
         slot.base[0] = b + entered
         recs[i, REC_OUTCOME] = outcome
@@ -933,7 +1043,7 @@ def walk_ants(
         recs[i, REC_LOG_LEN] = n_log - log0
         if outcome != WALK_ARRIVED:
             continue
-        if rules.deposit_raw:
+        if raw_too:
             paths = grow(paths, n_paths + n)
             copy_into(paths, n_paths, path, 0, n)
             recs[i, REC_RAW_OFF] = n_paths
@@ -941,7 +1051,7 @@ def walk_ants(
             raw_costs[i] = path_cost(grid, path, n)
             n_paths += n
         paths = grow(paths, n_paths + n)
-        if rules.geometric:
+        if rules.optimise == OPTIMISE_SHORTCUT:
             k = shortcut(grid, path, n, slot.stamp, b, paths, n_paths)
         else:
             copy_into(paths, n_paths, path, 0, n)
@@ -967,16 +1077,17 @@ def diffuse_deposit(
 ) -> tuple:
     """Add one ant's deposit to `col.delta`; returns (dlist, n_dlist), the cells touched.
 
-    Without diffusion: eq (5), `amount` = Q/L on each path cell. With diffusion:
-    eq (11), the path convolved with the kernel of eq (10): 1 on the cell and 0.5
-    on each free 8-neighbour. combine_max=False sums the kernels as eq (11) is
-    written (a cell next to two path cells gets 2 x 0.5); combine_max=True takes,
-    per ant, the max instead (path cells 1, other touched free cells 0.5).
+    `Deposit.PATH`: eq (5), `amount` = Q/L on each path cell. Otherwise eq (11), the
+    path convolved with the kernel of eq (10): 1 on the cell and 0.5 on each free
+    8-neighbour. `Deposit.DIFFUSE_SUM` sums the kernels as eq (11) is written (a cell
+    next to two path cells gets 2 x 0.5); `Deposit.DIFFUSE_MAX` takes, per ant, the max
+    instead (path cells 1, other touched free cells 0.5).
     """
     delta = col.delta
     dstamp = col.dstamp
-    cm = rules.combine_max
-    dlist = grow(dlist, n_dlist + (9 * n if rules.diffusion else n))
+    cm = rules.deposit == DEPOSIT_DIFFUSE_MAX
+    diffusion = rules.deposit != DEPOSIT_PATH
+    dlist = grow(dlist, n_dlist + (9 * n if diffusion else n))
     for i in range(n):
         c = path[i]
         if delta[c] == 0.0:
@@ -985,7 +1096,7 @@ def diffuse_deposit(
         delta[c] += amount
         if cm:
             dstamp[c] = 2 * duid
-    if not rules.diffusion:
+    if not diffusion:
         return dlist, n_dlist
     off = offsets(grid.wp)
     free = grid.free
@@ -1256,40 +1367,50 @@ def settle_iteration(
     start: int,
     goal: int,
     complete: bool,
-    rho: float,
+    sched: Schedule,
     best: np.ndarray,
     buf: np.ndarray,
     dlist: np.ndarray,
     touched: np.ndarray,
 ) -> tuple:
-    """The rest of one iteration after its walks, ants in index order (Steps 6-7).
+    """The rest of one iteration after its walks, ants in index order (Steps 6-8).
 
     Every arrived ant may improve the best path; then, if the iteration is `complete`
     (not cut short by the time budget or a cancel): the ants' moves and the best path
     form the merge graph, the merged path is searched (Step 6), every arrived ant
-    deposits on its optimised path (ACO-PDG: on its raw path first), the merged path
-    deposits once more like an elitist ant, and eq (4) evaporates and applies the
-    deposits (Step 7). Ant a0 + i deposits with stamp id 2 * (uid_base + i) (+1 for the
-    optimised path), the merged path with -(iteration + 1). `slot` (idle between walks)
-    is the scratch of the merged path's shortcut. Returns the (possibly grown) buffers
-    (best, buf, dlist, touched).
+    deposits on its optimised path (`DepositPaths.RAW_AND_OPTIMISED`: on its raw path
+    first), the merged path deposits once more like an elitist ant, and eq (4)
+    evaporates and applies the deposits (Step 7). Ant a0 + i deposits with stamp id
+    2 * (uid_base + i) (+1 for the optimised path), the merged path with
+    -(iteration + 1). `slot` (idle between walks) is the scratch of the merged path's
+    shortcut.
+
+    Step 8, the one place of the run's bookkeeping for both iteration drivers (the
+    chunks of `run_iterations` and the walker threads of core/colony.py): the first
+    iteration with an arrival (`col.first`), the adaptive step budget (`col.steps`)
+    and whether the run ends here. Returns (status, best, buf, dlist, touched): status
+    RUN_INTERRUPTED (not `complete`), RUN_OPTIMAL, RUN_FIRST_SUCCESS or RUN_GO_ON; the
+    buffers possibly grown.
     """
     wp = grid.wp
     stats = col.stats
     moves = col.moves
     m_ants = recs.shape[0]
+    record = rules.merging == MERGE_MOVE_UNION
+    stats[STAT_ARRIVALS] = 0
+    col.iteration_best[0] = np.inf
     nt = np.int64(0)  # see _JIT
     for i in range(m_ants):
-        stats[2] += recs[i, REC_STEPS]
+        stats[STAT_STEPS] += recs[i, REC_STEPS]
         outcome = recs[i, REC_OUTCOME]
         if outcome == WALK_STOPPED:
             continue
         if outcome != WALK_ARRIVED:
-            stats[1] += 1
+            stats[STAT_LOST] += 1
         else:
-            stats[0] += 1
-            stats[4] += 1
-            stats[5] += recs[i, REC_STEPS]
+            stats[STAT_SUCCESSES] += 1
+            stats[STAT_ARRIVALS] += 1
+            stats[STAT_SUCCESS_STEPS] += recs[i, REC_STEPS]
             cost = costs[i]
             if cost < col.iteration_best[0]:
                 col.iteration_best[0] = cost
@@ -1300,15 +1421,17 @@ def settle_iteration(
                 copy_into(best, 0, paths, o, k)
                 col.best_cost[0] = cost
                 col.best_len[0] = k
-        if complete and rules.record_moves:
+        if complete and record:
             o = recs[i, REC_LOG_OFF]
             k = recs[i, REC_LOG_LEN]
             touched = grow(touched, nt + 2 * k)
             nt = add_moves(moves, log, o, k, wp, touched, nt)
+    if col.first[0] < 0 and stats[STAT_ARRIVALS] > 0:
+        col.first[0] = iteration
     if not complete:
-        return best, buf, dlist, touched
+        return RUN_INTERRUPTED, best, buf, dlist, touched
     m = 0
-    if rules.record_moves:
+    if record:
         if col.best_len[0] > 0:
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
         buf = grow(buf, 2 * nt + 2)
@@ -1318,7 +1441,7 @@ def settle_iteration(
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:
             continue
         uid = uid_base + i
-        if rules.deposit_raw:
+        if rules.deposit_paths == DEPOSIT_RAW_TOO:
             # ACO-PDG's first update: the raw path deposits Q/L as well (Liu 2017 Step 8).
             o = recs[i, REC_RAW_OFF]
             k = recs[i, REC_RAW_LEN]
@@ -1349,7 +1472,7 @@ def settle_iteration(
             )
     if m > 0:
         merged = buf[:m]
-        if rules.geometric:
+        if rules.optimise == OPTIMISE_SHORTCUT:
             # the merged path is shortcut like an ant's: stamped as a pseudo-ant of `slot`
             b = claim_base(slot, m + 1)
             for i in range(m):
@@ -1378,8 +1501,18 @@ def settle_iteration(
             copy_into(best, 0, merged, 0, k)
             col.best_cost[0] = cost
             col.best_len[0] = k
-    apply_pheromone(col, rho, dlist, n_dl, grid.free)
-    return best, buf, dlist, touched
+    apply_pheromone(col, sched.rho, dlist, n_dl, grid.free)
+    if sched.step_factor > 0 and stats[STAT_SUCCESSES] > 0:
+        # Adaptive step budget: once ants have arrived, a later ant that needs many times
+        # the mean walk of the arrived ants is exhausting a pocket (a backtracking DFS of
+        # a large dead-end region); it is counted as lost.
+        mean_ok = stats[STAT_SUCCESS_STEPS] / stats[STAT_SUCCESSES]
+        col.steps[0] = min(col.steps[1], max(64, int(sched.step_factor * mean_ok)))
+    if col.best_cost[0] <= sched.optimal:
+        return RUN_OPTIMAL, best, buf, dlist, touched
+    if sched.stop_at_first and col.first[0] >= 0:
+        return RUN_FIRST_SUCCESS, best, buf, dlist, touched
+    return RUN_GO_ON, best, buf, dlist, touched
 
 
 @nb.njit(**_JIT)
@@ -1585,36 +1718,24 @@ def run_iterations(
     slot: Slot,
     query: np.ndarray,
     seed: np.uint64,
-    steps: np.ndarray,
-    factor: float,
-    rho: float,
-    optimal: float,
+    sched: Schedule,
     stop: np.ndarray,
-    first: np.ndarray,
     best: np.ndarray,
     bufs: tuple,
 ) -> tuple:
     """Several whole iterations in one call (walk and settle, all ants on `slot`), so a
     small map's plan takes the GIL once per chunk instead of twice per iteration.
 
-    `query` is int64 [start, goal, first iteration, iterations, ants, stop at first
-    success]; `steps` int64 [current step budget, hard budget], updated by the adaptive
-    rule (factor 0 = off); a best cost <= `optimal` ends the run (the certified stop;
-    -1 = off); `first` int64 [first iteration with an arrival, or -1]; `stop[0]` != 0
-    ends the chunk (and any walk within 1024 steps). Returns (done, status, history,
-    iteration_best, improvements, best, bufs): status one of RUN_*; history[j] and
-    iteration_best[j] per iteration run; improvements = (paths, offsets, iterations), a
-    copy of the best path after each iteration that improved it.
+    `query` is int64 with the Q_* columns (start, goal, the chunk's first iteration,
+    its iterations, ants). `settle_iteration` keeps the step budget, the first arrival
+    and the run's own stops (`sched`); `stop[0]` != 0 ends the chunk (and any walk
+    within STOP_CHECK_STEPS steps). Returns (done, status, history, iteration_best,
+    improvements, best, bufs): status one of RUN_*; history[j] and iteration_best[j]
+    per iteration run; improvements = (paths, offsets, iterations), a copy of the best
+    path after each iteration that improved it.
     """
-    start, goal, it0, n_iter, ants, stop_first = (
-        query[0],
-        query[1],
-        query[2],
-        query[3],
-        query[4],
-        query[5],
-    )
-    stats = col.stats
+    start, goal = query[Q_START], query[Q_GOAL]
+    it0, n_iter, ants = query[Q_FIRST_ITERATION], query[Q_ITERATIONS], query[Q_ANTS]
     hist = np.empty(n_iter, dtype=np.float64)
     itb = np.empty(n_iter, dtype=np.float64)
     imp_paths = np.empty(0, dtype=np.int32)
@@ -1627,8 +1748,6 @@ def run_iterations(
     for j in range(n_iter):
         it = it0 + j
         before = col.best_cost[0]
-        stats[4] = 0
-        col.iteration_best[0] = np.inf
         recs, costs, raw, paths, log = walk_ants(
             grid,
             rules,
@@ -1640,7 +1759,7 @@ def run_iterations(
             it,
             np.int64(0),
             ants,
-            steps[0],
+            col.steps[0],
             grid.free.shape[0],
             slot,
             stop,
@@ -1649,7 +1768,7 @@ def run_iterations(
         for i in range(recs.shape[0]):
             if recs[i, REC_OUTCOME] == WALK_STOPPED:
                 complete = False
-        best, buf, dlist, touched = settle_iteration(
+        status, best, buf, dlist, touched = settle_iteration(
             grid,
             rules,
             col,
@@ -1664,7 +1783,7 @@ def run_iterations(
             start,
             goal,
             complete,
-            rho,
+            sched,
             best,
             buf,
             dlist,
@@ -1679,20 +1798,8 @@ def run_iterations(
             imp_off[n_imp + 1] = imp_off[n_imp] + k
             imp_it[n_imp] = it
             n_imp += 1
-        if first[0] < 0 and stats[4] > 0:
-            first[0] = it
         done = j + 1
-        if not complete:
-            status = RUN_INTERRUPTED
-            break
-        if factor > 0 and stats[0] > 0:
-            mean_ok = stats[5] / stats[0]
-            steps[0] = min(steps[1], max(64, int(factor * mean_ok)))
-        if col.best_cost[0] <= optimal:
-            status = RUN_OPTIMAL
-            break
-        if stop_first != 0 and first[0] >= 0:
-            status = RUN_FIRST_SUCCESS
+        if status != RUN_GO_ON:
             break
         if stop[0] != 0:
             status = RUN_STOPPED

@@ -15,7 +15,11 @@ from typing import Any
 
 import numpy as np
 
-ALGORITHMS = ("ehaco", "aco", "aco-pdg", "two-stage")
+from ehaco_ros.core import variants
+
+# The registered algorithms (core/variants.py), read at each use: a variant registered
+# after this import is a valid `algorithm` too.
+ALGORITHMS = variants.NAMES
 HEURISTICS = ("euclidean", "octile", "geodesic")
 # eq (9)'s epsilon with the geodesic d: every move of an optimal path then has
 # d(i,j) + d(j,T) - d(i,T) = 0, and a small epsilon makes the ants prefer those moves

@@ -1,15 +1,16 @@
-"""The three baselines (core/baselines.py): Table 4 parameters, valid paths, their defining
-rules (ants die / never get lost / potential field), determinism."""
+"""The three baselines (core/baselines.py, entries of core/variants.py): Table 4
+parameters, valid paths, their defining rules (ants die / never get lost / potential
+field), determinism."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ehaco_ros.core import ColonyParams, ParamError, plan
+from ehaco_ros.core import ColonyParams, ParamError, plan, variants
 from ehaco_ros.core import kernels as K
-from ehaco_ros.core.baselines import SWITCHES, TABLE4, params_for, rules_for
-from ehaco_ros.core.colony import ehaco_rules, pad, to_index
+from ehaco_ros.core.baselines import params_for
+from ehaco_ros.core.colony import pad, to_index
 from ehaco_ros.core.grid import path_problem
 from ehaco_ros.oracle import distances_from, optimal_cost
 from test.conftest import classic, text_grid
@@ -78,7 +79,7 @@ def test_params_for_switches():
     assert eh.enhanced_visibility and eh.backtracking and eh.diffusion and eh.merging
     assert eh.epsilon == pytest.approx(0.5)
     assert eh == ColonyParams()  # EH-ACO is exactly the core's defaults
-    assert set(TABLE4) == set(SWITCHES) == set(ALGS)
+    assert variants.paper_algorithms() == ALGS  # Table 4's column order
 
 
 def test_params_for_overrides_and_errors():
@@ -155,25 +156,38 @@ def test_determinism(alg):
 def _rules_for(alg: str, free: np.ndarray, goal: tuple[int, int], **kw) -> K.Rules:
     params = params_for(alg, **kw)
     w = free.shape[1]
-    return rules_for(ehaco_rules(params), params, pad(free), w + 2, to_index(goal, w))
+    return variants.rules_for(params, pad(free), w + 2, to_index(goal, w))
 
 
 def test_rules_for_sets_each_baselines_hooks():
     free = np.ones((12, 12), dtype=bool)
     goal = (11, 11)
     aco = _rules_for("aco", free, goal)
-    assert aco.vis_mode == K.VIS_EQ8 and len(aco.restrict) == len(aco.force_dir) == 0
+    assert aco.visibility == K.VIS_EQ8 and len(aco.restrict) == len(aco.force_dir) == 0
+    assert (aco.dead_end, aco.deposit, aco.merging) == (
+        K.DeadEnd.DIE,
+        K.Deposit.PATH,
+        K.Merging.NONE,
+    )
+    # the composition fixes eq (8): the enhanced-visibility switch does not apply to it
+    assert _rules_for("aco", free, goal, enhanced_visibility=True).visibility == K.VIS_EQ8
     pdg = _rules_for("aco-pdg", free, goal)
-    assert pdg.vis_mode == K.VIS_EQ8 and pdg.deposit_raw and pdg.pdg_gamma == 0.01
-    assert len(pdg.force_dir) == 14 * 14
+    assert pdg.visibility == K.VIS_EQ8 and pdg.deposit_paths == K.DEPOSIT_RAW_TOO
+    assert pdg.spread == K.Spread.FORCE and pdg.spread_gamma == 0.01
+    assert len(pdg.force_dir) == 14 * 14 and pdg.optimise == K.Optimise.SHORTCUT
+    # a zero coefficient spreads nothing: the spread is off and no field is computed
+    flat = _rules_for("aco-pdg", free, goal, pdg_gamma=0.0)
+    assert flat.spread == K.Spread.NONE and len(flat.force_dir) == 0
     ts = _rules_for("two-stage", free, goal)
-    assert ts.vis_mode == K.VIS_STEP and ts.restrict[to_index(goal, 12)] == 0
+    assert ts.visibility == K.VIS_STEP and ts.candidates == K.CAND_DESCENT
+    assert ts.restrict[to_index(goal, 12)] == 0
     tb = _rules_for("two-stage", free, goal, two_stage_reading="B")
-    assert tb.vis_mode == K.VIS_FIELD and len(tb.restrict) == 0
+    assert tb.visibility == K.VIS_FIELD and len(tb.restrict) == 0
+    assert tb.candidates == K.Candidates.TABU
     eta = tb.eta_field.reshape(14, 14)[1:-1, 1:-1]
     assert eta.max() == pytest.approx(eta[goal]) and eta.min() > 0 and eta.max() <= 1
-    with pytest.raises(ParamError):
-        rules_for(ehaco_rules(ColonyParams()), ColonyParams(), pad(free), 14, to_index(goal, 12))
+    with pytest.raises(ParamError, match="algorithm"):
+        variants.get("dijkstra")
 
 
 def _force(free: np.ndarray, goal: tuple[int, int], cell: tuple[int, int]) -> int:
