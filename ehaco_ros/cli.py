@@ -28,8 +28,8 @@ from typing import NoReturn
 import numpy as np
 
 from ehaco_ros.core import ColonyParams, InputError, PlanResult
-from ehaco_ros.core.baselines import params_for
 from ehaco_ros.core.params import GEODESIC_EPSILON, kind_of, range_text
+from ehaco_ros.core.variants import params_for
 from ehaco_ros.maps import LoadedMap, load_map
 from ehaco_ros.pipeline import (
     GoalOutsideMapBounds,
@@ -188,7 +188,7 @@ def _colony_params(args: argparse.Namespace, settings: Settings | None = None) -
     """ColonyParams from the options given.
 
     `--algorithm` picks Table 4's parameters and the algorithm's strategy switches
-    (core.baselines.params_for); options given explicitly override them, and a switch
+    (core.variants.params_for); options given explicitly override them, and a switch
     given flips its field's default. With the node's `settings` (--params-file), the
     options given override its colony parameters instead.
     """

@@ -118,7 +118,6 @@ class Variant:
     """
 
     name: str
-    label: str
     table4: Mapping[str, float | int]
     switches: Mapping[str, bool]
     rules: RuleSource = field(default_factory=Composition)
@@ -288,7 +287,6 @@ _OFF = dict(enhanced_visibility=False, diffusion=False, backtracking=False, merg
 EHACO = register(
     Variant(
         name="ehaco",
-        label="EH-ACO",
         table4=dict(alpha=1.0, beta=1.0, ants=10, iterations=50, epsilon=0.5),
         switches=dict(
             enhanced_visibility=True,
@@ -306,7 +304,6 @@ EHACO = register(
 ACO = register(
     Variant(
         name="aco",
-        label="Traditional ACO",
         table4=dict(alpha=2.1, beta=12.0, ants=10, iterations=50),
         switches=dict(_OFF, geometric=False),
         rules=Composition(visibility=Visibility.EQ8),
@@ -319,7 +316,6 @@ ACO = register(
 ACO_PDG = register(
     Variant(
         name="aco-pdg",
-        label="ACO-PDG",
         table4=dict(alpha=2.1, beta=12.0, ants=10, iterations=50),
         switches=dict(_OFF, geometric=True),
         rules=Composition(
@@ -344,7 +340,6 @@ def _two_stage(params: ColonyParams) -> Composition:
 TWO_STAGE = register(
     Variant(
         name="two-stage",
-        label="Two-stage ACO",
         table4=dict(alpha=4.0, beta=1.5, ants=10, iterations=50),
         switches=dict(_OFF, geometric=False),
         rules=_two_stage,

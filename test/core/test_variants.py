@@ -33,7 +33,6 @@ PAPER_EHACO_EPSILON = 0.5
 # visibility, eq (9), in place of eq (8); everything else is ACO's.
 ACO_EQ9 = Variant(
     name="aco-eq9",
-    label="ACO with eq (9) visibility",
     table4=variants.ACO.table4,
     switches=variants.ACO.switches,
     rules=Composition(visibility=K.Visibility.EQ9),
@@ -41,7 +40,6 @@ ACO_EQ9 = Variant(
 # EH-ACO without path merging, fixed by its composition instead of the `merging` switch.
 EHACO_NO_MERGE = Variant(
     name="ehaco-no-merge",
-    label="EH-ACO without path merging",
     table4=variants.EHACO.table4,
     switches=variants.EHACO.switches,
     rules=Composition(merging=K.Merging.NONE),
