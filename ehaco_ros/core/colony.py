@@ -119,10 +119,6 @@ def nearest_free(mask: np.ndarray, cell: Cell, radius_cells: float) -> Cell | No
     return int(rows[i]), int(cols[i])
 
 
-def _rules(params: ColonyParams, grid: PreparedGrid, goal: int) -> K.Rules:
-    return variants.rules_for(params, grid.free_p, grid.wp, goal)
-
-
 def _result(
     params: ColonyParams,
     path: np.ndarray,
@@ -281,7 +277,8 @@ def _concat(results: list[tuple]) -> tuple:
     )
 
 
-_CHUNK_REASON = {
+# The stop reason of a RUN_* status (None: the run goes on).
+_STATUS_REASON = {
     K.RUN_GO_ON: None,
     K.RUN_INTERRUPTED: "cancelled",
     K.RUN_FIRST_SUCCESS: "first_success",
@@ -482,7 +479,7 @@ class _Run:
                     path = to_cells(paths[offsets[nxt] : offsets[nxt + 1]], w)
                     nxt += 1
                 callback(it0 + j, path, float(hist[j]))
-        return _CHUNK_REASON[status]
+        return _STATUS_REASON[status]
 
     def best_path(self) -> np.ndarray | None:
         bl = int(self.col.best_len[0])
@@ -512,7 +509,7 @@ class _Run:
                 if callback is not None:
                     callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
                 if status != K.RUN_GO_ON:
-                    return _CHUNK_REASON[status]
+                    return _STATUS_REASON[status]
             if self.it < p.iterations:
                 why = self.stop_now()
                 if why:
@@ -756,7 +753,7 @@ def plan(
     why = stop_now()
     if why:  # the budget ended (or the caller cancelled) before the colony could start
         return no_path(why)
-    rules = _rules(params, grid, g_idx)
+    rules = variants.rules_for(params, grid.free_p, grid.wp, g_idx)
     watched = stop_now if (cancel is not None or math.isfinite(deadline)) else None
     hfield, reach, exact_at_start = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
     if hfield is None:  # the deadline or a cancel ended the field

@@ -121,7 +121,7 @@ SPREAD_FORCE = int(Spread.FORCE)
 OPTIMISE_SHORTCUT = int(Optimise.SHORTCUT)
 DEPOSIT_PATH = int(Deposit.PATH)
 DEPOSIT_DIFFUSE_MAX = int(Deposit.DIFFUSE_MAX)
-DEPOSIT_RAW_TOO = int(DepositPaths.RAW_AND_OPTIMISED)
+DEPOSIT_RAW_AND_OPTIMISED = int(DepositPaths.RAW_AND_OPTIMISED)
 MERGE_MOVE_UNION = int(Merging.MOVE_UNION)
 
 # Walk outcomes.
@@ -994,7 +994,7 @@ def walk_ants(
     """
     m = a1 - a0
     record = rules.merging == MERGE_MOVE_UNION
-    raw_too = rules.deposit_paths == DEPOSIT_RAW_TOO
+    raw_too = rules.deposit_paths == DEPOSIT_RAW_AND_OPTIMISED
     recs = np.zeros((m, N_REC), dtype=np.int64)
     costs = np.full(m, np.inf, dtype=np.float64)
     raw_costs = np.full(m, np.inf, dtype=np.float64)
@@ -1441,7 +1441,7 @@ def settle_iteration(
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:
             continue
         uid = uid_base + i
-        if rules.deposit_paths == DEPOSIT_RAW_TOO:
+        if rules.deposit_paths == DEPOSIT_RAW_AND_OPTIMISED:
             # ACO-PDG's first update: the raw path deposits Q/L as well (Liu 2017 Step 8).
             o = recs[i, REC_RAW_OFF]
             k = recs[i, REC_RAW_LEN]

@@ -172,7 +172,7 @@ def test_rules_for_sets_each_baselines_hooks():
     # the composition fixes eq (8): the enhanced-visibility switch does not apply to it
     assert _rules_for("aco", free, goal, enhanced_visibility=True).visibility == K.VIS_EQ8
     pdg = _rules_for("aco-pdg", free, goal)
-    assert pdg.visibility == K.VIS_EQ8 and pdg.deposit_paths == K.DEPOSIT_RAW_TOO
+    assert pdg.visibility == K.VIS_EQ8 and pdg.deposit_paths == K.DEPOSIT_RAW_AND_OPTIMISED
     assert pdg.spread == K.Spread.FORCE and pdg.spread_gamma == 0.01
     assert len(pdg.force_dir) == 14 * 14 and pdg.optimise == K.Optimise.SHORTCUT
     # a zero coefficient spreads nothing: the spread is off and no field is computed

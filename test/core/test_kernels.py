@@ -58,7 +58,7 @@ def test_rule_components_and_their_kernel_ints_agree():
     assert K.SPREAD_FORCE == K.Spread.FORCE
     assert K.OPTIMISE_SHORTCUT == K.Optimise.SHORTCUT
     assert (K.DEPOSIT_PATH, K.DEPOSIT_DIFFUSE_MAX) == (K.Deposit.PATH, K.Deposit.DIFFUSE_MAX)
-    assert K.DEPOSIT_RAW_TOO == K.DepositPaths.RAW_AND_OPTIMISED
+    assert K.DEPOSIT_RAW_AND_OPTIMISED == K.DepositPaths.RAW_AND_OPTIMISED
     assert K.MERGE_MOVE_UNION == K.Merging.MOVE_UNION
     # one Rules field per component, in the enums' order
     assert K.Rules._fields[: len(enums)] == (
@@ -85,9 +85,9 @@ def test_named_columns_cover_their_records_once(prefix, count):
 def test_status_codes_are_distinct_and_all_have_a_stop_reason():
     codes = {n: v for n, v in vars(K).items() if n.startswith("RUN_")}
     assert len(set(codes.values())) == len(codes) == 5
-    assert set(colony._CHUNK_REASON) == set(codes.values())
-    assert colony._CHUNK_REASON[K.RUN_GO_ON] is None
-    assert colony._CHUNK_REASON[K.RUN_OPTIMAL] == "optimal"
+    assert set(colony._STATUS_REASON) == set(codes.values())
+    assert colony._STATUS_REASON[K.RUN_GO_ON] is None
+    assert colony._STATUS_REASON[K.RUN_OPTIMAL] == "optimal"
     walks = [v for n, v in vars(K).items() if n.startswith("WALK_")]
     assert sorted(walks) == list(range(len(walks)))
 
