@@ -7,6 +7,8 @@
   ros__parameters:
 
     # --- node ---
+    # configure and activate the lifecycle node at start (false: wait for a lifecycle manager or `ros2 lifecycle set`)
+    autostart: true
     # map_server YAML file the node loads and publishes on `map` ('' = off)
     map_yaml: ""
     # PoseWithCovarianceStamped topic with the robot pose ('' = only initialpose)

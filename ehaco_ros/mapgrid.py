@@ -37,6 +37,30 @@ def same_frame(a: str, b: str) -> bool:
     return a.lstrip("/") == b.lstrip("/")
 
 
+def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
+    """None if a pose in `frame_id` can be used on the map (empty = the map frame), else
+    the one-line reason naming `what` ("goal", "start")."""
+    if frame_id == "" or same_frame(frame_id, map_frame):
+        return None
+    return (
+        f"{what} is in frame '{frame_id}' but the map is in '{map_frame}' "
+        "(no tf2 here: send poses in the map frame)"
+    )
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A planar pose: x, y in metres in frame `frame_id` ('' = the map's frame), yaw in
+    radians; `orientation` is the sender's unit quaternion (a geometry_msgs Quaternion
+    in the node), passed through to the last pose of the path."""
+
+    x: float
+    y: float
+    yaw: float
+    orientation: object
+    frame_id: str
+
+
 @dataclass(frozen=True)
 class MapGrid:
     """An occupancy map and its geometry (see the module docstring).

@@ -31,6 +31,7 @@ class Outcome(enum.IntEnum):
     INVALID_START = 254  # malformed start: non-finite, bad quaternion, wrong frame
     INVALID_MAP = 255  # malformed OccupancyGrid or map_yaml file
     INVALID_PARAMETERS = 256  # the colony refused the parameter set
+    INACTIVE = 257  # the lifecycle node is not active: it plans nothing
 
     @property
     def label(self) -> str:
@@ -53,6 +54,7 @@ _LABELS = {
     Outcome.INVALID_START: "InvalidStart",
     Outcome.INVALID_MAP: "InvalidMap",
     Outcome.INVALID_PARAMETERS: "InvalidParameters",
+    Outcome.INACTIVE: "PlannerInactive",
 }
 
 

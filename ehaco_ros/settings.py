@@ -92,6 +92,13 @@ NODE_COLONY_DEFAULTS: dict[str, object] = {
 
 NODE_PARAMETERS: tuple[Spec, ...] = (
     # node
+    Spec(
+        "autostart",
+        True,
+        "configure and activate the lifecycle node at start (false: wait for a lifecycle "
+        "manager or `ros2 lifecycle set`)",
+        read_only=True,
+    ),
     Spec("map_yaml", "", "map_server YAML file the node loads and publishes on `map` ('' = off)"),
     Spec(
         "robot_pose_topic",
@@ -189,6 +196,7 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
 DOC_NOTES: dict[str, str] = {
     "map_yaml": "Settable at run time: the file is read (and refused with the reader's reason "
     "if unreadable), then published and planned on",
+    "autostart": "(read-only) Nav2's lifecycle_manager `autostart` for one node",
     "robot_pose_topic": "(read-only)",
     "robot_pose_transient_local": "(read-only)",
     "occupied_threshold": "(map_server's trinary maps hold 0, 100 and -1)",
@@ -363,6 +371,7 @@ class Settings:
             if not math.isfinite(float(values[name])):
                 raise ParamError(f"{name}={values[name]!r}: must be finite")
         node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}
+        node.pop("autostart")
         node.pop("robot_pose_topic")
         node.pop("robot_pose_transient_local")
         return Settings(colony=colony, **node)

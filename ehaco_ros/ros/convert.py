@@ -13,14 +13,15 @@ from __future__ import annotations
 
 import array
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
 from nav_msgs.msg import OccupancyGrid, Path
 
 from ehaco_ros.core.params import InputError
-from ehaco_ros.mapgrid import MapGrid, same_frame
+from ehaco_ros.mapgrid import MapGrid, Pose2D
+from ehaco_ros.mapgrid import frame_problem as frame_problem  # re-exported
+from ehaco_ros.mapgrid import same_frame as same_frame  # re-exported
 
 _PLANAR_TOL = 1e-4  # max |x|, |y| of a unit quaternion still taken as a pure yaw
 
@@ -50,17 +51,6 @@ def normalized(q: Quaternion, what: str) -> Quaternion:
     return Quaternion(x=v[0] / n, y=v[1] / n, z=v[2] / n, w=v[3] / n)
 
 
-@dataclass(frozen=True)
-class Pose2D:
-    """A planar pose in some frame: metres, radians; `orientation` unit quaternion."""
-
-    x: float
-    y: float
-    yaw: float
-    orientation: Quaternion
-    frame_id: str
-
-
 def pose2d(pose: Pose, frame_id: str, what: str) -> Pose2D:
     """Validate a geometry_msgs/Pose (finite position, usable quaternion) -> Pose2D."""
     p = pose.position
@@ -68,16 +58,6 @@ def pose2d(pose: Pose, frame_id: str, what: str) -> Pose2D:
         raise InputError(f"{what} position is not finite ({p.x}, {p.y}, {p.z})")
     q = normalized(pose.orientation, what)
     return Pose2D(float(p.x), float(p.y), yaw_from_quaternion(q), q, frame_id)
-
-
-def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
-    """None if a pose in `frame_id` can be used on the map (empty = the map frame)."""
-    if frame_id == "" or same_frame(frame_id, map_frame):
-        return None
-    return (
-        f"{what} is in frame '{frame_id}' but the map is in '{map_frame}' "
-        "(no tf2 here: send poses in the map frame)"
-    )
 
 
 # --- maps --------------------------------------------------------------------------

@@ -1,0 +1,262 @@
+"""The ROS-free scheduler: lifecycle gating, preemption, re-plans, the warm-up, no DDS."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from ehaco_ros.mapgrid import MapGrid, Pose2D
+from ehaco_ros.outcomes import Outcome
+from ehaco_ros.scheduler import Report, Scheduler
+from ehaco_ros.settings import PARAMETERS, Settings
+
+WAIT = 60.0  # safety net only
+
+H, W = 40, 60
+
+
+def grid() -> MapGrid:
+    """40 x 60 cells of 0.1 m with a wall across column 30 and a gap at the top."""
+    v = np.zeros((H, W), dtype=np.int8)
+    v[: H - 6, 30] = 100
+    return MapGrid(v, 0.1, 0.0, 0.0, 0.0, "map")
+
+
+def settings(**over) -> Settings:
+    values = {s.name: s.default for s in PARAMETERS}
+    values.update(robot_radius=0.0, ants=8, iterations=10, seed=1, publish_pheromone=False)
+    values.update(over)
+    return Settings.from_values(values)
+
+
+def pose(row: float, col: float) -> Pose2D:
+    """The centre of cell (row, col) of `grid()`, in metres."""
+    return Pose2D((col + 0.5) * 0.1, (row + 0.5) * 0.1, 0.0, None, "map")
+
+
+START, GOAL = pose(3, 5), pose(3, 55)
+
+
+class Recorder:
+    """Outputs that record what the scheduler sends, with the time it was sent."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.paths: list[tuple[float, str]] = []  # (time, rid)
+        self.outcomes: list[Report] = []
+        self.pheromones: list[str] = []
+        self.maps: list[str] = []
+        self.lines: list[tuple[str, str]] = []
+
+    def path_message(self, report, path, pooled):
+        return (report.request.rid, len(path.points))
+
+    def publish_path(self, msg) -> None:
+        with self.lock:
+            self.paths.append((time.monotonic(), msg[0]))
+
+    def publish_outcome(self, report) -> None:
+        with self.lock:
+            self.outcomes.append(report)
+
+    def log_outcome(self, report) -> None:
+        self.log("info", f"{report.request.rid} {report.outcome.label}")
+
+    def pheromone_message(self, report):
+        return report.request.rid
+
+    def publish_pheromone(self, msg) -> None:
+        self.pheromones.append(msg)
+
+    def map_installed(self, grid, source) -> None:
+        self.maps.append(source)
+
+    def log(self, level: str, text: str) -> None:
+        with self.lock:
+            self.lines.append((level, text))
+
+    def outcome(self, rid: str, timeout: float = WAIT) -> Report:
+        """The outcome of request `rid`, waiting for it."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self.lock:
+                for r in self.outcomes:
+                    if r.request.rid == rid:
+                        return r
+            time.sleep(0.01)
+        raise AssertionError(f"no outcome for {rid}: {[r.request.rid for r in self.outcomes]}")
+
+
+@pytest.fixture
+def run():
+    """A started scheduler on `grid()` with the start set, and its recorder."""
+    made = []
+
+    def make(active: bool = True, warm_up=None, **over) -> tuple[Scheduler, Recorder]:
+        out = Recorder()
+        s = Scheduler(settings(**over), out)
+        s.start(warm_up)
+        s.install_map(grid(), "map")
+        s.set_start(START)
+        if active:
+            s.activate()
+        made.append(s)
+        return s, out
+
+    yield make
+    for s in made:
+        s.stop()
+
+
+def test_an_active_scheduler_plans_a_goal_and_publishes_path_then_outcome(run):
+    s, out = run()
+    s.set_goal(GOAL)
+    r = out.outcome("goal#1")
+    assert r.outcome is Outcome.NONE, r.detail
+    assert out.paths and out.paths[-1][1] == "goal#1"
+    assert math.isfinite(r.path_cost) and r.path_cost > 0
+    assert out.maps == ["map"]
+
+
+def test_while_inactive_goals_get_planner_inactive_and_nothing_is_published(run):
+    s, out = run(active=False)
+    s.set_goal(GOAL)
+    r = out.outcome("goal#1")
+    assert r.outcome is Outcome.INACTIVE and r.outcome.label == "PlannerInactive"
+    assert 250 <= int(r.outcome) < 260
+    rep = s.make_plan(s.next_service_rid(), GOAL, None, 0.0)
+    assert rep.outcome is Outcome.INACTIVE and rep.path is None
+    time.sleep(0.3)
+    assert out.paths == []
+    # activated, the same goal plans
+    s.activate()
+    s.set_goal(GOAL)
+    assert out.outcome("goal#2").outcome is Outcome.NONE
+
+
+def test_make_plan_answers_with_the_path_it_published_as_outcome(run):
+    s, out = run()
+    rid = s.next_service_rid()
+    rep = s.make_plan(rid, GOAL, pose(30, 5), 0.0)
+    assert rep.outcome is Outcome.NONE, rep.detail
+    assert rep.path[0] == rid and rep.path[1] >= 2
+    assert out.outcome(rid) is rep
+    assert out.paths == []  # a service answer is not published on `plan`
+
+
+def _slow(**over):
+    """Settings for a plan that runs until cancelled (thousands of iterations)."""
+    return {"iterations": 100000, "stop_at_optimum": False, "time_budget": 0.0, **over}
+
+
+def test_a_new_goal_preempts_the_plan_in_progress_and_no_path_of_it_follows(run):
+    s, out = run(**_slow())
+    s.set_goal(GOAL)
+    time.sleep(0.5)  # planning goal#1
+    s.set_goal(pose(30, 55))
+    after = time.monotonic()
+    first = out.outcome("goal#1")
+    assert first.outcome is Outcome.CANCELLED and "new goal" in first.detail
+    assert not [t for t, rid in out.paths if rid == "goal#1" and t > after]
+    s.deactivate()
+    assert out.outcome("goal#2").outcome is Outcome.CANCELLED
+
+
+def test_deactivate_cancels_the_plan_in_progress_and_publishes_nothing_more(run):
+    s, out = run(**_slow())
+    s.set_goal(GOAL)
+    time.sleep(0.5)
+    s.deactivate()
+    after = time.monotonic()
+    r = out.outcome("goal#1")
+    assert r.outcome is Outcome.CANCELLED and r.detail == "the planner was deactivated"
+    time.sleep(0.3)
+    assert not [t for t, _rid in out.paths if t > after]
+    assert not s.active
+
+
+def test_deactivate_cancels_a_make_plan_in_progress(run):
+    s, out = run(**_slow())
+    got = []
+    t = threading.Thread(target=lambda: got.append(s.make_plan("make_plan#1", GOAL, None, 0.0)))
+    t.start()
+    time.sleep(0.5)
+    s.deactivate()
+    t.join(WAIT)
+    assert got[0].outcome is Outcome.CANCELLED and got[0].path is None
+
+
+def test_requests_wait_for_the_warm_up_and_are_timed_from_its_end(run):
+    release = threading.Event()
+    s, out = run(warm_up=lambda: release.wait(WAIT), time_budget=0.5)
+    s.set_goal(GOAL)
+    time.sleep(0.8)  # longer than the time budget
+    assert out.outcomes == [] and not s.ready
+    release.set()
+    r = out.outcome("goal#1")
+    assert r.outcome is Outcome.NONE, r.detail  # not PlannerTimedOut: timed from ready
+
+
+def test_a_failing_warm_up_is_logged_and_planning_goes_on(run):
+    def broken() -> None:
+        raise RuntimeError("boom")
+
+    s, out = run(warm_up=broken)
+    s.set_goal(GOAL)
+    assert out.outcome("goal#1").outcome is Outcome.NONE
+    assert ("error", "kernel warm-up failed: RuntimeError: boom") in out.lines
+
+
+def test_planner_frequency_replans_from_the_newest_start_until_within_tolerance(run):
+    s, out = run(planner_frequency=20.0)
+    s.set_goal(GOAL)
+    out.outcome("goal#1/replan#2")
+    s.set_start(pose(3, 54))  # within goal_tolerance (0.5 m) of the goal
+    end = time.monotonic() + WAIT
+    while not any("re-planning stops" in t for _lvl, t in out.lines):
+        assert time.monotonic() < end, out.lines
+        time.sleep(0.02)
+    n = len(out.outcomes)
+    time.sleep(0.3)
+    assert len(out.outcomes) == n, "no re-plan after the stop"
+    replans = [r for r in out.outcomes if r.request.source == "replan"]
+    assert all(r.outcome is Outcome.NONE for r in replans)
+
+
+def test_stop_releases_a_waiting_make_plan_caller(run):
+    s, _out = run(warm_up=lambda: time.sleep(WAIT))
+    got = []
+    t = threading.Thread(target=lambda: got.append(s.make_plan("make_plan#1", GOAL, None, 0.0)))
+    t.start()
+    time.sleep(0.2)
+    s.stop()
+    t.join(WAIT)
+    assert not t.is_alive() and got == [None]
+
+
+def test_clear_forgets_the_map_and_the_start(run):
+    s, out = run()
+    s.clear()
+    assert s.grid is None
+    rep = s.make_plan("make_plan#1", GOAL, None, 0.0)
+    assert rep.outcome is Outcome.NO_MAP
+
+
+def test_a_map_that_cannot_be_converted_gets_invalid_map_and_the_old_map_stays(run):
+    s, out = run()
+
+    def bad() -> MapGrid:
+        raise ValueError("not a map")
+
+    s.submit_map(bad, "map")
+    end = time.monotonic() + WAIT
+    while not any(r.outcome is Outcome.INVALID_MAP for r in out.outcomes):
+        assert time.monotonic() < end
+        time.sleep(0.01)
+    assert s.grid is not None
+    rep = s.make_plan("make_plan#1", GOAL, None, 0.0)
+    assert rep.outcome is Outcome.NONE
