@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speed, quality and memory benchmark of the planning core (the large-maps issue).
+"""Speed, quality and memory benchmark of the planning core (the project's large-map targets).
 
 Run from the repository root with the project's virtualenv:
 
@@ -75,7 +75,7 @@ BLOCKED_FRACTION = 0.25  # generate_obstacle_map's default
 MEMORY_BLOCKED = 0.2  # the 4096^2 memory-test map
 TRAP_SEEDS = (1, 2, 3)  # ehaco_ros.bench.mapgen.complex_map(1000, seed)
 
-# Targets of the large-maps issue (2-core reference machine).
+# The project's large-map targets (2-core reference machine).
 TARGET_RATIO_MEDIAN = 1.005  # geodesic colony cost / optimum, median
 TARGET_RATIO_MAX = 1.01  # ... and max
 # each certified geodesic plan <= this x scipy's dijkstra call on the same map and start

@@ -17,7 +17,7 @@ cost_scaling_factor 3; the node's cost_weight 2), each timed `--repeats` times, 
 * a whole node-default plan (`ColonyParams.geodesic()`, fixed seed), unweighted and
   weighted.
 
-Target (the costmap issue): the weighted field and the weighted merge at most 1.5 x
+Target (the project's costmap target): the weighted field and the weighted merge at most 1.5 x
 their unweighted versions; printed as PASS or MISS. Nothing is asserted. The weighted
 and unweighted runs of each part alternate, so that a change of load weighs on both.
 """

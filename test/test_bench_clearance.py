@@ -1,5 +1,5 @@
 """Exp. 11 (`python -m ehaco_ros bench clearance`): the quick form writes its rows, meets
-the issue's target on the hand-made room, and the clearance metrics give known answers
+the costmap target on the hand-made room, and the clearance metrics give known answers
 on hand-made grids."""
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ def test_quick_room_meets_the_target_at_the_default_weight(quick):
     w0, w2 = _row(doc, "room", 0.0), _row(doc, "room", 2.0)
     assert w2["min_clearance_wide_m"] >= 0.30
     assert w2["length_ratio"] <= 1.15
-    # the issue: without the cost the path grazes the shelf corner with space to spare
+    # the target's motivation: without the cost the path grazes the shelf corner with space to spare
     assert w0["min_clearance_m"] < 0.2 < w2["min_clearance_m"]
     assert w0["min_clearance_m"] < w2["min_clearance_m"]
     # the smoothed (any-angle) path may undercut the 8-connected grid optimum

@@ -32,8 +32,8 @@ Metrics (functions below, reusable by the ROS tests; lengths in metres unless st
   metric), plan time (`PlanResult.time_s`) and that time over the weight-0 plan's time
   of the same pair and seed.
 
-The target (the issue's, for weight 2, the node's default): min clearance where wide
->= `TARGET_CLEARANCE_M` and length <= `TARGET_LENGTH_RATIO` x shortest.
+The target (the project's costmap target, for weight 2, the node's default): min clearance
+where wide >= `TARGET_CLEARANCE_M` and length <= `TARGET_LENGTH_RATIO` x shortest.
 
 Diagnostics beside each run (they explain a missed target, they do not change it): the
 *weighted optimum* (`optimal_path`: scipy Dijkstra on the planner's own weighted move
@@ -337,7 +337,7 @@ def _grid(occ: np.ndarray, resolution: float) -> MapGrid:
 
 
 def room_grid(resolution: float = ROOM_RESOLUTION) -> MapGrid:
-    """The issue's situation: a 10 m x 5 m room (x 0..10, y 0..5 inside its walls) with a
+    """The target's reference situation: a 10 m x 5 m room (x 0..10, y 0..5 inside its walls) with a
     2 m x 0.5 m shelf (x 4..6, y 1.5..2) and three 0.3 m pillars at (2.5, 3.0),
     (7.5, 2.0) and (5.0, 3.8); one-cell walls outside the 10 m x 5 m. Every gap between
     obstacles is >= 1 m wide. A cell is occupied when its centre is inside a shape."""

@@ -24,8 +24,18 @@ what each source leaves open, is in docs/BASELINES.md; in short:
   alpha 4, beta 1.5.
 
 Potential-field constants (Liu gives none): K_a = 1, K_r = 25, rho_o = 4 cells, the values
-of the Haghrah reproduction (literature.md Sect. 2.6). Cells are (row, col); the kernels
-work on the padded flat layout described in core/kernels.py.
+of the public Python reproduction of Liu et al. 2017 (github.com/Haghrah/ACO---Robot-Path-
+Planning, class ``ACO_PDG``). Cells are (row, col); the kernels work on the padded flat
+layout described in core/kernels.py.
+
+References
+----------
+W. Gao, Q. Tang, B. Ye, Y. Yang, J. Yao, "An enhanced heuristic ant colony optimization
+for mobile robot path planning", Soft Computing 24 (2020).
+J. Liu, J. Yang, H. Liu, X. Tian, M. Gao, "An improved ant colony algorithm for robot path
+planning", Soft Computing 21:5829-5839 (2017), DOI 10.1007/s00500-016-2161-7.
+X. Chen, Y. Kong, X. Fang, Q. Wu, "A fast two-stage ACO algorithm for robotic path
+planning", Neural Computing and Applications 22 (2013) (read from its abstract only).
 """
 
 from __future__ import annotations
@@ -37,7 +47,8 @@ import numpy as np
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.params import ALGORITHMS, ColonyParams, ParamError
 
-# Potential field of ACO-PDG (Liu 2017 eq (1)-(3)); constants from the Haghrah reproduction.
+# Potential field of ACO-PDG (Liu 2017 eq (1)-(3)); constants from the Haghrah/ACO---Robot-Path-
+# Planning reproduction of Liu 2017 (see the module docstring).
 PDG_KA = 1.0  # attraction gain
 PDG_KR = 25.0  # repulsion gain
 PDG_RHO0 = 4.0  # repulsion radius, cells
