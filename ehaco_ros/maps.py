@@ -95,6 +95,22 @@ def read_movingai_map(path: str | Path) -> np.ndarray:
     character x, so scenario point (x, y) is cell (row=y, col=x). '.', 'G' and 'S' are free;
     '@', 'O', 'T' and 'W' are blocked (water cannot be entered from normal ground). LF and CRLF
     line endings are both accepted.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.map`` file.
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col), row 0 the first map row.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, or malformed; one line naming the file and
+        the problem.
     """
     path = Path(path)
     lines = _read_text(path, "map file").splitlines()
@@ -152,10 +168,23 @@ def read_movingai_map(path: str | Path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One Moving AI scenario row. Points are (x, y) = (column, row), zero-based.
+    """One Moving AI scenario row (frozen). Points are (x, y) = (column, row), zero-based.
 
-    `optimal_length` is the 8-connected, no-corner-cutting octile optimum in cells, as printed
-    (2 to 8 decimals depending on the file).
+    Attributes
+    ----------
+    bucket : int
+        The scenario's bucket (difficulty group).
+    map_name : str
+        The map as written in the file; may be a hog2-relative path, match on
+        `map_basename`.
+    width, height : int
+        The map's size in cells.
+    start_xy, goal_xy : tuple of int
+        (x, y) = (column, row), zero-based; `start_cell` / `goal_cell` are the core's
+        (row, col).
+    optimal_length : float
+        The 8-connected, no-corner-cutting octile optimum in cells, as printed (2 to 8
+        decimals depending on the file).
     """
 
     bucket: int
@@ -178,6 +207,7 @@ class Scenario:
 
     @property
     def map_basename(self) -> str:
+        """The map's file name without its folders."""
         return self.map_name.replace("\\", "/").rsplit("/", 1)[-1]
 
 
@@ -187,6 +217,22 @@ def read_scen(path: str | Path) -> list[Scenario]:
     Handles the current layout (header ``version 1``, tab-separated columns) and the old one
     (``version 1.0``, space-separated, e.g. bg512 ``AR0011SR.map.scen``). Columns:
     bucket, map, width, height, start_x, start_y, goal_x, goal_y, optimal_length.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.scen`` file.
+
+    Returns
+    -------
+    list of Scenario
+        In file order.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, or malformed; one line naming the file and
+        the problem.
     """
     path = Path(path)
     where = f"scenario file {path}"
@@ -237,6 +283,22 @@ def read_text_grid(path: str | Path) -> np.ndarray:
     One grid row per line, line 1 = row 0 = top. Cells may be separated by spaces, tabs, commas
     or semicolons, or written without separators (``0010``). Blank lines and lines starting
     with ``#`` are ignored. Point (X, Y) is cell (row=Y, col=X).
+
+    Parameters
+    ----------
+    path : str or Path
+        The text file.
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True = free, indexed (row, col), row 0 the first grid line.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, or malformed; one line naming the file and
+        the problem.
     """
     path = Path(path)
     where = f"grid file {path}"
@@ -262,7 +324,23 @@ def read_text_grid(path: str | Path) -> np.ndarray:
 
 
 def read_npy_grid(path: str | Path) -> np.ndarray:
-    """Read a ``.npy`` 2-D bool array (True = free, indexed (row, col), row 0 = top)."""
+    """Read a ``.npy`` 2-D bool array (True = free, indexed (row, col), row 0 = top).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npy`` file (no pickles).
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        C-contiguous.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, or does not hold a non-empty 2-D bool array.
+    """
     path = Path(path)
     where = f"grid file {path}"
     try:
@@ -283,13 +361,28 @@ def read_npy_grid(path: str | Path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MapServerMap:
-    """A map_server map as nav2 would publish it, but in image row order.
+    """A map_server map as nav2 would publish it, but in image row order (frozen).
 
-    `occupancy` is int8 (H, W): -1 unknown, 0..100 occupancy in percent, row 0 = TOP row of the
-    image (nav2's OccupancyGrid.data is the same grid with rows flipped, row 0 at the bottom).
-    `resolution` is metres per cell; `origin` is (x, y, yaw) in metres/radians of the lower-left
-    pixel corner in the map frame. The other fields are the YAML keys, `image` resolved against
-    the YAML's folder.
+    Attributes
+    ----------
+    yaml_path : Path
+        The YAML file.
+    image : Path
+        The image file, resolved against the YAML's folder.
+    occupancy : ndarray of int8, shape (H, W)
+        -1 unknown, 0..100 occupancy in percent, row 0 = TOP row of the image (nav2's
+        OccupancyGrid.data is the same grid with rows flipped, row 0 at the bottom).
+    resolution : float
+        Metres per cell, as written in the YAML (not yet rounded to float32).
+    origin : tuple of float
+        (x, y, yaw) in metres and radians of the lower-left pixel's outer corner in the
+        map frame.
+    mode : {"trinary", "scale", "raw"}
+    negate : bool
+    occupied_thresh, free_thresh : float
+        The YAML keys of the same names (see `occupancy_from_image`).
+    yaml : dict
+        The whole YAML document.
     """
 
     yaml_path: Path
@@ -305,20 +398,49 @@ class MapServerMap:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(H, W) in cells."""
         return self.occupancy.shape
 
     def grid(self, frame_id: str = "map") -> MapGrid:
         """The map model of this map as the node sees it: rows flipped once (row 0 = the
         origin row) and the resolution an OccupancyGrid carries (float32: 0.1 arrives as
         0.100000001), so that the file CLI and the node put a world point in the same
-        cell. Its `free_mask` is the one free-mask rule."""
+        cell. Its `free_mask` is the one free-mask rule.
+
+        Parameters
+        ----------
+        frame_id : str, optional
+            Default "map".
+
+        Returns
+        -------
+        MapGrid
+        """
         res = float(np.float32(self.resolution))
         return MapGrid.from_image(self.occupancy, res, self.origin, frame_id)
 
 
 def read_map_yaml(path: str | Path) -> MapGrid:
-    """A map_server map (YAML + image) as the MapGrid that nav2's map_server would publish
-    (`read_map_server_yaml` reads the file, `MapServerMap.grid` converts)."""
+    """A map_server map (YAML + image) as the MapGrid that nav2's map_server would publish.
+
+    `read_map_server_yaml` reads the file, `MapServerMap.grid` converts (rows flipped, the
+    resolution rounded to float32, frame "map").
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+
+    Returns
+    -------
+    MapGrid
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, or malformed; one line naming the file and
+        the problem.
+    """
     return read_map_server_yaml(path).grid()
 
 
@@ -368,6 +490,26 @@ def occupancy_from_image(
     * scale: -1 if the pixel is not fully opaque, 100 / 0 as trinary, else
       rint(100 * (occ - free_thresh) / (occupied_thresh - free_thresh)) (half to even);
     * raw: round(255 * shade) (negate and alpha ignored) if it is in 0..100, else -1.
+
+    Parameters
+    ----------
+    img : PIL.Image.Image
+        The map image (grey or colour, with or without alpha, 8 or 16 bit).
+    mode : {"trinary", "scale", "raw"}
+    negate : bool
+    occupied_thresh, free_thresh : float
+        Thresholds on occ in [0, 1].
+
+    Returns
+    -------
+    ndarray of int8, shape (H, W)
+        -1 unknown, 0..100 percent, row 0 = the image's top row.
+
+    Raises
+    ------
+    ValueError
+        For a 32-bit integer image with values outside 0..65535 (`read_map_server_yaml`
+        reports it as an InputError).
     """
     colour, alpha, vmax = _image_channels(img)
     channels = list(colour)
@@ -399,6 +541,21 @@ def read_map_server_yaml(path: str | Path) -> MapServerMap:
     (m/cell, > 0), origin [x, y, yaw], negate (0/1 or bool), occupied_thresh, free_thresh;
     optional mode (trinary | scale | raw, default trinary). See `occupancy_from_image` for the
     pixel rule and `MapServerMap` for the row order (row 0 = image top).
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+
+    Returns
+    -------
+    MapServerMap
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, or malformed; one line naming the file and
+        the problem.
     """
     path = Path(path)
     where = f"map yaml {path}"
@@ -474,12 +631,22 @@ MAP_KINDS = ("movingai", "text", "yaml", "npy")
 
 @dataclass(frozen=True)
 class LoadedMap:
-    """A map ready for the planner: the file's `MapGrid` and its free mask.
+    """A map ready for the planner: the file's `MapGrid` and its free mask (frozen).
 
-    `free` is bool (H, W), True = traversable, indexed (row, col) as `grid.values`: for
-    YAML maps row 0 is the origin row (the OccupancyGrid order, the image flipped once),
-    for grid files row 0 is the first line of the file. For YAML maps `map_server` holds
-    the full reading.
+    Attributes
+    ----------
+    path : Path
+        The map file.
+    kind : {"movingai", "text", "yaml", "npy"}
+        The reader used (`MAP_KINDS`).
+    grid : MapGrid
+        The map model; non-metric for grid files.
+    free : ndarray of bool, shape (H, W)
+        True = traversable (no inflation), indexed (row, col) as `grid.values`: for YAML
+        maps row 0 is the origin row (the OccupancyGrid order, the image flipped once),
+        for grid files row 0 is the first line of the file.
+    map_server : MapServerMap or None
+        For YAML maps the full reading, else None.
     """
 
     path: Path
@@ -490,6 +657,7 @@ class LoadedMap:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(H, W) in cells."""
         return self.free.shape
 
     @property
@@ -499,21 +667,39 @@ class LoadedMap:
 
     @property
     def resolution(self) -> float | None:
+        """Metres per cell (float32-rounded, as an OccupancyGrid carries it), None for grid
+        files."""
         return self.grid.resolution if self.is_metric else None
 
     @property
     def origin(self) -> tuple[float, float, float] | None:
+        """(x, y, yaw) of the corner of cell (0, 0), metres and radians; None for grid
+        files."""
         g = self.grid
         return (g.origin_x, g.origin_y, g.origin_yaw) if self.is_metric else None
 
     def in_map(self, cell: tuple[int, int]) -> bool:
+        """Whether a (row, col) cell lies on the map."""
         return self.grid.contains(cell)
 
     def point_to_cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of a user point: metres in the map frame for YAML maps, else (X=col, Y=row).
 
-        Grid coordinates must be whole numbers; raises InputError otherwise. The cell may be
-        outside the map (check with `in_map`).
+        Parameters
+        ----------
+        x, y : float
+            Metres in the map frame for YAML maps; column and row (whole numbers) for grid
+            files.
+
+        Returns
+        -------
+        tuple of int
+            (row, col); it may be outside the map (check with `in_map`).
+
+        Raises
+        ------
+        InputError
+            If a grid file's coordinates are not whole numbers.
         """
         if self.is_metric:
             return self.grid.world_to_cell(x, y)
@@ -522,14 +708,42 @@ class LoadedMap:
         return int(y), int(x)
 
     def cell_to_point(self, cell: tuple[int, int]) -> tuple[float, float]:
-        """Inverse of `point_to_cell`: the cell centre in metres, or (col, row) for grids."""
+        """Inverse of `point_to_cell`: the user point of a cell.
+
+        Parameters
+        ----------
+        cell : tuple of int
+            (row, col).
+
+        Returns
+        -------
+        tuple of float
+            The cell centre (x, y) in metres in the map frame for YAML maps, or
+            (column, row) for grid files.
+        """
         if self.is_metric:
             x, y = self.grid.cells_to_world(np.array([cell]))[0]
             return float(x), float(y)
         return float(cell[1]), float(cell[0])
 
     def cells_to_world(self, cells: np.ndarray) -> np.ndarray:
-        """(n, 2) [x, y] metres of the centres of (n, 2) (row, col) cells (YAML maps only)."""
+        """World points of cell centres (YAML maps only).
+
+        Parameters
+        ----------
+        cells : array_like of int, shape (n, 2)
+            (row, col) cells.
+
+        Returns
+        -------
+        ndarray of float64, shape (n, 2)
+            (x, y) metres in the map frame.
+
+        Raises
+        ------
+        InputError
+            For a grid file, which has no metric frame.
+        """
         if not self.is_metric:
             raise InputError(f"{self.path} is a grid map without a metric frame")
         return self.grid.cells_to_world(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
@@ -540,8 +754,27 @@ def load_map(
 ) -> LoadedMap:
     """Load any supported map file by extension (.map, .txt, .yaml/.yml, .npy).
 
-    For YAML maps a cell is free when 0 <= occupancy < occupied_threshold; unknown (-1) cells
-    are blocked unless allow_unknown. The other arguments do not apply to grid files.
+    Parameters
+    ----------
+    path : str or Path
+        A Moving AI ``.map``, a 0/1 text grid ``.txt``, a map_server ``.yaml``/``.yml`` or
+        a 2-D bool ``.npy`` (True = free).
+    allow_unknown : bool, optional
+        YAML maps: unknown (-1) cells are free. Default False.
+    occupied_threshold : int, optional
+        YAML maps: a cell is free when 0 <= occupancy < this (percent). Default 65.
+        Neither option applies to grid files.
+
+    Returns
+    -------
+    LoadedMap
+        The MapGrid (YAML: row 0 the origin row, world points (x, y) in metres; grid
+        files: rows in file order, points (column, row)) and its free mask.
+
+    Raises
+    ------
+    InputError
+        For an unsupported extension or an unreadable or malformed file.
     """
     path = Path(path)
     ext = path.suffix.lower()

@@ -51,8 +51,24 @@ Cell = tuple[int, int]
 class PlanningError(InputError):
     """A request the pipeline cannot turn into a path; `outcome` is its Nav2-style code.
 
-    `planned` holds what was computed before the failure (the masks, and the colony's
-    result for PlannerTimedOut and NoValidPathCouldBeFound), else None.
+    The subclasses are Nav2's error names: StartOutsideMapBounds, GoalOutsideMapBounds,
+    StartOccupied, GoalOccupied, PlannerTimedOut, NoValidPathCouldBeFound and
+    PlannerCancelled. The message is one line naming the point and the reason.
+
+    Parameters
+    ----------
+    message : str
+        The one-line reason.
+    planned : Planned, optional
+        What was computed before the failure.
+
+    Attributes
+    ----------
+    outcome : Outcome
+        The outcome code (class attribute), with Nav2's name and number.
+    planned : Planned or None
+        What was computed before the failure (the masks, and the colony's result for
+        PlannerTimedOut and NoValidPathCouldBeFound), else None.
     """
 
     outcome = Outcome.UNKNOWN
@@ -95,9 +111,32 @@ class PlannerCancelled(PlanningError):
 
 @dataclass(frozen=True)
 class MaskOptions:
-    """How occupancy becomes the free mask and the traversal cost (the node's names; the
-    inflation defaults are costmap_2d's inflation_radius and Nav2's shipped
-    cost_scaling_factor)."""
+    """How occupancy becomes the free mask and the traversal cost (frozen).
+
+    The fields are the node's parameters of the same names; the inflation defaults are
+    costmap_2d's inflation_radius and Nav2's shipped cost_scaling_factor. Distances are
+    in the map's unit: metres for a metric map, cells for a grid file.
+
+    Attributes
+    ----------
+    occupied_threshold : int
+        A cell with value >= this (percent) is an obstacle. Default 65.
+    allow_unknown : bool
+        Plan through unknown (-1) cells. Default False.
+    robot_radius : float
+        Obstacles are inflated by a disc of this radius (map unit); a cell whose
+        centre is within it of an obstacle cell's centre is blocked. Default 0.
+    inflation_radius : float
+        Cells within this distance (map unit) of an obstacle carry Nav2's inflation
+        cost (used when the plan's `cost_weight` > 0). Default 0.55.
+    cost_scaling_factor : float
+        Decay of the inflation cost, 1 / map unit: 252 exp(-factor (d -
+        robot_radius)) as costmap_2d, translated to percent. Default 3.
+    inflate_unknown : bool
+        Inflate blocked unknown cells too, by robot_radius and the inflation cost.
+        False (the default, Nav2's inflation layer convention) inflates only known
+        obstacles.
+    """
 
     occupied_threshold: int = 65  # a cell with value >= this (percent) is an obstacle
     allow_unknown: bool = False  # plan through unknown (-1) cells
@@ -110,18 +149,39 @@ class MaskOptions:
     inflate_unknown: bool = False
 
     def obstacles(self, values: np.ndarray, raw: np.ndarray) -> np.ndarray:
-        """Bool (H, W): the cells that are inflated (by robot_radius and the inflation
-        cost), from the map `values` and the raw free mask `raw` of these options: every
-        blocked cell, or, without `inflate_unknown`, the blocked cells that are known."""
+        """The cells that are inflated (by robot_radius and the inflation cost).
+
+        Parameters
+        ----------
+        values : ndarray of int8, shape (H, W)
+            The map's occupancy values (`MapGrid.values`, -1 unknown, 0..100 percent).
+        raw : ndarray of bool, shape (H, W)
+            The raw free mask of these options (`MapGrid.free_mask`).
+
+        Returns
+        -------
+        ndarray of bool, shape (H, W)
+            Every blocked cell, or, without `inflate_unknown`, the blocked cells that
+            are known (value >= 0).
+        """
         blocked = ~raw
         return blocked if self.inflate_unknown else blocked & (values >= 0)
 
 
 @dataclass(frozen=True)
 class Route:
-    """A path as the node publishes it: `points` (k, 2) float64 (row, col) cell
-    coordinates (cell centres at integers), its weighted `cost` and its `length` in
-    cells (the same with no traversal cost)."""
+    """A path as the node publishes it (frozen).
+
+    Attributes
+    ----------
+    points : ndarray of float64, shape (k, 2)
+        (row, col) cell coordinates, cell centres at integers, start first;
+        `MapGrid.cells_to_world` turns them into (x, y) metres in the map frame.
+    cost : float
+        The polyline's weighted cost in cells (its length with no traversal cost).
+    length : float
+        The polyline's geometric length in cells.
+    """
 
     points: np.ndarray
     cost: float
@@ -131,10 +191,30 @@ class Route:
 def route(
     planned: Planned, cells: np.ndarray, smooth: bool, cost_weight: float, shortcut: bool = True
 ) -> Route:
-    """The published form of a grid path `cells` (n, 2) of `planned`: with `smooth`,
-    any-angle shortcuts through its free cells that never raise its weighted cost
-    (without `shortcut`, the grid path's own segments), resampled at one cell
-    (core.smoothing); else the grid path itself."""
+    """The published form of a grid path of `planned`.
+
+    Parameters
+    ----------
+    planned : Planned
+        The request's masks and traversal cost (`free`, `cost`).
+    cells : ndarray of int, shape (n, 2)
+        The grid path, (row, col) cells, start first.
+    smooth : bool
+        Smooth the path: any-angle shortcuts through its free cells that never raise
+        its weighted cost, resampled at one cell (`core.smoothing`). False: the grid
+        path itself.
+    cost_weight : float
+        The plan's traversal-cost weight (0 = length only).
+    shortcut : bool, optional
+        With `smooth`, take shortcuts (default); False resamples the grid path's own
+        segments.
+
+    Returns
+    -------
+    Route
+        The points ((row, col) cell coordinates), their weighted cost and length in
+        cells.
+    """
     if smooth and len(cells) > 1:
         points = np.asarray(cells, dtype=np.float64)
         if shortcut:
@@ -148,7 +228,35 @@ def route(
 
 @dataclass
 class Planned:
-    """What the pipeline computed for one request."""
+    """What the pipeline computed for one request. Cells are (row, col) of
+    `MapGrid.values`.
+
+    Attributes
+    ----------
+    start_cell, goal_cell : tuple of int
+        The requested start and goal cells.
+    free : ndarray of bool, shape (H, W)
+        The mask the colony planned on (inflated; with a start escape if the start was
+        inside the inflation only).
+    mask_key : tuple
+        Identifies `free` (and the traversal cost) on this pipeline's map, e.g. for a
+        warm-start pheromone field.
+    cost : ndarray of uint8, shape (H, W), or None
+        The traversal cost in percent the colony planned with; None without a
+        cost_weight.
+    target_cell : tuple of int or None
+        The goal planned to: `goal_cell`, or the cell the goal tolerance moved it to.
+    result : PlanResult or None
+        The colony's result, once it ran.
+    route : Route or None
+        The final path as published (see `route`), when the plan succeeded.
+    late : bool
+        The budget ended before the final path could be smoothed, so it went out with
+        the grid path's own segments.
+    detail : str
+        A one-line summary for the log (length and cost in the map's unit, a moved
+        goal, the stop reason).
+    """
 
     start_cell: Cell
     goal_cell: Cell
@@ -163,14 +271,45 @@ class Planned:
 
 
 def radius_cells(radius: float, resolution: float) -> float:
-    """Map units -> cells. OccupancyGrid resolution is float32 (0.1 arrives as
-    0.10000000149), so a radius of exactly k cells would otherwise lose its outer ring."""
+    """A distance in map units as cells, rounded up by 1e-6 relative.
+
+    OccupancyGrid resolution is float32 (0.1 arrives as 0.10000000149), so a radius of
+    exactly k cells would otherwise lose its outer ring.
+
+    Parameters
+    ----------
+    radius : float
+        Distance in the map's unit (m, or cells for a grid file).
+    resolution : float
+        The map's resolution (m per cell; 1 for a grid file).
+
+    Returns
+    -------
+    float
+        The distance in cells.
+    """
     return radius / resolution * (1.0 + 1e-6)
 
 
 def disc_mask(shape: tuple[int, int], centre: Cell, radius: float) -> np.ndarray:
-    """Bool mask of the cells whose centre is within `radius` cells of `centre` (the core's
-    disc_offsets rule), in O(H * W) whatever the radius."""
+    """The cells whose centre is within `radius` cells of `centre`.
+
+    The core's disc_offsets rule (d_row^2 + d_col^2 <= radius^2), in O(H * W) whatever
+    the radius.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        (H, W) of the mask.
+    centre : tuple of int
+        (row, col) cell; may lie off the map.
+    radius : float
+        In cells.
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+    """
     rr, cc = np.ogrid[: shape[0], : shape[1]]
     d2 = (rr - centre[0]) ** 2 + (cc - centre[1]) ** 2
     return d2 <= radius * radius + 1e-9
@@ -192,15 +331,35 @@ BYTES_PER_CELL_THREAD = 4
 
 
 def planning_bytes(cells: int, threads: int, plans: int = 2) -> int:
-    """Estimated peak memory that planning on a map of `cells` cells adds to the process,
-    with `plans` plans at once (the node's goal and make_plan workers), each with
-    `threads` walker threads (the interpreter, numba and DDS come on top)."""
+    """Estimated peak memory that planning on a map adds to the process.
+
+    Parameters
+    ----------
+    cells : int
+        Cells of the map (width x height).
+    threads : int
+        Walker threads per plan (at least 1 is counted).
+    plans : int, optional
+        Plans at once; default 2 (the node's goal and make_plan workers).
+
+    Returns
+    -------
+    int
+        Bytes; the interpreter, numba and DDS come on top.
+    """
     per_plan = BYTES_PER_CELL_PLAN + BYTES_PER_CELL_THREAD * max(1, threads)
     return cells * (BYTES_PER_CELL_MAP + plans * per_plan)
 
 
 def default_memory_budget_mb() -> int:
-    """40 % of the machine's memory, leaving the rest to the robot's other processes."""
+    """The default memory budget: 40 % of the machine's memory.
+
+    Returns
+    -------
+    int
+        MiB, from /proc/meminfo's MemTotal (4096 where it cannot be read), leaving the
+        rest to the robot's other processes.
+    """
     try:
         with open("/proc/meminfo") as f:
             for line in f:
@@ -212,7 +371,23 @@ def default_memory_budget_mb() -> int:
 
 
 def memory_problem(width: int, height: int, threads: int, budget_mb: int) -> str | None:
-    """Why a width x height map does not fit `budget_mb` (None if it does)."""
+    """Why a map does not fit a memory budget.
+
+    Parameters
+    ----------
+    width, height : int
+        The map's size in cells.
+    threads : int
+        Walker threads per plan.
+    budget_mb : int
+        The budget in MiB (`max_memory_mb`).
+
+    Returns
+    -------
+    str or None
+        A one-line reason naming the need in GB and the budget, or None if
+        `planning_bytes` fits the budget.
+    """
     need = planning_bytes(width * height, threads)
     if need <= budget_mb * 2**20:
         return None
@@ -225,7 +400,23 @@ def memory_problem(width: int, height: int, threads: int, budget_mb: int) -> str
 
 
 class Pipeline:
-    """Plans on one map. Thread-safe; masks and prepared grids are cached per options."""
+    """Plans on one map: from a query to a `Planned` path or a typed `PlanningError`.
+
+    Thread-safe. The masks, the traversal cost and the prepared grids (legal moves,
+    geodesic fields) are cached per option set, so re-plans on the same map reuse them.
+    Cells are (row, col) of `MapGrid.values`; world points are (x, y) in the map's
+    frame (metres), or (column, row) for a grid file.
+
+    Parameters
+    ----------
+    grid : MapGrid
+        The map.
+
+    Attributes
+    ----------
+    grid : MapGrid
+        The map it plans on.
+    """
 
     _PREPARED_KEPT = 2  # prepared grids kept (the usual mask and one with a start escape)
 
@@ -239,7 +430,21 @@ class Pipeline:
         self._prepared: OrderedDict[tuple, PreparedGrid] = OrderedDict()
 
     def masks(self, options: MaskOptions) -> tuple[tuple, np.ndarray, np.ndarray]:
-        """(key, raw free, inflated free) for these options."""
+        """The free masks for these options (cached for the last option set).
+
+        Parameters
+        ----------
+        options : MaskOptions
+
+        Returns
+        -------
+        key : tuple
+            Identifies the masks on this map.
+        raw : ndarray of bool, shape (H, W)
+            Free by the occupancy alone (threshold and unknown policy).
+        free : ndarray of bool, shape (H, W)
+            `raw` without the cells within robot_radius of an inflated obstacle.
+        """
         key = (
             options.occupied_threshold,
             options.allow_unknown,
@@ -260,10 +465,19 @@ class Pipeline:
         return key, raw, free
 
     def traversal_cost(self, options: MaskOptions) -> np.ndarray:
-        """uint8 (H, W) traversal cost in percent for these options: the larger of the
-        map's own costmap values (1..occupied_threshold - 1) and Nav2's inflation of its
-        obstacles (`core.grid.inflation_cost`, inscribed radius = robot_radius). Cached,
-        so it is computed once per map and option set."""
+        """The traversal cost for these options, cached per map and option set.
+
+        Parameters
+        ----------
+        options : MaskOptions
+
+        Returns
+        -------
+        ndarray of uint8, shape (H, W)
+            Percent 0..99: the larger of the map's own costmap values
+            (1..occupied_threshold - 1) and Nav2's inflation of its obstacles
+            (`core.grid.inflation_cost`, inscribed radius = robot_radius).
+        """
         key = (
             options.occupied_threshold,
             options.allow_unknown,
@@ -297,9 +511,25 @@ class Pipeline:
     def prepared(
         self, key: tuple, free: np.ndarray, allow_cut: bool, cost: np.ndarray | None = None
     ) -> PreparedGrid:
-        """The prepared grid of a mask (and traversal cost), kept while it is in use, so
-        that re-plans reuse its legal moves and geodesic fields. `key` must identify
-        both."""
+        """The prepared grid of a mask and traversal cost, kept while it is in use.
+
+        Re-plans reuse its legal moves and geodesic fields; the two most recently used
+        are kept.
+
+        Parameters
+        ----------
+        key : tuple
+            Identifies both `free` and `cost` (as `masks` and `Planned.mask_key` do).
+        free : ndarray of bool, shape (H, W)
+        allow_cut : bool
+            The move rule's corner cutting.
+        cost : ndarray of uint8, shape (H, W), optional
+            Traversal cost in percent.
+
+        Returns
+        -------
+        PreparedGrid
+        """
         key = (*key, allow_cut)
         with self._lock:
             grid = self._prepared.get(key)
@@ -314,8 +544,16 @@ class Pipeline:
         return grid
 
     def prepare(self, options: MaskOptions, allow_cut: bool, weighted: bool = False) -> None:
-        """Do the per-map work now (masks, inflation, legal moves, and the traversal cost
-        if `weighted`) for these options, so that plans on this map start from it."""
+        """Do the per-map work now, so that plans on this map start from it.
+
+        Parameters
+        ----------
+        options : MaskOptions
+        allow_cut : bool
+            The move rule's corner cutting.
+        weighted : bool, optional
+            Also compute the traversal cost (for plans with a cost_weight).
+        """
         key, _raw, free = self.masks(options)
         cost = None
         if weighted:
@@ -323,6 +561,21 @@ class Pipeline:
         self.prepared(key, free, allow_cut, cost)
 
     def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
+        """Why a (row, col) cell is not free, as the end of a one-line message.
+
+        Parameters
+        ----------
+        cell : tuple of int
+            (row, col) on the map.
+        options : MaskOptions
+        raw : ndarray of bool, shape (H, W), optional
+            The raw free mask: a cell free in it is blocked by the robot radius.
+
+        Returns
+        -------
+        str
+            e.g. "is in unknown space (allow_unknown is false)".
+        """
         v = int(self.grid.values[cell])
         if v < 0 and not options.allow_unknown:
             return "is in unknown space (allow_unknown is false)"
@@ -341,7 +594,26 @@ class Pipeline:
         goal_tolerance: float = 0.0,
         **kw,
     ) -> Planned:
-        """`plan_cells` for world points (x, y) in the map frame."""
+        """`plan_cells` for world points.
+
+        Parameters
+        ----------
+        start, goal : tuple of float
+            (x, y) in the map's frame, metres (for a grid file: column, row). The
+            points are converted with `MapGrid.world_to_cell` and named in messages
+            by their coordinates.
+        params, options, goal_tolerance, **kw
+            As `plan_cells`.
+
+        Returns
+        -------
+        Planned
+
+        Raises
+        ------
+        PlanningError
+            As `plan_cells`.
+        """
         return self.plan_cells(
             self.grid.world_to_cell(*start),
             self.grid.world_to_cell(*goal),
@@ -369,16 +641,58 @@ class Pipeline:
         deadline: float | None = None,
         smooth: bool = False,
     ) -> Planned:
-        """Plan from `start` to `goal` (cells); a `Planned` with a path, or a PlanningError.
+        """Plan from `start` to `goal`: a `Planned` with a path, or a PlanningError.
 
-        `goal_tolerance` (map units): a goal that is blocked, or unreachable, moves to the
-        nearest reachable free cell within it. `callback(planned, iteration, path, cost)` is
-        the colony's per-iteration callback; `initial_pheromone(mask_key)` may return a
-        warm-start field for the mask; `deadline` (a `time.perf_counter()` value, e.g.
-        the request's arrival + its time budget) bounds the whole plan, this setup
-        included. `smooth`: the final path's published form (`Planned.route`) is
-        smoothed, as the node's `smoothing`. Labels name the points in messages
-        (default: cells).
+        Parameters
+        ----------
+        start, goal : tuple of int
+            (row, col) cells of `MapGrid.values`; may lie off the map (an error).
+        params : ColonyParams
+            The colony's parameters (`cost_weight` > 0 plans with the traversal cost).
+        options : MaskOptions, optional
+            How occupancy becomes the masks and the cost; default `MaskOptions()`.
+        goal_tolerance : float, optional
+            Map units (m, or cells for a grid file): a goal that is blocked, or
+            unreachable, moves to the nearest reachable free cell within it. Default 0.
+        start_label, goal_label : str, optional
+            Name the points in messages (default: their cells).
+        cancel : callable, optional
+            Returns True to end the plan (PlannerCancelled).
+        callback : callable, optional
+            ``callback(planned, iteration, path, cost)`` after every colony iteration,
+            with the best (row, col) path so far (None before the first) and its cost
+            in cells; not called inside the final path's smoothing reserve.
+        initial_pheromone : callable, optional
+            ``initial_pheromone(mask_key)`` may return an (H, W) warm-start field for
+            the mask, or None.
+        deadline : float, optional
+            A `time.perf_counter()` value (e.g. the request's arrival + its time
+            budget) that bounds the whole plan, this setup included.
+        smooth : bool, optional
+            The final path's published form (`Planned.route`) is smoothed, as the
+            node's `smoothing`. Default False.
+
+        Returns
+        -------
+        Planned
+            With `result` (the colony's) and `route` (the published path, (row, col)
+            cell coordinates).
+
+        Raises
+        ------
+        StartOutsideMapBounds, GoalOutsideMapBounds
+            A point off the map (no tolerance search for a goal off the map, as Nav2).
+        StartOccupied
+            The start is blocked by the occupancy itself (inside the robot radius only,
+            it escapes through the raw-free cells within the radius).
+        GoalOccupied
+            The goal is blocked and no reachable free cell is within the tolerance.
+        PlannerTimedOut
+            No path within the time budget or deadline.
+        NoValidPathCouldBeFound
+            The goal is unreachable, or no ant reached it.
+        PlannerCancelled
+            `cancel()` returned True.
         """
         g = self.grid
         start = (int(start[0]), int(start[1]))

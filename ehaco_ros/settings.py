@@ -25,7 +25,29 @@ _INT_MAX = 2**31 - 1
 
 @dataclass(frozen=True)
 class Spec:
-    """One ROS parameter: default, range (closed) or choices, and whether the colony uses it."""
+    """One ROS parameter of the node: default, range or choices, and whether the colony
+    uses it (frozen).
+
+    Attributes
+    ----------
+    name : str
+        The parameter's name (also the ColonyParams field for a colony parameter).
+    default : bool, int, float or str
+        The node's default; its type is the parameter's type (a ROS double for a float).
+    description : str
+        One line for the descriptor, config/planner.yaml and docs/NODE.md, with units.
+    lo, hi : float or None
+        The range (closed unless `lo_open` / `hi_open`); None for any value.
+    choices : tuple of str
+        The allowed strings; empty for a number or free text.
+    read_only : bool
+        Settable at start-up only.
+    colony : bool
+        A ColonyParams field (else a node parameter).
+    lo_open, hi_open : bool
+        The range excludes `lo` / `hi`. ROS ranges are closed, so the node's on-set
+        check refuses the open end.
+    """
 
     name: str
     default: bool | int | float | str
@@ -39,7 +61,14 @@ class Spec:
     hi_open: bool = False  # check refuses it)
 
     def range_text(self) -> str:
-        """The allowed values: '[0, 1)', '[0 .. 100]', 'a | b', or '' for any."""
+        """The allowed values as text.
+
+        Returns
+        -------
+        str
+            '[0, 1)' for a range with an open end, '[0 .. 100]' for a closed one,
+            'a | b' for choices, or '' for any value.
+        """
         if self.choices:
             return " | ".join(self.choices)
         if self.lo is None:
@@ -50,8 +79,21 @@ class Spec:
         return f"[{self.lo:g} .. {self.hi:g}]"
 
     def problem(self, value: object) -> str | None:
-        """Why `value` is not valid for this parameter (None if it is): its type as the
-        default's (an integer is taken for a double), its range or choices."""
+        """Why a value is not valid for this parameter.
+
+        Parameters
+        ----------
+        value : object
+            A candidate value, e.g. from a parameters file.
+
+        Returns
+        -------
+        str or None
+            None if the value is valid, else the reason as the end of a sentence, e.g.
+            "must be in [0, 1)": the type must be the default's (an integer is taken
+            for a double, a bool is never a number), a string must be one of the
+            choices, a number must be finite and in the range.
+        """
         d = self.default
         if isinstance(d, bool):
             ok = isinstance(value, bool)
@@ -223,7 +265,14 @@ DOC_NOTES: dict[str, str] = {
 
 
 def parameters_table() -> str:
-    """docs/NODE.md's parameter table (Markdown) from the table: one row a parameter."""
+    """docs/NODE.md's parameter table, from the table.
+
+    Returns
+    -------
+    str
+        A Markdown table (Name, Type, Default, Range, Description), one row a
+        parameter, ending with a newline.
+    """
     rows = ["| Name | Type | Default | Range | Description |", "| --- | --- | --- | --- | --- |"]
     kinds = {bool: "bool", int: "int", float: "double", str: "string"}
     for s in PARAMETERS:
@@ -243,8 +292,15 @@ def parameters_table() -> str:
 
 
 def colony_specs() -> tuple[Spec, ...]:
-    """One Spec per ColonyParams field, from its declaration. `seed` is an int here, -1 for
-    a new random seed per plan (a ROS parameter cannot be None)."""
+    """The colony's parameters as Specs, from ColonyParams' field declarations.
+
+    Returns
+    -------
+    tuple of Spec
+        One per ColonyParams field, in field order, with the node's defaults
+        (`NODE_COLONY_DEFAULTS`). `seed` is an int here, -1 for a new random seed per
+        plan (a ROS parameter cannot be None).
+    """
     out = []
     for f in ColonyParams.fields_info():
         m = f.metadata
@@ -292,8 +348,19 @@ def _yaml_value(v: bool | int | float | str) -> str:
 
 
 def planner_yaml(header: str) -> str:
-    """config/planner.yaml from the table: `header` (comment lines), then every parameter
-    with its description and range as a comment."""
+    """config/planner.yaml, from the table.
+
+    Parameters
+    ----------
+    header : str
+        Comment lines to start the file with (each ending with a newline).
+
+    Returns
+    -------
+    str
+        A ROS 2 parameters file (`/**:` then `ros__parameters:`) with every parameter at
+        its default, its description and range as a comment above it.
+    """
     return (
         header
         + "/**:\n  ros__parameters:\n\n    # --- node ---\n"
@@ -305,7 +372,38 @@ def planner_yaml(header: str) -> str:
 
 @dataclass(frozen=True)
 class Settings:
-    """A consistent snapshot of every parameter; a plan uses the one current at its start."""
+    """A consistent snapshot of every parameter; a plan uses the one current at its start.
+
+    Build it with `from_values`, which validates. Distances are metres (the node plans on
+    metric maps), rates in Hz, periods in seconds; see docs/NODE.md for each parameter.
+
+    Attributes
+    ----------
+    colony : ColonyParams
+        The colony's parameters (a negative `seed` becomes None).
+    map_yaml : str
+        The map_server YAML the node loads ('' = none).
+    occupied_threshold : int
+        Percent; a cell with value >= this is an obstacle.
+    allow_unknown, inflate_unknown : bool
+        Plan through unknown cells; inflate blocked unknown cells.
+    robot_radius, inflation_radius : float
+        Metres.
+    cost_scaling_factor : float
+        1/m.
+    goal_tolerance : float
+        Metres, for topic goals.
+    smoothing, publish_intermediate, replan_on_map_update : bool
+    intermediate_min_period : float
+        Seconds between two intermediate paths.
+    planner_frequency : float
+        Hz (0 = plan each goal once).
+    publish_pheromone, reuse_pheromone : bool
+    pheromone_decay : float
+        In [0, 1].
+    max_memory_mb : int
+        MiB (0 = the default share of the machine's memory, see `memory_budget_mb`).
+    """
 
     colony: ColonyParams
     map_yaml: str
@@ -327,7 +425,14 @@ class Settings:
     max_memory_mb: int
 
     def mask_options(self) -> MaskOptions:
-        """The pipeline's mask options of these settings."""
+        """The pipeline's mask options of these settings.
+
+        Returns
+        -------
+        MaskOptions
+            occupied_threshold, allow_unknown, robot_radius, inflation_radius,
+            cost_scaling_factor and inflate_unknown.
+        """
         return MaskOptions(
             self.occupied_threshold,
             self.allow_unknown,
@@ -339,12 +444,32 @@ class Settings:
 
     @property
     def memory_budget_mb(self) -> int:
-        """max_memory_mb, or the default share of the machine's memory for 0."""
+        """The memory budget in MiB: max_memory_mb, or for 0 the default share of the
+        machine's memory (`pipeline.default_memory_budget_mb`)."""
         return self.max_memory_mb or default_memory_budget_mb()
 
     @staticmethod
     def from_values(values: dict[str, object]) -> Settings:
-        """Build and validate; raises ParamError (one line) naming the bad parameter."""
+        """Build the snapshot from every parameter's value, and validate it.
+
+        Parameters
+        ----------
+        values : dict
+            Every parameter of `PARAMETERS` by name (the node's current values).
+
+        Returns
+        -------
+        Settings
+
+        Raises
+        ------
+        ParamError
+            One line naming the bad parameter: a string not among its choices, an
+            invalid colony value (`ColonyParams.validate`), or a non-finite distance,
+            rate or decay.
+        KeyError
+            If a parameter is missing from `values`.
+        """
         for s in PARAMETERS:
             v = values[s.name]
             if s.choices and v not in s.choices:
@@ -369,10 +494,26 @@ class Settings:
 
 
 def read_params_file(path: str | Path) -> dict[str, object]:
-    """The parameters of a ROS 2 parameters YAML in the node's format (`/**:` or a node
-    name, then `ros__parameters:`), checked against the table; InputError (one line)
-    for an unreadable file, another layout, a key not in the table (naming every such
-    key) or a value of the wrong type or range."""
+    """Read the parameters of a ROS 2 parameters file in the node's format.
+
+    Parameters
+    ----------
+    path : str or Path
+        A YAML file with one `/**:` or node-name mapping holding `ros__parameters:`
+        (e.g. config/planner.yaml).
+
+    Returns
+    -------
+    dict
+        The parameters the file sets, by name, each checked against the table
+        (`Spec.problem`); the ones it does not set are absent.
+
+    Raises
+    ------
+    InputError
+        One line: an unreadable file or invalid YAML, another layout, keys not in the
+        table (naming every such key) or a value of the wrong type or range.
+    """
     import yaml
 
     from ehaco_ros.core import InputError

@@ -85,7 +85,23 @@ def _walk_pool(threads: int) -> ThreadPoolExecutor:
 
 
 def reachable(free: np.ndarray, start: Cell, allow_corner_cutting: bool = False) -> np.ndarray:
-    """Bool (H, W) mask of the cells reachable from `start` by legal moves."""
+    """The cells reachable from a start by legal moves.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    start : tuple of int
+        (row, col) cell.
+    allow_corner_cutting : bool, optional
+        The move rule. Default False (the Moving AI rule).
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True for every cell a path from `start` can reach, `start` included; all False
+        if `start` is off the map or blocked.
+    """
     f = as_free(free)
     h, w = f.shape
     if not (0 <= start[0] < h and 0 <= start[1] < w) or not f[start]:
@@ -95,9 +111,22 @@ def reachable(free: np.ndarray, start: Cell, allow_corner_cutting: bool = False)
 
 
 def nearest_free(mask: np.ndarray, cell: Cell, radius_cells: float) -> Cell | None:
-    """The True cell of `mask` nearest to `cell` (Euclidean, cell units) within radius_cells.
+    """The True cell of a mask nearest to a cell, within a radius.
 
-    Ties go to the lowest (row, col). `cell` may lie outside the mask.
+    Parameters
+    ----------
+    mask : ndarray of bool, shape (H, W)
+        Candidate cells, indexed (row, col) (e.g. `reachable(...)`).
+    cell : tuple of int
+        (row, col); may lie outside the mask.
+    radius_cells : float
+        The largest Euclidean centre distance, in cells.
+
+    Returns
+    -------
+    tuple of int or None
+        The nearest True (row, col) cell (ties go to the lowest (row, col)), or None if
+        none is within the radius.
     """
     h, w = mask.shape
     r = int(math.floor(max(radius_cells, 0.0)))
@@ -363,6 +392,7 @@ class CancelToken:
         self.flag = np.zeros(1, dtype=np.uint8)
 
     def cancel(self) -> None:
+        """Raise the flag: the plan ends with `stop_reason` "cancelled"."""
         self.flag[0] = 1
 
     def __call__(self) -> bool:
@@ -679,30 +709,67 @@ def plan(
     cost: np.ndarray | None = None,
     reserve: float = 0.0,
 ) -> PlanResult:
-    """Plan a path from `start` to `goal` (both (row, col)) on a bool free mask.
+    """Plan a path from `start` to `goal` on a bool free mask with the colony.
 
-    `free` may be a `PreparedGrid` of the mask, which keeps the per-map work and the
-    geodesic fields between plans (its move rule must be `params`'; otherwise the mask
-    is prepared again). Runs `params.iterations` iterations of `params.ants` ants
-    (Steps 2-8), or fewer if the time budget runs out, `cancel()` returns True, the
-    first ant arrives with `stop_at_first_success`, or, with `stop_at_optimum`, the
-    best cost meets the plan's lower bound (`lower_bound`; stop_reason "optimal": with
-    the geodesic heuristic the field at the start is the optimum's cost, so the first
-    optimal path ends the run). `callback(iteration, best_path,
-    best_cost)` is called after every iteration with the best (row, col) path so far
-    (None before the first success). `initial_pheromone` (H, W) warm-starts the field
-    instead of tau0 (free cells with a non-positive or non-finite value get tau0).
-    `deadline` (a `time.perf_counter()` value) ends the run like the time budget; a
-    caller whose budget started earlier (when a request arrived) passes it, and every
-    part of the plan, the geodesic field included, stops at it. `cost` (H, W),
-    integer percent 0..99, is the cells' traversal cost for a bool mask (a
-    `PreparedGrid` brings its own): with `params.cost_weight` > 0 every move costs
-    length x (1 + cost_weight x the mean c = percent / 100 of its cells), see
-    kernels.Grid; without a cost the weight has no effect. `reserve` (seconds): once a
-    path exists, the iterations stop this long before the deadline, for the caller's
-    work on the final path (the node's smoothing); the field and the search for a first
-    path may use the whole budget.
-    Raises InputError / ParamError on bad input.
+    Runs `params.iterations` iterations of `params.ants` ants (Steps 2-8), or fewer if
+    the time budget runs out, `cancel()` returns True, the first ant arrives with
+    `stop_at_first_success`, or, with `stop_at_optimum`, the best cost meets the plan's
+    lower bound (`stop_reason` "optimal": with the geodesic heuristic the field at the
+    start is the optimum's cost, so the first optimal path ends the run). Unless a time
+    budget, deadline or cancel ends it, the result depends only on the inputs and
+    `params.seed`, not on `params.threads`.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W), or PreparedGrid
+        True = traversable, indexed (row, col), row 0 first. A `PreparedGrid` of the
+        mask keeps the per-map work and the geodesic fields between plans (its move
+        rule must be `params`'; otherwise the mask is prepared again).
+    start, goal : tuple of int
+        (row, col) cells, both free.
+    params : ColonyParams, optional
+        The colony's parameters; default `ColonyParams()` (the paper's Table 4).
+        Validated here.
+    callback : callable, optional
+        ``callback(iteration, best_path, best_cost)`` after every iteration, with the
+        best (n, 2) (row, col) path so far (None before the first success) and its cost
+        in cells.
+    cancel : callable, optional
+        Returns True to end the run (`stop_reason` "cancelled"). A `CancelToken` is
+        also read inside the kernels: a raised token stops a walk within 1024 steps.
+    initial_pheromone : ndarray of float, shape (H, W), optional
+        Warm-starts the pheromone field instead of `tau0`; free cells with a
+        non-positive or non-finite value get `tau0`.
+    deadline : float, optional
+        A `time.perf_counter()` value that ends the run like the time budget (the
+        earlier of the two counts). A caller whose budget started earlier (when a
+        request arrived) passes it, and every part of the plan, the geodesic field
+        included, stops at it.
+    cost : ndarray of uint8, shape (H, W), optional
+        Integer percent 0..99, the cells' traversal cost, for a bool mask (a
+        `PreparedGrid` brings its own). With `params.cost_weight` > 0 every move costs
+        length x (1 + cost_weight x the mean c = percent / 100 of its two cells), see
+        kernels.Grid; without a cost the weight has no effect.
+    reserve : float, optional
+        Seconds: once a path exists, the iterations stop this long before the
+        deadline, for the caller's work on the final path (the node's smoothing); the
+        field and the search for a first path may use the whole budget. Default 0.
+
+    Returns
+    -------
+    PlanResult
+        The best path ((row, col) cells), its cost and length in cells, the lower
+        bound and gap, the pheromone field, the statistics and the stop reason. A plan
+        that finds no path returns ``success=False`` (`stop_reason` "unreachable",
+        "time_budget", "cancelled" or "completed"); it does not raise.
+
+    Raises
+    ------
+    ParamError
+        If `params` is invalid.
+    InputError
+        If the map is not a non-empty 2-D grid, `start` or `goal` is off the map or
+        blocked, or `cost` is given with a `PreparedGrid`.
     """
     t0 = time.perf_counter()
     params = (params or ColonyParams()).validate()

@@ -29,6 +29,20 @@ def free_from_occupancy(
 
     A cell is free when 0 <= v < occupied_threshold, or v < 0 (unknown) and
     allow_unknown. Values above 100 are treated as occupied.
+
+    Parameters
+    ----------
+    values : array_like of int, shape (H, W)
+        Occupancy values, indexed (row, col).
+    occupied_threshold : int, optional
+        Percent; a value >= this is an obstacle. Default 65.
+    allow_unknown : bool, optional
+        Unknown cells are free. Default False.
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True = free.
     """
     v = np.asarray(values)
     free = (v >= 0) & (v < occupied_threshold)
@@ -38,7 +52,19 @@ def free_from_occupancy(
 
 
 def disc_offsets(radius_cells: float) -> np.ndarray:
-    """(k, 2) integer offsets (d_row, d_col) with centre distance <= radius_cells."""
+    """The cell offsets of a disc.
+
+    Parameters
+    ----------
+    radius_cells : float
+        Radius in cells (a point on the circle is inside, within 1e-9).
+
+    Returns
+    -------
+    ndarray of int, shape (k, 2)
+        (d_row, d_col) offsets whose centre distance is <= radius_cells, (0, 0)
+        included.
+    """
     r = int(math.floor(radius_cells))
     d = np.arange(-r, r + 1)
     dr, dc = np.meshgrid(d, d, indexing="ij")
@@ -76,6 +102,19 @@ def inflate(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     column offsets dc of V^2 + dc^2, in O(min(R, H, W) * H * W) instead of
     O(R^2 * H * W). The radius is clamped to the map diagonal first (a longer
     one reaches no further cell).
+
+    Parameters
+    ----------
+    blocked : array_like of bool, shape (H, W)
+        True = obstacle, indexed (row, col).
+    radius_cells : float
+        Radius in cells (map units / resolution); <= 0 returns a copy.
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        True for every cell whose centre is within the radius of a blocked cell's
+        centre, the blocked cells included.
     """
     blocked = np.asarray(blocked, dtype=bool)
     h, w = blocked.shape
@@ -132,6 +171,24 @@ def inflation_cost(
     farther cells cost 0; blocked cells themselves get 0 (they are not traversable).
     So a trinary map inflated here and Nav2's published costmap of it give the same
     costs.
+
+    Parameters
+    ----------
+    blocked : array_like of bool, shape (H, W)
+        The obstacles to inflate, indexed (row, col).
+    resolution : float
+        Map units per cell (m/cell).
+    inscribed_radius : float
+        Map units (the robot radius).
+    inflation_radius : float
+        Map units; no cost beyond it.
+    cost_scaling_factor : float
+        1 / map unit.
+
+    Returns
+    -------
+    ndarray of uint8, shape (H, W)
+        Traversal cost in percent 0..99.
     """
     from ehaco_ros.core import kernels as K
 
@@ -158,20 +215,50 @@ def inflation_cost(
 
 
 def costmap_cost(values: np.ndarray, occupied_threshold: int) -> np.ndarray:
-    """The traversal cost a costmap carries itself, uint8 (H, W) percent: OccupancyGrid
-    values 1..occupied_threshold - 1 (a Nav2 costmap's inflation), capped at 99; 0 for
-    free, unknown and obstacle cells."""
+    """The traversal cost a costmap carries itself.
+
+    Parameters
+    ----------
+    values : array_like of int, shape (H, W)
+        OccupancyGrid values, indexed (row, col).
+    occupied_threshold : int
+        Percent; values >= this are obstacles.
+
+    Returns
+    -------
+    ndarray of uint8, shape (H, W)
+        Percent: the values 1..occupied_threshold - 1 (a Nav2 costmap's inflation),
+        capped at 99; 0 for free, unknown and obstacle cells.
+    """
     v = np.asarray(values)  # int8 on a message's grid: no wider temporaries on big maps
     keep = (v > 0) & (v < occupied_threshold)
     return np.where(keep, np.minimum(v, 99), 0).astype(np.uint8)
 
 
 def in_bounds(shape: tuple[int, int], cell: Cell) -> bool:
+    """Whether a (row, col) cell lies in a grid of `shape` (H, W)."""
     return 0 <= cell[0] < shape[0] and 0 <= cell[1] < shape[1]
 
 
 def is_legal_move(free: np.ndarray, a: Cell, b: Cell, allow_corner_cutting: bool = False) -> bool:
-    """True if b is one 8-connected move from a, both free, under the corner rule."""
+    """Whether one move from a to b is legal.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    a, b : tuple of int
+        (row, col) cells.
+    allow_corner_cutting : bool, optional
+        Allow a diagonal move past a blocked side cell. Default False (the Moving AI
+        rule: both orthogonal side cells must be free).
+
+    Returns
+    -------
+    bool
+        True if b is one 8-connected move from a, both on the map and free, under the
+        corner rule.
+    """
     dr, dc = b[0] - a[0], b[1] - a[1]
     if max(abs(dr), abs(dc)) != 1:
         return False
@@ -185,7 +272,18 @@ def is_legal_move(free: np.ndarray, a: Cell, b: Cell, allow_corner_cutting: bool
 
 
 def path_cost(path: np.ndarray) -> float:
-    """Length of a cell path (eq 7): 1 per straight move, sqrt(2) per diagonal move."""
+    """Length of a cell path (eq 7): 1 per straight move, sqrt(2) per diagonal move.
+
+    Parameters
+    ----------
+    path : array_like of int, shape (n, 2)
+        (row, col) cells, each step one 8-connected move (not checked).
+
+    Returns
+    -------
+    float
+        In cells (0 for fewer than two cells).
+    """
     p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
     if len(p) < 2:
         return 0.0
@@ -201,7 +299,25 @@ def path_problem(
     goal: Cell,
     allow_corner_cutting: bool = False,
 ) -> str | None:
-    """None if `path` is a valid start->goal cell path on `free`, else what is wrong."""
+    """What is wrong with a cell path, if anything.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    path : array_like of int, shape (n, 2)
+        (row, col) cells.
+    start, goal : tuple of int
+        (row, col) cells the path must start and end at.
+    allow_corner_cutting : bool, optional
+        The move rule (see `is_legal_move`). Default False.
+
+    Returns
+    -------
+    str or None
+        None if `path` is a valid start -> goal path of free cells and legal moves,
+        else the first problem (e.g. "step 3 (2, 2)->(3, 3) is not a legal move").
+    """
     p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
     if len(p) == 0:
         return "empty path"
@@ -220,7 +336,21 @@ def path_problem(
 
 
 def check_endpoints(free: np.ndarray, start: Cell, goal: Cell) -> None:
-    """Raise InputError (one line) if the map is unusable or start/goal are off-map or blocked."""
+    """Check a map and a query before planning.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    start, goal : tuple of int
+        (row, col) cells.
+
+    Raises
+    ------
+    InputError
+        One line: the map is not a non-empty 2-D grid, or the start or the goal is not
+        a (row, col) pair, is off the map or is in an obstacle.
+    """
     if free.ndim != 2 or free.shape[0] < 1 or free.shape[1] < 1:
         raise InputError(f"map must be a non-empty 2-D grid, got shape {free.shape}")
     for name, cell in (("start", start), ("goal", goal)):

@@ -106,12 +106,86 @@ def param(
 
 @dataclass(frozen=True)
 class ColonyParams:
-    """Parameters of one colony run.
+    """Parameters of one colony run (frozen; `validate` checks every field).
 
     Units: cells for distances and step budgets, seconds for `time_budget`.
     Every strategy of the paper has its own switch, so "traditional ACO" is the
     same engine with all four off (see `ColonyParams.traditional`). Each field's
     declaration (`param`) gives its range and help; `fields_info()` lists them.
+    The defaults are the paper's EH-ACO column of Table 4; the node's defaults
+    differ (`geodesic`, `cost_weight` 2, `stop_at_optimum`; see docs/NODE.md).
+
+    Attributes
+    ----------
+    algorithm : {"ehaco", "aco", "aco-pdg", "two-stage"}
+        The colony algorithm; the baselines are rules over the same kernels
+        (core/baselines.py). Default "ehaco".
+    ants : int
+        Ants per iteration, in [1, 100000]. Default 10.
+    iterations : int
+        Colony iterations K, in [1, 1e7]. Default 50.
+    alpha : float
+        Pheromone exponent of eq (3), in [0, 100]. Default 1.
+    beta : float
+        Visibility exponent of eq (3), in [0, 100]. Default 1.
+    rho : float
+        Evaporation rate of eq (4), in [0, 1). Default 0.1 (the paper gives none).
+    q : float
+        Deposit constant Q of eq (5)/(11), in (0, 1e9]. Default 1.
+    tau0 : float
+        Initial pheromone on every free cell, in (0, 1e9]. Default 1.
+    epsilon : float
+        Denominator offset of eq (9), in cells, in (0, 1e9]. Default 0.5 (the paper);
+        0.05 (`GEODESIC_EPSILON`) suits the geodesic heuristic.
+    heuristic : {"euclidean", "octile", "geodesic"}
+        Metric of d(., target) in eq (8)/(9): the paper's straight line, the octile
+        distance, or the exact shortest-path cost around obstacles under the plan's
+        move rule (computed once per map and goal). Default "euclidean".
+    cost_weight : float
+        Traversal-cost weight w in [0, 100]: a move costs length x (1 + w x c), c in
+        [0, 1) the mean traversal cost of its two cells, in every cost of the run (L of
+        eq (2)/(7), the deposits Q/L, the geodesic d, merging and shortcutting).
+        0 (the default) is the paper's pure length.
+    enhanced_visibility : bool
+        Eq (9) visibility (False: the original eq (8)). Default True.
+    diffusion : bool
+        Pheromone diffusion, eq (10)/(11) (False: eq (5)). Default True.
+    diffusion_combine : {"sum", "max"}
+        How overlapping diffusion kernels of one ant combine. Default "sum".
+    backtracking : bool
+        The backtracking strategy (Step 5). Default True.
+    merging : bool
+        The path merging strategy (Step 6, eq (12)-(13)). Default True.
+    geometric : bool
+        Geometric shortcutting of ant paths (Step 6). Default True.
+    allow_corner_cutting : bool
+        Allow a diagonal move past a blocked side cell (False: the Moving AI rule).
+        Default False.
+    max_steps : int
+        Per-ant step budget, forward + backward moves; 0 (the default) = 2 x the
+        free cells.
+    step_budget_factor : float
+        After the first arrivals, cap ant walks at this many times the mean walk of
+        the arrived ants, in [0, 1e6]; 0 = off. Default 4.
+    time_budget : float
+        Wall-clock seconds per plan, in [0, 3600]; the best path so far is final when
+        it ends. 0 (the default) = no budget.
+    stop_at_first_success : bool
+        End the run as soon as one ant arrives. Default False.
+    stop_at_optimum : bool
+        End the run once the best cost meets the plan's lower bound (`stop_reason`
+        "optimal"). Default False, so that the paper's experiments run every
+        iteration; on in the node and in the CLI's geodesic plans.
+    seed : int or None
+        Random seed; None (the default) draws a new one per plan, reported in
+        `PlanResult.params`. The result depends only on the seed, not on `threads`.
+    threads : int
+        Walker threads per plan, in [0, 256]; 0 (the default) = every usable core.
+    pdg_gamma : float
+        ACO-PDG's diffusion coefficient (algorithm "aco-pdg" only). Default 0.01.
+    two_stage_reading : {"A", "B"}
+        Two-stage ACO's reading (algorithm "two-stage" only): "A" the hard 1-minus
+        restriction, "B" the scent as eta. Default "A".
     """
 
     algorithm: str = param("ehaco", "colony algorithm", choices=ALGORITHMS)
@@ -194,11 +268,30 @@ class ColonyParams:
 
     @staticmethod
     def fields_info() -> tuple[dataclasses.Field, ...]:
-        """Every field with its declaration (`field.metadata`: help, lo, hi, choices, ...)."""
+        """Every field with its declaration.
+
+        Returns
+        -------
+        tuple of dataclasses.Field
+            In declaration order; `field.metadata` holds help, lo, hi, lo_open, hi_open,
+            choices, cli and negatable.
+        """
         return dataclasses.fields(ColonyParams)
 
     def validate(self) -> ColonyParams:
-        """Return self if every field is valid, else raise ParamError naming the field."""
+        """Check every field against its declaration.
+
+        Returns
+        -------
+        ColonyParams
+            `self`, unchanged.
+
+        Raises
+        ------
+        ParamError
+            For the first invalid field, in one line naming the field, its value and
+            the rule (e.g. ``invalid parameter rho=1.0: must be in [0, 1)``).
+        """
         for f in dataclasses.fields(self):
             why = check_value(f, getattr(self, f.name))
             if why:
@@ -206,12 +299,46 @@ class ColonyParams:
         return self
 
     def replace(self, **changes: object) -> ColonyParams:
-        """A copy with `changes` applied, validated."""
+        """A copy with `changes` applied, validated.
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+
+        Returns
+        -------
+        ColonyParams
+            The new, validated parameters.
+
+        Raises
+        ------
+        ParamError
+            If a new value is invalid.
+        TypeError
+            If a name is not a field.
+        """
         return dataclasses.replace(self, **changes).validate()
 
     @classmethod
     def traditional(cls, **changes: object) -> ColonyParams:
-        """The same engine with the paper's four strategies and shortcutting off."""
+        """The same engine with the paper's four strategies and shortcutting off.
+
+        Parameters
+        ----------
+        **changes
+            Other fields to set (they override the switches too).
+
+        Returns
+        -------
+        ColonyParams
+            Validated.
+
+        Raises
+        ------
+        ParamError
+            If a value is invalid.
+        """
         base = dict(
             enhanced_visibility=False,
             diffusion=False,
@@ -224,27 +351,85 @@ class ColonyParams:
 
     @classmethod
     def geodesic(cls, **changes: object) -> ColonyParams:
-        """EH-ACO with the geodesic d of eq (8)/(9) and its epsilon (the node's defaults)."""
+        """EH-ACO with the geodesic d of eq (8)/(9) and its epsilon (the node's defaults).
+
+        Parameters
+        ----------
+        **changes
+            Other fields to set (they may override heuristic and epsilon).
+
+        Returns
+        -------
+        ColonyParams
+            Validated, `heuristic` "geodesic" and `epsilon` `GEODESIC_EPSILON` (0.05).
+
+        Raises
+        ------
+        ParamError
+            If a value is invalid.
+        """
         base: dict[str, object] = dict(heuristic="geodesic", epsilon=GEODESIC_EPSILON)
         base.update(changes)
         return cls(**base).validate()
 
     def to_dict(self) -> dict:
+        """Every field by name (`dataclasses.asdict`), e.g. for the CLI's JSON."""
         return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)
 class PlanResult:
-    """What a colony run returns.
+    """What a colony run returns (frozen). Cells are (row, col); costs are in cells.
 
-    `path` is an (n, 2) int array of (row, col) cells, start first and goal last,
-    every step one legal 8-connected move; empty (0, 2) when `success` is False.
-    `cost` is the path's cost in cells: its length (1 per straight, sqrt(2) per
-    diagonal move) when `params.cost_weight` is 0, else the sum of the weighted move
-    costs (see kernels.Grid); inf when there is no path. `length` is always the
-    geometric length in cells. `history[i]` is the best cost after
-    iteration i (inf before the first success); `iteration_best[i]` the best cost
-    found within iteration i alone (Liu 2017's x2 needs it).
+    Attributes
+    ----------
+    success : bool
+        Whether a path was found.
+    path : ndarray of int64, shape (n, 2)
+        (row, col) cells, start first and goal last, every step one legal
+        8-connected move; empty (0, 2) when `success` is False.
+    cost : float
+        The path's cost in cells: its length (1 per straight, sqrt(2) per diagonal
+        move) when `params.cost_weight` is 0, else the sum of the weighted move costs
+        (see kernels.Grid); inf when there is no path.
+    iterations : int
+        Iterations run.
+    history : ndarray of float64, shape (iterations,)
+        `history[i]` is the best cost after iteration i (inf before the first success).
+    iteration_best : ndarray of float64, shape (iterations,)
+        The best cost found within iteration i alone (inf if no ant arrived; Liu
+        2017's x2 needs it).
+    first_success_iteration : int
+        0-based iteration of the first arrival, -1 if none.
+    lost_ants : int
+        Ants that ended without reaching the goal (a dead end or the step budget),
+        over the run; walks that the time budget or a cancel stopped do not count.
+    successful_ants : int
+        Ants that reached the goal, over the run.
+    visited_cells : int
+        Distinct cells entered by any ant, over the run.
+    ant_steps : int
+        Forward + backward moves of all ants, over the run.
+    pheromone : ndarray of float64, shape (H, W)
+        The final pheromone field, 0 on blocked cells; (0, 0) if the plan stopped
+        before its colony began.
+    time_s : float
+        Seconds from the call to the return, preprocessing included.
+    stop_reason : str
+        Why the run ended: "completed" (every iteration ran), "optimal" (the best cost
+        met the lower bound), "first_success", "time_budget", "cancelled" or
+        "unreachable" (no path exists).
+    params : ColonyParams or None
+        The parameters the run used, with the seed it drew.
+    length : float
+        The path's geometric length in cells (inf when there is no path).
+    lower_bound : float
+        A lower bound on every path's cost, in cells under the cost's model: the
+        geodesic field at the start (the optimum's cost when the field is exact
+        there), else the octile distance; nan if the plan stopped before it was known.
+    gap : float
+        cost / lower_bound - 1 (0 = proven optimal); inf without a path, nan without
+        a bound.
     """
 
     success: bool

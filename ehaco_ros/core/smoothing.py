@@ -210,8 +210,21 @@ def _smooth_indices(
 def line_of_sight(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
     """True if the segment between the centres of cells a and b touches only free cells.
 
-    Conservative supercover (see the module docstring); False if either end is
-    off the map or blocked.
+    Conservative supercover (see the module docstring): a cell the segment merely
+    grazes at a corner counts.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    a, b : tuple of int
+        (row, col) cells.
+
+    Returns
+    -------
+    bool
+        True if every cell the segment touches is free; False if either end is off
+        the map or blocked.
     """
     f = np.ascontiguousarray(free, dtype=np.bool_)
     return bool(_los(f, int(a[0]), int(a[1]), int(b[0]), int(b[1])))
@@ -238,6 +251,29 @@ def smooth_path(
     (uint8 (H, W) percent) and `cost_weight` > 0, a segment is also taken only if its
     cost (`polyline_cost`) is at most that of the sub-path it replaces, so the
     smoothed path never costs more than `path` either.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    path : array_like of int, shape (n, 2)
+        A grid path of (row, col) cells, start first.
+    cost : ndarray of uint8, shape (H, W), optional
+        Traversal cost in percent 0..99 per cell.
+    cost_weight : float, optional
+        The move-cost weight (a piece costs its length x (1 + cost_weight x c/100));
+        0 (the default) smooths by length alone.
+
+    Returns
+    -------
+    ndarray of float64, shape (k, 2)
+        The kept vertices, (row, col) cell coordinates (cell centres at integers),
+        k <= n; a path of 2 cells or fewer comes back unchanged.
+
+    Raises
+    ------
+    ValueError
+        If `cost` (with `cost_weight` > 0) does not have the mask's shape.
     """
     p = np.ascontiguousarray(np.asarray(path, dtype=np.int64).reshape(-1, 2))
     if len(p) <= 2:
@@ -248,9 +284,24 @@ def smooth_path(
 
 
 def polyline_cost(points: np.ndarray, cost: np.ndarray | None, cost_weight: float) -> float:
-    """The weighted cost of a polyline of (row, col) points in cells: the line integral of
-    1 + cost_weight x c (c = cost / 100 of the cell under each piece); its length when
-    there is no cost or the weight is 0. Points must lie on the map."""
+    """The weighted cost of a polyline: the line integral of 1 + cost_weight x c.
+
+    Parameters
+    ----------
+    points : array_like of float, shape (k, 2)
+        (row, col) cell coordinates, cell centres at integers; they must lie on the
+        map.
+    cost : ndarray of uint8, shape (H, W), or None
+        Traversal cost in percent per cell; c = cost / 100 of the cell under each
+        piece of the polyline.
+    cost_weight : float
+        The weight; 0 gives the length.
+
+    Returns
+    -------
+    float
+        In cells; `polyline_length` when there is no cost or the weight is 0.
+    """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     if cost is None or cost_weight <= 0:
         return polyline_length(p)
@@ -272,6 +323,23 @@ def resample(points: np.ndarray, step_cells: float = 1.0) -> np.ndarray:
     Each segment is split into ceil(length / step) equal parts, so the corners
     survive (a straight line between two consecutive output points never cuts
     a corner of the input). Repeated vertices are dropped.
+
+    Parameters
+    ----------
+    points : array_like of float, shape (k, 2)
+        (row, col) cell coordinates.
+    step_cells : float, optional
+        The largest spacing, in cells, > 0. Default 1.
+
+    Returns
+    -------
+    ndarray of float64, shape (m, 2)
+        The first point, then the points of each segment up to its end.
+
+    Raises
+    ------
+    ValueError
+        If `step_cells` is not a positive finite number.
     """
     if not (step_cells > 0 and math.isfinite(step_cells)):
         raise ValueError(f"step_cells must be a positive finite number, got {step_cells!r}")
@@ -290,7 +358,18 @@ def resample(points: np.ndarray, step_cells: float = 1.0) -> np.ndarray:
 
 
 def polyline_length(points: np.ndarray) -> float:
-    """Euclidean length of a polyline of (row, col) points, in cells."""
+    """Euclidean length of a polyline.
+
+    Parameters
+    ----------
+    points : array_like of float, shape (k, 2)
+        (row, col) cell coordinates.
+
+    Returns
+    -------
+    float
+        In cells (0 for fewer than two points).
+    """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     if len(p) < 2:
         return 0.0

@@ -29,16 +29,57 @@ _PLANAR_TOL = 1e-4  # max |x|, |y| of a unit quaternion still taken as a pure ya
 
 
 def quaternion_from_yaw(yaw: float) -> Quaternion:
+    """The unit quaternion of a rotation about z.
+
+    Parameters
+    ----------
+    yaw : float
+        Radians.
+
+    Returns
+    -------
+    geometry_msgs.msg.Quaternion
+        (0, 0, sin(yaw / 2), cos(yaw / 2)).
+    """
     return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
 
 
 def yaw_from_quaternion(q: Quaternion) -> float:
-    """Yaw (rotation about z, rad) of a quaternion; roll and pitch are ignored."""
+    """The yaw of a quaternion; roll and pitch are ignored.
+
+    Parameters
+    ----------
+    q : geometry_msgs.msg.Quaternion
+        A unit quaternion (see `normalized`).
+
+    Returns
+    -------
+    float
+        Rotation about z in radians, in [-pi, pi].
+    """
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def normalized(q: Quaternion, what: str) -> Quaternion:
-    """`q` scaled to unit length; InputError if non-finite or (near) zero."""
+    """A quaternion scaled to unit length.
+
+    Parameters
+    ----------
+    q : geometry_msgs.msg.Quaternion
+    what : str
+        Names the pose in the error message (e.g. "goal").
+
+    Returns
+    -------
+    geometry_msgs.msg.Quaternion
+        Unit length (huge components are scaled without overflow).
+
+    Raises
+    ------
+    InputError
+        If a component is not finite, or every component is below 1e-9 (a zero
+        quaternion).
+    """
     v = (q.x, q.y, q.z, q.w)
     if not all(math.isfinite(t) for t in v):
         raise InputError(f"{what} orientation is not finite {v}")
@@ -52,7 +93,19 @@ def normalized(q: Quaternion, what: str) -> Quaternion:
 
 @dataclass(frozen=True)
 class Pose2D:
-    """A planar pose in some frame: metres, radians; `orientation` unit quaternion."""
+    """A planar pose in some frame (frozen).
+
+    Attributes
+    ----------
+    x, y : float
+        Position in metres in `frame_id`.
+    yaw : float
+        Radians, from `orientation` (roll and pitch ignored).
+    orientation : geometry_msgs.msg.Quaternion
+        The pose's orientation, unit length.
+    frame_id : str
+        The pose's frame ("" = the map frame).
+    """
 
     x: float
     y: float
@@ -62,7 +115,26 @@ class Pose2D:
 
 
 def pose2d(pose: Pose, frame_id: str, what: str) -> Pose2D:
-    """Validate a geometry_msgs/Pose (finite position, usable quaternion) -> Pose2D."""
+    """Validate a geometry_msgs/Pose and make it planar.
+
+    Parameters
+    ----------
+    pose : geometry_msgs.msg.Pose
+    frame_id : str
+        The frame of the message's header.
+    what : str
+        Names the pose in error messages (e.g. "goal", "start").
+
+    Returns
+    -------
+    Pose2D
+        x, y in metres (z dropped), the yaw and the normalised orientation.
+
+    Raises
+    ------
+    InputError
+        If the position is not finite or the quaternion is not usable (`normalized`).
+    """
     p = pose.position
     if not all(math.isfinite(t) for t in (p.x, p.y, p.z)):
         raise InputError(f"{what} position is not finite ({p.x}, {p.y}, {p.z})")
@@ -71,7 +143,23 @@ def pose2d(pose: Pose, frame_id: str, what: str) -> Pose2D:
 
 
 def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
-    """None if a pose in `frame_id` can be used on the map (empty = the map frame)."""
+    """Why a pose in `frame_id` cannot be used on the map, if it cannot.
+
+    Parameters
+    ----------
+    frame_id : str
+        The pose's frame; "" is read as the map frame.
+    map_frame : str
+        The map's frame.
+    what : str
+        Names the pose in the message.
+
+    Returns
+    -------
+    str or None
+        None if the frames match (ignoring a leading '/'), else a one-line reason naming
+        both frames (there is no tf2 transform).
+    """
     if frame_id == "" or same_frame(frame_id, map_frame):
         return None
     return (
@@ -84,8 +172,25 @@ def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
 
 
 def check_map_size(msg: OccupancyGrid) -> tuple[int, int, float]:
-    """(width, height, resolution) of an OccupancyGrid whose size is consistent (no copy of
-    its data); InputError with a one-line reason otherwise."""
+    """Check an OccupancyGrid's size without copying its data.
+
+    Parameters
+    ----------
+    msg : nav_msgs.msg.OccupancyGrid
+
+    Returns
+    -------
+    width, height : int
+        Cells.
+    resolution : float
+        m/cell, rounded to float32 as on the wire.
+
+    Raises
+    ------
+    InputError
+        One line: an empty map, a resolution that is not a positive finite number, or
+        data whose length is not width x height.
+    """
     info = msg.info
     # resolution is float32 on the wire; round a locally built message the same way
     w, h, res = int(info.width), int(info.height), float(np.float32(info.resolution))
@@ -100,7 +205,26 @@ def check_map_size(msg: OccupancyGrid) -> tuple[int, int, float]:
 
 
 def grid_from_msg(msg: OccupancyGrid) -> MapGrid:
-    """Validate an OccupancyGrid and convert it; InputError with a one-line reason."""
+    """Validate an OccupancyGrid and convert it to the map model.
+
+    Parameters
+    ----------
+    msg : nav_msgs.msg.OccupancyGrid
+
+    Returns
+    -------
+    MapGrid
+        Row 0 = the first row of `msg.data` (the origin row, no flip); resolution in
+        m/cell (float32-rounded), the origin's x, y in metres and its yaw in radians in
+        the header's frame.
+
+    Raises
+    ------
+    InputError
+        One line: a size problem (`check_map_size`), a non-finite origin or
+        orientation, an origin with roll or pitch, or an origin so far from 0 that
+        float64 cannot resolve a millionth of a cell.
+    """
     info = msg.info
     w, h, res = check_map_size(msg)
     o = info.origin
@@ -141,7 +265,29 @@ def grid_from_image(
     origin: tuple[float, float, float],
     frame_id: str = "map",
 ) -> MapGrid:
-    """A map_server-style array (row 0 = top of the image) -> MapGrid (`MapGrid.from_image`)."""
+    """A map_server-style array (row 0 = top of the image) as a MapGrid.
+
+    Parameters
+    ----------
+    occupancy_top_first : ndarray of int, shape (H, W)
+        -1 unknown, 0..100 percent, row 0 = top of the image.
+    resolution : float
+        m/cell.
+    origin : tuple of float
+        (x, y, yaw) of the image's lower-left corner in metres and radians.
+    frame_id : str, optional
+        Default "map".
+
+    Returns
+    -------
+    MapGrid
+        Rows flipped once (`MapGrid.from_image`).
+
+    Raises
+    ------
+    InputError
+        As `MapGrid.from_image`.
+    """
     return MapGrid.from_image(occupancy_top_first, resolution, origin, frame_id)
 
 
@@ -161,7 +307,19 @@ def _grid_msg(grid: MapGrid, values: np.ndarray, stamp) -> OccupancyGrid:
 
 
 def grid_to_msg(grid: MapGrid, stamp) -> OccupancyGrid:
-    """MapGrid -> OccupancyGrid (data row 0 = grid row 0)."""
+    """A MapGrid as an OccupancyGrid.
+
+    Parameters
+    ----------
+    grid : MapGrid
+    stamp : builtin_interfaces.msg.Time
+        The header's stamp and the map load time.
+
+    Returns
+    -------
+    nav_msgs.msg.OccupancyGrid
+        Data row 0 = grid row 0 (no flip), the grid's geometry and frame.
+    """
     return _grid_msg(grid, grid.values, stamp)
 
 
@@ -171,6 +329,18 @@ def pheromone_values(pheromone: np.ndarray, free: np.ndarray) -> np.ndarray:
     The least-marked free cells (those still at the evaporated tau0) map to 0,
     which RViz's costmap colour scheme draws transparent; the strongest to 100.
     Blocked cells are 0. A flat field is all 0.
+
+    Parameters
+    ----------
+    pheromone : ndarray of float, shape (H, W)
+        The colony's field (`PlanResult.pheromone`).
+    free : ndarray of bool, shape (H, W)
+        The cells to scale over; non-finite values count as blocked.
+
+    Returns
+    -------
+    ndarray of int8, shape (H, W)
+        0..100.
     """
     tau = np.asarray(pheromone, dtype=np.float64)
     free = np.asarray(free, dtype=bool) & np.isfinite(tau)
@@ -190,7 +360,22 @@ def pheromone_values(pheromone: np.ndarray, free: np.ndarray) -> np.ndarray:
 
 
 def pheromone_msg(grid: MapGrid, pheromone: np.ndarray, free: np.ndarray, stamp) -> OccupancyGrid:
-    """The pheromone field as an OccupancyGrid with the map's geometry (values 0..100)."""
+    """The pheromone field as an OccupancyGrid with the map's geometry.
+
+    Parameters
+    ----------
+    grid : MapGrid
+        The map planned on.
+    pheromone : ndarray of float, shape (H, W)
+    free : ndarray of bool, shape (H, W)
+        See `pheromone_values`.
+    stamp : builtin_interfaces.msg.Time
+
+    Returns
+    -------
+    nav_msgs.msg.OccupancyGrid
+        Values 0..100 (`pheromone_values`).
+    """
     return _grid_msg(grid, pheromone_values(pheromone, free), stamp)
 
 
@@ -214,6 +399,24 @@ def path_msg(
     path), for a caller that publishes each path before it builds the next: building
     a PoseStamped takes ~50 us, filling one ~2 us, and a large map's path has thousands.
     The returned message then shares them, so it changes with the next path built.
+
+    Parameters
+    ----------
+    grid : MapGrid
+        The map; its frame is the path's.
+    points : ndarray of float, shape (k, 2)
+        (row, col) cell coordinates, cell centres at integers (`Route.points` or a grid
+        path).
+    goal_orientation : geometry_msgs.msg.Quaternion or None
+        The last pose's orientation.
+    stamp : builtin_interfaces.msg.Time
+    pool : list of PoseStamped, optional
+        Messages to fill (see above).
+
+    Returns
+    -------
+    nav_msgs.msg.Path
+        k poses at (x, y) metres in the map frame, z 0; empty for k = 0.
     """
     msg = Path()
     msg.header.frame_id = grid.frame_id
@@ -260,6 +463,17 @@ def path_msg(
 
 
 def empty_path(frame_id: str, stamp) -> Path:
+    """A Path with no poses (the answer of a failed make_plan).
+
+    Parameters
+    ----------
+    frame_id : str
+    stamp : builtin_interfaces.msg.Time
+
+    Returns
+    -------
+    nav_msgs.msg.Path
+    """
     msg = Path()
     msg.header.frame_id = frame_id
     msg.header.stamp = stamp
@@ -267,7 +481,17 @@ def empty_path(frame_id: str, stamp) -> Path:
 
 
 def path_length_m(path: Path) -> float:
-    """Euclidean length of a Path's poses, in metres."""
+    """Euclidean length of a Path's poses (x, y only).
+
+    Parameters
+    ----------
+    path : nav_msgs.msg.Path
+
+    Returns
+    -------
+    float
+        Metres (0 for fewer than two poses).
+    """
     if len(path.poses) < 2:
         return 0.0
     xy = np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
