@@ -26,6 +26,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 REPO = Path(__file__).resolve().parents[1]
 TB3 = REPO / "config/maps/turtlebot3_world.yaml"
 CALL_TIMEOUT = 120.0  # safety net: a call unanswered this long counts as unanswered
@@ -38,23 +40,17 @@ def parse_args(argv):
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--solo", type=int, default=20, help="calls of the solo reference")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--min-dist", type=float, default=2.0, help="start-goal distance, m")
     ap.add_argument("--client", type=int, default=None, help=argparse.SUPPRESS)
     return ap.parse_args(argv)
 
 
-def queries(map_path: Path, n: int, seed: int) -> list[tuple[tuple, tuple]]:
-    """n (start, goal) pairs in world metres, at least a third of the map apart."""
+def queries(map_path: Path, n: int, seed: int, min_dist: float) -> list[tuple[tuple, tuple]]:
+    """n (start, goal) pairs in world metres (x, y), at least `min_dist` m apart."""
     from ehaco_ros.testing import dds
 
-    grid, _free, pairs = dds.map_queries(map_path, n, seed, 0.1, 0.33 * grid_size(map_path))
-    return [(grid.cell_to_world(*s), grid.cell_to_world(*g)) for s, g in pairs]
-
-
-def grid_size(map_path: Path) -> float:
-    from ehaco_ros.maps import read_map_yaml
-
-    g = read_map_yaml(map_path)
-    return min(g.width, g.height) * g.resolution
+    grid, _free, pairs = dds.map_queries(map_path, n, seed, 0.1, min_dist)
+    return [tuple(map(tuple, grid.cells_to_world(np.array([s, g])))) for s, g in pairs]
 
 
 def call_loop(probe, pairs, seconds: float | None, calls: int | None) -> list[dict]:
@@ -85,7 +81,7 @@ def client_main(args) -> int:
     probe = dds.Probe()
     try:
         probe.make_plan.wait_for_service(dds.WAIT)
-        pairs = queries(args.map, 16, args.seed + 1000 * args.client)
+        pairs = queries(args.map, 16, args.seed + 1000 * args.client, args.min_dist)
         records = call_loop(probe, pairs, args.seconds, None)
     finally:
         probe.close()
@@ -119,11 +115,12 @@ def main(argv: list[str] | None = None) -> int:
     probe = dds.Probe()
     try:
         probe.make_plan.wait_for_service(dds.WAIT)
-        solo = call_loop(probe, queries(args.map, 16, args.seed), None, args.solo)
+        solo = call_loop(probe, queries(args.map, 16, args.seed, args.min_dist), None, args.solo)
         ref = statistics.median(r["s"] for r in solo)
         print(summary("solo (reference)", solo, ref))
         env = dict(os.environ, EHACO_TEST_DOMAIN_ID=str(domain))
         cmd = [sys.executable, __file__, "--map", str(args.map), "--seconds", str(args.seconds)]
+        cmd += ["--min-dist", str(args.min_dist)]
         procs = [
             subprocess.Popen(
                 [*cmd, "--seed", str(args.seed), "--client", str(i)],
