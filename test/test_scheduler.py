@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 
+from ehaco_ros import warmup
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.scheduler import Report, Scheduler
@@ -28,7 +29,9 @@ def grid() -> MapGrid:
 
 def settings(**over) -> Settings:
     values = {s.name: s.default for s in PARAMETERS}
+    # no time budget unless a test sets one: a first plan may compile its kernels
     values.update(robot_radius=0.0, ants=8, iterations=10, seed=1, publish_pheromone=False)
+    values.update(time_budget=0.0)
     values.update(over)
     return Settings.from_values(values)
 
@@ -192,7 +195,13 @@ def test_deactivate_cancels_a_make_plan_in_progress(run):
 
 def test_requests_wait_for_the_warm_up_and_are_timed_from_its_end(run):
     release = threading.Event()
-    s, out = run(warm_up=lambda: release.wait(WAIT), time_budget=0.5)
+    config = settings()
+
+    def warm_up() -> None:
+        release.wait(WAIT)
+        warmup.warm(config.colony, config.smoothing)  # compiled: the budget is for planning
+
+    s, out = run(warm_up=warm_up, time_budget=0.5)
     s.set_goal(GOAL)
     time.sleep(0.8)  # longer than the time budget
     assert out.outcomes == [] and not s.ready
