@@ -10,7 +10,8 @@ Point convention (`--start`, `--goal`, JSON `path`):
 
 Exit status: 0 path found, 1 no path, 2 bad input (unreadable map, start/goal off the map or
 blocked, bad parameter, malformed X,Y, usage error) with a one-line ``error: ...`` on stderr.
-``bench`` is passed through to `ehaco_ros.bench.main(argv)`.
+The experiments are not the planner's: ``ehaco bench`` only says so (they are the lab's
+``python -m ehaco_lab EXPERIMENT``, from a checkout).
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ehaco",
         description="EH-ACO ant-colony grid path planner (file front end).",
     )
-    sub = parser.add_subparsers(dest="command", metavar="{plan,bench}")
+    sub = parser.add_subparsers(dest="command", metavar="{plan}")
     sub.required = True
     p = sub.add_parser(
         "plan",
@@ -95,11 +96,6 @@ def build_parser() -> argparse.ArgumentParser:
     out = p.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--png", metavar="FILE", help="draw map, pheromone and path (matplotlib)")
-    sub.add_parser(
-        "bench",
-        help="benchmarks (ehaco_ros.bench); arguments are passed through",
-        add_help=False,
-    )
     return parser
 
 
@@ -375,11 +371,14 @@ def _summary(m: LoadedMap, result: PlanResult, start_xy, goal_xy) -> str:
     return "\n".join(lines)
 
 
+PNG_NEEDS_MATPLOTLIB = "--png needs matplotlib (pip install matplotlib)"
+
+
 def _require_matplotlib() -> None:
     try:
         import matplotlib  # noqa: F401
     except ImportError:
-        raise InputError("--png needs matplotlib (pip install matplotlib)") from None
+        raise InputError(PNG_NEEDS_MATPLOTLIB) from None
 
 
 def write_png(
@@ -394,12 +393,15 @@ def write_png(
     Axes are cells (X = column right, Y = row down) for grid files and map-frame metres for
     YAML maps with zero yaw.
     """
-    import matplotlib
+    try:
+        import matplotlib
 
-    matplotlib.use("Agg")  # headless; no display needed
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import LogNorm, Normalize
-    from matplotlib.ticker import MaxNLocator
+        matplotlib.use("Agg")  # headless; no display needed
+        import matplotlib.pyplot as plt
+        from matplotlib.colors import LogNorm, Normalize
+        from matplotlib.ticker import MaxNLocator
+    except ImportError:
+        raise InputError(PNG_NEEDS_MATPLOTLIB) from None
 
     h, w = m.shape
     # Metric maps (rows in OccupancyGrid order, row 0 at the bottom) are drawn in metres
@@ -497,15 +499,11 @@ def write_png(
         plt.close(fig)
 
 
-def _bench(argv: list[str]) -> int:
-    """``bench ...``: ehaco_ros.bench.main(argv), always as an exit status."""
-    from ehaco_ros.bench import main as bench_main
-
-    try:
-        rc = bench_main(argv)
-    except SystemExit as e:  # an argparse inside bench: keep main() returning an int
-        rc = e.code if isinstance(e.code, int) else (0 if e.code is None else EXIT_INPUT)
-    return int(rc or 0)
+BENCH_MOVED = (
+    "error: the experiments are not part of the installed planner: they are the lab's "
+    "(lab/ in the source repository); from a checkout run `bash scripts/setup.sh`, then "
+    "`.venv/bin/python -m ehaco_lab EXPERIMENT`"
+)
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -580,7 +578,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 found, 1 no path, 2 bad input)."""
     argv = _join_negative_points(list(sys.argv[1:] if argv is None else argv))
     if argv and argv[0] == "bench":
-        return _bench(argv[1:])
+        print(BENCH_MOVED, file=sys.stderr)
+        return EXIT_INPUT
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as e:  # argparse: --help (0) or a usage error (2)

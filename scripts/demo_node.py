@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     import rclpy
 
-    from ehaco_ros.testing.dds import isolate_dds
+    from ehaco_lab.testing.dds import isolate_dds
 
     # a ROS_DOMAIN_ID already set is kept; otherwise a private one (pid based)
     isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)

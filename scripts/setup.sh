@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Create .venv (Python 3.11, which the ROS 2 Jazzy PyPI wheels need), install every
-# pinned requirement and the package itself. Idempotent: a second run only checks.
+# pinned requirement, the package itself and the lab (lab/: experiments, benchmarks,
+# test harness) beside it. Idempotent: a second run only checks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,14 +23,17 @@ if [ ! -x .venv/bin/python ]; then
     "$py" -m venv .venv
 fi
 stamp=.venv/.ehaco-requirements
-want=$(cat requirements.txt requirements-ros.txt requirements-dev.txt setup.py | sha256sum | cut -d' ' -f1)
+want=$(cat requirements.txt requirements-ros.txt requirements-dev.txt setup.py lab/pyproject.toml |
+    sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     echo "setup: installing pinned requirements into .venv (log: .venv/setup.log)"
     if ! {
         .venv/bin/python -m pip install --disable-pip-version-check \
             -r requirements.txt -r requirements-ros.txt -r requirements-dev.txt &&
         .venv/bin/python -m pip install --disable-pip-version-check --no-deps \
-            --no-build-isolation -e .
+            --no-build-isolation -e . &&
+        .venv/bin/python -m pip install --disable-pip-version-check --no-deps \
+            --no-build-isolation -e lab
     } > .venv/setup.log 2>&1; then
         tail -n 30 .venv/setup.log >&2
         echo "error: setup failed, see .venv/setup.log" >&2

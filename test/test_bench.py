@@ -1,4 +1,4 @@
-"""The experiment harness (ehaco_ros.bench): every experiment in --quick form writes its
+"""The experiment harness (ehaco_lab.experiments): every experiment in --quick form writes its
 JSON, CSV and PNG files and its RESULTS.md section; helpers compute what they claim."""
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehaco_ros.bench import EXPERIMENTS, main
-from ehaco_ros.bench.common import corner_cells, largest_component, summary
-from ehaco_ros.bench.compare import liu_metrics
-from ehaco_ros.bench.mapgen import MAPS, obstacle_map
-from ehaco_ros.bench.movingai import ROS_MAP_INDEX, ros_problems, select_rows
-from ehaco_ros.bench.report import claim_row, write_report
+from ehaco_lab.experiments import EXPERIMENTS, main
+from ehaco_lab.experiments.common import corner_cells, largest_component, summary
+from ehaco_lab.experiments.compare import liu_metrics
+from ehaco_lab.experiments.mapgen import MAPS, obstacle_map
+from ehaco_lab.experiments.movingai import ROS_MAP_INDEX, ros_problems, select_rows
+from ehaco_lab.experiments.report import claim_row, write_report
 from ehaco_ros.core import reachable
 from ehaco_ros.maps import Scenario
 
@@ -50,7 +50,7 @@ def quick_out(tmp_path_factory) -> Path:
 def test_quick_experiment_writes_json_csv_png(quick_out, name):
     doc = json.loads((quick_out / "results" / f"{name}.json").read_text())
     assert doc["experiment"] == name and doc["quick"] is True
-    assert doc["command"].startswith("python -m ehaco_ros bench all --quick")
+    assert doc["command"].startswith("python -m ehaco_lab all --quick")
     assert doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"]
     for csv_name in CSV_FOR[name]:
         lines = (quick_out / "results" / f"{csv_name}.csv").read_text().splitlines()
@@ -67,7 +67,7 @@ def test_quick_report_has_every_section_and_existing_figures(quick_out):
         assert f"\n## {i}. " in md
     assert "EH-ACO (geodesic)" in md and "EH-ACO (paper, Euclidean)" in md
     assert "Not run yet" not in md
-    assert "Machine" in md and "python -m ehaco_ros bench" in md
+    assert "Machine" in md and "python -m ehaco_lab" in md
     assert "reconstruction" in md  # Two-stage ACO labelled as ours wherever it appears
     links = [ln.split("](", 1)[1].rstrip(")") for ln in md.splitlines() if ln.startswith("![")]
     assert len(links) >= 10
@@ -132,13 +132,13 @@ def test_quick_scaling(quick_out):
             assert a["ratio_stats"]["min"] >= 1.0 - 1e-9, name
     md = (quick_out / "RESULTS.md").read_text()
     sec = md.split("\n## 10. ", 1)[1]
-    assert "scaling.png" in sec and "Dijkstra" in sec and "python -m ehaco_ros bench" in sec
+    assert "scaling.png" in sec and "Dijkstra" in sec and "python -m ehaco_lab" in sec
     assert sec.count("\n| obstacle |") == 2 and sec.count("\n| trap |") == 2
 
 
 def test_scaling_dijkstra_is_the_optimum():
-    from ehaco_ros.bench.common import optimal_cost
-    from ehaco_ros.bench.scaling import dijkstra_timed
+    from ehaco_lab.experiments.common import optimal_cost
+    from ehaco_lab.experiments.scaling import dijkstra_timed
 
     free = MAPS["general"].make()
     start, goal = corner_cells(free)
@@ -192,19 +192,16 @@ def test_help_and_bad_arguments(capsys):
     assert e.value.code == 2
 
 
-def test_python_m_ehaco_ros_bench_help():
-    try:
-        import ehaco_ros.cli  # noqa: F401
-    except ImportError:
-        pytest.skip("the CLI is not wired yet")
+def test_python_m_ehaco_lab_help():
     p = subprocess.run(
-        [sys.executable, "-m", "ehaco_ros", "bench", "--help"],
+        [sys.executable, "-m", "ehaco_lab", "--help"],
         capture_output=True,
         text=True,
         cwd=REPO,
         timeout=120,
     )
     assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("usage: python -m ehaco_lab ")
     assert "visibility" in p.stdout and "sensitivity" in p.stdout
 
 

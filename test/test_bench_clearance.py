@@ -1,4 +1,4 @@
-"""Exp. 11 (`python -m ehaco_ros bench clearance`): the quick form writes its rows, meets
+"""Exp. 11 (`python -m ehaco_lab clearance`): the quick form writes its rows, meets
 the issue's target on the hand-made room, and the clearance metrics give known answers
 on hand-made grids."""
 
@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehaco_ros.bench import EXPERIMENTS, main
-from ehaco_ros.bench.clearance import (
+from ehaco_lab.experiments import EXPERIMENTS, main
+from ehaco_lab.experiments.clearance import (
     QUICK_WEIGHTS,
     ObstacleIndex,
     clearance,
@@ -69,7 +69,7 @@ def test_quick_rows_for_every_map_and_weight(quick):
         assert fig.startswith("clearance") and data[:8] == PNG and len(data) > 5000
     md = (out / "RESULTS.md").read_text()
     assert "## 11. Clearance" in md
-    assert "python -m ehaco_ros bench clearance --quick" in md
+    assert "python -m ehaco_lab clearance --quick" in md
     for fig in doc["figures"]:
         assert f"](figures/{fig})" in md
 

@@ -6,7 +6,6 @@ import json
 import os
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -483,16 +482,14 @@ def test_png_without_matplotlib_is_exit_2(tmp_path, capsys, monkeypatch):
     assert_one_line_error(err)
 
 
-# --------------------------------------------------------------------------- bench dispatch
+# --------------------------------------------------------------------------- bench (moved)
 
 
-def test_bench_dispatches_to_bench_main(monkeypatch):
-    seen = []
-    fake = types.ModuleType("ehaco_ros.bench")
-    fake.main = lambda argv: seen.append(argv) or 3
-    monkeypatch.setitem(sys.modules, "ehaco_ros.bench", fake)
-    assert cli.main(["bench", "--maps", "x", "--plan"]) == 3
-    assert seen == [["--maps", "x", "--plan"]]
+def test_bench_says_the_experiments_are_the_labs(capsys):
+    assert cli.main(["bench", "liu", "--quick"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "python -m ehaco_lab EXPERIMENT" in err
+    assert_one_line_error(err)
 
 
 def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):
@@ -577,7 +574,7 @@ def test_values_outside_the_declared_range_exit_2(flag, value, capsys):
 
 
 def test_geodesic_plans_stop_at_the_proven_optimum_unless_told_not_to(capsys):
-    from ehaco_ros.oracle import optimal_cost
+    from ehaco_lab.oracle import optimal_cost
 
     free = load_map(LIU).free
     opt = optimal_cost(free, (0, 0), (19, 19))

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import mapgen
+from ehaco_lab.experiments import mapgen
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core.baselines import params_for
 from ehaco_ros.maps import read_movingai_map, read_text_grid

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import ColonyParams, ParamError, plan
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.baselines import SWITCHES, TABLE4, params_for, rules_for
 from ehaco_ros.core.colony import ehaco_rules, pad, to_index
 from ehaco_ros.core.grid import path_problem
-from ehaco_ros.oracle import distances_from, optimal_cost
 from test.conftest import classic, text_grid
 
 ALGS = ("aco", "aco-pdg", "two-stage", "ehaco")

@@ -11,11 +11,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import CancelToken, ColonyParams, plan
 from ehaco_ros.core import prepared as P
 from ehaco_ros.core.colony import OPTIMAL_RTOL, lower_bound
 from ehaco_ros.core.grid import inflation_cost
-from ehaco_ros.oracle import distances_from, optimal_cost
 
 SETTINGS = settings(
     max_examples=80,

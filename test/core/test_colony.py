@@ -6,9 +6,9 @@ import time
 import numpy as np
 import pytest
 
+from ehaco_lab.oracle import optimal_cost
 from ehaco_ros.core import ColonyParams, InputError, nearest_free, plan, reachable
 from ehaco_ros.core.grid import inflate, path_cost, path_problem
-from ehaco_ros.oracle import optimal_cost
 from test.conftest import classic, text_grid
 
 LIU_OPT = 12 + 13 * math.sqrt(2)  # 30.3848, Liu 2017's stated optimum (no corner cutting)

@@ -12,12 +12,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.ndimage import distance_transform_edt
 
+from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import ColonyParams, InputError, ParamError, plan
 from ehaco_ros.core import grid as G
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.prepared import PreparedGrid, geodesic_distances, to_cells
 from ehaco_ros.core.smoothing import _segment_walk, line_of_sight, polyline_cost, smooth_path
-from ehaco_ros.oracle import distances_from, optimal_cost
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 WEIGHTS = st.sampled_from([0.5, 1.0, 2.0, 5.0, 37.5])

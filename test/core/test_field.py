@@ -14,11 +14,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core import prepared as P
 from ehaco_ros.core.prepared import Field, PreparedGrid
-from ehaco_ros.oracle import distances_from, optimal_cost
 
 
 @pytest.fixture
@@ -174,8 +174,8 @@ def test_an_unreachable_start_gives_an_exact_band_field(band_everywhere):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_geodesic_ehaco_on_band_fields_reaches_the_optimum(band_everywhere, seed):
-    from ehaco_ros.bench import mapgen
-    from ehaco_ros.bench.common import corner_cells
+    from ehaco_lab.experiments import mapgen
+    from ehaco_lab.experiments.common import corner_cells
 
     free = mapgen.complex_map(120, seed=seed)
     s, g = corner_cells(free)

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core.grid import path_cost
 from ehaco_ros.core.prepared import PreparedGrid, geodesic_distances
-from ehaco_ros.oracle import distances_from, optimal_cost
 
 
 @st.composite
@@ -100,8 +100,8 @@ def test_a_stopped_field_is_not_cached():
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_geodesic_ehaco_reaches_the_optimum_on_a_trap_map(seed):
-    from ehaco_ros.bench import mapgen
-    from ehaco_ros.bench.common import corner_cells
+    from ehaco_lab.experiments import mapgen
+    from ehaco_lab.experiments.common import corner_cells
 
     free = mapgen.complex_map(120, seed=seed)
     s, g = corner_cells(free)

@@ -7,11 +7,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from ehaco_lab.oracle import optimal_cost
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.grid import path_cost, path_problem
 from ehaco_ros.core.prepared import PreparedGrid
-from ehaco_ros.oracle import optimal_cost
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

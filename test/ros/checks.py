@@ -2,7 +2,7 @@
 bad-input catalogue's moved-gap map, log and good-goal waits.
 
 The shared harness (planner subprocess, probe node, maps, invariant tracker) is
-ehaco_ros.testing.
+ehaco_lab.testing.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import time
 import numpy as np
 from nav_msgs.msg import Path as PathMsg
 
-from ehaco_ros.testing.dds import GridMap, angle_diff, los_free, yaw_of
-from ehaco_ros.testing.invariants import TrackedProbe, final_path, goal_match, scenario_values
+from ehaco_lab.testing.dds import GridMap, angle_diff, los_free, yaw_of
+from ehaco_lab.testing.invariants import TrackedProbe, final_path, goal_match, scenario_values
 
 
 def check_path(

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ehaco_ros.testing import dds
+from ehaco_lab.testing import dds
 
 HERE = Path(__file__).resolve().parent
 

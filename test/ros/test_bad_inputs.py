@@ -5,7 +5,7 @@ code) on /diagnostics and one log line at the documented level (ERROR for
 invalid input, WARN for an unreachable goal, INFO for a cancelled or a
 successful plan). Then the node must still plan a good goal: a Success outcome
 and a valid path. Every path received in the module goes through the shared
-invariant checker (ehaco_ros.testing.invariants): no pose in an occupied or inflated cell, at
+invariant checker (ehaco_lab.testing.invariants): no pose in an occupied or inflated cell, at
 the start and the goal, none for a superseded goal or map.
 
 The cases that need a node without a map or a start run first, each on a fresh
@@ -27,9 +27,8 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetPlan
 
-from ehaco_ros.outcomes import Outcome
-from ehaco_ros.testing.dds import READY_TIMEOUT, WAIT, GridMap, planner_command, pose, start_planner
-from ehaco_ros.testing.invariants import (
+from ehaco_lab.testing.dds import READY_TIMEOUT, WAIT, GridMap, planner_command, pose, start_planner
+from ehaco_lab.testing.invariants import (
     FAST,
     Geometry,
     TrackedProbe,
@@ -38,6 +37,7 @@ from ehaco_ros.testing.invariants import (
     scenario_values,
     to_pose2d,
 )
+from ehaco_ros.outcomes import Outcome
 
 RADIUS = 0.1
 BASE = GridMap(scenario_values())

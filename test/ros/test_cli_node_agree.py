@@ -9,8 +9,8 @@ import json
 import golden_node
 import pytest
 
+from ehaco_lab.testing import dds
 from ehaco_ros import cli
-from ehaco_ros.testing import dds
 
 MAP = golden_node.MAP
 SEED = 5

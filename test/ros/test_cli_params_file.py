@@ -10,8 +10,8 @@ import json
 import golden_node
 import numpy as np
 
+from ehaco_lab.testing import dds
 from ehaco_ros import cli
-from ehaco_ros.testing import dds
 
 SEED = 5
 

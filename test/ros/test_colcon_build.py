@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehaco_ros.testing.dds import REPO, Probe, start_planner
+from ehaco_lab.testing.dds import REPO, Probe, start_planner
 
 # top-level entries of the repository that are not package source
 _SKIP_TOP = {".venv", ".git", "build", "install", "log", "out", "results", "data"}

@@ -16,7 +16,7 @@ from checks import check_path
 from nav_msgs.srv import GetPlan
 from PIL import Image
 
-from ehaco_ros.testing.dds import (
+from ehaco_lab.testing.dds import (
     READY_TIMEOUT,
     GridMap,
     PlannerProcess,

@@ -13,13 +13,13 @@ from geometry_msgs.msg import Pose, Quaternion
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ehaco_lab.testing.dds import REPO, GridMap, angle_diff, yaw_of
 from ehaco_ros.core import ColonyParams
 from ehaco_ros.core.params import InputError
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome, from_label
 from ehaco_ros.ros import convert
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings
-from ehaco_ros.testing.dds import REPO, GridMap, angle_diff, yaw_of
 
 
 def grid(h=4, w=6, res=0.5, origin=(1.0, -2.0, 0.0), frame="map") -> MapGrid:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ehaco_ros.bench.clearance import (
+from ehaco_lab.experiments.clearance import (
     ROOM_PAIRS,
     TARGET_CLEARANCE_M,
     TARGET_LENGTH_RATIO,
@@ -18,11 +18,11 @@ from ehaco_ros.bench.clearance import (
     path_clearance,
     room_grid,
 )
+from ehaco_lab.oracle import optimal_cost
+from ehaco_lab.testing.dds import REPO, pose, start_planner
+from ehaco_lab.testing.invariants import TrackedProbe, path_length, radius_cells
 from ehaco_ros.core.grid import free_from_occupancy, inflate
-from ehaco_ros.oracle import optimal_cost
 from ehaco_ros.ros import convert
-from ehaco_ros.testing.dds import REPO, pose, start_planner
-from ehaco_ros.testing.invariants import TrackedProbe, path_length, radius_cells
 
 ROOM = room_grid()
 

@@ -1,4 +1,4 @@
-"""The shared invariant checker (ehaco_ros.testing.invariants) itself: it passes valid
+"""The shared invariant checker (ehaco_lab.testing.invariants) itself: it passes valid
 paths and catches each violation it exists for. No planner process: paths are built with
 the node's own converter from core plans on the scenario maps."""
 
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from checks import moved_gap_values
 
+from ehaco_lab.testing.dds import GridMap, Stamped, pose
+from ehaco_lab.testing.invariants import Geometry, Tracker, scenario_values
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core.grid import free_from_occupancy, inflate
 from ehaco_ros.ros import convert
-from ehaco_ros.testing.dds import GridMap, Stamped, pose
-from ehaco_ros.testing.invariants import Geometry, Tracker, scenario_values
 
 A, B = GridMap(scenario_values()), GridMap(moved_gap_values())
 START, GOAL = (5, 3), (5, 40)

@@ -10,9 +10,9 @@ import time
 import numpy as np
 import pytest
 
-from ehaco_ros.testing.dds import GridMap, Probe, start_planner
-from ehaco_ros.testing.dds import large_map_msg as big_map_msg
-from ehaco_ros.testing.dds import large_map_world as world
+from ehaco_lab.testing.dds import GridMap, Probe, start_planner
+from ehaco_lab.testing.dds import large_map_msg as big_map_msg
+from ehaco_lab.testing.dds import large_map_world as world
 
 
 @pytest.fixture

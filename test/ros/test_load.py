@@ -15,9 +15,9 @@ import os
 
 import pytest
 
-from ehaco_ros.testing.dds import start_planner
-from ehaco_ros.testing.invariants import FAST, Geometry, TrackedProbe
-from ehaco_ros.testing.reliability import run_load
+from ehaco_lab.testing.dds import start_planner
+from ehaco_lab.testing.invariants import FAST, Geometry, TrackedProbe
+from ehaco_lab.testing.reliability import run_load
 
 SECONDS = float(os.environ.get("EHACO_LOAD_SECONDS", "4"))
 LOAD_BOUND_S = float(os.environ.get("EHACO_LOAD_BOUND_S", "10"))

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from checks import check_path
 
-from ehaco_ros.testing.dds import (
+from ehaco_lab.testing.dds import (
     REPO,
     GridMap,
     Probe,
@@ -22,7 +22,7 @@ from ehaco_ros.testing.dds import (
     start_planner,
     yaw_of,
 )
-from ehaco_ros.testing.invariants import final_path, path_length, scenario_values
+from ehaco_lab.testing.invariants import final_path, path_length, scenario_values
 
 RADIUS = 0.1
 H, W = 40, 60
@@ -343,7 +343,7 @@ def test_parameters_apply_to_the_next_plan(probe):
 
 
 def test_the_node_stops_at_the_proven_optimum_and_reports_the_bound(probe):
-    from ehaco_ros.oracle import optimal_cost
+    from ehaco_lab.oracle import optimal_cost
 
     probe.set_ok(iterations=50, ants=10, time_budget=5.0, seed=4, stop_at_first_success=False)
     assert probe.get("stop_at_optimum")["stop_at_optimum"] is True  # the node's default

@@ -12,7 +12,7 @@ from checks import check_path
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from PIL import Image
 
-from ehaco_ros.testing.dds import LATCHED, REPO, GridMap, Probe, pose, start_planner
+from ehaco_lab.testing.dds import LATCHED, REPO, GridMap, Probe, pose, start_planner
 
 H, W = 30, 50
 

@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from ehaco_ros.testing.dds import GridMap, start_planner
-from ehaco_ros.testing.invariants import Geometry, TrackedProbe, scenario_values
+from ehaco_lab.testing.dds import GridMap, start_planner
+from ehaco_lab.testing.invariants import Geometry, TrackedProbe, scenario_values
 
 RADIUS = 0.1
 HZ = 4.0

@@ -9,7 +9,7 @@ import pytest
 import yaml
 from rclpy.qos import DurabilityPolicy
 
-from ehaco_ros.testing.dds import REPO, Probe, start_planner
+from ehaco_lab.testing.dds import REPO, Probe, start_planner
 
 CONFIG = REPO / "config" / "ehaco.rviz"
 DURABILITY = {

@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-from ehaco_ros.testing.dds import REPO
+from ehaco_lab.testing.dds import REPO
 
 
 def _env() -> dict[str, str]:

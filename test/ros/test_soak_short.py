@@ -15,9 +15,9 @@ import os
 
 import pytest
 
-from ehaco_ros.testing.dds import start_planner
-from ehaco_ros.testing.invariants import Geometry, TrackedProbe
-from ehaco_ros.testing.reliability import TB3_YAML, run_soak
+from ehaco_lab.testing.dds import start_planner
+from ehaco_lab.testing.invariants import Geometry, TrackedProbe
+from ehaco_lab.testing.reliability import TB3_YAML, run_soak
 
 PLANS = int(os.environ.get("EHACO_SOAK_PLANS", "100"))
 WARMUP = 20

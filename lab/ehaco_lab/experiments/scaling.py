@@ -7,7 +7,7 @@ start over obstacles filling 0.2). Start and goal at opposite corners
 (`common.corner_cells`). Per side and kind: EH-ACO (paper, Euclidean d), EH-ACO (geodesic),
 Two-stage ACO* (all Table 4 parameters, seeds seed..seed+k-1) and scipy's Dijkstra: one
 full single-source tree from the start (`scipy.sparse.csgraph.dijkstra`, `indices=start`,
-no early exit) on `ehaco_ros.oracle.grid_graph`, whose construction is timed separately
+no early exit) on `ehaco_lab.oracle.grid_graph`, whose construction is timed separately
 and not included in the Dijkstra time. The Dijkstra tree also gives the optimum.
 
 Budget: `SEEDS_FULL` seeds per point up to side 1000, `SEEDS_HUGE` above; every colony
@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     COLORS,
     GEODESIC,
     LABELS,
@@ -36,7 +36,7 @@ from ehaco_ros.bench.common import (
     write_csv,
     write_result,
 )
-from ehaco_ros.bench.mapgen import complex_map, obstacle_map
+from ehaco_lab.experiments.mapgen import complex_map, obstacle_map
 
 SIDES = (125, 250, 500, 1000, 2000, 4096)
 QUICK_SIDES = (64, 128)
@@ -57,7 +57,7 @@ def dijkstra_timed(free: np.ndarray, start: tuple[int, int]) -> tuple[np.ndarray
     """(distance field, graph build seconds, Dijkstra seconds): a full single-source tree."""
     from scipy.sparse.csgraph import dijkstra
 
-    from ehaco_ros.oracle import grid_graph
+    from ehaco_lab.oracle import grid_graph
 
     h, w = free.shape
     t0 = time.perf_counter()

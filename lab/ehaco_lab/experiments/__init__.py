@@ -1,13 +1,13 @@
-"""`python -m ehaco_ros bench`: the paper's experiments, the baselines and the optimum benchmark.
+"""`python -m ehaco_lab`: the paper's experiments, the baselines and the optimum benchmark.
 
 Each experiment is one seeded command that writes OUT/results/<name>.json (+ a per-run
 .csv) and OUT/figures/<name>*.png, then regenerates OUT/RESULTS.md from every result
 present. `--quick` runs the small CI form (all eleven in well under a minute). The
 published docs/RESULTS.md comes from one command per experiment,
 
-    python -m ehaco_ros bench EXPERIMENT --out docs
+    python -m ehaco_lab EXPERIMENT --out docs
 
-(or `bench all --out docs`); RESULTS.md lists the exact command behind every section.
+(or `python -m ehaco_lab all --out docs`); RESULTS.md lists the exact command behind every section.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from ehaco_ros.bench.common import BenchConfig, command_line
+from ehaco_lab.experiments.common import BenchConfig, command_line
 
 EXPERIMENTS: dict[str, tuple[str, str]] = {
     # name: (module:function, one-line description)
@@ -41,7 +41,7 @@ def _function(name: str) -> Callable[[BenchConfig], dict[str, Any]]:
     import importlib
 
     mod, fn = EXPERIMENTS[name][0].split(":")
-    return getattr(importlib.import_module(f"ehaco_ros.bench.{mod}"), fn)
+    return getattr(importlib.import_module(f"ehaco_lab.experiments.{mod}"), fn)
 
 
 def warm_all() -> None:
@@ -65,7 +65,7 @@ def warm_all() -> None:
     )
 
 
-def build_parser(prog: str = "python -m ehaco_ros bench") -> argparse.ArgumentParser:
+def build_parser(prog: str = "python -m ehaco_lab") -> argparse.ArgumentParser:
     lines = "\n".join(f"  {k:<13} {v[1]}" for k, v in EXPERIMENTS.items())
     p = argparse.ArgumentParser(
         prog=prog,
@@ -137,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         command=command_line(argv),
         extra=extra,
     )
-    from ehaco_ros.bench import report
+    from ehaco_lab.experiments import report
 
     if args.experiment != "report":
         warm_all()

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     ALGORITHMS,
     COLORS,
     GEODESIC,
@@ -40,7 +40,7 @@ from ehaco_ros.bench.common import (
 )
 from ehaco_ros.core import ColonyParams
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 MOVINGAI = ROOT / "data" / "movingai"
 ROS_MAPS = ROOT / "config" / "maps"
 ROS_PAIR_SEED = 7001

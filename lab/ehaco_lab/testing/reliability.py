@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ehaco_ros.testing.dds import REPO, GridMap, map_queries, pose
-from ehaco_ros.testing.invariants import (
+from ehaco_lab.testing.dds import REPO, GridMap, map_queries, pose
+from ehaco_lab.testing.invariants import (
     TrackedProbe,
     final_path,
     goal_match,
@@ -33,7 +33,7 @@ from ehaco_ros.testing.invariants import (
 
 def machine() -> str:
     """CPU, CPU count and Python version, for the long-form runs' report header."""
-    from ehaco_ros.bench.common import cpu_model
+    from ehaco_lab.experiments.common import cpu_model
 
     return f"{cpu_model()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
 

@@ -32,7 +32,7 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 MAPS = ("turtlebot3_world", "willow-2010-02-18-0.10", "depot", "warehouse", "big2000")
 TARGET = 1.5
 
@@ -92,10 +92,10 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
     from scipy.ndimage import distance_transform_edt
     from scipy.sparse.csgraph import dijkstra
 
+    from ehaco_lab.oracle import grid_graph
     from ehaco_ros.core import ColonyParams, plan, reachable
     from ehaco_ros.core import kernels as K
     from ehaco_ros.core.prepared import PreparedGrid
-    from ehaco_ros.oracle import grid_graph
     from ehaco_ros.pipeline import MaskOptions, Pipeline
 
     grid = grid_of(name)

@@ -117,8 +117,8 @@ def dijkstra_field(
     free: np.ndarray, source: tuple[int, int], allow_cut: bool = False
 ) -> np.ndarray:
     """(H, W) shortest path lengths from `source` (inf = unreachable): the optimum oracle
-    (`ehaco_ros.oracle`, scipy Dijkstra on the core's move model)."""
-    from ehaco_ros.oracle import distances_from
+    (`ehaco_lab.oracle`, scipy Dijkstra on the core's move model)."""
+    from ehaco_lab.oracle import distances_from
 
     return distances_from(free, source, allow_cut)
 
@@ -127,7 +127,7 @@ def optimal_cost(
     free: np.ndarray, start: tuple[int, int], goal: tuple[int, int], allow_cut: bool = False
 ) -> float:
     """The true optimum start -> goal (cells), inf if there is no path."""
-    from ehaco_ros.oracle import optimal_cost as oracle_cost
+    from ehaco_lab.oracle import optimal_cost as oracle_cost
 
     return oracle_cost(free, start, goal, allow_cut)
 
@@ -136,7 +136,7 @@ def largest_component(free: np.ndarray) -> np.ndarray:
     """Bool mask of the largest 8-connected (no corner cutting) component of `free`."""
     from scipy.sparse.csgraph import connected_components
 
-    from ehaco_ros.oracle import grid_graph
+    from ehaco_lab.oracle import grid_graph
 
     n, labels = connected_components(grid_graph(free), directed=False)
     labels = labels.reshape(free.shape)
@@ -317,7 +317,7 @@ def write_csv(cfg: BenchConfig, name: str, header: Sequence[str], rows: Iterable
 
 
 def command_line(argv: Sequence[str]) -> str:
-    return "python -m ehaco_ros bench " + " ".join(shlex.quote(a) for a in argv)
+    return "python -m ehaco_lab " + " ".join(shlex.quote(a) for a in argv)
 
 
 def params_dict(p: ColonyParams) -> dict[str, Any]:

@@ -5,7 +5,7 @@
     .venv/bin/python benchmarks/experiments.py liu movingai
     .venv/bin/python benchmarks/experiments.py --quick    # small forms into out/bench-quick
 
-A thin wrapper over `python -m ehaco_ros bench EXPERIMENT --out docs`, so every
+A thin wrapper over `python -m ehaco_lab EXPERIMENT --out docs`, so every
 figure in docs/RESULTS.md comes from a script in this folder.
 """
 
@@ -14,10 +14,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ehaco_ros.bench import EXPERIMENTS
-from ehaco_ros.bench import main as bench_main
+from ehaco_lab.experiments import EXPERIMENTS
+from ehaco_lab.experiments import main as bench_main
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 
 
 def main(argv: list[str]) -> int:

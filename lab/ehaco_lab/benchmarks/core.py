@@ -33,7 +33,7 @@ colony's own `time_s` on the longest Paris row (`--scen-rows`), seeds 1..3 (`--s
 `--rounds` times, each plan right after a dijkstra call from the same start, so that
 the plan and its reference see the same load.
 
-Reference: `ehaco_ros.oracle.grid_graph` (8-connected, no corner cutting, costs 1 and
+Reference: `ehaco_lab.oracle.grid_graph` (8-connected, no corner cutting, costs 1 and
 sqrt 2) and `scipy.sparse.csgraph.dijkstra(directed=False, indices=start)`, the full
 single-source tree (scipy has no goal early exit); the graph build is timed separately.
 Timings are medians with (min..max). Other processes skew them: the load average and
@@ -63,9 +63,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ehaco_ros.bench.common import cpu_model, cpu_ticks, own_cpu_s
+from ehaco_lab.experiments.common import cpu_model, cpu_ticks, own_cpu_s
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[3]
 
 WAREHOUSE = REPO / "config" / "maps" / "warehouse.yaml"
 PARIS = REPO / "data" / "movingai" / "street" / "Paris_0_1024.map"
@@ -73,7 +73,7 @@ PARIS = REPO / "data" / "movingai" / "street" / "Paris_0_1024.map"
 MAP_SEED = 20240602  # seed of the generated obstacle maps (generate_obstacle_map)
 BLOCKED_FRACTION = 0.25  # generate_obstacle_map's default
 MEMORY_BLOCKED = 0.2  # the 4096^2 memory-test map
-TRAP_SEEDS = (1, 2, 3)  # ehaco_ros.bench.mapgen.complex_map(1000, seed)
+TRAP_SEEDS = (1, 2, 3)  # ehaco_lab.experiments.mapgen.complex_map(1000, seed)
 
 # Targets of the large-maps issue (2-core reference machine).
 TARGET_RATIO_MEDIAN = 1.005  # geodesic colony cost / optimum, median
@@ -256,9 +256,9 @@ def load_warehouse(n_queries: int) -> BenchMap:
     bottom-right corner); queries: a -> far(a), b -> far(b), far(a) -> far(far(a)), where
     far(x) is the cell farthest from x by shortest-path length (ties: row-major order).
     """
-    from ehaco_ros.bench.common import corner_cells
+    from ehaco_lab.experiments.common import corner_cells
+    from ehaco_lab.oracle import grid_graph
     from ehaco_ros.maps import load_map
-    from ehaco_ros.oracle import grid_graph
 
     free = load_map(WAREHOUSE).free
     graph = grid_graph(free)
@@ -292,8 +292,8 @@ def load_paris(path: Path, n_rows: int) -> BenchMap:
 
 def load_trap(seed: int) -> BenchMap:
     """`complex_map(1000, seed)` (concave traps), start/goal = `corner_cells`."""
-    from ehaco_ros.bench.common import corner_cells
-    from ehaco_ros.bench.mapgen import complex_map
+    from ehaco_lab.experiments.common import corner_cells
+    from ehaco_lab.experiments.mapgen import complex_map
 
     free = complex_map(1000, seed)
     s, g = corner_cells(free)
@@ -301,7 +301,7 @@ def load_trap(seed: int) -> BenchMap:
         f"trap 1000x1000 seed {seed}",
         free,
         [Query("corner to corner", s, g)],
-        f"ehaco_ros.bench.mapgen.complex_map(1000, {seed})",
+        f"ehaco_lab.experiments.mapgen.complex_map(1000, {seed})",
     )
 
 
@@ -331,7 +331,7 @@ def time_reference(bm: BenchMap, repeats: int) -> None:
     """
     from scipy.sparse.csgraph import dijkstra
 
-    from ehaco_ros.oracle import grid_graph
+    from ehaco_lab.oracle import grid_graph
 
     w = bm.free.shape[1]
     builds = []
@@ -734,8 +734,8 @@ def run_paris_paper(paris: BenchMap, seeds: Sequence[int], rounds: int) -> dict:
     machine moves both. The figure is the plan's own `result.time_s`."""
     from scipy.sparse.csgraph import dijkstra
 
+    from ehaco_lab.oracle import grid_graph
     from ehaco_ros.core import ColonyParams, plan
-    from ehaco_ros.oracle import grid_graph
 
     w = paris.free.shape[1]
     graph = grid_graph(paris.free)

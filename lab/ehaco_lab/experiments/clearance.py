@@ -53,8 +53,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     BenchConfig,
     largest_component,
     progress,
@@ -65,7 +65,7 @@ from ehaco_ros.bench.common import (
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 ROS_MAPS = ROOT / "config" / "maps"
 
 ROBOT_RADIUS_M = 0.1
@@ -366,7 +366,7 @@ def generated_grid(name: str) -> MapGrid:
     seed 11101; `offices`: 160 x 240 (8 m x 12 m), 39-cell (1.95 m) rooms, 18-cell doors,
     a fifth of the walls open, seed 11102 (the generator makes it square: 240 x 240
     cut to 160 rows)."""
-    from ehaco_ros.bench.mapgen import room_map
+    from ehaco_lab.experiments.mapgen import room_map
 
     if name == "rooms":
         free = room_map(200, 11101, room=59, door=20)
@@ -446,7 +446,7 @@ def optimal_path(
     when unreachable."""
     from scipy.sparse.csgraph import dijkstra
 
-    from ehaco_ros.oracle import grid_graph
+    from ehaco_lab.oracle import grid_graph
 
     h, w = free.shape
     src, dst = start[0] * w + start[1], goal[0] * w + goal[1]
@@ -486,9 +486,9 @@ def _run_map(
     seeds: list[int],
     rows: list[dict[str, Any]],
 ) -> MapRuns:
+    from ehaco_lab.oracle import optimal_cost
     from ehaco_ros.core import ColonyParams
     from ehaco_ros.core.smoothing import polyline_cost, polyline_length, resample, smooth_path
-    from ehaco_ros.oracle import optimal_cost
     from ehaco_ros.pipeline import Pipeline
 
     grid = load_grid(name)

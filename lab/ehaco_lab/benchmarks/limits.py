@@ -86,10 +86,10 @@ def main(argv: list[str] | None = None) -> int:
 
     import rclpy
 
+    from ehaco_lab.testing import dds
+    from ehaco_lab.testing.reliability import machine
     from ehaco_ros.core.colony import available_cores
     from ehaco_ros.pipeline import planning_bytes
-    from ehaco_ros.testing import dds
-    from ehaco_ros.testing.reliability import machine
 
     dds.isolate_dds()  # before rclpy.init: private domain, localhost only
     rclpy.init()

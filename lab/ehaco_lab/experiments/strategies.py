@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     BenchConfig,
     optimal_cost,
     params_dict,
@@ -28,7 +28,7 @@ from ehaco_ros.bench.common import (
     write_csv,
     write_result,
 )
-from ehaco_ros.bench.mapgen import MAPS
+from ehaco_lab.experiments.mapgen import MAPS
 from ehaco_ros.core import ColonyParams
 
 # Paper numbers (Gao et al. 2020).

@@ -21,7 +21,7 @@ Per map, each timing the median of `--repeats` runs (wall clock; CPU seconds of 
 calling thread in brackets, which other processes' load skews less):
 
 1. the reference: `scipy.sparse.csgraph.dijkstra(directed=False, indices=goal)` on
-   `ehaco_ros.oracle.grid_graph` of the same mask and cost (in a child process, whose
+   `ehaco_lab.oracle.grid_graph` of the same mask and cost (in a child process, whose
    peak memory would hide ours), its call time, and the optimum d(start);
 2. the field from a cold cache, each checked against scipy's distances (max |error| on
    the cells it claims exact, and values <= the exact ones everywhere): `HEAD full` and
@@ -79,7 +79,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 RESOLUTION = 0.05
 BUDGET_S = 2.0
 TARGET_FIRST_S = 1.2
@@ -168,7 +168,7 @@ import sys, time
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 sys.path.insert(0, sys.argv[1])
-from ehaco_ros.oracle import grid_graph
+from ehaco_lab.oracle import grid_graph
 d = sys.argv[2]
 free, cost = np.load(d + "/free.npy"), np.load(d + "/cost.npy")
 goal, repeats = int(sys.argv[3]), int(sys.argv[4])
@@ -192,7 +192,7 @@ def scipy_reference(free: np.ndarray, cost: np.ndarray, goal: tuple[int, int], r
         np.save(d + "/cost.npy", cost)
         flat = goal[0] * free.shape[1] + goal[1]
         out = subprocess.run(
-            [sys.executable, "-c", _SCIPY_CHILD, str(REPO), d, str(flat), str(repeats)],
+            [sys.executable, "-c", _SCIPY_CHILD, str(REPO / "lab"), d, str(flat), str(repeats)],
             check=True,
             capture_output=True,
             text=True,
@@ -526,7 +526,7 @@ def main(argv: list[str] | None = None) -> int:
     import numba
     import scipy
 
-    from ehaco_ros.bench.common import cpu_model
+    from ehaco_lab.experiments.common import cpu_model
     from ehaco_ros.core.colony import warmup
     from ehaco_ros.core.prepared import BOUNDED_FIELD_CELLS
 

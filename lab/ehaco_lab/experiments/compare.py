@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     ALGORITHMS,
     COLORS,
     GEODESIC,
@@ -30,11 +30,11 @@ from ehaco_ros.bench.common import (
     write_csv,
     write_result,
 )
-from ehaco_ros.bench.mapgen import MAPS, MapSpec, obstacle_map
+from ehaco_lab.experiments.mapgen import MAPS, MapSpec, obstacle_map
 from ehaco_ros.core import ColonyParams
 from ehaco_ros.core.baselines import params_for
 
-DATA = Path(__file__).resolve().parents[2] / "data"
+DATA = Path(__file__).resolve().parents[3] / "data"
 LIU_MAP = DATA / "classic" / "liu2017_fig13.txt"
 LIU_OPTIMUM = 30.3848  # Liu et al. 2017, Sect. 5 (= 12 + 13 sqrt 2)
 # Liu et al. 2017 Table 1 (environment 1; 10 trials, 200 iterations, alpha 1.1, beta 12).

@@ -4,10 +4,10 @@
     .venv/bin/python benchmarks/load.py                   # 20 s, 50 Hz goals, 2 Hz maps
     .venv/bin/python benchmarks/load.py --seconds 60 --goal-hz 100
 
-The installed `planner` runs as a subprocess (ehaco_ros.testing.dds: private
+The installed `planner` runs as a subprocess (ehaco_lab.testing.dds: private
 ROS_DOMAIN_ID, localhost only) on the 40 x 60 test map of the bad-input
 catalogue, with a fast colony (30 iterations x 10 ants) unless -p says
-otherwise. The client (ehaco_ros.testing.reliability `run_load`) publishes a goal
+otherwise. The client (ehaco_lab.testing.reliability `run_load`) publishes a goal
 every 1/goal_hz s, cycling through 8 goals (the last one a goal of its own), a
 new map every 1/map_hz s (alternating two versions, so each one is an update
 that preempts the plan in progress), and calls make_plan every 0.5 s with an
@@ -15,7 +15,7 @@ explicit start while the burst lasts. Printed: goals sent, plans received,
 outcomes, GetPlan latency (max, median) during the burst, the node's thread
 count (min, max; /proc/PID/status), whether the last goal got its plan, and
 exception lines in the node's log. Every path passes the shared invariants
-(ehaco_ros.testing.invariants). Exit code 0 if all of that held (responsiveness
+(ehaco_lab.testing.invariants). Exit code 0 if all of that held (responsiveness
 bound: --bound s per GetPlan), else 1.
 """
 
@@ -44,9 +44,9 @@ def main(argv: list[str] | None = None) -> int:
 
     import rclpy
 
-    from ehaco_ros.testing import dds
-    from ehaco_ros.testing.invariants import FAST, Geometry, TrackedProbe
-    from ehaco_ros.testing.reliability import machine, run_load
+    from ehaco_lab.testing import dds
+    from ehaco_lab.testing.invariants import FAST, Geometry, TrackedProbe
+    from ehaco_lab.testing.reliability import machine, run_load
 
     ros_args = ["-p", "robot_radius:=0.1"]
     for k in ("iterations", "ants", "time_budget"):

@@ -4,11 +4,11 @@
     .venv/bin/python benchmarks/clearance_sweep.py                 # 24 settings, ~3 min
     .venv/bin/python benchmarks/clearance_sweep.py --weights 2 --inflation 0.55 --scaling 3
 
-On the 23 start/goal pairs of `bench clearance` (Exp. 11: the same maps, pairs and
-metrics, `ehaco_ros.bench.clearance`), for every setting of cost_weight x
+On the 23 start/goal pairs of `python -m ehaco_lab clearance` (Exp. 11: the same maps, pairs and
+metrics, `ehaco_lab.experiments.clearance`), for every setting of cost_weight x
 inflation_radius x cost_scaling_factor (robot_radius 0.1 m) it plans no colony. It takes
 the *weighted optimum*: scipy's Dijkstra on the planner's own weighted move cost
-(`bench.clearance.optimal_path`), smoothed and resampled as the node's path is. That is
+(`experiments.clearance.optimal_path`), smoothed and resampled as the node's path is. That is
 the path any planner that minimises this cost converges to, the colony included (in
 Exp. 11 the colony's path is within 1 % of its cost). The setting meets the target on a
 pair when that path keeps >= 0.30 m where the space is >= 1.2 m wide (the first and last
@@ -39,7 +39,7 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 
 
 def parse_args(argv):
@@ -66,9 +66,9 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(REPO))
     import numpy as np
 
-    from ehaco_ros.bench import clearance as C
+    from ehaco_lab.experiments import clearance as C
+    from ehaco_lab.oracle import optimal_cost
     from ehaco_ros.core.smoothing import polyline_length, resample, smooth_path
-    from ehaco_ros.oracle import optimal_cost
     from ehaco_ros.pipeline import MaskOptions, Pipeline, disc_mask
 
     names = args.maps or list(C.MAP_INDEX)

@@ -46,7 +46,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
-REPO = Path(__file__).resolve().parents[2]  # the checkout (an editable install)
+REPO = Path(__file__).resolve().parents[3]  # the checkout (an editable install)
 # safety net: a start with a cold numba cache (a fresh install) compiles the kernels of
 # its configuration, some 20 s on this project's 2-core machine (benchmarks/cold_start.py)
 READY_TIMEOUT = 300.0

@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     ALGORITHMS,
     COLORS,
     LABELS,
@@ -33,7 +33,7 @@ from ehaco_ros.bench.common import (
     write_csv,
     write_result,
 )
-from ehaco_ros.bench.mapgen import MAPS
+from ehaco_lab.experiments.mapgen import MAPS
 from ehaco_ros.core import nearest_free, reachable
 from ehaco_ros.core.baselines import params_for
 

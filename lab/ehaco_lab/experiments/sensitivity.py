@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import BenchConfig, write_csv, write_result
-from ehaco_ros.bench.movingai import aggregate, movingai_problems, run_suite
-from ehaco_ros.bench.strategies import visibility_runs
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import BenchConfig, write_csv, write_result
+from ehaco_lab.experiments.movingai import aggregate, movingai_problems, run_suite
+from ehaco_lab.experiments.strategies import visibility_runs
 from ehaco_ros.core.baselines import params_for
 
 EPSILONS = (0.05, 0.1, 0.25, 0.5, 1.0, 2.0)

@@ -47,12 +47,12 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ehaco_ros.bench.common import cpu_ticks, own_cpu_s
+from ehaco_lab.experiments.common import cpu_ticks, own_cpu_s
 
 if TYPE_CHECKING:
-    from ehaco_ros.testing.dds import Probe
+    from ehaco_lab.testing.dds import Probe
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 PARTS = ("node", "warmup", "all")
 TARGETS = {"cold": 15.0, "warm": 2.0}  # s from start to the first make_plan Success
 
@@ -135,7 +135,7 @@ def node_run(
     latencies of parameter reads sent while it was not ready yet."""
     from nav_msgs.srv import GetPlan
 
-    from ehaco_ros.testing.dds import PlannerProcess, planner_command, pose
+    from ehaco_lab.testing.dds import PlannerProcess, planner_command, pose
 
     req = GetPlan.Request(start=pose(*start), goal=pose(*goal), tolerance=0.0)
     marks: dict = {"param_s": []}
@@ -224,7 +224,7 @@ def print_warmup(part: str, rows: list[tuple[str, dict]]) -> None:
 def run_node_part(repeats: int, size: int, timeout: float) -> None:
     import rclpy
 
-    from ehaco_ros.testing.dds import Probe, isolate_dds
+    from ehaco_lab.testing.dds import Probe, isolate_dds
 
     isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
     rclpy.init()

@@ -1,7 +1,7 @@
 """Safety invariants checked on every Path the planner publishes.
 
 Shared by the ROS tests and the load / soak benchmarks. `TrackedProbe` is the harness's
-`Probe` (ehaco_ros.testing.dds) that also records, in order, every map, start, goal and
+`Probe` (ehaco_lab.testing.dds) that also records, in order, every map, start, goal and
 geometry parameter the client sends (`Tracker`). `Tracker.check`
 then checks each received Path against what was sent, with the node's own
 geometry (`convert.grid_from_msg`, `MapGrid.world_to_cell`, `core.grid.inflate`,
@@ -48,13 +48,13 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Quaternion
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.msg import Path as PathMsg
 
+from ehaco_lab.testing.dds import Probe, Stamped, los_free, pose
 from ehaco_ros.core import reachable
 from ehaco_ros.core.grid import free_from_occupancy, inflate, path_problem
 from ehaco_ros.core.params import InputError
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.ros import convert
 from ehaco_ros.ros.convert import Pose2D
-from ehaco_ros.testing.dds import Probe, Stamped, los_free, pose
 
 #: the parameters that change which paths are valid (the node's defaults)
 GEOMETRY_DEFAULTS: dict[str, object] = {

@@ -52,7 +52,7 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 MAPS = {
     "turtlebot3_world": (REPO / "config/maps/turtlebot3_world.yaml", 2.0),
     "willow": (REPO / "config/maps/willow-2010-02-18-0.10.yaml", 15.0),
@@ -99,7 +99,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     import rclpy
 
-    from ehaco_ros.testing.dds import isolate_dds
+    from ehaco_lab.testing.dds import isolate_dds
 
     # a ROS_DOMAIN_ID already set is kept; otherwise a private one (pid based)
     isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
@@ -144,11 +144,11 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
     import numpy as np
     from scipy.sparse.csgraph import dijkstra
 
+    from ehaco_lab.oracle import grid_graph
+    from ehaco_lab.testing.dds import map_queries
     from ehaco_ros.core import plan, warmup
-    from ehaco_ros.oracle import grid_graph
     from ehaco_ros.pipeline import MaskOptions, Pipeline
     from ehaco_ros.settings import PARAMETERS, Settings
-    from ehaco_ros.testing.dds import map_queries
 
     defaults = {s.name: s.default for s in PARAMETERS}
     # one fixed colony seed for the node and the in-process reference: the same work per query

@@ -4,12 +4,12 @@
     .venv/bin/python benchmarks/soak.py                  # 1000 plans, node defaults
     .venv/bin/python benchmarks/soak.py --plans 200 -p iterations:=10
 
-The installed `planner` runs as a subprocess (ehaco_ros.testing.dds: private
+The installed `planner` runs as a subprocess (ehaco_lab.testing.dds: private
 ROS_DOMAIN_ID, localhost only) with `map_yaml:=config/maps/turtlebot3_world.yaml`
 and its default parameters unless -p says otherwise. One client sends the plans
-one after the other (ehaco_ros.testing.reliability `run_soak`): topic goals between
+one after the other (ehaco_lab.testing.reliability `run_soak`): topic goals between
 random reachable cells, a new start every 20 plans, every 10th plan a
-make_plan call; every path passes the shared invariants (ehaco_ros.testing.invariants).
+make_plan call; every path passes the shared invariants (ehaco_lab.testing.invariants).
 The node's VmRSS (/proc/PID/status) is read every 10 plans; the figures are
 the RSS after the warm-up (plan 50) and at the end, the growth against the
 20 MB target, the trend (least squares over the post-warm-up samples)
@@ -38,9 +38,9 @@ def main(argv: list[str] | None = None) -> int:
 
     import rclpy
 
-    from ehaco_ros.testing import dds
-    from ehaco_ros.testing.invariants import Geometry, TrackedProbe
-    from ehaco_ros.testing.reliability import TB3_YAML, machine, run_soak
+    from ehaco_lab.testing import dds
+    from ehaco_lab.testing.invariants import Geometry, TrackedProbe
+    from ehaco_lab.testing.reliability import TB3_YAML, machine, run_soak
 
     ros_args = ["-p", f"map_yaml:={TB3_YAML}"]
     for p in args.param:

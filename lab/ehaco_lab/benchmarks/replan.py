@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 WAREHOUSE = REPO / "config/maps/warehouse.yaml"
 # the warehouse's far query: opposite corners of its largest region, 55 m apart
 FAR_START, FAR_GOAL = (13.685, 24.275), (-11.995, -24.085)
@@ -63,10 +63,10 @@ def reference(map_yaml: Path, start, goal) -> tuple[list[float], float]:
     """scipy's Dijkstra from the goal on the node's weighted graph: (call times, optimum m)."""
     from scipy.sparse.csgraph import dijkstra
 
-    from ehaco_ros.oracle import grid_graph
+    from ehaco_lab.oracle import grid_graph
+    from ehaco_lab.testing.dds import map_queries
     from ehaco_ros.pipeline import MaskOptions, Pipeline
     from ehaco_ros.settings import PARAMETERS, Settings
-    from ehaco_ros.testing.dds import map_queries
 
     s = Settings.from_values({p.name: p.default for p in PARAMETERS})
     grid, free, _ = map_queries(map_yaml, 0, 0, s.robot_radius, 0.0, s.occupied_threshold)
@@ -177,7 +177,7 @@ class Client:
         from rcl_interfaces.msg import Parameter
         from rcl_interfaces.srv import SetParameters
 
-        from ehaco_ros.testing.dds import param_value
+        from ehaco_lab.testing.dds import param_value
 
         req = SetParameters.Request(parameters=[Parameter(name=name, value=param_value(value))])
         future = self.params.call_async(req)
@@ -210,7 +210,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     import rclpy
 
-    from ehaco_ros.testing.dds import isolate_dds, start_planner
+    from ehaco_lab.testing.dds import isolate_dds, start_planner
 
     isolate_dds()
     print(f"load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs; map {args.map.name}")
