@@ -1,0 +1,15 @@
+#!/usr/bin/env python3
+"""Cold start: what a fresh install's first start costs, against a start with numba's cache.
+
+The code is the lab's `ehaco_lab.benchmarks.cold_start` (options: `--help`; figures and
+targets: benchmarks/README.md). Runs from a checkout, lab installed or not.
+"""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lab"))
+from ehaco_lab.benchmarks.cold_start import main  # noqa: E402
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
