@@ -178,6 +178,21 @@ def test_report_md_elsewhere_links_figures_relative_to_it(quick_out, tmp_path):
     assert (md_path.parent / link).resolve().exists()
 
 
+def test_published_results_md_is_what_the_report_renders_from_its_results():
+    from ehaco_lab.experiments.report.document import render
+
+    docs = REPO / "docs"
+    assert render(docs, docs / "RESULTS.md") == (docs / "RESULTS.md").read_text()
+
+
+def test_report_names_the_labs_command_for_results_of_the_former_one():
+    from ehaco_lab.experiments.report.document import runnable
+
+    former = "python -m ehaco_ros bench liu --out docs --no-progress"
+    assert runnable(former) == "python -m ehaco_lab liu --out docs --no-progress"
+    assert runnable("python -m ehaco_lab liu --quick") == "python -m ehaco_lab liu --quick"
+
+
 def test_help_and_bad_arguments(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--help"])
