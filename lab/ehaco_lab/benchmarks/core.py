@@ -812,7 +812,7 @@ def _finish(
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
         "--quick",
@@ -840,19 +840,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="skip the fresh-process measurements (first plan, cold, memory)",
     )
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
 
-    quick = args.quick
-    n_seeds = args.seeds or (1 if quick else 3)
-    n_rows = args.scen_rows or (1 if quick else 3)
-    n_far = 1 if quick else 3
-    traps = TRAP_SEEDS[:1] if quick else TRAP_SEEDS
-    repeats = 1 if quick else 3
-    seeds = list(range(1, n_seeds + 1))
-    t_start = time.perf_counter()
-    ticks0, own0 = cpu_ticks(), own_cpu_s()
-    out: dict = {"command": " ".join([Path(sys.executable).name, *sys.argv]), "quick": quick}
 
+def print_header(out: dict) -> None:
+    """Section 0: the machine, versions, commit, numba cache and load; then the in-process
+    warm-up (compile or cache load) of the core's kernels."""
     info = machine_info()
     out["machine"] = info
     print("EH-ACO core benchmark (benchmarks/core.py)")
@@ -870,7 +863,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"  load average at start {load} (other processes skew the timings)")
 
     import ehaco_ros.core as core
-    from ehaco_ros.core import ColonyParams
     from ehaco_ros.core.colony import available_cores
 
     warm = core.warmup()
@@ -880,81 +872,83 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"threads default = {available_cores()} usable cores"
     )
 
-    if args.only == "paris-paper":
-        paris = load_paris(args.paris, args.scen_rows or 1)
-        h, w = paris.free.shape
-        print(
-            f"\n== paper mode on {paris.name} ({h}x{w}, digest {map_digest(paris.free)}): "
-            f"ColonyParams(seed=s), seeds {seeds}, {args.rounds} rounds; reference: scipy "
-            f"dijkstra from the same start just before each plan"
-        )
-        for q in paris.queries:
-            print(f"   {q.name}: {q.start} -> {q.goal}, optimum {q.optimum:.3f}")
-        pp = run_paris_paper(paris, seeds, args.rounds)
-        out["paris_paper"] = pp
-        t_med = pp["time_s"]["median"]
-        ratio = _mmm(pp["time_vs_dijkstra"], fmt="{:.2f}")
-        print(
-            f"   plan time (result.time_s) {_mmm(pp['time_s'])} s, dijkstra call "
-            f"{_mmm(pp['dijkstra_s'])} s, plan / dijkstra {ratio}"
-        )
-        targets = [
-            (
-                "paper 10x50 colony on Paris (s, median)",
-                t_med,
-                f"<= {TARGET_PARIS_PAPER_S:g}",
-                t_med <= TARGET_PARIS_PAPER_S,
-            ),
-            (
-                "  scipy dijkstra call, same runs (s)",
-                pp["dijkstra_s"]["median"],
-                "(reference)",
-                None,
-            ),
-            (
-                "  plan time / dijkstra call",
-                pp["time_vs_dijkstra"]["median"],
-                "(report only)",
-                None,
-            ),
-        ]
-        return _finish(out, targets, t_start, ticks0, own0, args.json)
 
-    # ---- maps and references
+def paris_paper_only(args: argparse.Namespace, seeds: list[int], out: dict) -> list:
+    """`--only paris-paper`: the paper-mode Paris colony against dijkstra; its targets."""
+    paris = load_paris(args.paris, args.scen_rows or 1)
+    h, w = paris.free.shape
+    print(
+        f"\n== paper mode on {paris.name} ({h}x{w}, digest {map_digest(paris.free)}): "
+        f"ColonyParams(seed=s), seeds {seeds}, {args.rounds} rounds; reference: scipy "
+        f"dijkstra from the same start just before each plan"
+    )
+    for q in paris.queries:
+        print(f"   {q.name}: {q.start} -> {q.goal}, optimum {q.optimum:.3f}")
+    pp = run_paris_paper(paris, seeds, args.rounds)
+    out["paris_paper"] = pp
+    t_med = pp["time_s"]["median"]
+    ratio = _mmm(pp["time_vs_dijkstra"], fmt="{:.2f}")
+    print(
+        f"   plan time (result.time_s) {_mmm(pp['time_s'])} s, dijkstra call "
+        f"{_mmm(pp['dijkstra_s'])} s, plan / dijkstra {ratio}"
+    )
+    return [
+        (
+            "paper 10x50 colony on Paris (s, median)",
+            t_med,
+            f"<= {TARGET_PARIS_PAPER_S:g}",
+            t_med <= TARGET_PARIS_PAPER_S,
+        ),
+        ("  scipy dijkstra call, same runs (s)", pp["dijkstra_s"]["median"], "(reference)", None),
+        ("  plan time / dijkstra call", pp["time_vs_dijkstra"]["median"], "(report only)", None),
+    ]
+
+
+def map_json(bm: BenchMap) -> dict:
+    """A map, its queries and their references as written to the JSON file."""
+    return {
+        "name": bm.name,
+        "shape": list(bm.free.shape),
+        "blocked": float(1 - bm.free.mean()),
+        "digest": map_digest(bm.free),
+        "source": bm.source,
+        "build_s": bm.build_s,
+        "queries": [
+            {
+                "name": q.name,
+                "start": q.start,
+                "goal": q.goal,
+                "optimum": q.optimum,
+                "dijkstra_s": q.dijkstra_s,
+                "dijkstra_cost": q.dijkstra_cost,
+            }
+            for q in bm.queries
+        ],
+    }
+
+
+def maps_and_references(args: argparse.Namespace, out: dict) -> list[BenchMap]:
+    """The maps and their queries, each with scipy's dijkstra call timed as the reference."""
+    quick = args.quick
+    n_rows = args.scen_rows or (1 if quick else 3)
+    repeats = 1 if quick else 3
     print(f"\n== maps and reference (scipy dijkstra, full single-source tree, median of {repeats})")
     t = time.perf_counter()
-    maps = [load_warehouse(n_far), load_paris(args.paris, n_rows)]
-    maps += [load_trap(s) for s in traps]
+    maps = [load_warehouse(1 if quick else 3), load_paris(args.paris, n_rows)]
+    maps += [load_trap(s) for s in (TRAP_SEEDS[:1] if quick else TRAP_SEEDS)]
     for bm in maps:
         time_reference(bm, repeats)
         _print_map(bm)
     print(f"   (maps, queries and references: {time.perf_counter() - t:.1f} s)")
-    out["maps"] = [
-        {
-            "name": bm.name,
-            "shape": list(bm.free.shape),
-            "blocked": float(1 - bm.free.mean()),
-            "digest": map_digest(bm.free),
-            "source": bm.source,
-            "build_s": bm.build_s,
-            "queries": [
-                {
-                    "name": q.name,
-                    "start": q.start,
-                    "goal": q.goal,
-                    "optimum": q.optimum,
-                    "dijkstra_s": q.dijkstra_s,
-                    "dijkstra_cost": q.dijkstra_cost,
-                }
-                for q in bm.queries
-            ],
-        }
-        for bm in maps
-    ]
-    by_name = {bm.name: bm for bm in maps}
-    wh, paris = by_name["warehouse"], by_name["Paris_0_1024"]
+    out["maps"] = [map_json(bm) for bm in maps]
+    return maps
 
-    # ---- 1. geodesic default colony
+
+def geodesic_section(maps: list[BenchMap], seeds: list[int], out: dict) -> dict:
+    """Section 1: the CLI's certified geodesic colony on every query, against the optimum
+    and the dijkstra call; returns out["geodesic"] plus `time_ok` (every time target met)."""
+    from ehaco_ros.core import ColonyParams
+
     print(
         f"\n== 1. the CLI's geodesic default colony: ColonyParams.geodesic(seed=s, "
         f"stop_at_optimum=True) (epsilon {ColonyParams.geodesic().epsilon:g}, threads "
@@ -996,8 +990,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         "time_vs_dijkstra": tr,
         "certified": certified,
     }
+    return {**out["geodesic"], "time_ok": time_ok}
 
-    # ---- 2. paper mode
+
+def paper_section(
+    wh: BenchMap, paris: BenchMap, seeds: list[int], quick: bool, out: dict
+) -> dict[str, list[dict]]:
+    """Section 2: paper mode (Euclidean d) on Paris, and on the warehouse far query unless
+    quick (reported only)."""
+    from ehaco_ros.core import ColonyParams
+
     print(
         f"\n== 2. paper mode: ColonyParams(seed=s) (Euclidean d, epsilon "
         f"{ColonyParams().epsilon:g}, threads default), seeds {seeds}"
@@ -1018,8 +1020,37 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"cost/optimum {_mmm(c, fmt='{:.4f}')} (report only)"
         )
     out["paper"] = paper
+    return paper
 
-    # ---- 3 + 4. steps/s and thread scaling
+
+def _print_thread_case(name: str, c: dict) -> None:
+    one, two = c["runs"]
+    print(
+        f"   {name}: cost/optimum {one['cost_ratio']:.4f}, {one['ant_steps'] / 1e6:.1f} M "
+        f"steps, dijkstra call {one['dijkstra_s']:.3f} s"
+    )
+    for r in (one, two):
+        print(
+            f"     threads={r['threads']}: plan {r['wall_s']:.3f} s "
+            f"({r['steps_per_s'] / 1e6:.2f} M steps/s whole colony), walk phase "
+            f"{r['walks_run_s']:.3f} s ({r['walks_run_s'] / r['wall_s']:.0%} of the plan), "
+            f"walk_ants {r['walk_ants_s']:.3f} s summed over {r['walk_ants_calls']} calls "
+            f"= {r['walk_steps_per_s'] / 1e6:.2f} M steps/s"
+        )
+    print(
+        f"     identical results (path, cost, ant_steps, pheromone): "
+        f"{'yes' if c['identical'] else 'NO'}; speed-up walk "
+        f"{c['walk_speedup']:.2f}x [target >= {TARGET_WALK_SPEEDUP}: "
+        f"{_verdict(c['walk_speedup'] >= TARGET_WALK_SPEEDUP)}], whole plan "
+        f"{c['plan_speedup']:.2f}x"
+    )
+
+
+def threads_section(paris: BenchMap, quick: bool, out: dict) -> dict:
+    """Sections 3 and 4: ant-steps/s and the speed-up of 2 threads over 1, with the
+    machine's own ceiling; returns the figures the targets need."""
+    from ehaco_ros.core import ColonyParams
+
     print(
         "\n== 3./4. walk speed and thread scaling: each plan with threads=1 and threads=2 "
         "(walk = wall time of colony._Walks.run calls; steps/s in walk_ants at threads=1)"
@@ -1046,27 +1077,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, free, q, params in cases:
         c = thread_case(name, free, q, params)
         scaling.append(c)
-        one, two = c["runs"]
-        print(
-            f"   {name}: cost/optimum {one['cost_ratio']:.4f}, {one['ant_steps'] / 1e6:.1f} M "
-            f"steps, dijkstra call {one['dijkstra_s']:.3f} s"
-        )
-        for r in (one, two):
-            print(
-                f"     threads={r['threads']}: plan {r['wall_s']:.3f} s "
-                f"({r['steps_per_s'] / 1e6:.2f} M steps/s whole colony), walk phase "
-                f"{r['walks_run_s']:.3f} s ({r['walks_run_s'] / r['wall_s']:.0%} of the plan), "
-                f"walk_ants {r['walk_ants_s']:.3f} s summed over {r['walk_ants_calls']} calls "
-                f"= {r['walk_steps_per_s'] / 1e6:.2f} M steps/s"
-            )
-        print(
-            f"     identical results (path, cost, ant_steps, pheromone): "
-            f"{'yes' if c['identical'] else 'NO'}; speed-up walk "
-            f"{c['walk_speedup']:.2f}x [target >= {TARGET_WALK_SPEEDUP}: "
-            f"{_verdict(c['walk_speedup'] >= TARGET_WALK_SPEEDUP)}], whole plan "
-            f"{c['plan_speedup']:.2f}x"
-        )
-    del free_big
+        _print_thread_case(name, c)
+    del free_big, cases
     out["scaling"] = scaling
     out["machine_ceiling_2_threads"] = ceiling
     walk1 = [c["runs"][0] for c in scaling]
@@ -1080,10 +1092,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{_verdict(walk_sps >= TARGET_WALK_STEPS_PER_S)}]; whole colony "
         f"{colony_sps / 1e6:.2f} M steps/s"
     )
+    return {
+        "ceiling": ceiling,
+        "walk_sps": walk_sps,
+        "colony_sps": colony_sps,
+        "speedups": speedups,
+        "identical": all(c["identical"] for c in scaling),
+    }
 
-    # ---- 5 + 6. fresh subprocesses
+
+def subprocess_section(args: argparse.Namespace, out: dict) -> dict:
+    """Sections 5 and 6 (unless --skip-subprocess): fresh processes for the CLI's peak
+    memory, the first plan with a warm cache and with a cold one."""
     sub: dict = {}
     if not args.skip_subprocess:
+        quick = args.quick
         print("\n== 5./6. fresh subprocesses")
         hs = ("geodesic",) if quick else ("geodesic", "euclidean")
         mem = measure_memory(args.memory_size, hs)
@@ -1116,9 +1139,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{_mmm(cold['process_wall_s'])} s"
         )
     out["subprocess"] = sub
+    return sub
 
+
+def colony_targets(geo: dict, threads: dict, paper: dict[str, list[dict]]) -> list:
+    """The in-process targets: (name, value, target text, met or None for report only)."""
+    cr, tr = geo["cost_ratio"], geo["time_vs_dijkstra"]
+    walk_sps, speedups = threads["walk_sps"], threads["speedups"]
     paris_paper = statistics.median(r["wall_s"] for r in paper["paris"])
-    targets = [
+    return [
         (
             "geodesic cost/optimum, median",
             cr["median"],
@@ -1131,12 +1160,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"<= {TARGET_RATIO_MAX}",
             cr["max"] <= TARGET_RATIO_MAX,
         ),
-        ("geodesic stop 'optimal' at the optimum, every plan", float(certified), "= 1", certified),
+        (
+            "geodesic stop 'optimal' at the optimum, every plan",
+            float(geo["certified"]),
+            "= 1",
+            geo["certified"],
+        ),
         (
             "geodesic plan time / dijkstra call, max",
             tr["max"],
             "<= 0.5 (warehouse, Paris), 2 (trap)",
-            time_ok,
+            geo["time_ok"],
         ),
         (
             "M ant-steps/s inside walk_ants, 1 thread",
@@ -1144,19 +1178,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             f">= {TARGET_WALK_STEPS_PER_S / 1e6:.0f}",
             walk_sps >= TARGET_WALK_STEPS_PER_S,
         ),
-        ("  whole colony, 1 thread (M/s)", colony_sps / 1e6, "(report only)", None),
+        ("  whole colony, 1 thread (M/s)", threads["colony_sps"] / 1e6, "(report only)", None),
         (
             "walk speed-up, 2 threads (min, walk-bound)",
             min(speedups),
             f">= {TARGET_WALK_SPEEDUP}",
             min(speedups) >= TARGET_WALK_SPEEDUP,
         ),
-        ("  machine ceiling, pure compute, 2 threads", ceiling, "(reference)", None),
+        ("  machine ceiling, pure compute, 2 threads", threads["ceiling"], "(reference)", None),
         (
             "threads=1 and 2 give identical results",
-            float(all(c["identical"] for c in scaling)),
+            float(threads["identical"]),
             "= 1",
-            all(c["identical"] for c in scaling),
+            threads["identical"],
         ),
         (
             "paper 10x50 colony on Paris (s, median)",
@@ -1165,41 +1199,57 @@ def main(argv: Sequence[str] | None = None) -> int:
             paris_paper <= TARGET_PARIS_PAPER_S,
         ),
     ]
-    if sub:
-        mem = sub["memory"]
-        peak = mem["runs"]["geodesic"]["peak_bytes"]
-        fp = sub["first_plan_warm"]["import_plus_plan_s"]["median"]
-        targets.append(
-            (
-                f"CLI {mem['size']}^2 geodesic peak VmHWM (MB)",
-                peak / 1e6,
-                f"<= {TARGET_PEAK_BYTES / 1e6:.0f}",
-                peak <= TARGET_PEAK_BYTES,
-            )
+
+
+def subprocess_targets(sub: dict) -> list:
+    """The fresh-process targets (none when they were skipped)."""
+    if not sub:
+        return []
+    mem = sub["memory"]
+    peak = mem["runs"]["geodesic"]["peak_bytes"]
+    fp = sub["first_plan_warm"]["import_plus_plan_s"]["median"]
+    targets = [
+        (
+            f"CLI {mem['size']}^2 geodesic peak VmHWM (MB)",
+            peak / 1e6,
+            f"<= {TARGET_PEAK_BYTES / 1e6:.0f}",
+            peak <= TARGET_PEAK_BYTES,
         )
-        if "euclidean" in mem["runs"]:
-            targets.append(
-                (
-                    "  same, paper mode (MB)",
-                    mem["runs"]["euclidean"]["peak_bytes"] / 1e6,
-                    "(report only)",
-                    None,
-                )
-            )
-        targets += [
-            (
-                "import + first plan, warm cache (s)",
-                fp,
-                f"<= {TARGET_IMPORT_PLAN_S:g}",
-                fp <= TARGET_IMPORT_PLAN_S,
-            ),
-            (
-                "cold compile: import + first plan (s)",
-                sub["cold_compile"]["import_plus_plan_s"]["median"],
-                "(report only)",
-                None,
-            ),
-        ]
+    ]
+    if "euclidean" in mem["runs"]:
+        peak_paper = mem["runs"]["euclidean"]["peak_bytes"] / 1e6
+        targets.append(("  same, paper mode (MB)", peak_paper, "(report only)", None))
+    cold = sub["cold_compile"]["import_plus_plan_s"]["median"]
+    return targets + [
+        (
+            "import + first plan, warm cache (s)",
+            fp,
+            f"<= {TARGET_IMPORT_PLAN_S:g}",
+            fp <= TARGET_IMPORT_PLAN_S,
+        ),
+        ("cold compile: import + first plan (s)", cold, "(report only)", None),
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    seeds = list(range(1, (args.seeds or (1 if args.quick else 3)) + 1))
+    t_start = time.perf_counter()
+    ticks0, own0 = cpu_ticks(), own_cpu_s()
+    out: dict = {"command": " ".join([Path(sys.executable).name, *sys.argv]), "quick": args.quick}
+    print_header(out)
+    if args.only == "paris-paper":
+        targets = paris_paper_only(args, seeds, out)
+        return _finish(out, targets, t_start, ticks0, own0, args.json)
+
+    maps = maps_and_references(args, out)
+    by_name = {bm.name: bm for bm in maps}
+    wh, paris = by_name["warehouse"], by_name["Paris_0_1024"]
+    geo = geodesic_section(maps, seeds, out)
+    paper = paper_section(wh, paris, seeds, args.quick, out)
+    threads = threads_section(paris, args.quick, out)
+    sub = subprocess_section(args, out)
+    targets = colony_targets(geo, threads, paper) + subprocess_targets(sub)
     return _finish(out, targets, t_start, ticks0, own0, args.json)
 
 
