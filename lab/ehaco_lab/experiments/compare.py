@@ -116,28 +116,9 @@ def _one_map(
     )
 
 
-def exp_compare(cfg: BenchConfig) -> dict[str, Any]:
-    """Exp. 5: four algorithms x four maps, `runs` seeded runs each (100; the 1000x1000 map
-    uses `large_runs`, default 100 too unless --runs or the budget says otherwise)."""
-    t0 = time.perf_counter()
-    runs = cfg.n_runs(100, 3)
-    large_runs = int(cfg.extra.get("large_runs", runs))
-    specs = [
-        MAPS["general"],
-        MAPS["room"],
-        MAPS["complex"],
-        QUICK_LARGE if cfg.quick else MAPS["large"],
-    ]
-    unb_runs = int(cfg.extra.get("large_runs_unbounded", min(large_runs, 30)))
-    maps = []
-    for spec in specs:
-        if spec.name == "large":
-            m = _one_map(cfg, spec, large_runs, (*ALGORITHMS, GEODESIC))
-            m["algorithms"].update(_one_map(cfg, spec, unb_runs, (UNBOUNDED,))["algorithms"])
-        else:
-            m = _one_map(cfg, spec, runs)
-        maps.append(m)
-    # Fig. 9 analogue: the maps with the first run's paths; Fig. 10 analogue: time vs cost.
+def plot_compare(cfg: BenchConfig, maps: list[dict[str, Any]]) -> None:
+    """compare_maps.png (Fig. 9 analogue: the maps with the first run's paths) and
+    compare_scatter.png (Fig. 10 analogue: time against cost, every run)."""
     fig, axes = plots.new(1, 4, size=(4.2, 4.2))
     for ax, m in zip(axes[0], maps, strict=True):
         plots.draw_map(ax, m["_free"], m["start"], m["goal"])
@@ -168,6 +149,10 @@ def exp_compare(cfg: BenchConfig) -> dict[str, Any]:
         ax.set_title(f"Map ({'abcd'[maps.index(m)]}) {m['name']}: {n} runs", fontsize=10)
         ax.legend(fontsize=7)
     plots.save(fig, cfg.figures_dir / "compare_scatter.png")
+
+
+def compare_rows(cfg: BenchConfig, maps: list[dict[str, Any]]) -> list[list[Any]]:
+    """compare.csv's rows: one per run (map, algorithm, seed, cost, ratio, times, lost ants)."""
     rows = []
     for m in maps:
         for alg in VARIANTS:
@@ -185,11 +170,36 @@ def exp_compare(cfg: BenchConfig) -> dict[str, Any]:
                         a["lost_ants"][i],
                     ]
                 )
+    return rows
+
+
+def exp_compare(cfg: BenchConfig) -> dict[str, Any]:
+    """Exp. 5: four algorithms x four maps, `runs` seeded runs each (100; the 1000x1000 map
+    uses `large_runs`, default 100 too unless --runs or the budget says otherwise)."""
+    t0 = time.perf_counter()
+    runs = cfg.n_runs(100, 3)
+    large_runs = int(cfg.extra.get("large_runs", runs))
+    specs = [
+        MAPS["general"],
+        MAPS["room"],
+        MAPS["complex"],
+        QUICK_LARGE if cfg.quick else MAPS["large"],
+    ]
+    unb_runs = int(cfg.extra.get("large_runs_unbounded", min(large_runs, 30)))
+    maps = []
+    for spec in specs:
+        if spec.name == "large":
+            m = _one_map(cfg, spec, large_runs, (*ALGORITHMS, GEODESIC))
+            m["algorithms"].update(_one_map(cfg, spec, unb_runs, (UNBOUNDED,))["algorithms"])
+        else:
+            m = _one_map(cfg, spec, runs)
+        maps.append(m)
+    plot_compare(cfg, maps)
     write_csv(
         cfg,
         "compare",
         ["map", "algorithm", "seed", "cost", "cost_ratio", "time_s", "time_to_best_s", "lost_ants"],
-        rows,
+        compare_rows(cfg, maps),
     )
     for m in maps:
         m.pop("_free")

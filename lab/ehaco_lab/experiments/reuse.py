@@ -83,91 +83,71 @@ def scenarios(free: np.ndarray) -> dict[str, dict[str, Any]]:
     return out
 
 
-def exp_reuse(cfg: BenchConfig) -> dict[str, Any]:
-    """Exp. 8."""
-    t0 = time.perf_counter()
-    runs = cfg.n_runs(50, 3)
-    free = MAPS["complex"].make()
-    start, goal = (0, 0), (free.shape[0] - 1, free.shape[1] - 1)
-    scen = scenarios(free)
-    res: dict[str, Any] = {}
-    rows = []
-    curves: dict[str, dict[str, list]] = {}
-    for sname, sc in scen.items():
-        opt = optimal_cost(sc["free"], sc["start"], sc["goal"])
-        res[sname] = dict(
-            optimum=opt, goal=sc["goal"], block_centre=sc.get("block_centre"), algorithms={}
-        )
-        for alg in ALGORITHMS:
-            rec: dict[str, list] = {
-                k: []
-                for k in (
-                    "cold_iters",
-                    "cold_time",
-                    "warm_iters",
-                    "warm_time",
-                    "cold_cost",
-                    "warm_cost",
-                )
-            }
-            ch, wh = [], []
-            for s in progress(range(cfg.seed, cfg.seed + runs), cfg, f"reuse {sname} {alg}", runs):
-                base = run_plan(free, start, goal, params_for(alg, seed=s)).result
-                p2 = params_for(alg, seed=s + 1_000_000)
-                cold = run_plan(sc["free"], sc["start"], sc["goal"], p2)
-                warm = run_plan(
-                    sc["free"], sc["start"], sc["goal"], p2, initial_pheromone=base.pheromone
-                )
-                target = cold.result.cost
-                ci, ct = cold.time_to_cost(target) if np.isfinite(target) else (None, None)
-                wi, wt = warm.time_to_cost(target) if np.isfinite(target) else (None, None)
-                for k, v in (
-                    ("cold_iters", ci),
-                    ("cold_time", ct),
-                    ("warm_iters", wi),
-                    ("warm_time", wt),
-                    ("cold_cost", cold.result.cost),
-                    ("warm_cost", warm.result.cost),
-                ):
-                    rec[k].append(v)
-                ch.append(cold.result.history / opt)
-                wh.append(warm.result.history / opt)
-                rows.append([sname, alg, s, ci, ct, wi, wt, cold.result.cost, warm.result.cost])
-            solved = [i for i, c in enumerate(rec["cold_cost"]) if np.isfinite(c)]
-            res[sname]["algorithms"][alg] = dict(
-                runs=runs,
-                cold_solved=len(solved),
-                warm_reached=int(sum(1 for i in solved if rec["warm_iters"][i] is not None)),
-                cold_iters=summary(v for v in rec["cold_iters"] if v is not None),
-                warm_iters=summary(v for v in rec["warm_iters"] if v is not None),
-                cold_time=summary(v for v in rec["cold_time"] if v is not None),
-                warm_time=summary(v for v in rec["warm_time"] if v is not None),
-                cold_ratio=summary(np.asarray(rec["cold_cost"], float) / opt),
-                warm_ratio=summary(np.asarray(rec["warm_cost"], float) / opt),
-                warm_better=int(
-                    sum(1 for i in range(runs) if rec["warm_cost"][i] < rec["cold_cost"][i] - 1e-9)
-                ),
-                warm_worse=int(
-                    sum(1 for i in range(runs) if rec["warm_cost"][i] > rec["cold_cost"][i] + 1e-9)
-                ),
-            )
-            curves[f"{sname}/{alg}"] = dict(cold=ch, warm=wh)
-    write_csv(
-        cfg,
-        "reuse",
-        [
-            "scenario",
-            "algorithm",
-            "seed",
-            "cold_iters",
-            "cold_time_s",
-            "warm_iters",
-            "warm_time_s",
-            "cold_cost",
-            "warm_cost",
-        ],
-        rows,
+REUSE_KEYS = ("cold_iters", "cold_time", "warm_iters", "warm_time", "cold_cost", "warm_cost")
+
+
+def reuse_summary(rec: dict[str, list], runs: int, opt: float) -> dict[str, Any]:
+    """One algorithm's runs on one change: how often and how fast warm reached cold's cost."""
+    solved = [i for i, c in enumerate(rec["cold_cost"]) if np.isfinite(c)]
+    return dict(
+        runs=runs,
+        cold_solved=len(solved),
+        warm_reached=int(sum(1 for i in solved if rec["warm_iters"][i] is not None)),
+        cold_iters=summary(v for v in rec["cold_iters"] if v is not None),
+        warm_iters=summary(v for v in rec["warm_iters"] if v is not None),
+        cold_time=summary(v for v in rec["cold_time"] if v is not None),
+        warm_time=summary(v for v in rec["warm_time"] if v is not None),
+        cold_ratio=summary(np.asarray(rec["cold_cost"], float) / opt),
+        warm_ratio=summary(np.asarray(rec["warm_cost"], float) / opt),
+        warm_better=int(
+            sum(1 for i in range(runs) if rec["warm_cost"][i] < rec["cold_cost"][i] - 1e-9)
+        ),
+        warm_worse=int(
+            sum(1 for i in range(runs) if rec["warm_cost"][i] > rec["cold_cost"][i] + 1e-9)
+        ),
     )
+
+
+def reuse_runs(
+    cfg: BenchConfig,
+    free: np.ndarray,
+    sname: str,
+    sc: dict[str, Any],
+    alg: str,
+    runs: int,
+    opt: float,
+    rows: list,
+) -> tuple[dict[str, Any], dict[str, list]]:
+    """`runs` seeded runs of `alg` on change `sname`: the original plan, then cold and warm
+    plans on the changed problem. Appends the CSV rows; returns the summary and the
+    cold / warm convergence curves (best cost / optimum per iteration)."""
+    start, goal = (0, 0), (free.shape[0] - 1, free.shape[1] - 1)
+    rec: dict[str, list] = {k: [] for k in REUSE_KEYS}
+    ch, wh = [], []
+    for s in progress(range(cfg.seed, cfg.seed + runs), cfg, f"reuse {sname} {alg}", runs):
+        base = run_plan(free, start, goal, params_for(alg, seed=s)).result
+        p2 = params_for(alg, seed=s + 1_000_000)
+        cold = run_plan(sc["free"], sc["start"], sc["goal"], p2)
+        warm = run_plan(sc["free"], sc["start"], sc["goal"], p2, initial_pheromone=base.pheromone)
+        target = cold.result.cost
+        ci, ct = cold.time_to_cost(target) if np.isfinite(target) else (None, None)
+        wi, wt = warm.time_to_cost(target) if np.isfinite(target) else (None, None)
+        for k, v in zip(
+            REUSE_KEYS, (ci, ct, wi, wt, cold.result.cost, warm.result.cost), strict=True
+        ):
+            rec[k].append(v)
+        ch.append(cold.result.history / opt)
+        wh.append(warm.result.history / opt)
+        rows.append([sname, alg, s, ci, ct, wi, wt, cold.result.cost, warm.result.cost])
+    return reuse_summary(rec, runs, opt), dict(cold=ch, warm=wh)
+
+
+def plot_reuse(
+    cfg: BenchConfig, free: np.ndarray, scen: dict[str, dict[str, Any]], curves: dict, runs: int
+) -> None:
+    """reuse.png: the map with both changes, then per change the median convergence of
+    every algorithm, cold and warm."""
+    start, goal = (0, 0), (free.shape[0] - 1, free.shape[1] - 1)
     fig, axes = plots.new(1, len(scen) + 1, size=(4.8, 4.2))
     plots.draw_map(axes[0, 0], free, start, goal)
     if "obstacle" in scen:
@@ -203,6 +183,44 @@ def exp_reuse(cfg: BenchConfig) -> dict[str, Any]:
         ax.set_title(f"({'ab'[list(scen).index(sname)]}) {sname}: {runs} runs", fontsize=10)
         ax.legend(fontsize=7)
     plots.save(fig, cfg.figures_dir / "reuse.png")
+
+
+def exp_reuse(cfg: BenchConfig) -> dict[str, Any]:
+    """Exp. 8."""
+    t0 = time.perf_counter()
+    runs = cfg.n_runs(50, 3)
+    free = MAPS["complex"].make()
+    scen = scenarios(free)
+    res: dict[str, Any] = {}
+    rows: list = []
+    curves: dict[str, dict[str, list]] = {}
+    for sname, sc in scen.items():
+        opt = optimal_cost(sc["free"], sc["start"], sc["goal"])
+        res[sname] = dict(
+            optimum=opt, goal=sc["goal"], block_centre=sc.get("block_centre"), algorithms={}
+        )
+        for alg in ALGORITHMS:
+            algorithm, curves[f"{sname}/{alg}"] = reuse_runs(
+                cfg, free, sname, sc, alg, runs, opt, rows
+            )
+            res[sname]["algorithms"][alg] = algorithm
+    write_csv(
+        cfg,
+        "reuse",
+        [
+            "scenario",
+            "algorithm",
+            "seed",
+            "cold_iters",
+            "cold_time_s",
+            "warm_iters",
+            "warm_time_s",
+            "cold_cost",
+            "warm_cost",
+        ],
+        rows,
+    )
+    plot_reuse(cfg, free, scen, curves, runs)
     d = dict(
         map=MAPS["complex"].description,
         runs=runs,

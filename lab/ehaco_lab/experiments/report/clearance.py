@@ -7,9 +7,10 @@ from typing import Any
 from ehaco_lab.experiments.report.page import Page, number, table
 
 
-def section(d: dict[str, Any], page: Page) -> str:
+def intro(d: dict[str, Any]) -> str:
+    """What was run and how every column is measured."""
     st = d["settings"]
-    tw, tc, tl = st["default_weight"], st["target_clearance_m"], st["target_length_ratio"]
+    tc = st["target_clearance_m"]
     s = [
         "The ROS node's request without ROS (`lab/ehaco_lab/experiments/clearance.py`): "
         f"`Pipeline.plan_cells` with robot_radius {st['robot_radius_m']:g} m, "
@@ -36,6 +37,12 @@ def section(d: dict[str, Any], page: Page) -> str:
         f"{tc:g} m. *optimum*: the same metrics for the weighted optimum (Dijkstra on the "
         "planner's own weighted move cost, smoothed the same way)."
     ]
+    return s[0]
+
+
+def summary_table(d: dict[str, Any]) -> str:
+    """Per map and cost_weight: length, clearances, time, and the weighted optimum's."""
+    tc = d["settings"]["target_clearance_m"]
     rows = []
     for a in d["summary"]:
         rows.append(
@@ -56,26 +63,30 @@ def section(d: dict[str, Any], page: Page) -> str:
                 number(a["optimum_length_ratio"]["max"]),
             ]
         )
-    s.append(
-        table(
-            [
-                "map",
-                "cost_weight",
-                "runs",
-                "length/shortest median",
-                "max",
-                "min clearance [m]",
-                "min clearance where wide [m]",
-                "mean clearance [m]",
-                f"share >= {tc:g} m",
-                "plan time median [s]",
-                "time/w0 median",
-                "optimum: min where wide [m]",
-                "optimum: length/shortest max",
-            ],
-            rows,
-        )
+    return table(
+        [
+            "map",
+            "cost_weight",
+            "runs",
+            "length/shortest median",
+            "max",
+            "min clearance [m]",
+            "min clearance where wide [m]",
+            "mean clearance [m]",
+            f"share >= {tc:g} m",
+            "plan time median [s]",
+            "time/w0 median",
+            "optimum: min where wide [m]",
+            "optimum: length/shortest max",
+        ],
+        rows,
     )
+
+
+def target_line(d: dict[str, Any], page: Page) -> str:
+    """Where the target is met at the node's default cost_weight (a summary line too)."""
+    st = d["settings"]
+    tw, tc, tl = st["default_weight"], st["target_clearance_m"], st["target_length_ratio"]
     target = [a for a in d["summary"] if a["weight"] == tw]
     met = [a["map"] for a in target if a["target_met"]]
     missed = [a["map"] for a in target if not a["target_met"]]
@@ -85,7 +96,13 @@ def section(d: dict[str, Any], page: Page) -> str:
         f"{', '.join(met) or 'none'}; missed on {', '.join(missed) or 'none'}"
     )
     page.summary.append(f"Exp. 11 (no paper claim): {line}")
-    s.append(line + ".")
+    return line + "."
+
+
+def runs_table(d: dict[str, Any]) -> str:
+    """Every run at the default cost_weight, with what explains a miss."""
+    st = d["settings"]
+    tw, tc, tl = st["default_weight"], st["target_clearance_m"], st["target_length_ratio"]
     rows = []
     for r in d["rows"]:
         if r["weight"] != tw:
@@ -112,7 +129,7 @@ def section(d: dict[str, Any], page: Page) -> str:
                 number(r["goal_clearance_m"], 2),
             ]
         )
-    s.append(
+    return (
         f"Every run at cost_weight {tw:g}, with what explains a miss: the weighted "
         "optimum's numbers (if it misses too, the cost model and not the colony sets the "
         "path), the narrowest free chord through the sample that sets the min clearance "
@@ -137,6 +154,10 @@ def section(d: dict[str, Any], page: Page) -> str:
             rows,
         )
     )
+
+
+def section(d: dict[str, Any], page: Page) -> str:
+    s = [intro(d), summary_table(d), target_line(d, page), runs_table(d)]
     s.append(
         "Figures: the map (black occupied, dark grey unknown, light grey the robot_radius "
         "inflation, row 0 at the bottom as in RViz), the final path for each cost_weight, "
