@@ -31,13 +31,17 @@ def _ignore(folder: str, names: list[str]) -> set[str]:
     return skip
 
 
+def _colcon() -> list[str]:
+    colcon = Path(sys.executable).parent / "colcon"
+    return [str(colcon) if colcon.exists() else "colcon"]
+
+
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory) -> Path:
     ws = tmp_path_factory.mktemp("colcon_ws")
     shutil.copytree(REPO, ws / "src" / "ehaco_ros", ignore=_ignore)
-    colcon = Path(sys.executable).parent / "colcon"
     cmd = [
-        str(colcon) if colcon.exists() else "colcon",
+        *_colcon(),
         "--log-base",
         str(ws / "log"),
         "build",
@@ -53,6 +57,7 @@ def workspace(tmp_path_factory) -> Path:
     ]
     r = subprocess.run(cmd, cwd=ws, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, f"colcon build failed:\n{r.stdout}\n{r.stderr}"
+    (ws / "build.out").write_text(r.stdout + r.stderr)
     return ws
 
 
@@ -75,6 +80,33 @@ def test_colcon_build_installs_the_executable_and_resource_marker(workspace):
     assert (install / "share" / "ehaco_ros" / "config" / "ehaco.rviz").is_file()
     assert (install / "share" / "ehaco_ros" / "config" / "maps" / "turtlebot3_world.yaml").is_file()
     assert (_site_packages(install) / "ehaco_ros" / "ros" / "node.py").is_file()
+
+
+def test_colcon_builds_only_the_planner_and_installs_no_lab_code(workspace):
+    """lab/ (its own pyproject.toml) is in the source tree beside the package: colcon finds
+    only ehaco_ros (lab/COLCON_IGNORE keeps it out of any colcon crawl), and the package
+    installs none of the lab's modules."""
+    src = workspace / "src"
+    assert (src / "ehaco_ros" / "lab" / "pyproject.toml").is_file()  # it was there to find
+    assert (src / "ehaco_ros" / "lab" / "COLCON_IGNORE").is_file()
+    listed = subprocess.run(
+        [*_colcon(), "list", "--names-only", "--base-paths", str(src)],
+        cwd=workspace,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    assert listed == ["ehaco_ros"]
+    assert "Summary: 1 package finished" in (workspace / "build.out").read_text()
+    install = workspace / "install"
+    site = _site_packages(install)
+    assert sorted(p.name for p in site.iterdir() if p.is_dir() and "egg" not in p.name) == [
+        "ehaco_ros"
+    ]
+    installed = {p.relative_to(site / "ehaco_ros").as_posix() for p in site.rglob("*.py")}
+    assert "cli.py" in installed and "ros/node.py" in installed
+    assert not {p for p in installed if p.split("/")[0] in ("bench", "testing", "oracle.py")}
+    assert not list(install.rglob("ehaco_lab*"))
 
 
 def test_installed_executable_runs_with_map_yaml_from_the_install(workspace):
