@@ -10,5 +10,5 @@
 * `reliability`: the load and soak runs (`run_load`, `run_soak`) and their reports.
 
 Importing any of these changes no environment variable. They need rclpy and the ROS
-message packages; the rest of ehaco_ros does not import them.
+message packages; ehaco_lab.experiments and ehaco_lab.oracle do not import them.
 """
