@@ -140,14 +140,9 @@ def upsampled(yaml_path: Path, k: int, out_dir: Path) -> Path:
     return out
 
 
-def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
-    import numpy as np
-    from scipy.sparse.csgraph import dijkstra
-
-    from ehaco_lab.oracle import grid_graph
-    from ehaco_lab.testing.dds import map_queries
-    from ehaco_ros.core import plan, warmup
-    from ehaco_ros.pipeline import MaskOptions, Pipeline
+def node_settings(args) -> tuple[dict, object]:
+    """The node's parameter defaults with a fixed colony seed and the -p overrides, and
+    the Settings they make."""
     from ehaco_ros.settings import PARAMETERS, Settings
 
     defaults = {s.name: s.default for s in PARAMETERS}
@@ -157,28 +152,20 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
         k, v = p.split(":=", 1)
         d = defaults[k]
         defaults[k] = (v.lower() == "true") if isinstance(d, bool) else type(d)(v)
-    settings = Settings.from_values(defaults)
-    min_dist = MAPS[name][1]
-    grid, free, pairs = map_queries(
-        yaml_path,
-        args.pairs,
-        args.seed,
-        defaults["robot_radius"],
-        min_dist,
-        defaults["occupied_threshold"],
-    )
-    print(
-        f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
-        f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
-        f"{len(pairs)} goals >= {MAPS[name][1]:g} m apart; colony {settings.colony.ants} ants"
-        f" x {settings.colony.iterations} iterations, time_budget "
-        f"{settings.colony.time_budget:g} s"
-    )
+    return defaults, Settings.from_values(defaults)
 
-    # --- references, in-process ---
+
+def in_process_references(grid, free, pairs, settings) -> dict[str, list[float]]:
+    """Per query, in this process: the core's time to its first path and to the end of
+    its plan, and scipy's dijkstra call with the optimum it finds, on the node's weighted
+    problem (its traversal cost, cost_weight on Nav2's inflation)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from ehaco_lab.oracle import grid_graph
+    from ehaco_ros.core import plan, warmup
+    from ehaco_ros.pipeline import MaskOptions, Pipeline
+
     warmup()
-    # the node's traversal cost (its defaults: cost_weight 2 on Nav2's inflation), so the
-    # in-process colony and the optimum are the node's weighted problem
     weight = settings.colony.cost_weight
     opts = MaskOptions(
         settings.occupied_threshold,
@@ -210,8 +197,15 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
         plan(free, s, g, settings.colony, callback=cb, cost=cost)
         core_total.append(time.perf_counter() - t0)
         core_first.append((first[0] if first else math.nan) - t0)
+    return dict(core_first=core_first, core_total=core_total, dij_t=dij_t, optimum=optimum)
 
-    # --- the node ---
+
+def node_goals(exe: str, args, yaml_path: Path, defaults: dict, grid, pairs) -> dict | None:
+    """The node as a subprocess on `yaml_path`: every pair sent as start + goal (after one
+    that warms up DDS); per Success the times to the first and final path, the node's own
+    plan time and the cost. None if the node did not get ready."""
+    import numpy as np
+
     cmd = [exe, "--ros-args", "-p", f"map_yaml:={yaml_path}", "-p", f"seed:={defaults['seed']}"]
     for p in args.param:
         cmd += ["-p", p]
@@ -231,23 +225,24 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
     try:
         if not ready.wait(args.timeout) or proc.poll() is not None:
             print("error: planner not ready:\n" + "\n".join(lines[-20:]))
-            return
+            return None
         compiled = next((x for x in lines if "numba kernels for" in x), "")
         print("node: " + compiled.split("]: ", 1)[-1])
         client = Client(args.timeout)
-        first_t, final_t, node_t, cost, outcomes = [], [], [], [], []
+        node = dict(first_t=[], final_t=[], node_t=[], cost=[], outcomes=[])
         for i, (s, g) in enumerate([pairs[0]] + pairs):  # the first goal warms up DDS
             (sx, sy), (gx, gy) = grid.cells_to_world(np.array([s, g], dtype=float))
             r = client.goal(sx, sy, gx, gy)
             if i == 0:
                 continue
-            outcomes.append(r["outcome"])
+            node["outcomes"].append(r["outcome"])
             if r["outcome"] != "Success":
                 continue
-            first_t.append(r["first"])
-            final_t.append(r["final"])
-            node_t.append(float(r["time_s"]))
-            cost.append(float(r["cost_cells"]))
+            node["first_t"].append(r["first"])
+            node["final_t"].append(r["final"])
+            node["node_t"].append(float(r["time_s"]))
+            node["cost"].append(float(r["cost_cells"]))
+        return node
     finally:
         if client is not None:
             client.close()
@@ -258,32 +253,9 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
             except subprocess.TimeoutExpired:
                 proc.kill()
 
-    ok = sum(o == "Success" for o in outcomes)
-    print(
-        f"outcomes: {ok}/{len(outcomes)} Success"
-        + ("" if ok == len(outcomes) else f" (others: {[o for o in outcomes if o != 'Success']})")
-    )
-    succ = [i for i, o in enumerate(outcomes) if o == "Success"]
-    ratio = [cost[k] / optimum[i] for k, i in enumerate(succ)]
-    rows = [
-        ("node: goal -> first path received", first_t),
-        ("node: goal -> final path received", final_t),
-        ("node: plan time inside the node (diag time_s)", node_t),
-        ("core in-process: first callback with a path", core_first),
-        ("core in-process: whole plan", core_total),
-        ("scipy dijkstra (single source, full tree, same costs)", dij_t),
-    ]
-    for label, v in rows:
-        print(f"  {label:<48} {fmt(v)}")
-    print(
-        f"  {'cost / dijkstra optimum':<48} median {statistics.median(ratio):.3f}, "
-        f"max {max(ratio):.3f}"
-        if ratio
-        else ""
-    )
-    if final_t:
-        over = [final_t[k] - core_total[i] for k, i in enumerate(succ)]
-        print(f"  {'node overhead: final path - core plan, per query':<48} {fmt(over)}")
+
+def print_targets(name: str, args, first_t: list, final_t: list, ratio: list) -> None:
+    """The map's latency (and cost) targets, PASS or MISS."""
     target = TARGETS.get(name) if args.upsample == 1 else TARGET_UPSAMPLED
     if target is not None and first_t:
         tf, tt, tc = target
@@ -307,6 +279,64 @@ def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
                 f"  target final cost <= {tc:g} x optimum: max {max(ratio):.4f} "
                 f"{'PASS' if max(ratio) <= tc else 'MISS'}"
             )
+
+
+def print_latencies(name: str, args, ref: dict, node: dict) -> None:
+    """The node's latencies beside the in-process references, then the targets."""
+    outcomes, final_t = node["outcomes"], node["final_t"]
+    ok = sum(o == "Success" for o in outcomes)
+    print(
+        f"outcomes: {ok}/{len(outcomes)} Success"
+        + ("" if ok == len(outcomes) else f" (others: {[o for o in outcomes if o != 'Success']})")
+    )
+    succ = [i for i, o in enumerate(outcomes) if o == "Success"]
+    ratio = [node["cost"][k] / ref["optimum"][i] for k, i in enumerate(succ)]
+    rows = [
+        ("node: goal -> first path received", node["first_t"]),
+        ("node: goal -> final path received", final_t),
+        ("node: plan time inside the node (diag time_s)", node["node_t"]),
+        ("core in-process: first callback with a path", ref["core_first"]),
+        ("core in-process: whole plan", ref["core_total"]),
+        ("scipy dijkstra (single source, full tree, same costs)", ref["dij_t"]),
+    ]
+    for label, v in rows:
+        print(f"  {label:<48} {fmt(v)}")
+    print(
+        f"  {'cost / dijkstra optimum':<48} median {statistics.median(ratio):.3f}, "
+        f"max {max(ratio):.3f}"
+        if ratio
+        else ""
+    )
+    if final_t:
+        over = [final_t[k] - ref["core_total"][i] for k, i in enumerate(succ)]
+        print(f"  {'node overhead: final path - core plan, per query':<48} {fmt(over)}")
+    print_targets(name, args, node["first_t"], final_t, ratio)
+
+
+def bench_map(name: str, exe: str, args, yaml_path: Path) -> None:
+    from ehaco_lab.testing.dds import map_queries
+
+    defaults, settings = node_settings(args)
+    min_dist = MAPS[name][1]
+    grid, free, pairs = map_queries(
+        yaml_path,
+        args.pairs,
+        args.seed,
+        defaults["robot_radius"],
+        min_dist,
+        defaults["occupied_threshold"],
+    )
+    print(
+        f"\n== {name}: {grid.width}x{grid.height} cells at {grid.resolution:g} m, "
+        f"{int(free.sum())} free after robot_radius {settings.robot_radius} m; "
+        f"{len(pairs)} goals >= {MAPS[name][1]:g} m apart; colony {settings.colony.ants} ants"
+        f" x {settings.colony.iterations} iterations, time_budget "
+        f"{settings.colony.time_budget:g} s"
+    )
+    ref = in_process_references(grid, free, pairs, settings)
+    node = node_goals(exe, args, yaml_path, defaults, grid, pairs)
+    if node is not None:
+        print_latencies(name, args, ref, node)
 
 
 def fmt(v) -> str:
