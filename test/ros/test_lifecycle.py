@@ -11,8 +11,8 @@ import pytest
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 
-from ehaco_ros.testing.dds import READY_TIMEOUT, GridMap, PlannerProcess, Probe, planner_command
-from ehaco_ros.testing.dds import pose as pose_msg
+from ehaco_lab.testing.dds import READY_TIMEOUT, GridMap, PlannerProcess, Probe, planner_command
+from ehaco_lab.testing.dds import pose as pose_msg
 
 H, W = 30, 50
 
