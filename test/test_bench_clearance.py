@@ -1,5 +1,5 @@
-"""Exp. 11 (`python -m ehaco_ros bench clearance`): the quick form writes its rows, meets
-the issue's target on the hand-made room, and the clearance metrics give known answers
+"""Exp. 11 (`python -m ehaco_lab clearance`): the quick form writes its rows, meets
+the costmap target on the hand-made room, and the clearance metrics give known answers
 on hand-made grids."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehaco_ros.bench import EXPERIMENTS, main
-from ehaco_ros.bench.clearance import (
+from ehaco_lab.experiments import EXPERIMENTS, main
+from ehaco_lab.experiments.clearance import (
     QUICK_WEIGHTS,
     ObstacleIndex,
     clearance,
@@ -69,7 +69,7 @@ def test_quick_rows_for_every_map_and_weight(quick):
         assert fig.startswith("clearance") and data[:8] == PNG and len(data) > 5000
     md = (out / "RESULTS.md").read_text()
     assert "## 11. Clearance" in md
-    assert "python -m ehaco_ros bench clearance --quick" in md
+    assert "python -m ehaco_lab clearance --quick" in md
     for fig in doc["figures"]:
         assert f"](figures/{fig})" in md
 
@@ -79,7 +79,7 @@ def test_quick_room_meets_the_target_at_the_default_weight(quick):
     w0, w2 = _row(doc, "room", 0.0), _row(doc, "room", 2.0)
     assert w2["min_clearance_wide_m"] >= 0.30
     assert w2["length_ratio"] <= 1.15
-    # the issue: without the cost the path grazes the shelf corner with space to spare
+    # the target's motivation: without the cost the path grazes the shelf corner with space to spare
     assert w0["min_clearance_m"] < 0.2 < w2["min_clearance_m"]
     assert w0["min_clearance_m"] < w2["min_clearance_m"]
     # the smoothed (any-angle) path may undercut the 8-connected grid optimum

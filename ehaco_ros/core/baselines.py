@@ -25,10 +25,19 @@ docs/BASELINES.md; in short:
   alpha 4, beta 1.5.
 
 Potential-field constants (Liu gives none): K_a = 1, K_r = 25, rho_o = 4 cells, the values
-of the Haghrah reproduction (literature.md Sect. 2.6). Cells are (row, col); the kernels
-work on the padded flat layout described in core/kernels.py.
+of the public Python reproduction of Liu et al. 2017 (github.com/Haghrah/ACO---Robot-Path-
+Planning, class ``ACO_PDG``). Cells are (row, col); the kernels work on the padded flat
+layout described in core/kernels.py. This module names the baselines' parts of the registry
+(core/variants.py) for their callers.
 
-This module names the baselines' parts of the registry for their callers.
+References
+----------
+W. Gao, Q. Tang, B. Ye, Y. Yang, J. Yao, "An enhanced heuristic ant colony optimization
+for mobile robot path planning", Soft Computing 24 (2020).
+J. Liu, J. Yang, H. Liu, X. Tian, M. Gao, "An improved ant colony algorithm for robot path
+planning", Soft Computing 21:5829-5839 (2017), DOI 10.1007/s00500-016-2161-7.
+X. Chen, Y. Kong, X. Fang, Q. Wu, "A fast two-stage ACO algorithm for robotic path
+planning", Neural Computing and Applications 22 (2013) (read from its abstract only).
 """
 
 from __future__ import annotations

@@ -46,8 +46,9 @@ from ehaco_ros.core.kernels import (
 if TYPE_CHECKING:
     from ehaco_ros.core.params import ColonyParams
 
-# Potential field of ACO-PDG (Liu 2017 eq (1)-(3)); constants from the Haghrah
-# reproduction (Liu gives none).
+# Potential field of ACO-PDG (Liu 2017 eq (1)-(3)); Liu gives no constants, these are
+# those of the public Python reproduction of Liu 2017 (Haghrah/ACO---Robot-Path-Planning,
+# class ACO_PDG; see core/baselines.py).
 PDG_KA = 1.0  # attraction gain
 PDG_KR = 25.0  # repulsion gain
 PDG_RHO0 = 4.0  # repulsion radius, cells

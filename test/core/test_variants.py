@@ -9,6 +9,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from ehaco_lab.oracle import optimal_cost
 from ehaco_ros.cli import build_parser
 from ehaco_ros.core import ColonyParams, ParamError, plan, variants
 from ehaco_ros.core import kernels as K
@@ -16,7 +17,6 @@ from ehaco_ros.core.colony import pad, to_index
 from ehaco_ros.core.grid import path_problem
 from ehaco_ros.core.params import ALGORITHMS
 from ehaco_ros.core.variants import Composition, Variant
-from ehaco_ros.oracle import optimal_cost
 from test.conftest import classic
 
 # Gao et al. 2020 Table 4, one column per algorithm: (alpha, beta, ants, iterations),

@@ -32,8 +32,8 @@ Metrics (functions below, reusable by the ROS tests; lengths in metres unless st
   metric), plan time (`PlanResult.time_s`) and that time over the weight-0 plan's time
   of the same pair and seed.
 
-The target (the issue's, for weight 2, the node's default): min clearance where wide
->= `TARGET_CLEARANCE_M` and length <= `TARGET_LENGTH_RATIO` x shortest.
+The target (the project's costmap target, for weight 2, the node's default): min clearance
+where wide >= `TARGET_CLEARANCE_M` and length <= `TARGET_LENGTH_RATIO` x shortest.
 
 Diagnostics beside each run (they explain a missed target, they do not change it): the
 *weighted optimum* (`optimal_path`: scipy Dijkstra on the planner's own weighted move
@@ -53,8 +53,8 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.bench import plots
-from ehaco_ros.bench.common import (
+from ehaco_lab.experiments import plots
+from ehaco_lab.experiments.common import (
     BenchConfig,
     largest_component,
     progress,
@@ -65,7 +65,7 @@ from ehaco_ros.bench.common import (
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 ROS_MAPS = ROOT / "config" / "maps"
 
 ROBOT_RADIUS_M = 0.1
@@ -337,7 +337,7 @@ def _grid(occ: np.ndarray, resolution: float) -> MapGrid:
 
 
 def room_grid(resolution: float = ROOM_RESOLUTION) -> MapGrid:
-    """The issue's situation: a 10 m x 5 m room (x 0..10, y 0..5 inside its walls) with a
+    """The target's reference situation: a 10 m x 5 m room (x 0..10, y 0..5 inside its walls) with a
     2 m x 0.5 m shelf (x 4..6, y 1.5..2) and three 0.3 m pillars at (2.5, 3.0),
     (7.5, 2.0) and (5.0, 3.8); one-cell walls outside the 10 m x 5 m. Every gap between
     obstacles is >= 1 m wide. A cell is occupied when its centre is inside a shape."""
@@ -366,7 +366,7 @@ def generated_grid(name: str) -> MapGrid:
     seed 11101; `offices`: 160 x 240 (8 m x 12 m), 39-cell (1.95 m) rooms, 18-cell doors,
     a fifth of the walls open, seed 11102 (the generator makes it square: 240 x 240
     cut to 160 rows)."""
-    from ehaco_ros.bench.mapgen import room_map
+    from ehaco_lab.experiments.mapgen import room_map
 
     if name == "rooms":
         free = room_map(200, 11101, room=59, door=20)
@@ -446,7 +446,7 @@ def optimal_path(
     when unreachable."""
     from scipy.sparse.csgraph import dijkstra
 
-    from ehaco_ros.oracle import grid_graph
+    from ehaco_lab.oracle import grid_graph
 
     h, w = free.shape
     src, dst = start[0] * w + start[1], goal[0] * w + goal[1]
@@ -486,9 +486,9 @@ def _run_map(
     seeds: list[int],
     rows: list[dict[str, Any]],
 ) -> MapRuns:
+    from ehaco_lab.oracle import optimal_cost
     from ehaco_ros.core import ColonyParams
     from ehaco_ros.core.smoothing import polyline_cost, polyline_length, resample, smooth_path
-    from ehaco_ros.oracle import optimal_cost
     from ehaco_ros.pipeline import Pipeline
 
     grid = load_grid(name)
