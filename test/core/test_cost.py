@@ -106,8 +106,10 @@ def test_weighted_merge_over_every_move_is_scipy_weighted_optimum(problem, weigh
         parent=np.zeros(n, np.uint8),
         best_cost=np.full(1, np.inf),
         best_len=np.zeros(1, np.int64),
-        stats=np.zeros(6, np.int64),
+        stats=np.zeros(K.N_STATS, np.int64),
         iteration_best=np.full(1, np.inf),
+        steps=np.zeros(2, np.int64),
+        first=np.full(1, -1, np.int64),
     )
     out = np.empty(len(touched) + 2, dtype=np.int32)
     h = g.geodesic_field(g.index(goal), None, None, weight) if field_h else np.empty(0, np.float32)

@@ -144,8 +144,10 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
                 parent=np.zeros(n, np.uint8),
                 best_cost=np.full(1, np.inf),
                 best_len=np.zeros(1, np.int64),
-                stats=np.zeros(6, np.int64),
+                stats=np.zeros(K.N_STATS, np.int64),
                 iteration_best=np.full(1, np.inf),
+                steps=np.zeros(2, np.int64),
+                first=np.full(1, -1, np.int64),
             )
             out = np.empty(len(touched) + 2, dtype=np.int32)
             t0 = time.perf_counter()
