@@ -4,11 +4,15 @@
     .venv/bin/python benchmarks/cold_start.py             # 2 cold + 2 warm runs of each part
     .venv/bin/python benchmarks/cold_start.py --repeats 1
     .venv/bin/python benchmarks/cold_start.py --parts node  # only the start of the node
+    .venv/bin/python benchmarks/cold_start.py --split on off  # the compile split or not
 
 A fresh install has no numba cache, so the node's first start compiles its kernels;
 later starts load them from numba's on-disk cache. Every run is a fresh process with
 NUMBA_CACHE_DIR set to a new empty directory (cold) or to one that a cold run filled
-(warm, the same-run reference). Parts (`--parts`, all by default):
+(warm, the same-run reference). `--split` runs each part with the warm-up's compile
+split over two processes (`on`, ehaco_ros.warmup_split; the default with two cores),
+without it (`off`, EHACO_WARMUP_SPLIT=0), or both in turn in the same run; CPU seconds
+count the helper process too. Parts (`--parts`, all by default):
 
 * `node`: what a user sees. The installed `planner` executable (the console script
   next to this Python, as the ROS tests run it; EHACO_PLANNER overrides) starts with
@@ -57,8 +61,12 @@ PARTS = ("node", "warmup", "all")
 TARGETS = {"cold": 15.0, "warm": 2.0}  # s from start to the first make_plan Success
 
 _CHILD = """
-import json, sys, time
-c0, w0 = time.process_time(), time.perf_counter()
+import json, resource, sys, time
+def cpu():
+    return sum(r.ru_utime + r.ru_stime for r in
+               (resource.getrusage(resource.RUSAGE_SELF),
+                resource.getrusage(resource.RUSAGE_CHILDREN)))
+c0, w0 = cpu(), time.perf_counter()
 from ehaco_ros.core import kernels, smoothing
 if sys.argv[1] == "warmup":
     from ehaco_ros.core import ColonyParams
@@ -70,7 +78,7 @@ else:
     from ehaco_ros.core import warmup
     warmup()
     smoothing.warmup()
-c1, w1 = time.process_time(), time.perf_counter()
+c1, w1 = cpu(), time.perf_counter()
 sigs = {n: len(f.signatures) for m in (kernels, smoothing) for n, f in vars(m).items()
         if hasattr(f, "signatures")}
 print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "specialisations": sum(sigs.values()),
@@ -78,17 +86,21 @@ print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "specialisations": sum(si
 """
 
 
-def child_env(cache: str) -> dict[str, str]:
-    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+def child_env(cache: str, split: str = "on") -> dict[str, str]:
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": cache,
+        "EHACO_WARMUP_SPLIT": "1" if split == "on" else "0",
+    }
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH")) if p)
     return env
 
 
-def warmup_run(part: str, cache: str) -> dict:
+def warmup_run(part: str, cache: str, split: str) -> dict:
     """One fresh process running the `part` warm-up with NUMBA_CACHE_DIR=cache."""
     out = subprocess.run(
         [sys.executable, "-c", _CHILD, part],
-        env=child_env(cache),
+        env=child_env(cache, split),
         capture_output=True,
         text=True,
         check=True,
@@ -128,6 +140,7 @@ def node_run(
     start: tuple[float, float],
     goal: tuple[float, float],
     timeout: float,
+    split: str,
 ) -> dict:
     """Start the planner with NUMBA_CACHE_DIR=cache; seconds from its start to: its first
     log line (endpoints up), the make_plan service discovered, the `ready:` line, the
@@ -142,7 +155,8 @@ def node_run(
     cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.monotonic()
     proc = PlannerProcess(
-        planner_command() + ["--ros-args", "-p", f"map_yaml:={map_yaml}"], env=child_env(cache)
+        planner_command() + ["--ros-args", "-p", f"map_yaml:={map_yaml}"],
+        env=child_env(cache, split),
     )
 
     def watch(needle: str, key: str) -> None:
@@ -202,26 +216,32 @@ def node_run(
     return marks
 
 
-def print_warmup(part: str, rows: list[tuple[str, dict]]) -> None:
+def print_warmup(part: str, rows: list[tuple[str, str, dict]]) -> None:
     what = {
         "warmup": "the node's warm-up (ehaco_ros.warmup.warm, node defaults)",
         "all": "every kernel (core.warmup + smoothing.warmup, the node's former warm-up)",
     }
     print(f"\n{what[part]}, fresh process per run")
-    for kind, r in rows:
+    for split, kind, r in rows:
         counts = ""
         if kind == "cold":
             counts = (
                 f", {r['specialisations']} specialisations (walk {r['walk']}, "
                 f"run_iterations {r['run_iterations']})"
             )
-        print(f"  {kind}: wall {r['wall_s']:6.2f} s, CPU {r['cpu_s']:6.2f} s{counts}")
-    cold = statistics.median(r["wall_s"] for k, r in rows if k == "cold")
-    warm = statistics.median(r["wall_s"] for k, r in rows if k == "warm")
-    print(f"  median: cold {cold:.2f} s, warm (reference) {warm:.2f} s, {cold / warm:.0f}x")
+        print(
+            f"  split {split:3s} {kind}: wall {r['wall_s']:6.2f} s, CPU {r['cpu_s']:6.2f} s{counts}"
+        )
+    for split in dict.fromkeys(s for s, _, _ in rows):
+        cold = statistics.median(r["wall_s"] for s, k, r in rows if s == split and k == "cold")
+        warm = statistics.median(r["wall_s"] for s, k, r in rows if s == split and k == "warm")
+        print(
+            f"  median split {split}: cold {cold:.2f} s, warm (reference) {warm:.2f} s, "
+            f"{cold / warm:.0f}x"
+        )
 
 
-def run_node_part(repeats: int, size: int, timeout: float) -> None:
+def run_node_part(repeats: int, size: int, timeout: float, splits: list[str]) -> None:
     import rclpy
 
     from ehaco_ros.testing.dds import Probe, isolate_dds
@@ -234,13 +254,15 @@ def run_node_part(repeats: int, size: int, timeout: float) -> None:
     try:
         map_yaml, start, goal = write_map(folder, size)
         for _ in range(repeats):
-            cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
-            try:
-                rows.append(("cold", node_run(probe, cache, map_yaml, start, goal, timeout)))
-                # warm: the cache the cold run filled
-                rows.append(("warm", node_run(probe, cache, map_yaml, start, goal, timeout)))
-            finally:
-                shutil.rmtree(cache, ignore_errors=True)
+            for split in splits:  # in turn, so that both see the same machine
+                cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+                args = (probe, cache, map_yaml, start, goal, timeout, split)
+                try:
+                    rows.append((split, "cold", node_run(*args)))
+                    # warm: the cache the cold run filled
+                    rows.append((split, "warm", node_run(*args)))
+                finally:
+                    shutil.rmtree(cache, ignore_errors=True)
     finally:
         probe.close()
         rclpy.try_shutdown()
@@ -250,7 +272,7 @@ def run_node_part(repeats: int, size: int, timeout: float) -> None:
         "map via map_yaml, the call sent as soon as the service is discovered)"
     )
     nan = float("nan")
-    for kind, m in rows:
+    for split, kind, m in rows:
         line = m.get("kernels_line", "")
         said = line[line.find("ready in") :] if "ready in" in line else "(no warm-up line)"
         lat = m["param_s"]
@@ -261,35 +283,44 @@ def run_node_part(repeats: int, size: int, timeout: float) -> None:
             else "no parameter read before ready"
         )
         print(
-            f"  {kind}: endpoints up {m.get('up', nan):5.2f} s, service discovered "
-            f"{m['service']:5.2f} s, ready {m.get('ready', nan):5.2f} s, first Success "
-            f"{m['success']:5.2f} s; planner CPU {m['cpu_s']:5.2f} s; {reads}\n"
+            f"  split {split:3s} {kind}: endpoints up {m.get('up', nan):5.2f} s, service "
+            f"discovered {m['service']:5.2f} s, ready {m.get('ready', nan):5.2f} s, first "
+            f"Success {m['success']:5.2f} s; planner CPU {m['cpu_s']:5.2f} s; {reads}\n"
             f"        node: {said}"
         )
-    for kind in ("cold", "warm"):
-        med = statistics.median(m["success"] for k, m in rows if k == kind)
-        verdict = "PASS" if med <= TARGETS[kind] else "MISS"
-        ref = " (the same-run reference)" if kind == "warm" else ""
-        print(
-            f"  median {kind}: first Success {med:.2f} s, target <= {TARGETS[kind]:g} s: "
-            f"{verdict}{ref}"
-        )
+    for split in splits:
+        for kind in ("cold", "warm"):
+            med = statistics.median(m["success"] for s, k, m in rows if s == split and k == kind)
+            verdict = "PASS" if med <= TARGETS[kind] else "MISS"
+            ref = " (the same-run reference)" if kind == "warm" else ""
+            print(
+                f"  median split {split} {kind}: first Success {med:.2f} s, target <= "
+                f"{TARGETS[kind]:g} s: {verdict}{ref}"
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
+    ap.add_argument(
+        "--split",
+        nargs="+",
+        choices=("on", "off"),
+        default=["on"],
+        help="the warm-up's compile split over two processes; both: in turn, same run",
+    )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
     args = ap.parse_args(argv)
+    splits = list(dict.fromkeys(args.split))
     ticks0, own0 = cpu_ticks(), own_cpu_s()
     print(
         f"cold start, {os.cpu_count()} CPUs, load average at start "
         + " ".join(f"{x:.2f}" for x in os.getloadavg())
     )
     if "node" in args.parts:
-        run_node_part(args.repeats, args.size, args.timeout)
+        run_node_part(args.repeats, args.size, args.timeout, splits)
     for part in ("warmup", "all"):
         if part not in args.parts:
             continue
@@ -297,13 +328,15 @@ def main(argv: list[str] | None = None) -> int:
         warm_dir = tempfile.mkdtemp(prefix="ehaco-numba-warm-")
         try:
             for _ in range(args.repeats):
-                cold_dir = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
-                try:
-                    rows.append(("cold", warmup_run(part, cold_dir)))
-                finally:
-                    shutil.rmtree(cold_dir, ignore_errors=True)
-            warmup_run(part, warm_dir)  # fills the warm cache; not counted
-            rows += [("warm", warmup_run(part, warm_dir)) for _ in range(args.repeats)]
+                for split in splits:
+                    cold_dir = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+                    try:
+                        rows.append((split, "cold", warmup_run(part, cold_dir, split)))
+                    finally:
+                        shutil.rmtree(cold_dir, ignore_errors=True)
+            warmup_run(part, warm_dir, splits[0])  # fills the warm cache; not counted
+            for _ in range(args.repeats):
+                rows += [(split, "warm", warmup_run(part, warm_dir, split)) for split in splits]
         finally:
             shutil.rmtree(warm_dir, ignore_errors=True)
         print_warmup(part, rows)

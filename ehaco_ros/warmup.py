@@ -17,18 +17,25 @@ the argument types that the walker-thread form (larger maps) calls them with fro
 Python, so compiling the chunked form compiles the walker-thread form too; running it
 as well costs milliseconds and makes sure a large map's first plan compiles nothing.
 
+With two cores, a first start (numba's cache lacks a kernel of the configuration)
+compiles in two processes at once: this one and a helper that writes its part to numba's
+cache, which the steps then load (`warmup_split`; about halves the first start's compile
+wall time). Numba's typing and lowering hold the GIL, so threads would not help.
+
 ROS-free, like `pipeline`; a tiny map stands in for the real one, since numba compiles
 for argument types, not sizes.
 """
 
 from __future__ import annotations
 
+import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ehaco_ros import warmup_split
 from ehaco_ros.core import CancelToken, ColonyParams, colony, kernels, reachable, smoothing
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions, Pipeline, PlanningError
@@ -67,12 +74,18 @@ class Selection:
 class Report:
     """What `warm` did: seconds per step, and the kernel specialisations it compiled or
     loaded from numba's cache (per kernel name; a callee compiled inside its caller is
-    counted too, one loaded from the cache inside its caller is not)."""
+    counted too, one loaded from the cache inside its caller is not). With the compile
+    split over two processes (`warmup_split`): the seconds each kernel took in this
+    process (`here`) and in the helper (`helper`, loaded here from numba's cache), and
+    `note`, a reason the split did not run or ended early ("" = none)."""
 
     selection: Selection
     steps: list[tuple[str, float]] = field(default_factory=list)
     compiled: dict[str, int] = field(default_factory=dict)
     loaded: dict[str, int] = field(default_factory=dict)
+    here: dict[str, float] = field(default_factory=dict)
+    helper: dict[str, float] = field(default_factory=dict)
+    note: str = ""
 
     @property
     def seconds(self) -> float:
@@ -82,10 +95,18 @@ class Report:
         """One line for the log."""
         parts = ", ".join(f"{name} {t:.2f} s" for name, t in self.steps)
         n_c, n_l = sum(self.compiled.values()), sum(self.loaded.values())
+        split = ""
+        if self.here or self.helper:
+
+            def times(d: dict[str, float]) -> str:
+                return ", ".join(f"{n} {t:.1f} s" for n, t in d.items()) or "nothing"
+
+            split = f"; in two processes, here: {times(self.here)}; helper: {times(self.helper)}"
+        note = f"; {self.note}" if self.note else ""
         return (
             f"numba kernels for {self.selection.describe()} ready in {self.seconds:.2f} s "
-            f"({parts}): {n_c} specialisations compiled, {n_l} loaded from numba's cache; "
-            "other configurations compile on first use"
+            f"({parts}): {n_c} specialisations compiled here, {n_l} loaded from numba's "
+            f"cache{split}{note}; other configurations compile on first use"
         )
 
 
@@ -108,27 +129,15 @@ _START, _GOAL = (1, 1), (8, 2)
 _OPTIONS = MaskOptions(robot_radius=0.0, inflation_radius=0.25)
 
 
-def warm(params: ColonyParams, smoothing_on: bool = True) -> Report:
-    """Compile the kernels of plans with `params` and `smoothing_on` (the node's settings)
-    on a tiny map, as the node runs them (`Pipeline.plan_cells` with a CancelToken, then
-    the final path's smoothing and cost); returns what it did.
-
-    Runs the walker-thread form by lowering `colony._INLINE_CELLS` for one plan: call it
-    while no other plan runs (the node calls it before it is ready)."""
+def _steps(params: ColonyParams, smoothing_on: bool) -> list[tuple[str, Callable[[], None]]]:
+    """The warm-up's steps on a new tiny map, as `warm` runs them, in order."""
     sel = Selection.of(params, smoothing_on)
-    report = Report(sel)
-    before = _stats()
     p = params.replace(ants=2, iterations=2, seed=1, time_budget=0.0, threads=1)
     values = np.zeros((10, 10), dtype=np.int8)
     values[_WALL] = 100
     pipeline = Pipeline(MapGrid(values, 0.1, 0.0, 0.0, 0.0, "map"))
     allow_cut = p.allow_corner_cutting
     planned = None
-
-    def step(name: str, work: Callable[[], object]) -> None:
-        t = time.perf_counter()
-        work()
-        report.steps.append((name, time.perf_counter() - t))
 
     def plan() -> None:
         nonlocal planned
@@ -154,13 +163,116 @@ def warm(params: ColonyParams, smoothing_on: bool = True) -> Report:
         points = np.array([_START, _GOAL], dtype=np.float64)
         smoothing.polyline_cost(points, planned.cost, p.cost_weight)
 
-    step("map", lambda: pipeline.prepare(_OPTIONS, allow_cut, sel.weighted))
-    free = pipeline.masks(_OPTIONS)[2]
-    step("goal tolerance", lambda: reachable(free, _START, allow_cut))
-    step("plan", plan)
+    def goal_tolerance() -> None:
+        reachable(pipeline.masks(_OPTIONS)[2], _START, allow_cut)
+
+    steps = [
+        ("map", lambda: pipeline.prepare(_OPTIONS, allow_cut, sel.weighted)),
+        ("goal tolerance", goal_tolerance),
+        ("plan", plan),
+    ]
     if "walker threads" in sel.forms:
-        step("walker threads", walkers)
-    step(*(("smoothing", smooth) if sel.smoothing else ("path cost", path_cost)))
+        steps.append(("walker threads", walkers))
+    steps.append(("smoothing", smooth) if sel.smoothing else ("path cost", path_cost))
+    return steps
+
+
+def recorded_calls(params: ColonyParams, smoothing_on: bool) -> dict[str, warmup_split.Call]:
+    """The kernels that `warm`'s steps call from Python, with their argument types,
+    found by running the steps with the kernels as Python functions: compiles nothing
+    (`warmup_split.record`). Call it while no plan runs, like `warm`."""
+    steps = _steps(params, smoothing_on)
+    return warmup_split.record(lambda: [work() for _, work in steps], KERNEL_MODULES)
+
+
+def _compile_split(
+    params: ColonyParams, smoothing_on: bool, report: Report, command: Sequence[str]
+) -> None:
+    """Compile the kernels of `warm`'s steps in this process and a helper process at
+    once (`warmup_split`); the steps then load the helper's from numba's cache. A kernel
+    the helper did not write (it failed, or was stopped) compiles here in the steps."""
+    try:
+        calls = recorded_calls(params, smoothing_on)
+    except Exception as e:  # a kernel that runs only compiled: the steps compile in turn
+        report.note = f"no compile split: the Python run failed ({type(e).__name__}: {e})"
+        return
+    try:
+        if all(c.cached() for c in calls.values()):
+            return  # a later start: everything loads from the cache in the steps
+    except Exception:  # numba's cache index unreadable: compile as if it were empty
+        pass
+    plan = warmup_split.split(calls)
+    warmup_split.lock_cache_saves()
+    t0 = time.perf_counter()
+    helper_names = set(plan.helper)
+    with warmup_split.running(
+        warmup_split.params_json(params), smoothing_on, plan.helper, command
+    ) as helper:
+        pending = list(plan.here)
+        while pending:
+            # the first kernel whose helper callees are in the cache (it loads them),
+            # else the first one once they are
+            name = next((n for n in pending if helper.has(calls[n].calls & helper_names)), "")
+            if not name:
+                name = pending[0]
+                helper.wait_for(calls[name].calls & helper_names)
+            pending.remove(name)
+            t = time.perf_counter()
+            calls[name].compile()
+            report.here[name] = time.perf_counter() - t
+        helper.finish()
+    report.steps.append(("two processes", time.perf_counter() - t0))
+    report.helper = {n: s for n, (s, _) in helper.done.items()}
+    elsewhere = [
+        f"{n} in {d}"
+        for n, (_, d) in helper.done.items()
+        if d != warmup_split.cache_dir(calls[n].dispatcher)
+    ]
+    if helper.failure:
+        report.note = f"the helper process failed ({helper.failure}): the rest compiled here"
+    elif elsewhere:
+        report.note = (
+            "the helper wrote numba's cache elsewhere (" + ", ".join(elsewhere) + "): compiled here"
+        )
+
+
+SPLIT_ENV = "EHACO_WARMUP_SPLIT"  # "0": compile in this process only (comparisons)
+
+
+def split_by_default() -> bool:
+    """Whether `warm` splits the compile over two processes unless told: with two cores
+    or more, unless the environment's EHACO_WARMUP_SPLIT is "0"."""
+    return os.environ.get(SPLIT_ENV, "") != "0" and colony.available_cores() >= 2
+
+
+def warm(
+    params: ColonyParams,
+    smoothing_on: bool = True,
+    *,
+    split: bool | None = None,
+    helper_command: Sequence[str] | None = None,
+) -> Report:
+    """Compile the kernels of plans with `params` and `smoothing_on` (the node's settings)
+    on a tiny map, as the node runs them (`Pipeline.plan_cells` with a CancelToken, then
+    the final path's smoothing and cost); returns what it did.
+
+    `split` (default: `split_by_default`) compiles them in this process and a
+    helper process at once, when numba's cache does not hold them all yet
+    (`_compile_split`); `helper_command` replaces the helper's command (tests).
+
+    Runs the walker-thread form by lowering `colony._INLINE_CELLS` for one plan: call it
+    while no other plan runs (the node calls it before it is ready)."""
+    report = Report(Selection.of(params, smoothing_on))
+    before = _stats()
+    if split is None:
+        split = split_by_default()
+    if split:
+        command = list(helper_command or warmup_split.helper_command())
+        _compile_split(params, smoothing_on, report, command)
+    for name, work in _steps(params, smoothing_on):
+        t = time.perf_counter()
+        work()
+        report.steps.append((name, time.perf_counter() - t))
     for name, (miss, hit) in _stats().items():
         m0, h0 = before.get(name, (0, 0))
         if miss > m0:

@@ -1,4 +1,5 @@
-"""The node's kernel warm-up (ehaco_ros.warmup): what a configuration compiles.
+"""The node's kernel warm-up (ehaco_ros.warmup): what a configuration compiles, in one
+process and split over two (ehaco_ros.warmup_split).
 
 The compile checks run fresh processes with an empty NUMBA_CACHE_DIR (a fresh install),
 since this test process may have compiled any kernel already.
@@ -8,8 +9,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from ehaco_ros.core import ColonyParams
@@ -32,23 +35,31 @@ NODE_KERNELS = (
     "_polyline_cost",
 )
 
+# argv: the configuration, smoothing, split (true/false), the helper's command or null
 _CHILD = """
 import json, sys
-from ehaco_ros.core import ColonyParams
+from ehaco_ros.core import ColonyParams, kernels, smoothing
 from ehaco_ros.warmup import warm
-kw, smooth = json.loads(sys.argv[1]), json.loads(sys.argv[2])
-first = warm(ColonyParams(**kw).validate(), smooth)
-again = warm(ColonyParams(**kw).validate(), smooth)
+kw, smooth, split, command = (json.loads(a) for a in sys.argv[1:5])
+first = warm(ColonyParams(**kw).validate(), smooth, split=split, helper_command=command)
+again = warm(ColonyParams(**kw).validate(), smooth, split=split, helper_command=command)
+sigs = {n: len(f.signatures) for m in (kernels, smoothing) for n, f in vars(m).items()
+        if hasattr(f, "signatures") and f.signatures}
 print(json.dumps({"compiled": first.compiled, "loaded": first.loaded,
                   "steps": [s for s, _ in first.steps], "again": again.compiled,
+                  "again_steps": [s for s, _ in again.steps], "here": first.here,
+                  "helper": first.helper, "note": first.note, "signatures": sigs,
                   "summary": first.summary()}))
 """
 
 
-def warm_in_fresh_process(cache: Path, kw: dict, smooth: bool) -> subprocess.Popen:
+def warm_in_fresh_process(
+    cache: Path, kw: dict, smooth: bool, split: bool = False, command: list | None = None
+) -> subprocess.Popen:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(REPO)}
+    args = (json.dumps(a) for a in (kw, smooth, split, command))
     return subprocess.Popen(
-        [sys.executable, "-c", _CHILD, json.dumps(kw), json.dumps(smooth)],
+        [sys.executable, "-c", _CHILD, *args],
         env=env,
         stdout=subprocess.PIPE,
         text=True,
@@ -80,7 +91,7 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
     procs = {}
     for name, (kw, smooth) in configs.items():
         (tmp_path / name).mkdir()
-        procs[name] = warm_in_fresh_process(tmp_path / name, kw, smooth)
+        procs[name] = warm_in_fresh_process(tmp_path / name, kw, smooth, split=False)
     got = {name: result(p) for name, p in procs.items()}
 
     node = got["node"]
@@ -96,6 +107,7 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
     assert node["loaded"] == {}
     assert node["again"] == {}  # a second warm-up compiles nothing
     assert "0 loaded from numba's cache" in node["summary"]
+    assert node["here"] == node["helper"] == {} and "two processes" not in node["summary"]
 
     plain = got["euclidean"]["compiled"]
     assert plain.get("heuristic_field") == 1 and plain.get("reaches") == 1, plain
@@ -107,3 +119,86 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
     warm_start = result(warm_in_fresh_process(tmp_path / "node", NODE, True))
     assert warm_start["compiled"] == {}
     assert {"run_iterations", "walk_ants", "settle_iteration"} <= set(warm_start["loaded"])
+
+
+def test_the_split_warm_up_compiles_each_kernel_once_in_one_of_two_processes(tmp_path):
+    got = result(warm_in_fresh_process(tmp_path, NODE, True, split=True))
+    assert got["note"] == "", got["summary"]
+    assert got["steps"][0] == "two processes"
+    assert got["steps"][1:] == list(Selection.of(ColonyParams(**NODE), True).steps())
+    here, helper = set(got["here"]), set(got["helper"])
+    # the kernels the steps call from Python, split between the two; the caller of
+    # walk_ants and settle_iteration compiles here, once they are compiled
+    assert here | helper == set(NODE_KERNELS) and not here & helper, (here, helper)
+    assert "run_iterations" in here and helper
+    # every configured kernel exactly once: the helper's loaded here from numba's cache,
+    # none compiled a second time with other argument types
+    sigs = got["signatures"]
+    assert {k: sigs.get(k) for k in NODE_KERNELS} == dict.fromkeys(NODE_KERNELS, 1), sigs
+    for kernel in helper:
+        assert got["loaded"].get(kernel) == 1 and kernel not in got["compiled"], (kernel, got)
+    for kernel in here:
+        assert got["compiled"].get(kernel) == 1, (kernel, got)
+    assert {k: n for k, n in sigs.items() if n != 1} == {"grow": 2}, sigs
+    # the second warm-up finds everything compiled and starts no helper
+    assert got["again"] == {} and got["again_steps"][0] == "map"
+    assert "in two processes, here: " in got["summary"] and "helper: " in got["summary"]
+
+    # a later start loads everything from the cache the two processes filled, no helper
+    warm_start = result(warm_in_fresh_process(tmp_path, NODE, True, split=True))
+    assert warm_start["compiled"] == {} and warm_start["helper"] == {}, warm_start
+    assert set(NODE_KERNELS) - {"walk_ants", "settle_iteration"} <= set(warm_start["loaded"])
+
+
+def test_a_failing_helper_leaves_the_kernels_to_this_process(tmp_path):
+    failing = [sys.executable, "-c", "import sys; print('broken', file=sys.stderr); sys.exit(1)"]
+    got = result(warm_in_fresh_process(tmp_path, NODE, True, split=True, command=failing))
+    assert got["note"] == (
+        "the helper process failed (exit status 1 (broken)): the rest compiled here"
+    ), got["note"]
+    assert got["note"] in got["summary"]
+    assert got["helper"] == {} and got["loaded"] == {}
+    # the steps compiled what the helper did not, each once
+    sigs = got["signatures"]
+    assert {k: sigs.get(k) for k in NODE_KERNELS} == dict.fromkeys(NODE_KERNELS, 1), sigs
+    for kernel in NODE_KERNELS:
+        assert got["compiled"].get(kernel) == 1, (kernel, got["compiled"])
+
+
+_PARENT = """
+import sys, time
+from ehaco_ros.core import ColonyParams
+from ehaco_ros.settings import NODE_COLONY_DEFAULTS
+from ehaco_ros import warmup_split
+kw = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
+helper = warmup_split.Helper(warmup_split.params_json(ColonyParams(**kw)), True,
+                             ["settle_iteration"], warmup_split.helper_command())
+print(helper.pid, flush=True)
+time.sleep(600)
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"  # a zombie has ended (its new parent has not reaped it yet)
+
+
+def test_the_helper_ends_when_the_process_that_started_it_is_killed(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(REPO)}
+    parent = subprocess.Popen(
+        [sys.executable, "-c", _PARENT], env=env, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        pid = int(parent.stdout.readline())
+        time.sleep(3.0)  # the helper is importing or compiling settle_iteration (~10 s)
+        assert _alive(pid), "the helper ended before its parent"
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    deadline = time.monotonic() + 10.0
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(pid), f"helper {pid} outlived its killed parent"
