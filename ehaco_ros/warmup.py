@@ -191,11 +191,14 @@ def _compile_split(
     """Compile the kernels of `warm`'s steps in this process and a helper process at
     once (`warmup_split`); the steps then load the helper's from numba's cache. A kernel
     the helper did not write (it failed, or was stopped) compiles here in the steps."""
+    t0 = time.perf_counter()
     try:
         calls = recorded_calls(params, smoothing_on)
     except Exception as e:  # a kernel that runs only compiled: the steps compile in turn
         report.note = f"no compile split: the Python run failed ({type(e).__name__}: {e})"
         return
+    finally:
+        report.steps.append(("kernel calls", time.perf_counter() - t0))
     try:
         if all(c.cached() for c in calls.values()):
             return  # a later start: everything loads from the cache in the steps

@@ -110,20 +110,35 @@ def _argument_types(d: Dispatcher, pysig: inspect.Signature, args: tuple, kw: di
     )
 
 
+# Threads whose kernel calls belong to `record`'s run besides its own: the colony's
+# walker pool (colony._walk_pool), on which the walker-thread form walks.
+RUN_THREADS = "ehaco-walk"
+# How long another thread's kernel call waits for `record` to end before it runs as
+# Python too (a thread of the run that RUN_THREADS does not name: no deadlock).
+OTHER_THREAD_WAIT_S = 10.0
+
+
 def record(run: Callable[[], object], modules: Iterable[ModuleType]) -> dict[str, Call]:
     """Run `run` with every kernel of `modules` as its Python function, in every
     ehaco_ros module that refers to it, and return the kernels it called from Python
     (outside a kernel), in first-call order. Compiles nothing; restores the kernels
-    even when `run` raises. Call it while nothing else runs kernels."""
+    even when `run` raises. A kernel call from another thread meanwhile (the node's map
+    worker preparing a map) waits for the end (the kernels' globals are not numba's
+    while `run` runs, so nothing may compile) and then runs compiled."""
     found = kernels_of(modules)
     calls: dict[str, Call] = {}
     local = threading.local()  # the walker threads call kernels too
     lock = threading.Lock()
+    runner, over = threading.current_thread(), threading.Event()
 
     def python_mode(name: str, d: Dispatcher) -> Callable:
         py, pysig = d.py_func, inspect.signature(d.py_func)
 
         def call(*args: object, **kw: object) -> object:
+            t = threading.current_thread()
+            ours = t is runner or t.name.startswith(RUN_THREADS)
+            if not ours and over.wait(OTHER_THREAD_WAIT_S):
+                return d(*args, **kw)
             stack = local.__dict__.setdefault("stack", [])
             if stack:
                 with lock:
@@ -159,6 +174,7 @@ def record(run: Callable[[], object], modules: Iterable[ModuleType]) -> dict[str
     finally:
         for space, attr, value in patched:
             space[attr] = value
+        over.set()
     # a kernel's calls of recorded kernels (called from Python elsewhere too)
     for c in calls.values():
         c.calls &= set(calls)
@@ -247,7 +263,10 @@ def helper_env() -> dict[str, str]:
 
 
 def helper_command() -> list[str]:
-    return [sys.executable, "-m", "ehaco_ros.warmup_split"]
+    """This Python running this module; -P keeps the working directory off the path
+    (an ehaco_ros folder there would shadow this one, as -m puts it first)."""
+    safe = ["-P"] if sys.version_info >= (3, 11) else []
+    return [sys.executable, *safe, "-m", "ehaco_ros.warmup_split"]
 
 
 class Helper:
@@ -290,7 +309,7 @@ class Helper:
         rc = self.proc.wait()
         with self._cond:
             missing = [n for n in self.names if n not in self.done]
-            if rc != 0 or missing:
+            if (rc != 0 or missing) and not self.failure:  # not stopped by wait_for
                 last = self._stderr[-1].strip() if self._stderr else ""
                 self.failure = f"exit status {rc}" + (f" ({last})" if last else "")
             self._exited = True

@@ -12,8 +12,11 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
+
+import numpy as np
 
 from ehaco_ros.core import ColonyParams
 from ehaco_ros.settings import NODE_COLONY_DEFAULTS
@@ -124,8 +127,9 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
 def test_the_split_warm_up_compiles_each_kernel_once_in_one_of_two_processes(tmp_path):
     got = result(warm_in_fresh_process(tmp_path, NODE, True, split=True))
     assert got["note"] == "", got["summary"]
-    assert got["steps"][0] == "two processes"
-    assert got["steps"][1:] == list(Selection.of(ColonyParams(**NODE), True).steps())
+    # the kernels' calls found in Python, both processes compile, then the steps load
+    assert got["steps"][:2] == ["kernel calls", "two processes"]
+    assert got["steps"][2:] == list(Selection.of(ColonyParams(**NODE), True).steps())
     here, helper = set(got["here"]), set(got["helper"])
     # the kernels the steps call from Python, split between the two; the caller of
     # walk_ants and settle_iteration compiles here, once they are compiled
@@ -141,7 +145,7 @@ def test_the_split_warm_up_compiles_each_kernel_once_in_one_of_two_processes(tmp
         assert got["compiled"].get(kernel) == 1, (kernel, got)
     assert {k: n for k, n in sigs.items() if n != 1} == {"grow": 2}, sigs
     # the second warm-up finds everything compiled and starts no helper
-    assert got["again"] == {} and got["again_steps"][0] == "map"
+    assert got["again"] == {} and got["again_steps"][:2] == ["kernel calls", "map"]
     assert "in two processes, here: " in got["summary"] and "helper: " in got["summary"]
 
     # a later start loads everything from the cache the two processes filled, no helper
@@ -202,3 +206,55 @@ def test_the_helper_ends_when_the_process_that_started_it_is_killed(tmp_path):
     while _alive(pid) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not _alive(pid), f"helper {pid} outlived its killed parent"
+
+
+def test_the_split_uses_the_user_wide_cache_when_the_install_dir_is_not_writable(tmp_path):
+    # numba's cache locators without NUMBA_CACHE_DIR: next to the sources if writable,
+    # else the user's cache directory; the helper must pick the one this process picks
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env |= {
+        "NUMBA_CACHE_LOCATOR_CLASSES": "UserWideCacheLocator",  # as if not writable
+        "XDG_CACHE_HOME": str(tmp_path),
+        "PYTHONPATH": str(REPO),
+    }
+    args = (json.dumps(a) for a in (NODE, True, True, None))
+    out = subprocess.run(
+        [sys.executable, "-c", _CHILD, *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=True,
+    )
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["note"] == "" and got["helper"], got["summary"]
+    for kernel in got["helper"]:
+        assert got["loaded"].get(kernel) == 1, (kernel, got)
+    assert list((tmp_path / "numba").rglob("*.nbi")), "nothing in the user-wide cache"
+
+
+def test_a_kernel_call_from_another_thread_waits_for_the_python_run():
+    from ehaco_ros.core import kernels
+    from ehaco_ros.warmup_split import record
+
+    free = np.ones(16, dtype=np.uint8)
+    lmask = np.zeros(16, dtype=np.uint8)
+    seen = {}
+
+    def other() -> None:  # the node's map worker preparing a map meanwhile
+        kernels.legal_moves_into(free, 4, False, lmask)
+        seen["compiled"] = len(kernels.legal_moves_into.signatures)
+
+    def run() -> None:
+        kernels.legal_moves_into(free, 4, False, np.zeros(16, dtype=np.uint8))
+        t = threading.Thread(target=other)
+        t.start()
+        t.join(0.3)
+        seen["waited"] = t.is_alive()  # blocked until the kernels are numba's again
+        seen["thread"] = t
+
+    calls = record(run, (kernels,))
+    seen["thread"].join(120)
+    assert seen["waited"], "the other thread ran a kernel during the Python run"
+    assert seen["compiled"] >= 1 and lmask.any()  # it ran compiled, after the run
+    assert list(calls) == ["legal_moves_into"] and len(calls["legal_moves_into"].sigs) == 1
