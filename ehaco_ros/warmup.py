@@ -186,12 +186,18 @@ def recorded_calls(params: ColonyParams, smoothing_on: bool) -> dict[str, warmup
 
 
 def _compile_split(
-    params: ColonyParams, smoothing_on: bool, report: Report, command: Sequence[str]
+    params: ColonyParams,
+    smoothing_on: bool,
+    report: Report,
+    command: Sequence[str],
+    busy_check: bool,
 ) -> None:
     """Compile the kernels of `warm`'s steps in this process and a helper process at
     once (`warmup_split`); the steps then load the helper's from numba's cache. A kernel
-    the helper did not write (it failed, or was stopped) compiles here in the steps."""
+    the helper did not write (it failed, or was stopped) compiles here in the steps.
+    With `busy_check`, no helper starts unless a core was spare meanwhile."""
     t0 = time.perf_counter()
+    window = warmup_split.CpuWindow(colony.available_cores())
     try:
         calls = recorded_calls(params, smoothing_on)
     except Exception as e:  # a kernel that runs only compiled: the steps compile in turn
@@ -204,6 +210,13 @@ def _compile_split(
             return  # a later start: everything loads from the cache in the steps
     except Exception:  # numba's cache index unreadable: compile as if it were empty
         pass
+    spare = window.spare() if busy_check else None
+    if spare is not None and spare < warmup_split.SPARE_CORES:
+        report.note = (
+            f"no helper process: other processes kept the CPUs busy ({spare:.1f} of "
+            f"{window.cores} cores spare)"
+        )
+        return
     plan = warmup_split.split(calls)
     warmup_split.lock_cache_saves()
     t0 = time.perf_counter()
@@ -261,17 +274,19 @@ def warm(
 
     `split` (default: `split_by_default`) compiles them in this process and a
     helper process at once, when numba's cache does not hold them all yet
-    (`_compile_split`); `helper_command` replaces the helper's command (tests).
+    (`_compile_split`), and by default only if another core is spare;
+    `helper_command` replaces the helper's command (tests).
 
     Runs the walker-thread form by lowering `colony._INLINE_CELLS` for one plan: call it
     while no other plan runs (the node calls it before it is ready)."""
     report = Report(Selection.of(params, smoothing_on))
     before = _stats()
+    busy_check = split is None  # told to split: split even on a busy machine
     if split is None:
         split = split_by_default()
     if split:
         command = list(helper_command or warmup_split.helper_command())
-        _compile_split(params, smoothing_on, report, command)
+        _compile_split(params, smoothing_on, report, command, busy_check)
     for name, work in _steps(params, smoothing_on):
         t = time.perf_counter()
         work()

@@ -215,6 +215,50 @@ def split(calls: dict[str, Call], start_s: float = HELPER_START_S) -> Plan:
     return Plan(here[:n_needed] + callers + here[n_needed:], needed_first(helper))
 
 
+# --- a spare core ----------------------------------------------------------------
+
+# The helper needs a core that this process does not use: with less than this many
+# cores idle (or running niced work, which yields to it) while this process records
+# the kernels' calls, the other processes keep both cores busy and a helper only adds
+# its start and the callees both compile (measured: 10-30 % longer than one process
+# on a machine where other processes kept one of the two cores busy).
+SPARE_CORES = 0.5
+SAMPLE_S = 0.25  # the shortest window spare_cores measures (/proc/stat counts 10 ms)
+
+
+def cpu_ticks() -> tuple[int, int] | None:
+    """(ticks that other work cannot give up, all ticks) of all CPUs since boot from
+    /proc/stat: niced work, idle and I/O wait count as free; None where unreadable."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(v) for v in f.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+    user, nice, system, idle, iowait, irq, softirq, steal = (fields + [0] * 8)[:8]
+    return user + system + irq + softirq + steal, sum(fields)
+
+
+class CpuWindow:
+    """What other processes left of `cores` cores from its creation to `spare()`."""
+
+    def __init__(self, cores: int) -> None:
+        self.cores = cores
+        self.t0, self.own0, self.ticks0 = time.monotonic(), time.process_time(), cpu_ticks()
+
+    def spare(self) -> float | None:
+        """Cores free for a helper in the window (at least SAMPLE_S long: it waits the
+        rest): `cores`, less the one this process compiles on, less what other
+        processes ran; None where /proc/stat is unreadable."""
+        time.sleep(max(0.0, self.t0 + SAMPLE_S - time.monotonic()))
+        ticks1, own = cpu_ticks(), time.process_time() - self.own0
+        wall = time.monotonic() - self.t0
+        if self.ticks0 is None or ticks1 is None or wall <= 0:
+            return None
+        busy_s = (ticks1[0] - self.ticks0[0]) / os.sysconf("SC_CLK_TCK")
+        others = max(0.0, busy_s - own) / wall
+        return max(0.0, self.cores - 1 - others)
+
+
 # --- numba's cache, shared by two processes ---------------------------------------
 
 _locked = False

@@ -258,3 +258,24 @@ def test_a_kernel_call_from_another_thread_waits_for_the_python_run():
     assert seen["waited"], "the other thread ran a kernel during the Python run"
     assert seen["compiled"] >= 1 and lmask.any()  # it ran compiled, after the run
     assert list(calls) == ["legal_moves_into"] and len(calls["legal_moves_into"].sigs) == 1
+
+
+def test_no_core_is_spare_for_a_helper_while_other_processes_keep_the_cpus_busy():
+    from ehaco_ros.core.colony import available_cores
+    from ehaco_ros.warmup_split import SPARE_CORES, CpuWindow
+
+    cores = available_cores()
+    spin = [sys.executable, "-c", "while True: pass"]
+    spinners = [subprocess.Popen(spin) for _ in range(cores)]
+    try:
+        time.sleep(0.3)  # they run
+        window = CpuWindow(cores)
+        t = time.monotonic()
+        while time.monotonic() - t < 0.1:  # this process works too, as while recording
+            pass
+        spare = window.spare()
+    finally:
+        for p in spinners:
+            p.kill()
+            p.wait()
+    assert spare is not None and spare < SPARE_CORES, spare

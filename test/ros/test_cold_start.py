@@ -16,7 +16,6 @@ from checks import check_path
 from nav_msgs.srv import GetPlan
 from PIL import Image
 
-from ehaco_ros import warmup
 from ehaco_ros.testing.dds import (
     READY_TIMEOUT,
     GridMap,
@@ -90,11 +89,11 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         lines = planner.output().splitlines()
         said = next(i for i, line in enumerate(lines) if "specialisations compiled" in line)
         assert said < lines.index(ready)
-        if warmup.split_by_default():  # compiled in this process and a helper process
-            assert "in two processes, here: " in lines[said], lines[said]
-            assert "helper process failed" not in lines[said], lines[said]
-        else:
-            assert "0 loaded from numba's cache" in lines[said], lines[said]
+        # compiled in the node and a helper process at once, or in the node alone (one
+        # core, or other processes kept the CPUs busy): the helper's kernels are loaded
+        two = "in two processes, here: " in lines[said]
+        assert two or "0 loaded from numba's cache" in lines[said], lines[said]
+        assert "helper process failed" not in lines[said], lines[said]
         assert "algorithm ehaco, heuristic geodesic, a traversal cost, smoothing" in lines[said]
     finally:
         probe.close()
