@@ -9,10 +9,12 @@
 A fresh install has no numba cache, so the node's first start compiles its kernels;
 later starts load them from numba's on-disk cache. Every run is a fresh process with
 NUMBA_CACHE_DIR set to a new empty directory (cold) or to one that a cold run filled
-(warm, the same-run reference). `--split` runs each part with the warm-up's compile
-split over two processes (`on`, ehaco_ros.warmup_split; the default with two cores),
-without it (`off`, EHACO_WARMUP_SPLIT=0), or both in turn in the same run; CPU seconds
-count the helper process too. Parts (`--parts`, all by default):
+(warm, the same-run reference). `--split` runs each part as the node starts by default
+(`auto`: the warm-up's compile split over two processes when a core is spare,
+ehaco_ros.warmup_split), with the split always (`on`, EHACO_WARMUP_SPLIT=1) or never
+(`off`, EHACO_WARMUP_SPLIT=0), several in turn in the same run; CPU seconds count the
+helper process too (the warm-up part also prints the warm-up process's own). Parts
+(`--parts`, all by default):
 
 * `node`: what a user sees. The installed `planner` executable (the console script
   next to this Python, as the ROS tests run it; EHACO_PLANNER overrides) starts with
@@ -79,19 +81,20 @@ else:
     warmup()
     smoothing.warmup()
 c1, w1 = cpu(), time.perf_counter()
+own = resource.getrusage(resource.RUSAGE_SELF)
 sigs = {n: len(f.signatures) for m in (kernels, smoothing) for n, f in vars(m).items()
         if hasattr(f, "signatures")}
-print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "specialisations": sum(sigs.values()),
+print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "own_cpu_s": own.ru_utime + own.ru_stime,
+                  "specialisations": sum(sigs.values()),
                   "walk": sigs["walk"], "run_iterations": sigs["run_iterations"]}))
 """
 
 
-def child_env(cache: str, split: str = "on") -> dict[str, str]:
-    env = {
-        **os.environ,
-        "NUMBA_CACHE_DIR": cache,
-        "EHACO_WARMUP_SPLIT": "1" if split == "on" else "0",
-    }
+def child_env(cache: str, split: str = "auto") -> dict[str, str]:
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    env.pop("EHACO_WARMUP_SPLIT", None)
+    if split != "auto":
+        env["EHACO_WARMUP_SPLIT"] = "1" if split == "on" else "0"
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH")) if p)
     return env
 
@@ -230,7 +233,8 @@ def print_warmup(part: str, rows: list[tuple[str, str, dict]]) -> None:
                 f"run_iterations {r['run_iterations']})"
             )
         print(
-            f"  split {split:3s} {kind}: wall {r['wall_s']:6.2f} s, CPU {r['cpu_s']:6.2f} s{counts}"
+            f"  split {split:4s} {kind}: wall {r['wall_s']:6.2f} s, CPU {r['cpu_s']:6.2f} s "
+            f"(this process {r['own_cpu_s']:5.2f} s){counts}"
         )
     for split in dict.fromkeys(s for s, _, _ in rows):
         cold = statistics.median(r["wall_s"] for s, k, r in rows if s == split and k == "cold")
@@ -283,7 +287,7 @@ def run_node_part(repeats: int, size: int, timeout: float, splits: list[str]) ->
             else "no parameter read before ready"
         )
         print(
-            f"  split {split:3s} {kind}: endpoints up {m.get('up', nan):5.2f} s, service "
+            f"  split {split:4s} {kind}: endpoints up {m.get('up', nan):5.2f} s, service "
             f"discovered {m['service']:5.2f} s, ready {m.get('ready', nan):5.2f} s, first "
             f"Success {m['success']:5.2f} s; planner CPU {m['cpu_s']:5.2f} s; {reads}\n"
             f"        node: {said}"
@@ -306,9 +310,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--split",
         nargs="+",
-        choices=("on", "off"),
-        default=["on"],
-        help="the warm-up's compile split over two processes; both: in turn, same run",
+        choices=("auto", "on", "off"),
+        default=["auto"],
+        help="the warm-up's compile split over two processes: the node's default (auto: "
+        "if a core is spare), always, never; several: in turn, in the same run",
     )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")

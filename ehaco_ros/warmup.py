@@ -18,9 +18,9 @@ Python, so compiling the chunked form compiles the walker-thread form too; runni
 as well costs milliseconds and makes sure a large map's first plan compiles nothing.
 
 With two cores, a first start (numba's cache lacks a kernel of the configuration)
-compiles in two processes at once: this one and a helper that writes its part to numba's
-cache, which the steps then load (`warmup_split`; about halves the first start's compile
-wall time). Numba's typing and lowering hold the GIL, so threads would not help.
+compiles in two processes at once when another core is spare: this one and a helper
+that writes its part to numba's cache, which the steps then load (`warmup_split`).
+Numba's typing and lowering hold the GIL, so threads would not help.
 
 ROS-free, like `pipeline`; a tiny map stands in for the real one, since numba compiles
 for argument types, not sizes.
@@ -252,13 +252,17 @@ def _compile_split(
         )
 
 
-SPLIT_ENV = "EHACO_WARMUP_SPLIT"  # "0": compile in this process only (comparisons)
+# "0": compile in this process only; "1": split even without a spare core (comparisons)
+SPLIT_ENV = "EHACO_WARMUP_SPLIT"
 
 
-def split_by_default() -> bool:
-    """Whether `warm` splits the compile over two processes unless told: with two cores
-    or more, unless the environment's EHACO_WARMUP_SPLIT is "0"."""
-    return os.environ.get(SPLIT_ENV, "") != "0" and colony.available_cores() >= 2
+def split_by_default() -> bool | None:
+    """What `warm` does unless told: True (split), False (one process), None (split if
+    a core is spare): EHACO_WARMUP_SPLIT "1" or "0", else None with two cores or more."""
+    told = os.environ.get(SPLIT_ENV, "")
+    if told in ("0", "1"):
+        return told == "1"
+    return None if colony.available_cores() >= 2 else False
 
 
 def warm(
@@ -272,21 +276,20 @@ def warm(
     on a tiny map, as the node runs them (`Pipeline.plan_cells` with a CancelToken, then
     the final path's smoothing and cost); returns what it did.
 
-    `split` (default: `split_by_default`) compiles them in this process and a
-    helper process at once, when numba's cache does not hold them all yet
-    (`_compile_split`), and by default only if another core is spare;
-    `helper_command` replaces the helper's command (tests).
+    `split` True compiles them in this process and a helper process at once when
+    numba's cache does not hold them all yet (`_compile_split`), False in this process
+    only, None (the default) as `split_by_default` says: by default, split when a core
+    is spare. `helper_command` replaces the helper's command (tests).
 
     Runs the walker-thread form by lowering `colony._INLINE_CELLS` for one plan: call it
     while no other plan runs (the node calls it before it is ready)."""
     report = Report(Selection.of(params, smoothing_on))
     before = _stats()
-    busy_check = split is None  # told to split: split even on a busy machine
     if split is None:
         split = split_by_default()
-    if split:
+    if split is not False:  # None: if a core is spare
         command = list(helper_command or warmup_split.helper_command())
-        _compile_split(params, smoothing_on, report, command, busy_check)
+        _compile_split(params, smoothing_on, report, command, split is None)
     for name, work in _steps(params, smoothing_on):
         t = time.perf_counter()
         work()

@@ -217,12 +217,12 @@ def split(calls: dict[str, Call], start_s: float = HELPER_START_S) -> Plan:
 
 # --- a spare core ----------------------------------------------------------------
 
-# The helper needs a core that this process does not use: with less than this many
-# cores idle (or running niced work, which yields to it) while this process records
-# the kernels' calls, the other processes keep both cores busy and a helper only adds
-# its start and the callees both compile (measured: 10-30 % longer than one process
-# on a machine where other processes kept one of the two cores busy).
-SPARE_CORES = 0.5
+# The helper needs a core that this process does not use: the split gives it about half
+# of the work, so on a fraction f of a core its half takes 1/f as long and the node waits
+# for it. With less than this many cores idle (or running niced work, which yields to
+# it) while this process records the kernels' calls, no helper starts (measured: 10-30 %
+# longer than one process where other processes kept one of the two cores busy).
+SPARE_CORES = 0.75
 SAMPLE_S = 0.25  # the shortest window spare_cores measures (/proc/stat counts 10 ms)
 
 
