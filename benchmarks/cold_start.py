@@ -68,7 +68,10 @@ def cpu():
     return sum(r.ru_utime + r.ru_stime for r in
                (resource.getrusage(resource.RUSAGE_SELF),
                 resource.getrusage(resource.RUSAGE_CHILDREN)))
-c0, w0 = cpu(), time.perf_counter()
+def own():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+c0, w0, o0 = cpu(), time.perf_counter(), own()
 from ehaco_ros.core import kernels, smoothing
 if sys.argv[1] == "warmup":
     from ehaco_ros.core import ColonyParams
@@ -80,11 +83,10 @@ else:
     from ehaco_ros.core import warmup
     warmup()
     smoothing.warmup()
-c1, w1 = cpu(), time.perf_counter()
-own = resource.getrusage(resource.RUSAGE_SELF)
+c1, w1, o1 = cpu(), time.perf_counter(), own()
 sigs = {n: len(f.signatures) for m in (kernels, smoothing) for n, f in vars(m).items()
         if hasattr(f, "signatures")}
-print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "own_cpu_s": own.ru_utime + own.ru_stime,
+print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "own_cpu_s": o1 - o0,
                   "specialisations": sum(sigs.values()),
                   "walk": sigs["walk"], "run_iterations": sigs["run_iterations"]}))
 """
