@@ -5,7 +5,7 @@ cache, and the node then loads the helper's part from there.
 Why a process: numba's typing and lowering hold the GIL, so a second thread compiles
 nothing in parallel; a second interpreter does. Numba looks a signature up in its disk
 cache the first time a dispatcher compiles it in a process, so the node must not ask for
-a helper kernel's signature before the helper has written it (`Split.wait_for`).
+a helper kernel's signature before the helper has written it (`Helper.wait_for`).
 
 Which kernels and which signatures: `record` runs the warm-up's steps once with every
 kernel of `modules` swapped for its pure-Python function (milliseconds on the warm-up's
@@ -22,7 +22,9 @@ as `grow`, would otherwise race for one index file and data file number).
 
 The helper (`python -m ehaco_ros.warmup_split`) prints one JSON line per kernel it
 compiled, exits when its stdin closes (the node stopped or died: no orphan), and its
-failure only costs time: every kernel it did not write compiles in the node.
+failure only costs time: every kernel it did not write compiles in the node. It needs a
+core of its own (`CpuWindow`, `SPARE_CORES`): on a core shared with other processes its
+half of the work takes longer than the node's and the node waits for it.
 """
 
 from __future__ import annotations
@@ -78,11 +80,13 @@ class Call:
     calls: set[str] = field(default_factory=set)  # recorded kernels it calls
 
     def compile(self) -> None:
+        """Compile (or load from numba's cache) every recorded signature."""
         for sig in self.sigs:
             self.dispatcher.compile(sig)
 
     def cached(self) -> bool:
-        """Whether numba's disk cache holds every signature (read from its index)."""
+        """Whether numba's disk cache holds every signature (read from its index, through
+        numba's private cache API: the caller takes an error for "not cached")."""
         cache = self.dispatcher._cache
         index = cache._cache_file._load_index()
         codegen = self.dispatcher.targetctx.codegen()

@@ -279,3 +279,18 @@ def test_no_core_is_spare_for_a_helper_while_other_processes_keep_the_cpus_busy(
             p.kill()
             p.wait()
     assert spare is not None and spare < SPARE_CORES, spare
+
+
+def test_the_split_balances_compile_seconds_and_compiles_callers_here_last():
+    from ehaco_ros.warmup_split import COST_S, HELPER_START_S, Call, split
+
+    calls = {n: Call(n, None) for n in NODE_KERNELS}
+    calls["run_iterations"].calls = {"walk_ants", "settle_iteration"}
+    plan = split(calls)
+    assert sorted(plan.here + plan.helper) == sorted(NODE_KERNELS)
+    # the two largest, both needed by run_iterations, compile at once and first
+    assert {plan.here[0], plan.helper[0]} == {"walk_ants", "settle_iteration"}
+    assert plan.here.index("run_iterations") >= 1 and "run_iterations" not in plan.helper
+    here = sum(COST_S[n] for n in plan.here)
+    helper = HELPER_START_S + sum(COST_S[n] for n in plan.helper)
+    assert abs(here - helper) <= min(COST_S.values()) + 1.0, (plan, here, helper)
