@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ehaco_ros.core import ColonyParams
 from ehaco_ros.settings import NODE_COLONY_DEFAULTS
@@ -264,6 +265,8 @@ def test_no_core_is_spare_for_a_helper_while_other_processes_keep_the_cpus_busy(
     from ehaco_ros.core.colony import available_cores
     from ehaco_ros.warmup_split import SPARE_CORES, CpuWindow
 
+    if os.nice(0) > 0:  # the spinners would inherit it, and niced work counts as free
+        pytest.skip("the test process runs niced")
     cores = available_cores()
     spin = [sys.executable, "-c", "while True: pass"]
     spinners = [subprocess.Popen(spin) for _ in range(cores)]
