@@ -133,6 +133,20 @@ class _Cancelled(Exception):
     pass
 
 
+def error_detail(e: Exception) -> str:
+    """The one-line reason of a refusal: an InputError's own text, any other exception
+    (a bug) with its type's name."""
+    return str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
+
+
+def rejection(source: str, outcome: Outcome, detail: str, rid: str = "") -> tuple[str, Report]:
+    """The error line and the outcome of a message that cannot be used (`rid` defaults
+    to `source`, the topic or service it came on)."""
+    rid = rid or source
+    report = Report(outcome, detail, Request(source, rid, None, None, None))
+    return f"{rid} rejected: {outcome.label}: {detail}", report
+
+
 def map_problem(settings: Settings, width: int, height: int) -> str | None:
     """Why a map of width x height cells cannot be planned on with `settings` under
     their memory budget (None: it can)."""
@@ -349,8 +363,7 @@ class Scheduler:
                     settings.colony.cost_weight > 0,
                 )
             except Exception as e:
-                detail = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
-                self.reject(source, Outcome.INVALID_MAP, detail)
+                self.reject(source, Outcome.INVALID_MAP, error_detail(e))
                 continue
             self.install_map(grid, source, pipeline)
 
@@ -430,9 +443,8 @@ class Scheduler:
 
     def reject(self, source: str, outcome: Outcome, detail: str, rid: str = "") -> None:
         """A message that cannot be used: one error line and one outcome."""
-        rid = rid or source
-        self._out.log("error", f"{rid} rejected: {outcome.label}: {detail}")
-        report = Report(outcome, detail, Request(source, rid, None, None, None))
+        line, report = rejection(source, outcome, detail, rid)
+        self._out.log("error", line)
         with self._lock:
             self._publish_outcome(report)
 
@@ -634,7 +646,7 @@ class Scheduler:
 
     def _cancelled(self, report: Report) -> Report:
         report.outcome = Outcome.CANCELLED
-        if self._stopping or not self._live():
+        if not self._live():
             report.detail = "the node is shutting down"
         elif not self._active:
             report.detail = "the planner was deactivated"

@@ -53,7 +53,7 @@ from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Route
 from ehaco_ros.ros import convert, diagnostics
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
-from ehaco_ros.scheduler import Report, Request, Scheduler, map_problem
+from ehaco_ros.scheduler import Report, Scheduler, error_detail, map_problem, rejection
 
 NODE_NAME = "ehaco_planner"
 EXECUTOR_THREADS = 6  # >= 2 + the number of make_plan calls that may wait at once
@@ -94,7 +94,8 @@ class PlannerNode(LifecycleNode):
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._map_yaml_loaded: tuple[str, MapGrid] | None = None  # checked by on-set
         self._scheduler: Scheduler | None = None  # from configure to cleanup
-        self._endpoints: list = []  # subscriptions and the service, from configure
+        self._subscriptions: list = []  # from configure to cleanup
+        self._service = None  # make_plan, from configure to cleanup
         self._map_pub = None
         self._map_yaml_grid: MapGrid | None = None  # the map_yaml map, published on activate
         # Not a lifecycle publisher: a refused parameter or request gets its outcome in
@@ -163,12 +164,12 @@ class PlannerNode(LifecycleNode):
         if scheduler is not None:
             scheduler.stop()
             scheduler.clear()
-        for e in self._endpoints:
-            if hasattr(e, "srv_type"):
-                self.destroy_service(e)
-            else:
-                self.destroy_subscription(e)
-        self._endpoints = []
+        for sub in self._subscriptions:
+            self.destroy_subscription(sub)
+        self._subscriptions = []
+        if self._service is not None:
+            self.destroy_service(self._service)
+            self._service = None
         for pub in (getattr(self, "_plan_pub", None), getattr(self, "_pheromone_pub", None)):
             if pub is not None:
                 self.destroy_lifecycle_publisher(pub)
@@ -204,7 +205,7 @@ class PlannerNode(LifecycleNode):
     def _create_endpoints(self) -> None:
         group = MutuallyExclusiveCallbackGroup()
         sub = self.create_subscription
-        self._endpoints = [
+        self._subscriptions = [
             sub(
                 OccupancyGrid,
                 "map",
@@ -251,7 +252,7 @@ class PlannerNode(LifecycleNode):
                 durability=durability,
             )
             hint = "reliable + " + ("transient local" if tl else "volatile")
-            self._endpoints.append(
+            self._subscriptions.append(
                 sub(
                     PoseWithCovarianceStamped,
                     pose_topic,
@@ -263,14 +264,12 @@ class PlannerNode(LifecycleNode):
                     ),
                 )
             )
-        self._endpoints.append(
-            self.create_service(
-                GetPlan,
-                "make_plan",
-                self._on_make_plan,
-                qos_profile=SERVICE_QOS,
-                callback_group=ReentrantCallbackGroup(),
-            )
+        self._service = self.create_service(
+            GetPlan,
+            "make_plan",
+            self._on_make_plan,
+            qos_profile=SERVICE_QOS,
+            callback_group=ReentrantCallbackGroup(),
         )
 
     # --- parameters ---------------------------------------------------------------
@@ -366,8 +365,7 @@ class PlannerNode(LifecycleNode):
             w, h, _res = convert.check_map_size(msg)
             problem = scheduler.map_problem(w, h)
         except Exception as e:
-            detail = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
-            self._reject("map", Outcome.INVALID_MAP, detail)
+            self._reject("map", Outcome.INVALID_MAP, error_detail(e))
             return
         if problem:
             self._reject("map", Outcome.INVALID_MAP, problem)
@@ -379,8 +377,7 @@ class PlannerNode(LifecycleNode):
         try:
             goal = convert.pose2d(msg.pose, msg.header.frame_id, "goal")
         except Exception as e:
-            detail = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
-            self._reject("goal_pose", Outcome.INVALID_GOAL, detail)
+            self._reject("goal_pose", Outcome.INVALID_GOAL, error_detail(e))
             return
         if scheduler is not None:
             scheduler.set_goal(goal)
@@ -390,8 +387,7 @@ class PlannerNode(LifecycleNode):
         try:
             start = convert.pose2d(msg.pose.pose, msg.header.frame_id, "start")
         except Exception as e:
-            detail = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
-            self._reject(source, Outcome.INVALID_START, detail)
+            self._reject(source, Outcome.INVALID_START, error_detail(e))
             return
         if scheduler is not None:
             scheduler.set_start(start)
@@ -445,10 +441,11 @@ class PlannerNode(LifecycleNode):
         return grid.frame_id if grid is not None else "map"
 
     def _reject(self, source: str, outcome: Outcome, detail: str, rid: str = "") -> None:
-        """A message the node cannot use: one error line and one diagnostics status."""
-        rid = rid or source
-        self.get_logger().error(f"{rid} rejected: {outcome.label}: {detail}")
-        self._publish_outcome(Report(outcome, detail, Request(source, rid, None, None, None)))
+        """A message the node cannot use: one error line and one diagnostics status (in
+        every lifecycle state: the scheduler's `reject` exists only once configured)."""
+        line, report = rejection(source, outcome, detail, rid)
+        self.get_logger().error(line)
+        self._publish_outcome(report)
 
     def _publish_outcome(self, report: Report) -> None:
         if self._alive():
@@ -502,8 +499,8 @@ class _Outputs:
         if source == "map_yaml":
             if node._map_pub is None:
                 node._map_pub = node.create_lifecycle_publisher(OccupancyGrid, "map", LATCHED)
-                if node._state_machine.current_state[1] == "active":
-                    node._map_pub.on_activate(None)
+                if node._scheduler is not None and node._scheduler.active:
+                    node._map_pub.on_activate(None)  # created after activate enabled the rest
             node._map_yaml_grid = grid
             node._map_pub.publish(convert.grid_to_msg(grid, node._now()))
 
