@@ -81,6 +81,8 @@
     backtracking: true
     # path merging strategy (Step 6, eq (12)-(13))
     merging: true
+    # merge over every cell within one move of the ants' paths too (on in the node and for geodesic CLI plans)
+    merge_neighbours: true
     # geometric shortcutting of ant paths (Step 6)
     geometric: true
     # diagonal moves past a blocked side cell

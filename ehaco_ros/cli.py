@@ -204,6 +204,7 @@ def _colony_params(args: argparse.Namespace, settings: Settings | None = None) -
     if kw.get("heuristic") == "geodesic":
         kw.setdefault("epsilon", GEODESIC_EPSILON)
         kw.setdefault("stop_at_optimum", True)  # the field at the start is the optimum
+        kw.setdefault("merge_neighbours", True)  # ... which the wider merge meets sooner
     return params_for(str(kw.pop("algorithm", "ehaco")), **kw)
 
 

@@ -37,6 +37,7 @@ from ehaco_ros.core import (
     reachable,
     smoothing,
 )
+from ehaco_ros.core.colony import prepare_working_arrays
 from ehaco_ros.core.grid import costmap_cost, inflate, inflation_cost
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.mapgrid import MapGrid
@@ -543,7 +544,13 @@ class Pipeline:
                 self._prepared.popitem(last=False)
         return grid
 
-    def prepare(self, options: MaskOptions, allow_cut: bool, weighted: bool = False) -> None:
+    def prepare(
+        self,
+        options: MaskOptions,
+        allow_cut: bool,
+        weighted: bool = False,
+        colony: ColonyParams | None = None,
+    ) -> None:
         """Do the per-map work now, so that plans on this map start from it.
 
         Parameters
@@ -553,12 +560,17 @@ class Pipeline:
             The move rule's corner cutting.
         weighted : bool, optional
             Also compute the traversal cost (for plans with a cost_weight).
+        colony : ColonyParams, optional
+            Also allocate the working arrays of a plan with these parameters
+            (`colony.prepare_working_arrays`).
         """
         key, _raw, free = self.masks(options)
         cost = None
         if weighted:
             key, cost = self._with_cost(key, options)
-        self.prepared(key, free, allow_cut, cost)
+        prepared = self.prepared(key, free, allow_cut, cost)
+        if colony is not None:
+            prepare_working_arrays(prepared, colony)
 
     def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
         """Why a (row, col) cell is not free, as the end of a one-line message.

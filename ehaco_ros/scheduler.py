@@ -361,6 +361,7 @@ class Scheduler:
                     settings.mask_options(),
                     settings.colony.allow_corner_cutting,
                     settings.colony.cost_weight > 0,
+                    settings.colony,
                 )
             except Exception as e:
                 self.reject(source, Outcome.INVALID_MAP, error_detail(e))

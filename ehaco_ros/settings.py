@@ -129,6 +129,7 @@ NODE_COLONY_DEFAULTS: dict[str, object] = {
     "cost_weight": 2.0,
     "time_budget": 2.0,
     "stop_at_optimum": True,
+    "merge_neighbours": True,
     "seed": -1,
 }
 
@@ -269,6 +270,10 @@ DOC_NOTES: dict[str, str] = {
     "the optimum's cost under the plan's move model, so a plan ends with its first optimal "
     "path; otherwise it is the octile distance. The core's default is false, so the paper's "
     "experiments run every iteration",
+    "merge_neighbours": "Beyond the paper: the merge (Step 6) searches every cell within one "
+    "move of the ants' paths, with every legal move between them, so a plan meets its lower "
+    "bound in fewer iterations (on a 16 M-cell map, in its first). The core's default is "
+    "false (the paper's merge along the ants' moves)",
 }
 
 

@@ -329,13 +329,22 @@ class _Scratch(NamedTuple):
     stamps: list[np.ndarray]
 
 
-def _scratch(grid: PreparedGrid, walkers: int, rules: K.Rules) -> _Scratch:
-    """Zeroed working arrays for a plan on `grid`: the grid's spare set when it fits,
-    else new ones (np.full, not np.zeros: written once here, sequentially, the pages are
-    not faulted in one by one where a path first touches them)."""
+def _walkers(params: ColonyParams, spread: int) -> int:
+    """Walker threads of a plan. A spread (ACO-PDG) writes pheromone during the walk and
+    the next ant sees it, so the ants walk one after another; every other rule only
+    reads shared state."""
+    threads = params.threads if params.threads > 0 else available_cores()
+    return 1 if spread != K.Spread.NONE else max(1, min(threads, params.ants))
+
+
+def _scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -> _Scratch:
+    """Zeroed working arrays for a plan on `grid` with `walkers` and the rule components
+    `deposit` and `merging`: the grid's spare set when it fits, else new ones (np.full,
+    not np.zeros: written once here, sequentially, the pages are not faulted in one by
+    one where a path first touches them)."""
     n = grid.cells
-    combine_max = rules.deposit == K.Deposit.DIFFUSE_MAX
-    merging = rules.merging != K.Merging.NONE
+    combine_max = deposit == K.Deposit.DIFFUSE_MAX
+    merging = merging != K.Merging.NONE
     key = (walkers, combine_max, merging)
     spare = grid.take_spare(key)
     if spare is not None:
@@ -350,6 +359,17 @@ def _scratch(grid: PreparedGrid, walkers: int, rules: K.Rules) -> _Scratch:
         parent=np.full(n if merging else 0, 0, dtype=np.uint8),
         stamps=[np.full(n, 0, dtype=np.int32) for _ in range(walkers)],
     )
+
+
+def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
+    """Allocate the per-cell working arrays of a plan with `params` on `grid` now and keep
+    them as the grid's spare set, which the next such plan takes. Called where a map is
+    prepared (the node's map worker), so that the first plan on a large map does not pay
+    for them: on a 16 M-cell map they are 290 MB, a third of a second to write."""
+    comp = variants.get(params.algorithm).composition(params)
+    walkers = _walkers(params, int(comp.spread))
+    scratch = _scratch(grid, walkers, int(comp.deposit), int(comp.merging))
+    grid.keep_spare(scratch.key, scratch)
 
 
 class CancelToken:
@@ -391,13 +411,10 @@ class _Run:
         self.params, self.grid, self.start, self.goal = params, grid, start, goal
         self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
         self.token, self.chunked = token, chunked
-        threads = params.threads if params.threads > 0 else available_cores()
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
         self.kgrid = grid.weighted(params.cost_weight)
-        # A spread (ACO-PDG) writes pheromone during the walk and the next ant sees it,
-        # so the ants walk one after another; every other rule only reads shared state.
-        walkers = 1 if rules.spread != K.Spread.NONE else max(1, min(threads, params.ants))
-        self.scratch = _scratch(grid, walkers, rules)
+        walkers = _walkers(params, rules.spread)
+        self.scratch = _scratch(grid, walkers, rules.deposit, rules.merging)
         self.walks = _Walks(
             grid,
             self.kgrid,

@@ -109,6 +109,9 @@ class Merging(IntEnum):
 
     NONE = 0
     MOVE_UNION = 1  # the shortest path over every move of the iteration's ants
+    # MOVE_UNION, and every legal move between the cells within one move of that graph:
+    # a local search around the ants' paths (`widen_union`), not in the paper
+    NEIGHBOURHOOD = 2
 
 
 VIS_EQ8 = int(Visibility.EQ8)
@@ -122,7 +125,8 @@ OPTIMISE_SHORTCUT = int(Optimise.SHORTCUT)
 DEPOSIT_PATH = int(Deposit.PATH)
 DEPOSIT_DIFFUSE_MAX = int(Deposit.DIFFUSE_MAX)
 DEPOSIT_RAW_AND_OPTIMISED = int(DepositPaths.RAW_AND_OPTIMISED)
-MERGE_MOVE_UNION = int(Merging.MOVE_UNION)
+MERGE_NONE = int(Merging.NONE)
+MERGE_NEIGHBOURHOOD = int(Merging.NEIGHBOURHOOD)
 
 # Walk outcomes.
 WALK_ARRIVED = 0
@@ -768,7 +772,7 @@ def walk(
 
     Candidates are eq (1): legal, unvisited neighbours, picked by `roulette` on the eq (3)
     weights tau^alpha * eta^beta. A blocked ant backtracks (Step 5): it pops its path;
-    the popped cell stays tabu, so it is a proven dead end. With `Merging.MOVE_UNION`,
+    the popped cell stays tabu, so it is a proven dead end. With merging (`Merging`),
     every forward move is logged as cur * 8 + k for path merging.
 
     Returns (outcome, n, steps, entered, n_log, x). WALK_FULL: `path` or `log` has no
@@ -798,7 +802,7 @@ def walk(
     visibility = rules.visibility
     eps = rules.eps
     backtracking = rules.dead_end == DEAD_END_BACKTRACK
-    record = rules.merging == MERGE_MOVE_UNION
+    record = rules.merging != MERGE_NONE
     eta_field = rules.eta_field
     restrict = rules.restrict
     while True:
@@ -993,7 +997,7 @@ def walk_ants(
     eq (7) lengths of those paths.
     """
     m = a1 - a0
-    record = rules.merging == MERGE_MOVE_UNION
+    record = rules.merging != MERGE_NONE
     raw_too = rules.deposit_paths == DEPOSIT_RAW_AND_OPTIMISED
     recs = np.zeros((m, N_REC), dtype=np.int64)
     costs = np.full(m, np.inf, dtype=np.float64)
@@ -1201,6 +1205,44 @@ def add_path_moves(
     return touched, add_moves(moves, log, np.int64(0), k, grid.wp, touched, nt)
 
 
+@nb.njit(**_JIT)
+def widen_union(grid: Grid, moves: np.ndarray, touched: np.ndarray, nt: int) -> tuple:
+    """`Merging.NEIGHBOURHOOD`: grow the merge graph (cells touched[:nt] with their move
+    bits in `moves`) to every cell within one legal move of it, with every legal move
+    between two of its cells. The merged path is then the cheapest path within one cell
+    of the ants' paths and the best path so far, not only along their moves: a path that
+    runs one cell beside the optimum for a stretch, which no single move can repair and
+    which ants in open space meet again and again, is repaired in the same iteration.
+    The graph stays symmetric (legal moves are). Returns (touched, nt), grown."""
+    off = offsets(grid.wp)
+    lmask = grid.lmask
+    touched = grow(touched, nt * 9 + 1)
+    n0 = nt
+    # every legal move of a graph cell (its new neighbours join the list); then the moves
+    # between two new cells (a cell is in the graph once it has a move bit)
+    for i in range(n0):
+        u = touched[i]
+        bits = lmask[u]
+        for k in range(8):
+            if (bits >> k) & 1:
+                v = u + off[k]
+                if moves[v] == 0:
+                    touched[nt] = v
+                    nt += 1
+                moves[u] |= np.uint8(1 << k)
+                moves[v] |= np.uint8(1 << OPP[k])
+    for i in range(n0, nt):
+        v = touched[i]
+        bits = lmask[v]
+        for k in range(8):
+            if (bits >> k) & 1:
+                w = v + off[k]
+                if moves[w] != 0:
+                    moves[v] |= np.uint8(1 << k)
+                    moves[w] |= np.uint8(1 << OPP[k])
+    return touched, nt
+
+
 @nb.njit(inline="always", **_JIT)
 def _merge_h(hf: float, v: int, wp: int, gr: int, gc: int) -> float:
     """The merge's A* heuristic at cell v, given hf = merge_h[v] (inf without a field; see
@@ -1396,7 +1438,7 @@ def settle_iteration(
     stats = col.stats
     moves = col.moves
     m_ants = recs.shape[0]
-    record = rules.merging == MERGE_MOVE_UNION
+    record = rules.merging != MERGE_NONE
     stats[STAT_ARRIVALS] = 0
     col.iteration_best[0] = np.inf
     nt = np.int64(0)  # see _JIT
@@ -1434,6 +1476,8 @@ def settle_iteration(
     if record:
         if col.best_len[0] > 0:
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
+        if rules.merging == MERGE_NEIGHBOURHOOD:
+            touched, nt = widen_union(grid, moves, touched, nt)
         buf = grow(buf, 2 * nt + 2)
         m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
     n_dl = np.int64(0)  # see _JIT

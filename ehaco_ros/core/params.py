@@ -160,6 +160,12 @@ class ColonyParams:
         The backtracking strategy (Step 5). Default True.
     merging : bool
         The path merging strategy (Step 6, eq (12)-(13)). Default True.
+    merge_neighbours : bool
+        Merge over every cell within one move of the ants' paths too, with every legal
+        move between them (not in the paper): a local search that repairs a path
+        running one cell beside the optimum, so a plan meets its lower bound in fewer
+        iterations. Default False (the paper's merging); on in the node and in the
+        CLI's geodesic plans.
     geometric : bool
         Geometric shortcutting of ant paths (Step 6). Default True.
     allow_corner_cutting : bool
@@ -224,6 +230,15 @@ class ColonyParams:
     )
     backtracking: bool = param(True, "backtracking strategy (Step 5)")
     merging: bool = param(True, "path merging strategy (Step 6, eq (12)-(13))")
+    # Beyond the paper: the merge graph grown by one cell around the ants' paths. In open
+    # space ants keep running a cell beside the optimum for a stretch, which the paper's
+    # merge (along their moves) cannot repair; this one does, in the same iteration.
+    merge_neighbours: bool = param(
+        False,
+        "merge over every cell within one move of the ants' paths too (on in the node "
+        "and for geodesic CLI plans)",
+        negatable=True,
+    )
     geometric: bool = param(True, "geometric shortcutting of ant paths (Step 6)")
     allow_corner_cutting: bool = param(False, "diagonal moves past a blocked side cell")
     max_steps: int = param(

@@ -67,7 +67,8 @@ class Composition:
     optimise: Optimise | None = None  # switch geometric: SHORTCUT / NONE
     deposit: Deposit | None = None  # switches diffusion, diffusion_combine
     deposit_paths: DepositPaths | None = None
-    merging: Merging | None = None  # switch merging: MOVE_UNION / NONE
+    # switches merging, merge_neighbours: NEIGHBOURHOOD / MOVE_UNION / NONE
+    merging: Merging | None = None
 
     @staticmethod
     def from_switches(params: ColonyParams) -> Composition:
@@ -78,6 +79,9 @@ class Composition:
             deposit = Deposit.DIFFUSE_MAX
         else:
             deposit = Deposit.DIFFUSE_SUM
+        merging = Merging.NONE
+        if params.merging:
+            merging = Merging.NEIGHBOURHOOD if params.merge_neighbours else Merging.MOVE_UNION
         return Composition(
             visibility=Visibility.EQ9 if params.enhanced_visibility else Visibility.EQ8,
             candidates=Candidates.TABU,
@@ -86,7 +90,7 @@ class Composition:
             optimise=Optimise.SHORTCUT if params.geometric else Optimise.NONE,
             deposit=deposit,
             deposit_paths=DepositPaths.OPTIMISED,
-            merging=Merging.MOVE_UNION if params.merging else Merging.NONE,
+            merging=merging,
         )
 
     def over(self, base: Composition) -> Composition:

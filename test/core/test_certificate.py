@@ -49,9 +49,10 @@ def weighted_problems(draw):
     st.sampled_from([0.0, 2.0, 7.5]),
     st.booleans(),
     st.sampled_from(["geodesic", "euclidean", "octile"]),
+    st.booleans(),
 )
 def test_the_stop_never_ends_a_plan_on_a_path_that_is_not_optimal(
-    problem, seed, cut, weight, bounded, heuristic
+    problem, seed, cut, weight, bounded, heuristic, neighbours
 ):
     free, start, goal, cost = problem
     params = ColonyParams(
@@ -62,6 +63,7 @@ def test_the_stop_never_ends_a_plan_on_a_path_that_is_not_optimal(
         heuristic=heuristic,
         cost_weight=weight,
         stop_at_optimum=True,
+        merge_neighbours=neighbours,
     )
     limit = P.BOUNDED_FIELD_CELLS
     P.BOUNDED_FIELD_CELLS = 0 if bounded else limit  # bounded fields (else large maps only)

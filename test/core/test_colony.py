@@ -102,6 +102,35 @@ def test_merging_and_geometric_never_hurt_and_sometimes_help(switch):
     assert any(a.cost < b.cost - 1e-9 for a, b in zip(on, off, strict=True))
 
 
+@pytest.mark.parametrize("heuristic", ["euclidean", "geodesic"])
+def test_the_neighbourhood_merge_never_hurts_and_meets_the_optimum_sooner(heuristic):
+    # the same iteration-0 walks, merged along their moves or within one cell of them
+    rng = np.random.default_rng(2)
+    free = rng.random((150, 150)) > 0.02  # open space: ants run beside the optimum
+    free[0, 0] = free[149, 149] = True
+    kw = dict(heuristic=heuristic, epsilon=0.05 if heuristic == "geodesic" else 0.5)
+    wide = _first_iteration(free, (0, 0), (149, 149), range(8), merge_neighbours=True, **kw)
+    plain = _first_iteration(free, (0, 0), (149, 149), range(8), **kw)
+    assert [r.ant_steps for r in wide] == [r.ant_steps for r in plain]
+    assert all(a.cost <= b.cost + 1e-9 for a, b in zip(wide, plain, strict=True))
+    opt = optimal_cost(free, (0, 0), (149, 149))
+    hits = [sum(abs(r.cost - opt) < 1e-6 for r in rs) for rs in (wide, plain)]
+    assert hits[0] > hits[1], hits
+
+
+def test_prepared_working_arrays_serve_the_first_plan():
+    from ehaco_ros.core.colony import prepare_working_arrays
+    from ehaco_ros.core.prepared import PreparedGrid
+
+    grid = PreparedGrid(np.ones((30, 30), dtype=bool))
+    params = ColonyParams(seed=1, iterations=2, threads=2)
+    prepare_working_arrays(grid, params)
+    spare = grid._spare
+    assert spare is not None and spare[0] == (2, False, True)
+    r = plan(grid, (0, 0), (29, 29), params)
+    assert r.success and grid._spare[1] is spare[1], "the plan took the prepared set, and kept it"
+
+
 def test_backtracking_saves_the_lost_ants():
     start, goal = (5, 5), (9, 9)
     on = plan(TRAP, start, goal, ColonyParams(seed=1, iterations=5, ants=20))

@@ -59,7 +59,7 @@ def test_rule_components_and_their_kernel_ints_agree():
     assert K.OPTIMISE_SHORTCUT == K.Optimise.SHORTCUT
     assert (K.DEPOSIT_PATH, K.DEPOSIT_DIFFUSE_MAX) == (K.Deposit.PATH, K.Deposit.DIFFUSE_MAX)
     assert K.DEPOSIT_RAW_AND_OPTIMISED == K.DepositPaths.RAW_AND_OPTIMISED
-    assert K.MERGE_MOVE_UNION == K.Merging.MOVE_UNION
+    assert (K.MERGE_NONE, K.MERGE_NEIGHBOURHOOD) == (K.Merging.NONE, K.Merging.NEIGHBOURHOOD)
     # one Rules field per component, in the enums' order
     assert K.Rules._fields[: len(enums)] == (
         "visibility",
@@ -249,7 +249,7 @@ def _rules(**kw: object) -> K.Rules:
         optimise=K.OPTIMISE_SHORTCUT,
         deposit=int(K.Deposit.DIFFUSE_SUM),
         deposit_paths=int(K.DepositPaths.OPTIMISED),
-        merging=K.MERGE_MOVE_UNION,
+        merging=int(K.Merging.MOVE_UNION),
         alpha=1.0,
         beta=1.0,
         eps=0.5,
@@ -327,6 +327,38 @@ def test_add_moves_sets_both_directions_once_per_cell():
     assert moves[a] == (1 << 3) | (1 << 7)
     assert moves[a + 1] == 1 << K.OPP[3] and moves[a + wp + 1] == 1 << K.OPP[7]
     assert sorted(touched[:nt].tolist()) == sorted([a, a + 1, a + wp + 1])
+
+
+def _graph_edges(moves: np.ndarray, wp: int) -> set[tuple[int, int]]:
+    off = K.offsets(wp)
+    return {
+        (u, u + int(off[k])) for u in np.flatnonzero(moves) for k in range(8) if moves[u] >> k & 1
+    }
+
+
+@pytest.mark.parametrize("cut", [False, True])
+def test_widen_union_gives_every_legal_move_within_one_move_of_the_graph(cut):
+    rng = np.random.default_rng(5)
+    free = rng.random((12, 14)) > 0.3
+    p = PreparedGrid(free, cut, None)
+    wp = p.wp
+    off = K.offsets(wp)
+    # the graph: nine legal moves from random free cells (a move-union graph)
+    moves = np.zeros(p.cells, dtype=np.uint8)
+    cells = [int(c) for c in np.flatnonzero(p.free_p)]
+    log = [u * 8 + k for u in rng.choice(cells, 6) for k in range(8) if p.lmask[u] >> k & 1][:9]
+    touched = np.empty(32, dtype=np.int32)
+    nt = K.add_moves(
+        moves, np.array(log, np.int64), np.int64(0), np.int64(9), wp, touched, np.int64(0)
+    )
+    before = set(touched[:nt].tolist())
+    grid = K.Grid(p.free_p, p.lmask, wp, np.empty(0, np.uint8), 0.0)
+    touched, nt = K.widen_union(grid, moves, touched, nt)
+    legal = {(u, u + int(off[k])) for u in range(p.cells) for k in range(8) if p.lmask[u] >> k & 1}
+    ring = {v for (u, v) in legal if u in before} | before
+    assert sorted(touched[:nt].tolist()) == sorted(ring), "each cell once, the ring included"
+    assert _graph_edges(moves, wp) == {(u, v) for (u, v) in legal if u in ring and v in ring}
+    assert nt > len(before)
 
 
 def test_reachability_and_step_distances():

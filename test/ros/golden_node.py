@@ -31,9 +31,11 @@ CONFIGS = (
     ("smoothing", {"smoothing": True}, 2, 0.0, False),
     ("radius0-tolerance", {"robot_radius": 0.0}, 2, 0.5, True),
     ("two-stage", {"algorithm": "two-stage", "alpha": 4.0, "beta": 1.5}, 1, 0.0, False),
+    ("merge-neighbours", {"merge_neighbours": True}, 2, 0.0, False),
 )
-# Recorded before the traversal cost and Nav2's unknown-space convention: cost_weight 0,
-# smoothing off and unknown space inflated must still give these.
+# Recorded before the traversal cost, Nav2's unknown-space convention and the wider merge:
+# cost_weight 0, smoothing off, unknown space inflated and merge_neighbours off must
+# still give these.
 DEFAULTS = {
     "smoothing": False,
     "cost_weight": 0.0,
@@ -44,6 +46,7 @@ DEFAULTS = {
     "alpha": 1.0,
     "beta": 1.0,
     "inflate_unknown": True,
+    "merge_neighbours": False,
 }
 
 

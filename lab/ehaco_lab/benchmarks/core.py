@@ -12,9 +12,9 @@ Every figure is printed next to a reference measured in the same run, and every 
 with PASS or MISS (nothing is asserted; the exit status is 0 unless the benchmark fails):
 
 1. the CLI's geodesic default colony (`ColonyParams.geodesic(seed=s,
-   stop_at_optimum=True)`, threads default) on the warehouse map's far queries, the
-   longest Paris_0_1024 scenario rows and generated 1000^2 trap maps: every plan's
-   stop is "optimal" at the optimum (1e-6), and each plan's time against scipy's
+   stop_at_optimum=True, merge_neighbours=True)`, threads default) on the warehouse
+   map's far queries, the longest Paris_0_1024 scenario rows and generated 1000^2 trap
+   maps: every plan's stop is "optimal" at the optimum (1e-6), and each plan's time against scipy's
    `dijkstra` call on the same map and start (<= 0.5x on the warehouse and Paris,
    <= 2x on the trap maps, where a Dijkstra call is only 0.1-0.2 s);
 2. paper mode (`ColonyParams(seed=s)`, Euclidean d) on the warehouse far query and on
@@ -944,6 +944,13 @@ def maps_and_references(args: argparse.Namespace, out: dict) -> list[BenchMap]:
     return maps
 
 
+def cli_geodesic(seed: int) -> object:
+    """The colony of the CLI's `--heuristic geodesic` plans with `seed`."""
+    from ehaco_ros.core import ColonyParams
+
+    return ColonyParams.geodesic(seed=seed, stop_at_optimum=True, merge_neighbours=True)
+
+
 def geodesic_section(maps: list[BenchMap], seeds: list[int], out: dict) -> dict:
     """Section 1: the CLI's certified geodesic colony on every query, against the optimum
     and the dijkstra call; returns out["geodesic"] plus `time_ok` (every time target met)."""
@@ -951,16 +958,14 @@ def geodesic_section(maps: list[BenchMap], seeds: list[int], out: dict) -> dict:
 
     print(
         f"\n== 1. the CLI's geodesic default colony: ColonyParams.geodesic(seed=s, "
-        f"stop_at_optimum=True) (epsilon {ColonyParams.geodesic().epsilon:g}, threads "
-        f"default), seeds {seeds}; plan time includes preparing the grid and the geodesic "
-        f"field"
+        f"stop_at_optimum=True, merge_neighbours=True) "
+        f"(epsilon {ColonyParams.geodesic().epsilon:g}, threads default), seeds {seeds}; "
+        f"plan time includes preparing the grid and the geodesic field"
     )
     geo: list[dict] = []
     for bm in maps:
         print(f"   {bm.name}")
-        geo += run_colonies(
-            bm, lambda s: ColonyParams.geodesic(seed=s, stop_at_optimum=True), seeds
-        )
+        geo += run_colonies(bm, cli_geodesic, seeds)
     cr, tr = _ratio_summary(geo)
     geo_ok = cr["median"] <= TARGET_RATIO_MEDIAN and cr["max"] <= TARGET_RATIO_MAX
     certified = all(

@@ -37,7 +37,8 @@ calling thread in brackets, which other processes' load skews less):
    share of cells that are exact, and the peak memory it added (VmHWM after resetting it
    through /proc/self/clear_refs, minus the resident memory before);
 3. whole plans: `Pipeline.plan_cells` at the node's defaults
-   (`ColonyParams.geodesic(cost_weight=2.0, time_budget=2.0, stop_at_optimum=True, seed=s)`,
+   (`settings.NODE_COLONY_DEFAULTS`: geodesic, cost_weight 2, time_budget 2, stop_at_optimum
+   and merge_neighbours, seed s),
    `MaskOptions(robot_radius=0.1)`, `deadline=t0 + 2.0` with t0 taken just before the
    call, the field not cached), seeds 1..`--seeds`, with the field of HEAD (bounded),
    of this change (band) and of option (c): seconds from the request to the first path
@@ -294,13 +295,13 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
     """A node-default plan with `field_fn` in place of the prepared grid's field."""
     from ehaco_ros.core import ColonyParams, smoothing
     from ehaco_ros.pipeline import PlanningError
+    from ehaco_ros.settings import NODE_COLONY_DEFAULTS
 
     prepared._fields.clear()
     if field_fn is not None:
         prepared.field = types.MethodType(field_fn, prepared)
-    params = ColonyParams.geodesic(
-        cost_weight=2.0, time_budget=BUDGET_S, seed=seed, stop_at_optimum=True
-    )  # the node's defaults
+    node = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
+    params = ColonyParams(**node).replace(time_budget=BUDGET_S, seed=seed)
     first: list[float] = []
 
     def cb(_planned, _it, path, _cost) -> None:
