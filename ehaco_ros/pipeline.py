@@ -652,6 +652,7 @@ class Pipeline:
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None = None,
         deadline: float | None = None,
         smooth: bool = False,
+        callback_last: bool = True,
     ) -> Planned:
         """Plan from `start` to `goal`: a `Planned` with a path, or a PlanningError.
 
@@ -683,6 +684,9 @@ class Pipeline:
         smooth : bool, optional
             The final path's published form (`Planned.route`) is smoothed, as the
             node's `smoothing`. Default False.
+        callback_last : bool, optional
+            As `colony.plan`'s: False, no callback for the iteration that ends the
+            run by itself (its path is the result). Default True.
 
         Returns
         -------
@@ -768,6 +772,7 @@ class Pipeline:
                 initial_pheromone=initial,
                 deadline=deadline,
                 reserve=reserve,
+                callback_last=callback_last,
             )
 
         result = colony(target)

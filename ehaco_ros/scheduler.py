@@ -709,6 +709,8 @@ class Scheduler:
                 initial_pheromone=warm_start,
                 deadline=deadline,
                 smooth=s.smoothing,
+                # the iteration that ends the run gives the final path, published at once
+                callback_last=False,
             )
         except PlannerCancelled:
             raise _Cancelled from None

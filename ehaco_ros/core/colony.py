@@ -327,6 +327,7 @@ class _Scratch(NamedTuple):
     moves: np.ndarray
     parent: np.ndarray
     stamps: list[np.ndarray]
+    clean: bool = False  # still zero: prepared, no plan has used it yet
 
 
 def _walkers(params: ColonyParams, spread: int) -> int:
@@ -348,9 +349,10 @@ def _scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -> _S
     key = (walkers, combine_max, merging)
     spare = grid.take_spare(key)
     if spare is not None:
-        for a in (spare.delta, spare.dstamp, spare.moves, spare.parent, *spare.stamps):
-            a.fill(0)
-        return spare
+        if not spare.clean:
+            for a in (spare.delta, spare.dstamp, spare.moves, spare.parent, *spare.stamps):
+                a.fill(0)
+        return spare._replace(clean=False)
     return _Scratch(
         key,
         delta=np.full(n, 0.0, dtype=np.float64),
@@ -369,7 +371,7 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     comp = variants.get(params.algorithm).composition(params)
     walkers = _walkers(params, int(comp.spread))
     scratch = _scratch(grid, walkers, int(comp.deposit), int(comp.merging))
-    grid.keep_spare(scratch.key, scratch)
+    grid.keep_spare(scratch.key, scratch._replace(clean=True))
 
 
 class CancelToken:
@@ -491,9 +493,10 @@ class _Run:
         self.it += 1
         return int(status)
 
-    def iterate_chunk(self, k: int, callback: Callback | None) -> str | None:
+    def iterate_chunk(self, k: int, callback: Callback | None, last: bool = True) -> str | None:
         """Up to k iterations in one kernel call (`kernels.run_iterations`), then the
-        callback for each; returns a stop reason, or None to go on."""
+        callback for each (with `last` False, not for one that ends the run by itself);
+        returns a stop reason, or None to go on."""
         p, it0 = self.params, self.it
         before = self.best_path()
         stop = self.token.flag if self.token is not None else self.walks.stop
@@ -518,6 +521,8 @@ class _Run:
         self.it += done
         # An interrupted iteration counts for the paths it found but gets no callback.
         complete = done - 1 if status == K.RUN_INTERRUPTED else done
+        if not last and complete > 0 and (status != K.RUN_GO_ON or self.it >= p.iterations):
+            complete -= 1  # its path is the result, returned now
         if callback is not None:
             paths, offsets, iters = imp
             w, path, nxt = self.grid.shape[1], before, 0
@@ -532,15 +537,15 @@ class _Run:
         bl = int(self.col.best_len[0])
         return to_cells(self.best[:bl], self.grid.shape[1]) if bl else None
 
-    def loop(self, callback: Callback | None) -> str:
+    def loop(self, callback: Callback | None, last: bool = True) -> str:
         """Steps 2-8 until the iterations, the time budget, a cancel or the first success
-        end the run; returns the stop reason."""
+        end the run; returns the stop reason. `last`: see `plan`'s callback_last."""
         p = self.params
         chunk = 1
         while self.it < p.iterations:
             if self.chunked and self.walks.inline:
                 t, it0 = time.perf_counter(), self.it
-                reason = self.iterate_chunk(min(chunk, p.iterations - self.it), callback)
+                reason = self.iterate_chunk(min(chunk, p.iterations - self.it), callback, last)
                 per_it = (time.perf_counter() - t) / max(1, self.it - it0)
                 chunk = max(1, min(_MAX_CHUNK, int(_CHUNK_SECONDS / max(per_it, 1e-9))))
                 if per_it > _INLINE_SECONDS:
@@ -553,7 +558,8 @@ class _Run:
                     # An interrupted iteration still counts for the paths it found, but its
                     # deposits and merging are skipped.
                     return self.walks.reason or "cancelled"
-                if callback is not None:
+                ends = status != K.RUN_GO_ON or self.it >= p.iterations
+                if callback is not None and (last or not ends):
                     callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
                 if status != K.RUN_GO_ON:
                     return _STATUS_REASON[status]
@@ -685,6 +691,7 @@ def plan(
     deadline: float | None = None,
     cost: np.ndarray | None = None,
     reserve: float = 0.0,
+    callback_last: bool = True,
 ) -> PlanResult:
     """Plan a path from `start` to `goal` on a bool free mask with the colony.
 
@@ -731,6 +738,11 @@ def plan(
         Seconds: once a path exists, the iterations stop this long before the
         deadline, for the caller's work on the final path (the node's smoothing); the
         field and the search for a first path may use the whole budget. Default 0.
+    callback_last : bool, optional
+        False: no callback for an iteration that ends the run by itself (the last
+        iteration, an "optimal" or a first-success stop), whose best path is the
+        result returned at once: a caller that publishes each callback's path (the
+        node) would publish it twice. Default True.
 
     Returns
     -------
@@ -862,7 +874,7 @@ def plan(
     token = cancel if isinstance(cancel, CancelToken) else None
     chunked = cancel is None or token is not None
     run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked, optimal)
-    reason = run.loop(first_path if reserve > 0 else callback)
+    reason = run.loop(first_path if reserve > 0 else callback, callback_last)
     path = run.best_path()
     visited = run.walks.visited()
     run.walks = None

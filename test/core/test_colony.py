@@ -126,9 +126,13 @@ def test_prepared_working_arrays_serve_the_first_plan():
     params = ColonyParams(seed=1, iterations=2, threads=2)
     prepare_working_arrays(grid, params)
     spare = grid._spare
-    assert spare is not None and spare[0] == (2, False, True)
+    assert spare is not None and spare[0] == (2, False, True) and spare[1].clean
     r = plan(grid, (0, 0), (29, 29), params)
-    assert r.success and grid._spare[1] is spare[1], "the plan took the prepared set, and kept it"
+    kept = grid._spare[1]
+    assert r.success and kept.delta is spare[1].delta, "the plan took the prepared set, kept it"
+    assert not kept.clean and kept.stamps[0].any(), "used: the next plan resets it"
+    again = plan(grid, (0, 0), (29, 29), params)
+    assert (again.path == r.path).all() and again.cost == r.cost
 
 
 def test_backtracking_saves_the_lost_ants():
@@ -237,6 +241,37 @@ def test_callback_sees_every_iteration_and_improving_paths():
     assert costs == sorted(costs, reverse=True)
     for _, p, _c in seen:
         assert p is not None and path_problem(free, p, (0, 0), (19, 19)) is None
+
+
+@pytest.mark.parametrize("chunked", [True, False])
+def test_callback_last_false_skips_the_iteration_that_ends_the_run(chunked):
+    free = classic("aco_G20_classic")
+    every, but_last = [], []
+    p = ColonyParams(seed=4, iterations=8)
+    kw = {} if chunked else {"cancel": lambda: False}  # a callable: one iteration per call
+    plan(free, (0, 0), (19, 19), p, callback=lambda i, _p, _c: every.append(i), **kw)
+    plan(
+        free,
+        (0, 0),
+        (19, 19),
+        p,
+        callback=lambda i, _p, _c: but_last.append(i),
+        callback_last=False,
+        **kw,
+    )
+    assert every == list(range(8)) and but_last == list(range(7))
+    # a run that stops itself: no callback for its stopping iteration
+    seen = []
+    r = plan(
+        free,
+        (0, 0),
+        (19, 19),
+        p.replace(heuristic="geodesic", stop_at_optimum=True),
+        callback=lambda i, _p, _c: seen.append(i),
+        callback_last=False,
+        **kw,
+    )
+    assert r.stop_reason == "optimal" and seen == list(range(r.iterations - 1))
 
 
 def test_cancel_stops_between_iterations():

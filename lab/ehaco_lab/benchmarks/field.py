@@ -395,15 +395,18 @@ def margins(prepared, start, goal, opt: float, seeds: int) -> None:
 
 def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     """Every measurement on one map; returns its summary row."""
+    from ehaco_ros.core import ColonyParams
     from ehaco_ros.core import kernels as K
     from ehaco_ros.mapgrid import MapGrid
     from ehaco_ros.pipeline import MaskOptions, Pipeline
+    from ehaco_ros.settings import NODE_COLONY_DEFAULTS
 
     start, goal = (5, 5), (side - 6, side - 6)
     opts = MaskOptions(robot_radius=0.1)
     pipeline = Pipeline(MapGrid(BUILD[name](side), RESOLUTION, 0.0, 0.0, 0.0, "map"))
     t = time.perf_counter()
-    pipeline.prepare(opts, False, weighted=True)
+    node = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
+    pipeline.prepare(opts, False, weighted=True, colony=ColonyParams(**node))  # as the node
     prep_s = time.perf_counter() - t
     key, _raw, free = pipeline.masks(opts)
     key, cost = pipeline._with_cost(key, opts)
