@@ -244,12 +244,13 @@ def test_defaults_are_in_range_and_valid():
     # budget, a traversal cost and the certified stop)
     core = ColonyParams.geodesic()
     for f in dataclasses.fields(ColonyParams):
-        if f.name in ("seed", "time_budget", "cost_weight", "stop_at_optimum"):
+        if f.name in ("seed", "time_budget", "cost_weight", "stop_at_optimum", "merge_neighbours"):
             continue
         assert getattr(s.colony, f.name) == getattr(core, f.name), f.name
     assert s.colony.seed is None and s.colony.time_budget == 2.0
     assert s.colony.cost_weight == 2.0 and core.cost_weight == 0.0
     assert s.colony.stop_at_optimum and not core.stop_at_optimum
+    assert s.colony.merge_neighbours and not core.merge_neighbours
     assert s.smoothing and (s.inflation_radius, s.cost_scaling_factor) == (0.55, 3.0)
     assert {f.name for f in dataclasses.fields(ColonyParams)} <= set(SPECS)
 
