@@ -40,12 +40,26 @@ def node():
 @pytest.mark.parametrize(
     "node_params, cli_args",
     [
+        # merge_neighbours as the CLI has it: on in its geodesic plans, off (the paper's
+        # merge) in its Euclidean ones, where the node's default is still on
         (
-            {"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 0.0},
+            {
+                "heuristic": "geodesic",
+                "epsilon": 0.05,
+                "robot_radius": 0.1,
+                "cost_weight": 0.0,
+                "merge_neighbours": True,
+            },
             ["--heuristic", "geodesic", "--robot-radius", "0.1"],
         ),
         (
-            {"heuristic": "euclidean", "epsilon": 0.5, "robot_radius": 0.1, "cost_weight": 0.0},
+            {
+                "heuristic": "euclidean",
+                "epsilon": 0.5,
+                "robot_radius": 0.1,
+                "cost_weight": 0.0,
+                "merge_neighbours": False,
+            },
             ["--heuristic", "euclidean", "--epsilon", "0.5", "--robot-radius", "0.1"],
         ),
         (
@@ -55,12 +69,19 @@ def node():
                 "robot_radius": 0.0,
                 "diffusion": False,
                 "cost_weight": 0.0,
+                "merge_neighbours": False,
             },
             ["--robot-radius", "0", "--no-diffusion"],
         ),
         # the node's shipped traversal cost (its inflation defaults are the CLI's too)
         (
-            {"heuristic": "geodesic", "epsilon": 0.05, "robot_radius": 0.1, "cost_weight": 2.0},
+            {
+                "heuristic": "geodesic",
+                "epsilon": 0.05,
+                "robot_radius": 0.1,
+                "cost_weight": 2.0,
+                "merge_neighbours": True,
+            },
             ["--heuristic", "geodesic", "--robot-radius", "0.1", "--cost-weight", "2"],
         ),
         (
@@ -69,6 +90,7 @@ def node():
                 "epsilon": 0.05,
                 "robot_radius": 0.1,
                 "cost_weight": 5.0,
+                "merge_neighbours": True,
                 "inflation_radius": 0.3,
                 "cost_scaling_factor": 10.0,
             },
@@ -88,10 +110,7 @@ def node():
     ],
 )
 def test_cli_and_make_plan_give_the_same_path(node, capsys, node_params, cli_args):
-    # Pinned to the paper's merge on both sides: with merge_neighbours on, the node and
-    # the CLI give equal-cost but different paths on the weighted cases, not yet explained.
-    node.set_ok(**node_params, merge_neighbours=False)
-    cli_args = [*cli_args, "--no-merge-neighbours"]
+    node.set_ok(**node_params)
     for sx, sy, gx, gy in golden_node._queries(3, SEED, False):
         poses = golden_node.answer(node, [sx, sy, gx, gy], 0.0)
         assert poses, "the node found a path"
