@@ -44,6 +44,16 @@ from ehaco_ros.pipeline import (
 from ehaco_ros.settings import PARAMETERS, SPECS, Settings, read_params_file
 
 EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
+
+# What a plan with `--heuristic geodesic` defaults to, unless an option says otherwise:
+# the geodesic epsilon, the certified stop (the field at the start is the optimum) and the
+# wider merge, which meets it sooner.
+GEODESIC_PLAN_DEFAULTS: dict[str, object] = {
+    "epsilon": GEODESIC_EPSILON,
+    "stop_at_optimum": True,
+    "merge_neighbours": True,
+}
+
 _NEG_POINT = re.compile(r"^-\.?\d")  # a value such as "-2,3" or "-.5,1", not an option name
 
 
@@ -202,9 +212,7 @@ def _colony_params(args: argparse.Namespace, settings: Settings | None = None) -
     if settings is not None:
         return settings.colony.replace(**kw)
     if kw.get("heuristic") == "geodesic":
-        kw.setdefault("epsilon", GEODESIC_EPSILON)
-        kw.setdefault("stop_at_optimum", True)  # the field at the start is the optimum
-        kw.setdefault("merge_neighbours", True)  # ... which the wider merge meets sooner
+        kw = {**GEODESIC_PLAN_DEFAULTS, **kw}
     return params_for(str(kw.pop("algorithm", "ehaco")), **kw)
 
 

@@ -133,6 +133,14 @@ NODE_COLONY_DEFAULTS: dict[str, object] = {
     "seed": -1,
 }
 
+
+def node_colony(**changes: object) -> ColonyParams:
+    """The node's default colony parameters (`NODE_COLONY_DEFAULTS` over ColonyParams'
+    own; `seed` None, a new one per plan), `changes` on top; validated."""
+    kw = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
+    return ColonyParams(**{**kw, **changes}).validate()
+
+
 NODE_PARAMETERS: tuple[Spec, ...] = (
     # node
     Spec(

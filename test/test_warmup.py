@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from ehaco_ros.core import ColonyParams
-from ehaco_ros.settings import NODE_COLONY_DEFAULTS
+from ehaco_ros.settings import NODE_COLONY_DEFAULTS, node_colony
 from ehaco_ros.warmup import Selection
 
 REPO = Path(__file__).resolve().parents[1]
@@ -77,7 +77,7 @@ def result(proc: subprocess.Popen) -> dict:
 
 
 def test_selection_names_the_configured_path():
-    node = Selection.of(ColonyParams(**NODE).validate(), smoothing=True)
+    node = Selection.of(node_colony(), smoothing=True)
     assert (node.algorithm, node.heuristic, node.weighted) == ("ehaco", "geodesic", True)
     assert node.forms == ("chunked", "walker threads")
     assert node.steps() == ("map", "goal tolerance", "plan", "walker threads", "smoothing")
@@ -99,7 +99,7 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
     got = {name: result(p) for name, p in procs.items()}
 
     node = got["node"]
-    assert node["steps"] == list(Selection.of(ColonyParams(**NODE), True).steps())
+    assert node["steps"] == list(Selection.of(node_colony(), True).steps())
     compiled = node["compiled"]
     for kernel in NODE_KERNELS:
         assert compiled.get(kernel) == 1, (kernel, compiled)
@@ -130,7 +130,7 @@ def test_the_split_warm_up_compiles_each_kernel_once_in_one_of_two_processes(tmp
     assert got["note"] == "", got["summary"]
     # the kernels' calls found in Python, both processes compile, then the steps load
     assert got["steps"][:2] == ["kernel calls", "two processes"]
-    assert got["steps"][2:] == list(Selection.of(ColonyParams(**NODE), True).steps())
+    assert got["steps"][2:] == list(Selection.of(node_colony(), True).steps())
     here, helper = set(got["here"]), set(got["helper"])
     # the kernels the steps call from Python, split between the two; the caller of
     # walk_ants and settle_iteration compiles here, once they are compiled
@@ -172,11 +172,9 @@ def test_a_failing_helper_leaves_the_kernels_to_this_process(tmp_path):
 
 _PARENT = """
 import sys, time
-from ehaco_ros.core import ColonyParams
-from ehaco_ros.settings import NODE_COLONY_DEFAULTS
+from ehaco_ros.settings import node_colony
 from ehaco_ros import warmup_split
-kw = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
-helper = warmup_split.Helper(warmup_split.params_json(ColonyParams(**kw)), True,
+helper = warmup_split.Helper(warmup_split.params_json(node_colony()), True,
                              ["settle_iteration"], warmup_split.helper_command())
 print(helper.pid, flush=True)
 time.sleep(600)

@@ -521,7 +521,7 @@ class _Run:
         self.it += done
         # An interrupted iteration counts for the paths it found but gets no callback.
         complete = done - 1 if status == K.RUN_INTERRUPTED else done
-        if not last and complete > 0 and (status != K.RUN_GO_ON or self.it >= p.iterations):
+        if not last and complete > 0 and self.ends(status):
             complete -= 1  # its path is the result, returned now
         if callback is not None:
             paths, offsets, iters = imp
@@ -532,6 +532,11 @@ class _Run:
                     nxt += 1
                 callback(it0 + j, path, float(hist[j]))
         return _STATUS_REASON[status]
+
+    def ends(self, status: int) -> bool:
+        """Whether the run ends by itself after the iteration that returned `status`:
+        its own stop, or its last iteration."""
+        return status != K.RUN_GO_ON or self.it >= self.params.iterations
 
     def best_path(self) -> np.ndarray | None:
         bl = int(self.col.best_len[0])
@@ -558,8 +563,7 @@ class _Run:
                     # An interrupted iteration still counts for the paths it found, but its
                     # deposits and merging are skipped.
                     return self.walks.reason or "cancelled"
-                ends = status != K.RUN_GO_ON or self.it >= p.iterations
-                if callback is not None and (last or not ends):
+                if callback is not None and (last or not self.ends(status)):
                     callback(self.it - 1, self.best_path(), float(self.col.best_cost[0]))
                 if status != K.RUN_GO_ON:
                     return _STATUS_REASON[status]

@@ -74,11 +74,9 @@ def own():
 c0, w0, o0 = cpu(), time.perf_counter(), own()
 from ehaco_ros.core import kernels, smoothing
 if sys.argv[1] == "warmup":
-    from ehaco_ros.core import ColonyParams
-    from ehaco_ros.settings import NODE_COLONY_DEFAULTS
+    from ehaco_ros.settings import node_colony
     from ehaco_ros.warmup import warm
-    kw = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
-    warm(ColonyParams(**kw).validate(), True)
+    warm(node_colony(), True)
 else:
     from ehaco_ros.core import warmup
     warmup()

@@ -946,9 +946,10 @@ def maps_and_references(args: argparse.Namespace, out: dict) -> list[BenchMap]:
 
 def cli_geodesic(seed: int) -> object:
     """The colony of the CLI's `--heuristic geodesic` plans with `seed`."""
-    from ehaco_ros.core import ColonyParams
+    from ehaco_ros.cli import GEODESIC_PLAN_DEFAULTS
+    from ehaco_ros.core.variants import params_for
 
-    return ColonyParams.geodesic(seed=seed, stop_at_optimum=True, merge_neighbours=True)
+    return params_for("ehaco", heuristic="geodesic", seed=seed, **GEODESIC_PLAN_DEFAULTS)
 
 
 def geodesic_section(maps: list[BenchMap], seeds: list[int], out: dict) -> dict:

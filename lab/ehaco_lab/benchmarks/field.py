@@ -293,15 +293,14 @@ def band_share(prepared, free: np.ndarray, exact32: np.ndarray) -> float:
 
 def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict:
     """A node-default plan with `field_fn` in place of the prepared grid's field."""
-    from ehaco_ros.core import ColonyParams, smoothing
+    from ehaco_ros.core import smoothing
     from ehaco_ros.pipeline import PlanningError
-    from ehaco_ros.settings import NODE_COLONY_DEFAULTS
+    from ehaco_ros.settings import node_colony
 
     prepared._fields.clear()
     if field_fn is not None:
         prepared.field = types.MethodType(field_fn, prepared)
-    node = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
-    params = ColonyParams(**node).replace(time_budget=BUDGET_S, seed=seed)
+    params = node_colony(time_budget=BUDGET_S, seed=seed)
     first: list[float] = []
 
     def cb(_planned, _it, path, _cost) -> None:
@@ -395,18 +394,16 @@ def margins(prepared, start, goal, opt: float, seeds: int) -> None:
 
 def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     """Every measurement on one map; returns its summary row."""
-    from ehaco_ros.core import ColonyParams
     from ehaco_ros.core import kernels as K
     from ehaco_ros.mapgrid import MapGrid
     from ehaco_ros.pipeline import MaskOptions, Pipeline
-    from ehaco_ros.settings import NODE_COLONY_DEFAULTS
+    from ehaco_ros.settings import node_colony
 
     start, goal = (5, 5), (side - 6, side - 6)
     opts = MaskOptions(robot_radius=0.1)
     pipeline = Pipeline(MapGrid(BUILD[name](side), RESOLUTION, 0.0, 0.0, 0.0, "map"))
     t = time.perf_counter()
-    node = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
-    pipeline.prepare(opts, False, weighted=True, colony=ColonyParams(**node))  # as the node
+    pipeline.prepare(opts, False, weighted=True, colony=node_colony())  # as the node does
     prep_s = time.perf_counter() - t
     key, _raw, free = pipeline.masks(opts)
     key, cost = pipeline._with_cost(key, opts)
