@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from scipy.ndimage import distance_transform_edt
 
 from ehaco_lab.oracle import distances_from, optimal_cost
+from ehaco_lab.testing.kernels import every_move_colony
 from ehaco_ros.core import ColonyParams, InputError, ParamError, plan
 from ehaco_ros.core import grid as G
 from ehaco_ros.core import kernels as K
@@ -91,26 +92,10 @@ def test_weighted_merge_over_every_move_is_scipy_weighted_optimum(problem, weigh
     start = tuple(int(v) for v in cells[len(cells) // 2])
     g = PreparedGrid(free, False, cost)
     kg = g.weighted(weight)
-    n = g.cells
-    moves = np.zeros(n, dtype=np.uint8)
-    touched = np.flatnonzero(g.lmask != 0).astype(np.int32)
+    col, touched = every_move_colony(g)
     if len(touched) == 0 or g.lmask[g.index(start)] == 0 or g.lmask[g.index(goal)] == 0:
         return
-    moves[touched] = g.lmask[touched]
-    col = K.Colony(
-        tau=np.ones(n),
-        sigma=np.ones(1),
-        delta=np.zeros(n),
-        dstamp=np.zeros(0, np.int64),
-        moves=moves,
-        parent=np.zeros(n, np.uint8),
-        best_cost=np.full(1, np.inf),
-        best_len=np.zeros(1, np.int64),
-        stats=np.zeros(K.N_STATS, np.int64),
-        iteration_best=np.full(1, np.inf),
-        steps=np.zeros(2, np.int64),
-        first=np.full(1, -1, np.int64),
-    )
+    moves = col.moves
     out = np.empty(len(touched) + 2, dtype=np.int32)
     h = g.geodesic_field(g.index(goal), None, None, weight) if field_h else np.empty(0, np.float32)
     m = K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out, h)

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from ehaco_lab.testing.kernels import bare_colony
 from ehaco_ros.core import colony
 from ehaco_ros.core import kernels as K
 from ehaco_ros.core.grid import MOVES
@@ -222,23 +223,6 @@ def test_claim_base_restarts_stamps_before_int32_overflow():
 # --------------------------------------------------------------------------- deposits
 
 
-def _colony(n: int, combine_max: bool = False) -> K.Colony:
-    return K.Colony(
-        tau=np.ones(n),
-        sigma=np.ones(1),
-        delta=np.zeros(n),
-        dstamp=np.zeros(n if combine_max else 0, dtype=np.int64),
-        moves=np.zeros(n, dtype=np.uint8),
-        parent=np.zeros(n, dtype=np.uint8),
-        best_cost=np.full(1, np.inf),
-        best_len=np.zeros(1, dtype=np.int64),
-        stats=np.zeros(K.N_STATS, dtype=np.int64),
-        iteration_best=np.full(1, np.inf),
-        steps=np.array([1000, 1000], dtype=np.int64),
-        first=np.full(1, -1, dtype=np.int64),
-    )
-
-
 def _rules(**kw: object) -> K.Rules:
     e_i = np.empty(0, dtype=np.int64)
     base = dict(
@@ -271,7 +255,7 @@ def _rules(**kw: object) -> K.Rules:
 def test_deposit_rules_eq5_and_eq11(deposit, next_to_both):
     w = 5
     grid = _grid(np.ones((3, w), dtype=bool))
-    col = _colony(grid.free.shape[0], deposit == K.Deposit.DIFFUSE_MAX)
+    col = bare_colony(grid.free.shape[0], combine_max=deposit == K.Deposit.DIFFUSE_MAX)
     path = np.array([_idx((1, 1), w), _idx((1, 2), w)], dtype=np.int32)
     dlist, nd = K.diffuse_deposit(
         grid,
@@ -292,7 +276,7 @@ def test_deposit_rules_eq5_and_eq11(deposit, next_to_both):
 
 
 def test_evaporation_scales_sigma_and_applies_the_deposits():
-    col = _colony(4)
+    col = bare_colony(4)
     col.delta[2] = 0.5
     K.apply_pheromone(col, 0.5, np.array([2], dtype=np.int32), np.int64(1), np.ones(4, np.uint8))
     true_tau = col.sigma[0] * col.tau
@@ -382,7 +366,7 @@ def _one_iteration(sched: K.Schedule, complete: bool = True) -> tuple[int, K.Col
     n = grid.free.shape[0]
     start, goal = _idx((0, 0), 8), _idx((7, 7), 8)
     rules = _rules()
-    col = _colony(n)
+    col = bare_colony(n)
     slot = K.Slot(np.zeros(n, dtype=np.int32), np.ones(1, dtype=np.int64))
     hfield = K.heuristic_field(n, 10, goal, False)
     stop = np.zeros(1, dtype=np.uint8)

@@ -93,6 +93,7 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
     from scipy.sparse.csgraph import dijkstra
 
     from ehaco_lab.oracle import grid_graph
+    from ehaco_lab.testing.kernels import every_move_colony
     from ehaco_ros.core import ColonyParams, plan, reachable
     from ehaco_ros.core import kernels as K
     from ehaco_ros.core.prepared import PreparedGrid
@@ -125,30 +126,13 @@ def bench(name: str, repeats: int) -> dict[str, tuple[float, float]]:
         max(1, repeats // 2),
     )
     runs = {}
-    touched = np.flatnonzero(g.lmask != 0).astype(np.int32)
-    n = g.cells
     for w in (0.0, 2.0):
         kg = g.weighted(w)
         # the colony's heuristic: octile without a cost, the weighted geodesic field with one
         mh = g.geodesic_field(g.index(goal), None, None, w) if w > 0 else np.empty(0, np.float32)
 
         def run(kg=kg, mh=mh):
-            moves = np.zeros(n, dtype=np.uint8)
-            moves[touched] = g.lmask[touched]
-            col = K.Colony(
-                tau=np.ones(0),
-                sigma=np.ones(1),
-                delta=np.zeros(n),
-                dstamp=np.zeros(0, np.int64),
-                moves=moves,
-                parent=np.zeros(n, np.uint8),
-                best_cost=np.full(1, np.inf),
-                best_len=np.zeros(1, np.int64),
-                stats=np.zeros(K.N_STATS, np.int64),
-                iteration_best=np.full(1, np.inf),
-                steps=np.zeros(2, np.int64),
-                first=np.full(1, -1, np.int64),
-            )
+            col, touched = every_move_colony(g)
             out = np.empty(len(touched) + 2, dtype=np.int32)
             t0 = time.perf_counter()
             K.merge_paths(kg, col, touched, len(touched), g.index(start), g.index(goal), out, mh)

@@ -1,5 +1,6 @@
-"""Support code for exercising the planner node over real DDS, shared by the ROS tests
-(test/ros/) and the node benchmarks (benchmarks/node_latency.py, load.py, soak.py).
+"""Support code for the tests and benchmarks: exercising the planner node over real DDS,
+shared by the ROS tests (test/ros/) and the node benchmarks (benchmarks/node_latency.py,
+load.py, soak.py), and calling the core's kernels directly.
 
 * `dds`: `isolate_dds()` (a private ROS_DOMAIN_ID, localhost only; call it before
   rclpy.init), the planner subprocess (`start_planner`, `PlannerProcess`), the client
@@ -7,8 +8,11 @@
   map_server map (`map_queries`);
 * `invariants`: the safety invariants every published Path must satisfy (`Tracker`,
   `TrackedProbe`) and the shared scenario map;
-* `reliability`: the load and soak runs (`run_load`, `run_soak`) and their reports.
+* `reliability`: the load and soak runs (`run_load`, `run_soak`) and their reports;
+* `kernels`: a bare `kernels.Colony` for calling the merge and Step 8 kernels directly
+  (the core tests, benchmarks/cost.py).
 
-Importing any of these changes no environment variable. They need rclpy and the ROS
-message packages; ehaco_lab.experiments and ehaco_lab.oracle do not import them.
+Importing any of these changes no environment variable. All but `kernels` need rclpy
+and the ROS message packages; ehaco_lab.experiments and ehaco_lab.oracle do not import
+them.
 """
