@@ -22,10 +22,8 @@ bound: --bound s per GetPlan), else 1.
 from __future__ import annotations
 
 import argparse
-import datetime
 import os
 import sys
-from pathlib import Path
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,36 +40,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE")
     args = ap.parse_args(argv)
 
-    import rclpy
-
-    from ehaco_lab.testing import dds
-    from ehaco_lab.testing.invariants import FAST, Geometry, TrackedProbe
-    from ehaco_lab.testing.reliability import machine, run_load
+    from ehaco_lab.testing.invariants import FAST
+    from ehaco_lab.testing.reliability import planner_run, run_load
 
     ros_args = ["-p", "robot_radius:=0.1"]
     for k in ("iterations", "ants", "time_budget"):
         ros_args += ["-p", f"{k}:={FAST[k]}"]
     for p in args.param:
         ros_args += ["-p", p]
-    print(
-        f"load: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
-        f"load average {os.getloadavg()[0]:.2f}"
-    )
-    print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
-    print(f"planner parameters: {' '.join(ros_args)}")
-    dds.isolate_dds()  # before rclpy.init: private domain, localhost only
-    rclpy.init(args=[sys.argv[0]])
-    planner = dds.start_planner(*ros_args)
-    probe = None
-    try:
-        probe = TrackedProbe(Geometry(robot_radius=0.1))
-        probe.wait_matched()
-        rep = run_load(planner, probe, args.seconds, args.goal_hz, args.map_hz)
-    finally:
-        if probe is not None:
-            probe.close()
-        rc = planner.stop()
-        rclpy.try_shutdown()
+    with planner_run("load", ros_args, 0.1) as run:
+        rep = run_load(run.planner, run.probe, args.seconds, args.goal_hz, args.map_hz)
+    rc = run.rc
     print("\n".join(rep.lines()))
     print(f"planner exit code: {rc}; load average after: {os.getloadavg()[0]:.2f}")
     for line in rep.log_problems[:10]:

@@ -20,7 +20,6 @@ the growth is below the target, else 1.
 from __future__ import annotations
 
 import argparse
-import datetime
 import os
 import sys
 from pathlib import Path
@@ -36,50 +35,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rss-csv", default=None, help="write (plans, VmRSS kB) samples here")
     args = ap.parse_args(argv)
 
-    import rclpy
-
-    from ehaco_lab.testing import dds
-    from ehaco_lab.testing.invariants import Geometry, TrackedProbe
-    from ehaco_lab.testing.reliability import TB3_YAML, machine, run_soak
+    from ehaco_lab.testing.reliability import TB3_YAML, planner_run, run_soak
 
     ros_args = ["-p", f"map_yaml:={TB3_YAML}"]
     for p in args.param:
         ros_args += ["-p", p]
-    print(
-        f"soak: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
-        f"load average {os.getloadavg()[0]:.2f}"
+    radius = next(
+        (float(p.split(":=")[1]) for p in args.param if p.startswith("robot_radius:=")), 0.1
     )
-    print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
-    print(f"planner parameters: {' '.join(ros_args)}")
-    dds.isolate_dds()  # before rclpy.init: private domain, localhost only
-    rclpy.init(args=[sys.argv[0]])
-    planner = dds.start_planner(*ros_args)
-    probe = None
-    try:
-        radius = next(
-            (float(p.split(":=")[1]) for p in args.param if p.startswith("robot_radius:=")), 0.1
-        )
-        probe = TrackedProbe(Geometry(robot_radius=radius))
-        probe.wait_matched()
 
-        def progress(done: int, rep) -> None:
-            if done % 100 == 0:
-                print(f"  {done} plans, VmRSS {rep.rss_kb[-1][1] / 1024:.1f} MB", flush=True)
+    def progress(done: int, rep) -> None:
+        if done % 100 == 0:
+            print(f"  {done} plans, VmRSS {rep.rss_kb[-1][1] / 1024:.1f} MB", flush=True)
 
+    with planner_run("soak", ros_args, radius) as run:
         rep = run_soak(
-            planner,
-            probe,
+            run.planner,
+            run.probe,
             args.plans,
             warmup=args.warmup,
             robot_radius=radius,
             seed=args.seed,
             progress=progress,
         )
-    finally:
-        if probe is not None:
-            probe.close()
-        rc = planner.stop()
-        rclpy.try_shutdown()
+    rc = run.rc
     print("\n".join(rep.lines(args.target_mb)))
     print(f"planner exit code: {rc}; load average after: {os.getloadavg()[0]:.2f}")
     if args.rss_csv:

@@ -9,19 +9,25 @@ forms and print them.
 
 from __future__ import annotations
 
+import contextlib
+import datetime
 import math
 import os
 import platform
 import statistics
+import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ehaco_lab.testing import dds
 from ehaco_lab.testing.dds import REPO, GridMap, map_queries, pose
 from ehaco_lab.testing.invariants import (
+    Geometry,
     TrackedProbe,
     final_path,
     goal_match,
@@ -36,6 +42,49 @@ def machine() -> str:
     from ehaco_lab.experiments.common import cpu_model
 
     return f"{cpu_model()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
+
+
+@dataclass
+class PlannerRun:
+    """The planner subprocess and the tracked client of a long-form run (`planner_run`);
+    `rc` is the planner's exit code once the run has ended."""
+
+    planner: dds.PlannerProcess
+    probe: TrackedProbe
+    rc: int | None = None
+
+
+@contextlib.contextmanager
+def planner_run(name: str, ros_args: list[str], robot_radius: float) -> Iterator[PlannerRun]:
+    """A long-form run's frame: print its header (`name`, the time, the machine, the load,
+    the command and the planner's parameters), start the planner with `ros_args` on a
+    private DDS domain and a client checking the invariants for `robot_radius` (m); at the
+    end close the client, stop the planner (exit code in `rc`) and shut rclpy down."""
+    import rclpy
+
+    print(
+        f"{name}: {datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}, "
+        f"load average {os.getloadavg()[0]:.2f}"
+    )
+    print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
+    print(f"planner parameters: {' '.join(ros_args)}")
+    dds.isolate_dds()  # before rclpy.init: private domain, localhost only
+    rclpy.init(args=[sys.argv[0]])
+    planner = dds.start_planner(*ros_args)
+    probe = None
+    run = None
+    try:
+        probe = TrackedProbe(Geometry(robot_radius=robot_radius))
+        probe.wait_matched()
+        run = PlannerRun(planner, probe)
+        yield run
+    finally:
+        if probe is not None:
+            probe.close()
+        rc = planner.stop()
+        if run is not None:
+            run.rc = rc
+        rclpy.try_shutdown()
 
 
 BAD_LOG = ("Traceback", " failed: ", "Unknown: ", "Exception")
