@@ -511,6 +511,8 @@ def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):
     assert rc == 0 and doc["success"] is True
     assert doc["params"]["heuristic"] == "geodesic" and doc["params"]["threads"] == 2
     assert doc["params"]["epsilon"] == GEODESIC_EPSILON  # geodesic's own epsilon unless given
+    # ... and the certified stop with the wider merge (cli.GEODESIC_PLAN_DEFAULTS)
+    assert doc["params"]["stop_at_optimum"] is True and doc["params"]["merge_neighbours"] is True
     rc, doc = main_json(
         capsys,
         "plan",
@@ -525,8 +527,10 @@ def test_geodesic_heuristic_and_threads_reach_the_colony(capsys):
         "geodesic",
         "--epsilon",
         "0.3",
+        "--no-merge-neighbours",
     )
     assert rc == 0 and doc["params"]["epsilon"] == 0.3
+    assert doc["params"]["merge_neighbours"] is False and doc["params"]["stop_at_optimum"]
 
 
 def _valid_non_default(f) -> tuple[list[str], object]:
