@@ -54,6 +54,15 @@ GEODESIC_PLAN_DEFAULTS: dict[str, object] = {
     "merge_neighbours": True,
 }
 
+
+def _geodesic_options() -> str:
+    """GEODESIC_PLAN_DEFAULTS as options: "--epsilon 0.05, --stop-at-optimum, ..."."""
+    flags = {k: "--" + k.replace("_", "-") for k in GEODESIC_PLAN_DEFAULTS}
+    return ", ".join(
+        flags[k] if v is True else f"{flags[k]} {v:g}" for k, v in GEODESIC_PLAN_DEFAULTS.items()
+    )
+
+
 _NEG_POINT = re.compile(r"^-\.?\d")  # a value such as "-2,3" or "-.5,1", not an option name
 
 
@@ -171,7 +180,7 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
         if m["lo"] is not None:
             text += f"; {range_text(m)}"
         if f.name == "heuristic":
-            text += f"; geodesic sets --epsilon {GEODESIC_EPSILON:g} unless it is given"
+            text += f"; geodesic sets {_geodesic_options()} unless given"
         if m["choices"]:
             values.add_argument(flag, dest=f.name, choices=m["choices"], help=text + ")")
         else:
