@@ -340,8 +340,11 @@ class Helper:
             text=True,
         )
         self.pid = self.proc.pid
+        self._drainer = threading.Thread(
+            target=self._drain, name="ehaco-warmup-stderr", daemon=True
+        )
+        self._drainer.start()
         threading.Thread(target=self._read, name="ehaco-warmup-helper", daemon=True).start()
-        threading.Thread(target=self._drain, name="ehaco-warmup-stderr", daemon=True).start()
 
     def _read(self) -> None:
         assert self.proc.stdout is not None
@@ -355,6 +358,9 @@ class Helper:
                     self.done[msg["done"]] = (float(msg["seconds"]), str(msg["cache"]))
                 self._cond.notify_all()
         rc = self.proc.wait()
+        # its stderr ends with it: the reason the failure names is read to the end first
+        # (bounded, in case something it started still holds the pipe)
+        self._drainer.join(timeout=5.0)
         with self._cond:
             missing = [n for n in self.names if n not in self.done]
             if (rc != 0 or missing) and not self.failure:  # not stopped by wait_for
