@@ -323,7 +323,8 @@ def disc_mask(shape: tuple[int, int], centre: Cell, radius: float) -> np.ndarray
 # the occupancy (1), the message being converted (1), the raw and inflated masks (2), the
 # prepared grid (free mask and legal moves, 2), the traversal cost (1, and 1 padded) and
 # its distance transform's scratch (2), FIELD_CACHE_SIZE float32 geodesic fields (8) and
-# a float64 field while one is computed (8); per plan in progress the pheromone
+# the float64 scratch of a field computation, kept between them (8); per plan in
+# progress (the first one's pheromone written ahead when the map is prepared) the pheromone
 # and the deposits (16), the move graph and merge parents (2), the pheromone message and
 # its float temporaries (17), and an int32 tabu stamp per walker thread (4 each).
 BYTES_PER_CELL_MAP = 26

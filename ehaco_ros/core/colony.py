@@ -29,7 +29,16 @@ from ehaco_ros.core import kernels as K
 from ehaco_ros.core import variants
 from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
 from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
-from ehaco_ros.core.prepared import PreparedGrid, as_free, pad, to_cells, to_index
+from ehaco_ros.core.prepared import (
+    FIELD_SCRATCH,
+    FIELD_VALUES,
+    PHEROMONE,
+    PreparedGrid,
+    as_free,
+    pad,
+    to_cells,
+    to_index,
+)
 
 __all__ = [
     "CancelToken",
@@ -367,11 +376,17 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     """Allocate the per-cell working arrays of a plan with `params` on `grid` now and keep
     them as the grid's spare set, which the next such plan takes. Called where a map is
     prepared (the node's map worker), so that the first plan on a large map does not pay
-    for them: on a 16 M-cell map they are 290 MB, a third of a second to write."""
+    for them: on a 16 M-cell map they are 290 MB, a third of a second to write. A plan that
+    reads the geodesic field also gets that field's arrays; the pheromone array is written
+    ahead too (`PreparedGrid.prepare_arrays`)."""
     comp = variants.get(params.algorithm).composition(params)
     walkers = _walkers(params, int(comp.spread))
     scratch = _scratch(grid, walkers, int(comp.deposit), int(comp.merging))
     grid.keep_spare(scratch.key, scratch._replace(clean=True))
+    names = {PHEROMONE: np.float64}
+    if params.heuristic == "geodesic" and comp.visibility in (K.VIS_EQ8, K.VIS_EQ9):
+        names.update({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})  # as `_geodesic`
+    grid.prepare_arrays(names)
 
 
 class CancelToken:
@@ -609,7 +624,7 @@ def _initial_tau(
     2 s, longer than the node's whole time budget."""
     h, w = grid.shape
     n = grid.free_p.shape[0]
-    tau = np.empty(n, dtype=np.float64)
+    tau = grid.take_array(PHEROMONE, np.float64)
     for a in range(0, n, _TAU_BLOCK):
         if a and stop_now is not None and stop_now():
             return None

@@ -33,6 +33,11 @@ FIELD_CACHE_SIZE = 2
 # slack of 0.5 % on top closed 2.7 % more of the open map's cells (8.1 % instead of
 # 5.4 %) for the same colony.
 BOUNDED_FIELD_CELLS = 4_000_000
+# `take_array` names: a field's float64 scratch (kept for every later field once used) and
+# the float32 array of a field's values
+FIELD_SCRATCH = "field scratch"
+FIELD_VALUES = "field values"
+PHEROMONE = "pheromone"  # a plan's float64 pheromone (its result's, so taken once)
 BAND_SLACK = 0.0
 BAND_MARGIN = 16.0
 
@@ -160,6 +165,8 @@ class PreparedGrid:
         # cells the band's search closed (-1 for a full field))
         self._fields: OrderedDict[tuple[int, float], tuple] = OrderedDict()
         self._spare: tuple[tuple, object] | None = None  # one plan's working arrays
+        # Per-cell arrays written ahead of the plans that take them (`keep_array`)
+        self._arrays: dict[str, np.ndarray] = {}
         self._lock = threading.Lock()
 
     def take_spare(self, key: tuple) -> object | None:
@@ -176,6 +183,36 @@ class PreparedGrid:
         second plan at the same time makes its own; memory.planning_bytes counts both)."""
         with self._lock:
             self._spare = (key, arrays)
+
+    def keep_array(self, name: str, array: np.ndarray, replace: bool = True) -> None:
+        """Keep one per-cell array under `name` for the next `take_array(name, ...)`
+        (with `replace` False only if none is kept there)."""
+        with self._lock:
+            if replace or name not in self._arrays:
+                self._arrays[name] = array
+
+    def take_array(self, name: str, dtype: type) -> np.ndarray:
+        """The array kept under `name`, once; a new one (`cells` of `dtype`, contents
+        undefined) if there is none or another plan took it.
+
+        The arrays that `prepare_arrays` writes ahead are worth it because the first
+        write of fresh memory is what costs: numpy backs large arrays with huge pages,
+        and on a 16 M-cell map faulting in the 320 MB of a first plan's field and
+        pheromone took 0.2-0.5 s of that plan.
+        """
+        with self._lock:
+            a = self._arrays.pop(name, None)
+        # a numpy allocation, not a numba one: numpy backs large arrays with huge pages
+        return a if a is not None else np.empty(self.cells, dtype=dtype)
+
+    def prepare_arrays(self, names: dict[str, type]) -> None:
+        """Allocate and write now one array per name (name -> dtype), each for the next
+        `take_array` of that name. Called where a map is prepared (the node's map
+        worker)."""
+        for name, dtype in names.items():
+            a = np.empty(self.cells, dtype=dtype)
+            a.fill(0)
+            self.keep_array(name, a)
 
     def weighted(self, cost_weight: float) -> K.Grid:
         """The kernels' view of this grid for plans with `cost_weight` (the unweighted
@@ -240,21 +277,23 @@ class PreparedGrid:
                     self._fields.move_to_end(key)
                     return served
         flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
-        n = self.cells
-        # numpy allocations, not numba ones: numpy backs large arrays with huge pages
-        dist = np.empty(n, dtype=np.float64)
-        if band:
-            values = np.empty(n, dtype=np.float32)
-            complete, limit, exact, closed = K.geodesic_band(
-                dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN
-            )
-            entry = (values, start, limit, bool(exact), int(closed))
-        else:
-            complete, _ = K.geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
-            values = dist.astype(np.float32) if complete else None
-            entry = (values, -1, math.inf, True, -1)
-        del dist
+        dist = self.take_array(FIELD_SCRATCH, np.float64)
+        values = self.take_array(FIELD_VALUES, np.float32)
+        try:
+            if band:
+                complete, limit, exact, closed = K.geodesic_band(
+                    dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN
+                )
+                entry = (values, start, limit, bool(exact), int(closed))
+            else:
+                complete, _ = K.geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
+                if complete:
+                    values[:] = dist  # rounded to the nearest float32, as astype does
+                entry = (values, -1, math.inf, True, -1)
+        finally:
+            self.keep_array(FIELD_SCRATCH, dist, replace=False)  # scratch: kept for the next
         if not complete:
+            self.keep_array(FIELD_VALUES, values, replace=False)  # unused: serves the next
             return None
         with self._lock:
             self.field_computations += 1

@@ -29,6 +29,9 @@ import numba as nb
 import numpy as np
 
 _JIT = dict(nogil=True, cache=True)
+# Paths longer than this (cells) take `_smooth_indices`' test of clear boxes: on shorter
+# ones, building its table costs more than walking the segments.
+FAST_PATH_CELLS = 256
 
 
 @nb.njit(**_JIT)
@@ -146,9 +149,46 @@ def _segment_of(cost: np.ndarray, w100: float, path: np.ndarray, i: int, j: int)
     )
 
 
+CLEAR_BLOCK = 16  # side of the blocks of `_clear_blocks`, cells
+
+
+@nb.njit(**_JIT)
+def _clear_blocks(
+    free: np.ndarray, cost: np.ndarray, weighted: bool, r0: int, c0: int, r1: int, c1: int
+) -> np.ndarray:
+    """Summed-area table over CLEAR_BLOCK x CLEAR_BLOCK blocks of rows r0..r1, cols c0..c1:
+    out[i + 1, j + 1] counts the blocks of [0..i] x [0..j] (block (0, 0) at (r0, c0)) that
+    hold a cell that is blocked or, if `weighted`, has a traversal cost."""
+    b = CLEAR_BLOCK
+    nbr = (r1 - r0) // b + 1
+    nbc = (c1 - c0) // b + 1
+    out = np.zeros((nbr + 1, nbc + 1), dtype=np.int32)
+    for r in range(r0, r1 + 1):
+        i = (r - r0) // b + 1
+        for c in range(c0, c1 + 1):
+            if not free[r, c] or (weighted and cost[r, c] != 0):
+                out[i, (c - c0) // b + 1] = 1
+    for i in range(1, nbr + 1):
+        for j in range(1, nbc + 1):
+            out[i, j] += out[i - 1, j] + out[i, j - 1] - out[i - 1, j - 1]
+    return out
+
+
+@nb.njit(inline="always", **_JIT)
+def _box_clear(sat: np.ndarray, r0: int, c0: int, ra: int, ca: int, rb: int, cb: int) -> bool:
+    """Whether every cell of the box spanned by (ra, ca) and (rb, cb) lies in a block that
+    `_clear_blocks` (origin (r0, c0)) counts as clear: free and, weighted, without cost."""
+    b = CLEAR_BLOCK
+    i0 = (min(ra, rb) - r0) // b
+    i1 = (max(ra, rb) - r0) // b + 1
+    j0 = (min(ca, cb) - c0) // b
+    j1 = (max(ca, cb) - c0) // b + 1
+    return sat[i1, j1] - sat[i0, j1] - sat[i1, j0] + sat[i0, j0] == 0
+
+
 @nb.njit(**_JIT)
 def _smooth_indices(
-    free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float
+    free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float, fast_after: int
 ) -> np.ndarray:
     """Greedy string pulling: indices into `path` of the kept vertices.
 
@@ -163,12 +203,27 @@ def _smooth_indices(
     a straight line, and without (b) that excess buys a straight shortcut that passes
     much closer to an obstacle corner at the same integral (measured on the Nav2
     warehouse map: 0.40 m kept by the grid path, 0.10 m by the shortcut).
+
+    Both tests walk the segment, so a straight stretch of L cells costs O(L^2). On a path
+    longer than `fast_after` cells (FAST_PATH_CELLS), a segment whose bounding box lies in blocks without a
+    blocked or (weighted) costly cell is decided without walking it: it is in line of
+    sight (every cell it touches lies in that box), (b) holds, and its integral is its
+    length, which the walk computes to a relative ~1e-12; so (a) holds whenever the path
+    cells cost more than that length by a relative 1e-9. Only a segment that its path
+    cells follow exactly (a straight run of one move) is walked still. The kept vertices
+    are the same as without this test.
     """
     n = path.shape[0]
     keep = np.empty(n, dtype=np.int64)
     if n == 0:
         return keep[:0]
     weighted = w100 > 0.0
+    fast = n > fast_after
+    r0 = c0 = 0
+    sat = np.zeros((1, 1), dtype=np.int32)
+    if fast:
+        r0, c0 = path[:, 0].min(), path[:, 1].min()
+        sat = _clear_blocks(free, cost, weighted, r0, c0, path[:, 0].max(), path[:, 1].max())
     pre = np.zeros(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
     if weighted:
         for i in range(n - 1):
@@ -179,7 +234,17 @@ def _smooth_indices(
     k = 1
     top, top_to = 0, -1  # the costliest cell of path[anchor..top_to]
     while k < n:
-        ok = _los(free, path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1])
+        ra, ca, rk, ck = path[anchor, 0], path[anchor, 1], path[k, 0], path[k, 1]
+        if fast and _box_clear(sat, r0, c0, ra, ca, rk, ck):
+            if not weighted or k == anchor + 1:
+                k += 1
+                continue
+            dr = np.float64(rk - ra)
+            dc = np.float64(ck - ca)
+            if pre[k] - pre[anchor] > math.sqrt(dr * dr + dc * dc) * (1.0 + 1e-9):
+                k += 1
+                continue
+        ok = _los(free, ra, ca, rk, ck)
         if ok and weighted and k > anchor + 1:
             if top_to < 0:
                 top, top_to = int(cost[path[anchor, 0], path[anchor, 1]]), anchor
@@ -280,7 +345,7 @@ def smooth_path(
         return p.astype(np.float64)
     f = np.ascontiguousarray(free, dtype=np.bool_)
     c, w100 = _cost_args(cost, cost_weight, f.shape)
-    return p[_smooth_indices(f, p, c, w100)].astype(np.float64)
+    return p[_smooth_indices(f, p, c, w100, FAST_PATH_CELLS)].astype(np.float64)
 
 
 def polyline_cost(points: np.ndarray, cost: np.ndarray | None, cost_weight: float) -> float:

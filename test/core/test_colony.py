@@ -478,3 +478,22 @@ def test_a_raised_cancel_token_stops_the_run():
     threading.Timer(0.2, token.cancel).start()  # from another thread, mid-run
     r = plan(free, (0, 0), (19, 19), ColonyParams(seed=1, iterations=10_000_000), cancel=token)
     assert r.stop_reason == "cancelled" and 1 <= r.iterations < 10_000_000
+
+
+def test_prepared_working_arrays_include_the_pheromone_and_a_geodesic_plans_field():
+    from ehaco_ros.core.colony import prepare_working_arrays
+    from ehaco_ros.core.prepared import FIELD_SCRATCH, FIELD_VALUES, PHEROMONE, PreparedGrid
+
+    free = np.ones((30, 30), dtype=bool)
+    plain, geo = PreparedGrid(free), PreparedGrid(free)
+    prepare_working_arrays(plain, ColonyParams(seed=1, iterations=2))
+    assert set(plain._arrays) == {PHEROMONE}, "eq (8) with the Euclidean d reads no field"
+    params = ColonyParams.geodesic(seed=1, iterations=2)
+    prepare_working_arrays(geo, params)
+    assert set(geo._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
+    tau = geo._arrays[PHEROMONE]
+    r = plan(geo, (0, 0), (29, 29), params)
+    assert r.success and np.shares_memory(r.pheromone, tau), "the plan's pheromone"
+    assert PHEROMONE not in geo._arrays, "taken once: it is the result's"
+    again = plan(PreparedGrid(free), (0, 0), (29, 29), params)
+    assert np.array_equal(again.path, r.path) and np.array_equal(again.pheromone, r.pheromone)

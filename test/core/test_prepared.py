@@ -123,3 +123,27 @@ def test_a_raised_stop_ends_the_field_while_it_is_being_initialised():
     stop[0] = 0
     dist, complete, _ = K.geodesic_distances(g.weighted(0.0), g.index((5, 5)), stop, -1, 1.0, 0.0)
     assert complete and dist[g.index((5, 5))] == 0.0 and np.isfinite(dist[g.index((2099, 0))])
+
+
+def test_fields_take_the_arrays_written_ahead_and_keep_their_scratch():
+    from ehaco_ros.core.prepared import FIELD_SCRATCH, FIELD_VALUES
+
+    free = np.ones((40, 50), dtype=bool)
+    free[5:35, 25] = False
+    fresh = PreparedGrid(free)
+    grid = PreparedGrid(free)
+    grid.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
+    scratch, values = grid._arrays[FIELD_SCRATCH], grid._arrays[FIELD_VALUES]
+    for i, goal in enumerate(((0, 0), (39, 49), (20, 10))):
+        a = grid.geodesic_field(grid.index(goal))
+        b = fresh.geodesic_field(fresh.index(goal))
+        assert np.array_equal(a, b), "the same field as into new arrays"
+        assert (a is values) == (i == 0), "the first field's values: the array written ahead"
+    assert grid._arrays[FIELD_SCRATCH] is scratch, "the scratch serves every field"
+    assert FIELD_VALUES not in grid._arrays, "values are taken once (the cache holds them)"
+    # a stopped field (one stop check per 65536 cells) leaves its values array unused
+    big = PreparedGrid(np.ones((600, 600), dtype=bool))
+    big.prepare_arrays({FIELD_VALUES: np.float32})
+    left = big._arrays[FIELD_VALUES]
+    assert big.geodesic_field(big.index((1, 1)), np.ones(1, dtype=np.uint8)) is None
+    assert big._arrays[FIELD_VALUES] is left and big.geodesic_field(big.index((1, 1))) is left

@@ -178,3 +178,54 @@ def test_resample_spacing_and_vertices():
         resample(pts, 0.0)
     with pytest.raises(ValueError):
         resample(pts, float("nan"))
+
+
+def _walked_and_boxed(free, path, cost, cost_weight):
+    """The kept vertices with every segment walked, and with the clear-box test."""
+    from ehaco_ros.core.smoothing import _cost_args, _smooth_indices
+
+    f = np.ascontiguousarray(free, dtype=np.bool_)
+    c, w100 = _cost_args(cost, cost_weight, f.shape)
+    p = np.ascontiguousarray(path, dtype=np.int64)
+    return _smooth_indices(f, p, c, w100, 10**9), _smooth_indices(f, p, c, w100, 0)
+
+
+def _grid_walk(rng, steps: int, moves) -> np.ndarray:
+    """A path of `steps` moves drawn from `moves`, from (1, 1)."""
+    pts = [(1, 1)]
+    for k in rng.integers(0, len(moves), steps):
+        pts.append((pts[-1][0] + moves[k][0], pts[-1][1] + moves[k][1]))
+    return np.array(pts, dtype=np.int64)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.0, 2.0]))
+def test_the_clear_box_test_keeps_the_vertices_that_walking_every_segment_keeps(seed, weight):
+    """Mixed walks, straight runs (where the integral equals the path's cost up to
+    rounding) and plans, among scattered obstacles and costly cells."""
+    rng = np.random.default_rng(seed)
+    kind = seed % 3
+    if kind == 2:
+        free = rng.random((60, 60)) > 0.08
+        free[0, 0] = free[59, 59] = True
+        if not reachable(free, (0, 0))[59, 59]:
+            return
+        path = plan(free, (0, 0), (59, 59), ColonyParams(seed=seed % 100, iterations=2)).path
+        cost = (rng.random(free.shape) < 0.05) * rng.integers(1, 99, free.shape)
+    else:
+        moves = [(1, 1)] if kind == 0 else [(1, 0), (0, 1), (1, 1)]
+        path = _grid_walk(rng, int(rng.integers(50, 400)), moves)
+        h, w = path.max(axis=0) + 2
+        free = rng.random((h, w)) > 0.002
+        cost = (rng.random((h, w)) < 0.002) * rng.integers(1, 99, (h, w))
+        free[path[:, 0], path[:, 1]] = True
+    walked, boxed = _walked_and_boxed(free, path, cost.astype(np.uint8), weight)
+    assert np.array_equal(walked, boxed)
+
+
+def test_a_long_straight_segment_is_decided_by_its_box():
+    """A 3000-cell path across an open map: one segment, kept as the walk keeps it."""
+    free = np.ones((1200, 3100), dtype=bool)
+    path = np.array([(100 + i // 3, 50 + i) for i in range(3000)], dtype=np.int64)
+    walked, boxed = _walked_and_boxed(free, path, np.zeros(free.shape, np.uint8), 2.0)
+    assert np.array_equal(walked, boxed) and list(boxed) == [0, 2999]
