@@ -40,13 +40,22 @@ FIELD_VALUES = "field values"
 PHEROMONE = "pheromone"  # a plan's float64 pheromone (its result's, so taken once)
 BAND_SLACK = 0.0
 BAND_MARGIN = 16.0
+# A band search that would close more than this share of the grid's cells gives up, and
+# the exact field is swept instead (`kernels.geodesic_sweep`): a closed cell costs about
+# 100 ns on a 16 M-cell map, a sweep of a row about 10 ns a cell, and such maps settle in
+# 2-4 passes (benchmarks/field.py: the band closes 5 % of the open map, 53 % of the wall
+# map, where the sweep takes a third of the band's time).
+BAND_MAX_CLOSED_SHARE = 0.1
+# Row sweeps after which `geodesic_sweep` gives up (a maze) and the band searches on with
+# no limit, as many as this many passes over the grid's rows
+SWEEP_MAX_PASSES = 6
 
 
 _band_warm = threading.Event()
 
 
 def warm_band() -> None:
-    """Compile (or load from numba's cache) the band field's kernel on a tiny grid, once
+    """Compile (or load from numba's cache) the band field's kernels on a tiny grid, once
     per process: a PreparedGrid that will compute band fields does it when it is
     prepared (on the node's map worker), so that no plan's time budget pays for it."""
     if _band_warm.is_set():
@@ -59,7 +68,8 @@ def warm_band() -> None:
     for hw in (0.0, 0.01):
         out = np.empty(n, dtype=np.float32)
         g = grid._replace(hw=hw)
-        K.geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN)
+        K.geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n)
+        K.geodesic_sweep(np.empty(n), g, 6, stop, n)
     _band_warm.set()
 
 
@@ -264,7 +274,10 @@ class PreparedGrid:
         (True if the search reached every cell it could, e.g. an unreachable start) and
         `exact_at_start` True. A cached band field serves a later start only if that
         start's band lies within it (a robot moving along its path); otherwise the field
-        is computed again for the new start.
+        is computed again for the new start. A band search that would close more than
+        BAND_MAX_CLOSED_SHARE of the cells stops, and the exact field is swept instead
+        (`kernels.geodesic_sweep`; the same values as `geodesic_fill`), unless the sweeps
+        do not settle within SWEEP_MAX_PASSES passes: then the band is searched in full.
         """
         band = start is not None and self.cells > BOUNDED_FIELD_CELLS
         grid = self.weighted(cost_weight)
@@ -281,10 +294,7 @@ class PreparedGrid:
         values = self.take_array(FIELD_VALUES, np.float32)
         try:
             if band:
-                complete, limit, exact, closed = K.geodesic_band(
-                    dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN
-                )
-                entry = (values, start, limit, bool(exact), int(closed))
+                complete, entry = self._band_or_sweep(dist, values, grid, goal, start, flag)
             else:
                 complete, _ = K.geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
                 if complete:
@@ -301,6 +311,36 @@ class PreparedGrid:
             while len(self._fields) > FIELD_CACHE_SIZE:
                 self._fields.popitem(last=False)
         return Field(values, entry[3], True)
+
+    def _band_or_sweep(
+        self,
+        dist: np.ndarray,
+        values: np.ndarray,
+        grid: K.Grid,
+        goal: int,
+        start: int,
+        flag: np.ndarray,
+    ) -> tuple[bool, tuple]:
+        """(completed, cache entry) of `field`'s band field, or of the swept exact field
+        where the band would close too much of the grid."""
+        n = self.cells
+        most = int(BAND_MAX_CLOSED_SHARE * n)
+        complete, limit, exact, closed = K.geodesic_band(
+            dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, most
+        )
+        if closed < 0:  # gave up
+            rows = n // self.wp
+            complete, settled, _swept = K.geodesic_sweep(
+                dist, grid, goal, flag, SWEEP_MAX_PASSES * rows
+            )
+            if complete and settled:
+                values[:] = dist  # rounded to the nearest float32, as astype does
+                return True, (values, -1, math.inf, True, -1)
+            if complete:  # a maze: the band after all
+                complete, limit, exact, closed = K.geodesic_band(
+                    dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, n * 8
+                )
+        return complete, (values, start, limit, bool(exact), int(closed))
 
     def _serve(self, entry: tuple, start: int | None) -> Field | None:
         """The cached `entry` as the field for `start` (None: an exact field is asked

@@ -205,13 +205,13 @@ def _smooth_indices(
     warehouse map: 0.40 m kept by the grid path, 0.10 m by the shortcut).
 
     Both tests walk the segment, so a straight stretch of L cells costs O(L^2). On a path
-    longer than `fast_after` cells (FAST_PATH_CELLS), a segment whose bounding box lies in blocks without a
-    blocked or (weighted) costly cell is decided without walking it: it is in line of
-    sight (every cell it touches lies in that box), (b) holds, and its integral is its
-    length, which the walk computes to a relative ~1e-12; so (a) holds whenever the path
-    cells cost more than that length by a relative 1e-9. Only a segment that its path
-    cells follow exactly (a straight run of one move) is walked still. The kept vertices
-    are the same as without this test.
+    longer than `fast_after` cells (FAST_PATH_CELLS), a segment whose bounding box lies in
+    blocks without a blocked or (weighted) costly cell is decided without walking it: it
+    is in line of sight (every cell it touches lies in that box), (b) holds, and its
+    integral is its length, which the walk computes to a relative ~1e-12; so (a) holds
+    whenever the path cells cost more than that length by a relative 1e-9. Only a
+    segment that its path cells follow exactly (a straight run of one move) is walked
+    still. The kept vertices are the same as without this test.
     """
     n = path.shape[0]
     keep = np.empty(n, dtype=np.int64)

@@ -1,8 +1,9 @@
 """The certified stop (`stop_at_optimum`): the plan's lower bound, the tolerance that
 covers the float32 field, and that the stop never ends a plan on a path that is not
 optimal (against scipy's Dijkstra, weighted and unweighted, bounded and unbounded
-fields)."""
+fields, and swept ones)."""
 
+import contextlib
 import math
 
 import numpy as np
@@ -41,18 +42,48 @@ def weighted_problems(draw):
     return free, tuple(int(v) for v in cells[i]), tuple(int(v) for v in cells[j]), cost
 
 
+# How a plan's geodesic field is computed: the full bucket search (maps up to
+# BOUNDED_FIELD_CELLS), and on larger maps the band, the sweeps where the band would close
+# too much, and the band after sweeps that did not settle (here: on every map).
+FIELD_FORMS = ["full", "band", "swept", "band after the sweeps"]
+
+
+@contextlib.contextmanager
+def field_form(form: str):
+    """The prepared grids' field computations set to `form` (FIELD_FORMS) meanwhile."""
+    names = ("BOUNDED_FIELD_CELLS", "BAND_MAX_CLOSED_SHARE", "SWEEP_MAX_PASSES")
+    kept = {k: getattr(P, k) for k in names}
+    over = {
+        "full": {},
+        "band": {"BOUNDED_FIELD_CELLS": 0, "BAND_MAX_CLOSED_SHARE": 8.0},
+        "swept": {"BOUNDED_FIELD_CELLS": 0, "BAND_MAX_CLOSED_SHARE": 0.0},
+        "band after the sweeps": {
+            "BOUNDED_FIELD_CELLS": 0,
+            "BAND_MAX_CLOSED_SHARE": 0.0,
+            "SWEEP_MAX_PASSES": 0,
+        },
+    }[form]
+    for k, v in over.items():
+        setattr(P, k, v)
+    try:
+        yield
+    finally:
+        for k, v in kept.items():
+            setattr(P, k, v)
+
+
 @SETTINGS
 @given(
     weighted_problems(),
     st.integers(0, 2**31),
     st.booleans(),
     st.sampled_from([0.0, 2.0, 7.5]),
-    st.booleans(),
+    st.sampled_from(FIELD_FORMS),
     st.sampled_from(["geodesic", "euclidean", "octile"]),
     st.booleans(),
 )
 def test_the_stop_never_ends_a_plan_on_a_path_that_is_not_optimal(
-    problem, seed, cut, weight, bounded, heuristic, neighbours
+    problem, seed, cut, weight, form, heuristic, neighbours
 ):
     free, start, goal, cost = problem
     params = ColonyParams(
@@ -65,12 +96,8 @@ def test_the_stop_never_ends_a_plan_on_a_path_that_is_not_optimal(
         stop_at_optimum=True,
         merge_neighbours=neighbours,
     )
-    limit = P.BOUNDED_FIELD_CELLS
-    P.BOUNDED_FIELD_CELLS = 0 if bounded else limit  # bounded fields (else large maps only)
-    try:
+    with field_form(form):
         r = plan(free, start, goal, params, cost=cost)
-    finally:
-        P.BOUNDED_FIELD_CELLS = limit
     opt = optimal_cost(free, start, goal, cut, cost, weight)
     if math.isinf(opt):
         assert not r.success and r.stop_reason == "unreachable"

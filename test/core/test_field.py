@@ -1,5 +1,6 @@
-"""The geodesic field's two forms: the exact full field and the band field of large grids
-(`PreparedGrid.field`, `kernels.geodesic_fill`, `kernels.geodesic_band`).
+"""The geodesic field's forms: the exact full field, searched or swept, and the band field
+of large grids (`PreparedGrid.field`, `kernels.geodesic_fill`, `kernels.geodesic_sweep`,
+`kernels.geodesic_band`).
 
 The band field is what grids of more than BOUNDED_FIELD_CELLS cells compute; the tests
 lower that threshold so that small random maps take the same path.
@@ -23,8 +24,17 @@ from ehaco_ros.core.prepared import Field, PreparedGrid
 
 @pytest.fixture
 def band_everywhere(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every grid computes band fields for a start, as a grid of > 4 M cells does."""
+    """Every grid computes band fields for a start, as a grid of > 4 M cells does, and the
+    band search never gives up for the sweeps."""
     monkeypatch.setattr(P, "BOUNDED_FIELD_CELLS", 0)
+    monkeypatch.setattr(P, "BAND_MAX_CLOSED_SHARE", 8.0)
+
+
+@pytest.fixture
+def sweeps_everywhere(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every grid sweeps its fields for a start: the band search gives up at once."""
+    monkeypatch.setattr(P, "BOUNDED_FIELD_CELLS", 0)
+    monkeypatch.setattr(P, "BAND_MAX_CLOSED_SHARE", 0.0)
 
 
 @st.composite
@@ -190,3 +200,70 @@ def test_warm_band_compiles_once_without_preparing_a_large_grid(band_everywhere)
     P.warm_band()
     assert P._band_warm.is_set()
     PreparedGrid(np.ones((3, 3), dtype=bool))  # would recurse if warming prepared a grid
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problems())
+def test_the_sweeps_give_the_bucket_searchs_field_bit_for_bit(problem):
+    free, _start, goal, cut, cost, weight = problem
+    grid = PreparedGrid(free, cut, cost)
+    kg, g = grid.weighted(weight), grid.index(goal)
+    stop = np.zeros(1, np.uint8)
+    searched, swept = np.empty(grid.cells), np.empty(grid.cells)
+    assert K.geodesic_fill(searched, kg, g, stop, -1, 1.0, 0.0)[0]
+    done, settled, rows = K.geodesic_sweep(swept, kg, g, stop, 10**9)
+    assert done and settled and rows >= 0
+    assert np.array_equal(swept, searched)
+
+
+def test_a_winding_map_needs_a_sweep_per_turn_and_the_sweeps_give_up_at_their_limit():
+    """A corridor that turns back on its rows at every wall (down one column of rooms, up
+    the next): one more pass per turn. (Turns along a row cost nothing: every sweep of a
+    row runs along it both ways.)"""
+    free = np.ones((30, 41), dtype=bool)
+    for k, c in enumerate(range(4, 40, 4)):
+        free[:, c] = False
+        free[28 if k % 2 == 0 else 1, c] = True  # the way on, at alternate ends
+    grid = PreparedGrid(free)
+    kg, g = grid.weighted(0.0), grid.index((0, 0))
+    rows = grid.shape[0] + 2
+    stop = np.zeros(1, np.uint8)
+    ref, swept = np.empty(grid.cells), np.empty(grid.cells)
+    K.geodesic_fill(ref, kg, g, stop, -1, 1.0, 0.0)
+    done, settled, n = K.geodesic_sweep(swept, kg, g, stop, 10**9)
+    assert done and settled and np.array_equal(swept, ref)
+    assert n > 5 * rows, "9 turns: many passes"
+    done, settled, n = K.geodesic_sweep(swept, kg, g, stop, 2 * rows)
+    assert done and not settled and n == 2 * rows + 1
+    fin = np.isfinite(swept)
+    assert np.all(swept[fin] >= ref[fin]), "given up: upper bounds (costs of real paths)"
+    stop[0] = 1
+    assert not K.geodesic_sweep(swept, kg, g, stop, 10**9)[0], "a raised stop ends it"
+
+
+def test_a_band_that_would_close_too_much_is_swept_exact_and_serves_every_start(
+    sweeps_everywhere,
+):
+    free = np.ones((200, 200), dtype=bool)
+    free[100, :180] = False
+    grid = PreparedGrid(free, False, np.zeros((200, 200), np.uint8))
+    g = grid.index((199, 199))
+    f = grid.field(g, None, grid.index((0, 0)), 2.0)
+    assert f.exact and f.exact_at_start
+    assert np.array_equal(f.values, PreparedGrid(free).field(g).values)
+    again = grid.field(g, None, grid.index((0, 150)), 2.0)
+    assert again.values is f.values and grid.field_computations == 1, "exact: served to all"
+
+
+def test_sweeps_that_do_not_settle_leave_the_field_to_the_band(
+    sweeps_everywhere, monkeypatch: pytest.MonkeyPatch
+):
+    monkeypatch.setattr(P, "SWEEP_MAX_PASSES", 0)
+    free = np.ones((200, 200), dtype=bool)
+    free[100, :180] = False
+    grid = PreparedGrid(free)
+    g, s = grid.index((199, 199)), grid.index((0, 0))
+    f = grid.field(g, None, s)
+    exact = PreparedGrid(free).field(g).values
+    assert not f.exact and f.exact_at_start and f.values[s] == exact[s]
+    assert np.all(f.values <= exact)

@@ -362,7 +362,9 @@ def margins(prepared, start, goal, opt: float, seeds: int) -> None:
         dist = np.empty(prepared.cells)
         out = np.empty(prepared.cells, dtype=np.float32)
         c = time.thread_time()
-        _, _, _, closed = K.geodesic_band(dist, out, kg, g, s, np.zeros(1, np.uint8), slack, margin)
+        _, _, _, closed = K.geodesic_band(
+            dist, out, kg, g, s, np.zeros(1, np.uint8), slack, margin, prepared.cells
+        )
         variants[f"slack {slack:g}, margin {margin:g}"] = (
             out,
             closed / reachable,
