@@ -29,8 +29,11 @@ calling thread in brackets, which other processes' load skews less):
    numba-allocated array, the legal moves numba-allocated too, then a float32 copy;
    bounded = what maps of > 4 M cells computed: 1.5 x d(start) + 64); `exact` is
    `PreparedGrid.field(goal)` (`kernels.geodesic_fill`), `band` is
-   `PreparedGrid.field(goal, start=...)` (`kernels.geodesic_band`, what a plan on a
-   map of > 4 M cells computes now); `coarse 2x` is option (c), a prototype only in
+   `PreparedGrid.field(goal, start=...)` with the band search never giving up
+   (`kernels.geodesic_band`), `sweep` the same with the band giving up at once
+   (`kernels.geodesic_sweep`, exact everywhere), `default` what a plan on a map of > 4 M
+   cells computes: the band, given up for the sweeps once it has closed
+   `prepared.BAND_MAX_CLOSED_SHARE` of the cells; `coarse 2x` is option (c), a prototype only in
    this script: an exact field on a 2 x 2 downsampled grid (a block is free if any of
    its cells is, costs the minimum of its free cells, corner cutting allowed, one move
    per block crossed) repeated over each block, admissible and consistent. Printed: the
@@ -41,7 +44,7 @@ calling thread in brackets, which other processes' load skews less):
    and merge_neighbours, seed s),
    `MaskOptions(robot_radius=0.1)`, `deadline=t0 + 2.0` with t0 taken just before the
    call, the field not cached), seeds 1..`--seeds`, with the field of HEAD (bounded),
-   of this change (band) and of option (c): seconds from the request to the first path
+   the plan's own (`default`) and of option (c): seconds from the request to the first path
    (the colony's callback) and to the outcome, the outcome, the stop reason and the
    iterations, cost / optimum, and length / octile distance of the grid path and of the
    smoothed path the node publishes (`smoothing.smooth_path`), next to the length of an
@@ -397,6 +400,7 @@ def margins(prepared, start, goal, opt: float, seeds: int) -> None:
 def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     """Every measurement on one map; returns its summary row."""
     from ehaco_ros.core import kernels as K
+    from ehaco_ros.core import prepared as P
     from ehaco_ros.mapgrid import MapGrid
     from ehaco_ros.pipeline import MaskOptions, Pipeline
     from ehaco_ros.settings import node_colony
@@ -438,15 +442,28 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
         prepared._fields.clear()
         return prepared.field(gi, None, None, 2.0)
 
-    def band_now() -> object:
-        prepared._fields.clear()
-        return prepared.field(gi, None, si, 2.0)
+    def for_start(share: float | None) -> Callable[[], object]:
+        """A plan's field for the start: the band search giving up at `share` of the
+        cells (None: the shipped BAND_MAX_CLOSED_SHARE)."""
+
+        def run() -> object:
+            prepared._fields.clear()
+            kept = P.BAND_MAX_CLOSED_SHARE
+            P.BAND_MAX_CLOSED_SHARE = kept if share is None else share
+            try:
+                return prepared.field(gi, None, si, 2.0)
+            finally:
+                P.BAND_MAX_CLOSED_SHARE = kept
+
+        return run
 
     variants: dict[str, Callable[[], object]] = {
         "HEAD full": lambda: head_field(prepared, gi, None, 2.0, legacy),
         "HEAD bounded": lambda: head_field(prepared, gi, si, 2.0, legacy),
         "exact": exact_now,
-        "band": band_now,
+        "band": for_start(8.0),
+        "sweep": for_start(0.0),
+        "default": for_start(None),
     }
     if not args.no_coarse:
         variants["coarse 2x"] = lambda: coarse_field(prepared, goal, 2.0)
@@ -457,7 +474,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
         prepared._fields.clear()  # no field of an earlier run in the resident memory
         f, mem = peak_added_mb(fn)
         share, admissible = field_check(f.values, exact32, free)
-        searched = band_share(prepared, free, exact32) if label == "band" else math.nan
+        searched = band_share(prepared, free, exact32) if label in ("band", "default") else math.nan
         v = f.values.reshape(side + 2, side + 2)[1:-1, 1:-1]
         at_start = "exact" if v[start] == exact32[start] else f"{v[start] / opt:.3f} x opt"
         band = f" (the search closed {searched:.1%})" if math.isfinite(searched) else ""
@@ -477,7 +494,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     def coarse_plan_field(self, g, stop=None, s=None, w=0.0):
         return coarse_field(self, goal, w)
 
-    plans = {"HEAD bounded": head_plan_field, "band": None}
+    plans = {"HEAD bounded": head_plan_field, "default": None}
     if not args.no_coarse:
         plans["coarse 2x"] = coarse_plan_field
     for label, field_fn in plans.items():
@@ -548,7 +565,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = [bench_map(name, args.side, args) for name in args.maps]
     print(
         f"\n== summary (medians, s; grids of > {BOUNDED_FIELD_CELLS / 1e6:.0f} M cells "
-        f"plan on the band field)"
+        f"plan on the band field, or the swept one)"
     )
     for row in summary:
         fields = ", ".join(
