@@ -50,20 +50,21 @@ from numba.core import caching
 from numba.core import types as nbtypes
 from numba.core.dispatcher import Dispatcher
 
-# Compile seconds per kernel of the node's default configuration (a fresh process, an
-# empty cache, a quiet 2-core machine; with its callees, run_iterations without walk_ants
-# and settle_iteration, which it loads): the split's weights. A kernel not listed
-# weighs DEFAULT_COST_S; a wrong weight only unbalances the split.
+# Compile seconds per kernel of the node's default configuration, as the split compiles
+# them (benchmarks/cold_start.py's "in two processes" figures, a quiet 2-core machine; a
+# kernel's callees that an earlier kernel of its process compiled are not counted again,
+# run_iterations loads walk_ants and settle_iteration): the split's weights. A kernel not
+# listed weighs DEFAULT_COST_S; a wrong weight only unbalances the split.
 COST_S = {
-    "settle_iteration": 9.3,
-    "walk_ants": 8.4,
-    "run_iterations": 3.3,
-    "geodesic_fill": 3.1,
-    "distance_lookup": 2.0,
-    "_smooth_indices": 1.5,
-    "bfs_steps": 1.1,
+    "settle_iteration": 9.0,
+    "walk_ants": 7.2,
+    "run_iterations": 3.1,
+    "_smooth_indices": 2.5,
+    "geodesic_fill": 1.8,
     "_polyline_cost": 1.0,
-    "legal_moves_into": 0.5,
+    "bfs_steps": 0.7,
+    "distance_lookup": 0.3,
+    "legal_moves_into": 0.1,
 }
 DEFAULT_COST_S = 1.0
 HELPER_START_S = 1.1  # the helper's interpreter, numpy, numba and ehaco_ros imports

@@ -152,29 +152,27 @@ def _segment_of(cost: np.ndarray, w100: float, path: np.ndarray, i: int, j: int)
 CLEAR_BLOCK = 16  # side of the blocks of `_clear_blocks`, cells
 
 
-@nb.njit(**_JIT)
 def _clear_blocks(
     free: np.ndarray, cost: np.ndarray, weighted: bool, r0: int, c0: int, r1: int, c1: int
 ) -> np.ndarray:
     """Summed-area table over CLEAR_BLOCK x CLEAR_BLOCK blocks of rows r0..r1, cols c0..c1:
     out[i + 1, j + 1] counts the blocks of [0..i] x [0..j] (block (0, 0) at (r0, c0)) that
-    hold a cell that is blocked or, if `weighted`, has a traversal cost."""
+    hold a cell that is blocked or, if `weighted`, has a traversal cost. (numpy, not a
+    kernel: one pass over the box, and no compile at the node's start.)"""
     b = CLEAR_BLOCK
-    nbr = (r1 - r0) // b + 1
-    nbc = (c1 - c0) // b + 1
+    bad = ~free[r0 : r1 + 1, c0 : c1 + 1]
+    if weighted:
+        bad = bad | (cost[r0 : r1 + 1, c0 : c1 + 1] != 0)
+    h, w = bad.shape
+    nbr, nbc = -(-h // b), -(-w // b)
+    padded = np.zeros((nbr * b, nbc * b), dtype=bool)
+    padded[:h, :w] = bad
     out = np.zeros((nbr + 1, nbc + 1), dtype=np.int32)
-    for r in range(r0, r1 + 1):
-        i = (r - r0) // b + 1
-        for c in range(c0, c1 + 1):
-            if not free[r, c] or (weighted and cost[r, c] != 0):
-                out[i, (c - c0) // b + 1] = 1
-    for i in range(1, nbr + 1):
-        for j in range(1, nbc + 1):
-            out[i, j] += out[i - 1, j] + out[i, j - 1] - out[i - 1, j - 1]
-    return out
+    out[1:, 1:] = padded.reshape(nbr, b, nbc, b).any(axis=(1, 3))
+    return out.cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32)
 
 
-@nb.njit(inline="always", **_JIT)
+@nb.njit(**_JIT)
 def _box_clear(sat: np.ndarray, r0: int, c0: int, ra: int, ca: int, rb: int, cb: int) -> bool:
     """Whether every cell of the box spanned by (ra, ca) and (rb, cb) lies in a block that
     `_clear_blocks` (origin (r0, c0)) counts as clear: free and, weighted, without cost."""
@@ -188,7 +186,7 @@ def _box_clear(sat: np.ndarray, r0: int, c0: int, ra: int, ca: int, rb: int, cb:
 
 @nb.njit(**_JIT)
 def _smooth_indices(
-    free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float, fast_after: int
+    free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float, sat: np.ndarray
 ) -> np.ndarray:
     """Greedy string pulling: indices into `path` of the kept vertices.
 
@@ -204,9 +202,11 @@ def _smooth_indices(
     much closer to an obstacle corner at the same integral (measured on the Nav2
     warehouse map: 0.40 m kept by the grid path, 0.10 m by the shortcut).
 
-    Both tests walk the segment, so a straight stretch of L cells costs O(L^2). On a path
-    longer than `fast_after` cells (FAST_PATH_CELLS), a segment whose bounding box lies in
-    blocks without a blocked or (weighted) costly cell is decided without walking it: it
+    Both tests walk the segment, so a straight stretch of L cells costs O(L^2). With
+    `sat`, the `_clear_blocks` table of the path's bounding box (a (1, 1) array: none;
+    `smooth_path` builds it for paths longer than FAST_PATH_CELLS), a segment whose
+    bounding box lies in blocks without a blocked or (weighted) costly cell is decided
+    without walking it: it
     is in line of sight (every cell it touches lies in that box), (b) holds, and its
     integral is its length, which the walk computes to a relative ~1e-12; so (a) holds
     whenever the path cells cost more than that length by a relative 1e-9. Only a
@@ -218,12 +218,8 @@ def _smooth_indices(
     if n == 0:
         return keep[:0]
     weighted = w100 > 0.0
-    fast = n > fast_after
-    r0 = c0 = 0
-    sat = np.zeros((1, 1), dtype=np.int32)
-    if fast:
-        r0, c0 = path[:, 0].min(), path[:, 1].min()
-        sat = _clear_blocks(free, cost, weighted, r0, c0, path[:, 0].max(), path[:, 1].max())
+    fast = sat.shape[0] > 1
+    r0, c0 = path[:, 0].min(), path[:, 1].min()
     pre = np.zeros(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
     if weighted:
         for i in range(n - 1):
@@ -345,7 +341,16 @@ def smooth_path(
         return p.astype(np.float64)
     f = np.ascontiguousarray(free, dtype=np.bool_)
     c, w100 = _cost_args(cost, cost_weight, f.shape)
-    return p[_smooth_indices(f, p, c, w100, FAST_PATH_CELLS)].astype(np.float64)
+    return p[_smooth_indices(f, p, c, w100, _path_table(f, p, c, w100))].astype(np.float64)
+
+
+def _path_table(free: np.ndarray, path: np.ndarray, cost: np.ndarray, w100: float) -> np.ndarray:
+    """`_smooth_indices`' `sat` for `path`: the clear-block table of its bounding box if it
+    is longer than FAST_PATH_CELLS, else none ((1, 1))."""
+    if len(path) <= FAST_PATH_CELLS:
+        return np.zeros((1, 1), dtype=np.int32)
+    lo, hi = path.min(axis=0), path.max(axis=0)
+    return _clear_blocks(free, cost, w100 > 0.0, lo[0], lo[1], hi[0], hi[1])
 
 
 def polyline_cost(points: np.ndarray, cost: np.ndarray | None, cost_weight: float) -> float:

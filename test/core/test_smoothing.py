@@ -182,12 +182,15 @@ def test_resample_spacing_and_vertices():
 
 def _walked_and_boxed(free, path, cost, cost_weight):
     """The kept vertices with every segment walked, and with the clear-box test."""
-    from ehaco_ros.core.smoothing import _cost_args, _smooth_indices
+    from ehaco_ros.core import smoothing as S
 
     f = np.ascontiguousarray(free, dtype=np.bool_)
-    c, w100 = _cost_args(cost, cost_weight, f.shape)
+    c, w100 = S._cost_args(cost, cost_weight, f.shape)
     p = np.ascontiguousarray(path, dtype=np.int64)
-    return _smooth_indices(f, p, c, w100, 10**9), _smooth_indices(f, p, c, w100, 0)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    table = S._clear_blocks(f, c, w100 > 0.0, lo[0], lo[1], hi[0], hi[1])
+    none = np.zeros((1, 1), dtype=np.int32)
+    return S._smooth_indices(f, p, c, w100, none), S._smooth_indices(f, p, c, w100, table)
 
 
 def _grid_walk(rng, steps: int, moves) -> np.ndarray:
