@@ -384,8 +384,8 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     scratch = _scratch(grid, walkers, int(comp.deposit), int(comp.merging))
     grid.keep_spare(scratch.key, scratch._replace(clean=True))
     names = {PHEROMONE: np.float64}
-    if params.heuristic == "geodesic" and comp.visibility in (K.VIS_EQ8, K.VIS_EQ9):
-        names.update({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})  # as `_geodesic`
+    if _geodesic(params, int(comp.visibility)):
+        names.update({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
     grid.prepare_arrays(names)
 
 
@@ -640,9 +640,10 @@ def _initial_tau(
     return tau
 
 
-def _geodesic(params: ColonyParams, rules: K.Rules) -> bool:
-    """Whether the plan reads eq (8)/(9)'s d from the geodesic field."""
-    return rules.visibility in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic"
+def _geodesic(params: ColonyParams, visibility: int) -> bool:
+    """Whether a plan whose rules have `visibility` (kernels.Visibility) reads eq
+    (8)/(9)'s d from the geodesic field."""
+    return visibility in (K.VIS_EQ8, K.VIS_EQ9) and params.heuristic == "geodesic"
 
 
 def _visibility_field(
@@ -658,7 +659,7 @@ def _visibility_field(
     field's value at the start is the optimum's cost (a geodesic field exact there). The
     field is None if `stop_now` ended its computation."""
     eq8_9 = rules.visibility in (K.VIS_EQ8, K.VIS_EQ9)
-    if _geodesic(params, rules):
+    if _geodesic(params, rules.visibility):
         field = _interruptible(
             lambda stop: grid.field(goal, stop, start, params.cost_weight),
             stop_now,
@@ -879,7 +880,7 @@ def plan(
         return no_path(stop_now() or "time_budget")
     if not reach:
         return no_path("unreachable")
-    geodesic = _geodesic(params, rules)
+    geodesic = _geodesic(params, rules.visibility)
     bound[0] = lower_bound(hfield if geodesic else None, start, goal, s_idx)
     # The stop needs the optimum's cost: a geodesic field exact at the start, or the
     # octile distance, which only a path on it meets. A geodesic field that is only a
@@ -887,7 +888,7 @@ def plan(
     # but never certifies.
     certifies = exact_at_start or not geodesic
     optimal = bound[0] * (1.0 + OPTIMAL_RTOL) if params.stop_at_optimum and certifies else -1.0
-    if grid.weighted(params.cost_weight).hw > 0 and _geodesic(params, rules):
+    if grid.weighted(params.cost_weight).hw > 0 and _geodesic(params, rules.visibility):
         rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
     # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
     token = cancel if isinstance(cancel, CancelToken) else None

@@ -428,6 +428,19 @@ def _cost_table(hw: float) -> np.ndarray:
 
 
 @nb.njit(**_JIT)
+def fill_inf(dist: np.ndarray, stop: np.ndarray) -> bool:
+    """Write +inf into every cell of `dist`, in blocks of FILL_BLOCK with a stop check
+    between them; False if `stop[0]` was raised first. On a 100 M-cell map this first
+    touch of 800 MB takes seconds, as long as the node's whole time budget."""
+    n = dist.shape[0]
+    for a in range(0, n, FILL_BLOCK):
+        if a > 0 and stop[0] != 0:
+            return False
+        dist[a : min(n, a + FILL_BLOCK)] = np.inf
+    return True
+
+
+@nb.njit(**_JIT)
 def geodesic_fill(
     dist: np.ndarray,
     grid: Grid,
@@ -444,14 +457,9 @@ def geodesic_fill(
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
-    n = lmask.shape[0]
     limit = np.inf
-    # Filled in blocks with a stop check between them: on a 100 M-cell map this first
-    # touch of 800 MB takes seconds, as long as the node's whole time budget.
-    for a in range(0, n, FILL_BLOCK):
-        if a > 0 and stop[0] != 0:
-            return False, limit
-        dist[a : min(n, a + FILL_BLOCK)] = np.inf
+    if not fill_inf(dist, stop):
+        return False, limit
     off = offsets(grid.wp)
     nr = _bucket_ring(hw, 1.0)
     ring_mask = nr - 1
@@ -600,10 +608,8 @@ def geodesic_band(
     hw = grid.hw
     wp = grid.wp
     n = lmask.shape[0]
-    for a in range(0, n, FILL_BLOCK):
-        if a > 0 and stop[0] != 0:
-            return False, np.inf, False, 0
-        dist[a : min(n, a + FILL_BLOCK)] = np.inf
+    if not fill_inf(dist, stop):
+        return False, np.inf, False, 0
     off = offsets(wp)
     # f grows by at most the move cost + 1 step of h per relaxation
     nr = _bucket_ring(hw, 2.0)
@@ -729,6 +735,7 @@ def _sweep_row(
     # (The move costs are read from the table in place: a helper taking the arrays, even
     # inlined, made numba count references in the loop, 10 x slower.)
     lowered = False
+    inf = np.inf
     for c in range(1, wp - 1):
         v = base + c
         bits = lmask[v]
@@ -736,7 +743,6 @@ def _sweep_row(
             continue
         u = v + off
         cv = np.int64(cost[v]) if weighted else 0
-        inf = np.inf
         if weighted:
             a = dist[u] + tbl[ka * 199 + cv + np.int64(cost[u])] if (bits >> ka) & 1 else inf
             b = (
@@ -800,11 +806,12 @@ def geodesic_sweep(
     Each sweep of a row relaxes its cells from the row before and along the row both
     ways (`_sweep_row`), so one pass down and one up settle every cell whose cheapest
     path, read from the source, turns back on its rows at most once; each further turn
-    takes another pass. A row is swept again only if it or the row before it changed
-    since its last sweep. What the passes compute is the least fixed point of
-    d(v) = min over legal moves u -> v of d(u) + move_cost: each candidate is the same
-    float64 sum (from `_cost_table`) that the bucket search adds, and that equation, whose
-    move costs are >= 1, has one solution, so the values are `geodesic_fill`'s exactly.
+    takes another pass. A row is swept again, in one direction, only if the row it
+    reads from changed since its last sweep in that direction. What the passes compute
+    is the least fixed point of d(v) = min over legal moves u -> v of d(u) + move_cost:
+    each candidate is the same float64 sum (from `_cost_table`) that the bucket search
+    adds, and that equation, whose move costs are >= 1, has one solution, so the values
+    are `geodesic_fill`'s exactly.
 
     Rows read and write contiguous memory, so a sweep of a 16 M-cell map costs about a
     sixth of what the bucket search does per cell; open and warehouse-like maps settle in
@@ -816,10 +823,8 @@ def geodesic_sweep(
     wp = grid.wp
     n = lmask.shape[0]
     rows = n // wp
-    for a in range(0, n, FILL_BLOCK):
-        if a > 0 and stop[0] != 0:
-            return False, False, 0
-        dist[a : min(n, a + FILL_BLOCK)] = np.inf
+    if not fill_inf(dist, stop):
+        return False, False, 0
     tbl = _cost_table(grid.hw)
     dist[source] = 0.0
     # Row sweeps are counted (tick); per row, the tick of its last change and of its last

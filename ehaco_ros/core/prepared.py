@@ -297,9 +297,7 @@ class PreparedGrid:
                 complete, entry = self._band_or_sweep(dist, values, grid, goal, start, flag)
             else:
                 complete, _ = K.geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
-                if complete:
-                    values[:] = dist  # rounded to the nearest float32, as astype does
-                entry = (values, -1, math.inf, True, -1)
+                entry = _exact_entry(dist, values) if complete else None
         finally:
             self.keep_array(FIELD_SCRATCH, dist, replace=False)  # scratch: kept for the next
         if not complete:
@@ -334,9 +332,8 @@ class PreparedGrid:
                 dist, grid, goal, flag, SWEEP_MAX_PASSES * rows
             )
             if complete and settled:
-                values[:] = dist  # rounded to the nearest float32, as astype does
-                return True, (values, -1, math.inf, True, -1)
-            if complete:  # a maze: the band after all
+                return True, _exact_entry(dist, values)
+            if complete:  # a maze: the band after all, with no limit on what it closes
                 complete, limit, exact, closed = K.geodesic_band(
                     dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, n * 8
                 )
@@ -359,6 +356,13 @@ class PreparedGrid:
         if (1.0 + BAND_SLACK) * d + BAND_MARGIN + reach + 1e-3 < limit:
             return Field(values, False, True)
         return None
+
+
+def _exact_entry(dist: np.ndarray, values: np.ndarray) -> tuple:
+    """The cache entry of an exact field: `dist` (float64) rounded into `values` to the
+    nearest float32, as astype does."""
+    values[:] = dist
+    return (values, -1, math.inf, True, -1)
 
 
 def geodesic_distances(

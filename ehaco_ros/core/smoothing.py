@@ -206,12 +206,11 @@ def _smooth_indices(
     `sat`, the `_clear_blocks` table of the path's bounding box (a (1, 1) array: none;
     `smooth_path` builds it for paths longer than FAST_PATH_CELLS), a segment whose
     bounding box lies in blocks without a blocked or (weighted) costly cell is decided
-    without walking it: it
-    is in line of sight (every cell it touches lies in that box), (b) holds, and its
-    integral is its length, which the walk computes to a relative ~1e-12; so (a) holds
-    whenever the path cells cost more than that length by a relative 1e-9. Only a
-    segment that its path cells follow exactly (a straight run of one move) is walked
-    still. The kept vertices are the same as without this test.
+    without walking it: it is in line of sight (every cell it touches lies in that box),
+    (b) holds, and its integral is its length, which the walk computes to a relative
+    ~1e-12; so (a) holds whenever the path cells cost more than that length by a
+    relative 1e-9. Only a segment that its path cells follow exactly (a straight run of
+    one move) is walked still. The kept vertices are the same as without this test.
     """
     n = path.shape[0]
     keep = np.empty(n, dtype=np.int64)
