@@ -12,13 +12,15 @@ as in ehaco_ros.core.smoothing. Every validator returns or raises one-line reaso
 from __future__ import annotations
 
 import array
+import functools
 import math
 import struct
 from dataclasses import dataclass, replace
 
 import numpy as np
-from geometry_msgs.msg import Pose, PoseStamped, Quaternion
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import OccupancyGrid, Path
+from std_msgs.msg import Header
 
 from ehaco_ros.core.params import InputError
 from ehaco_ros.mapgrid import MapGrid, Pose2D
@@ -487,11 +489,10 @@ class PathPoses:
     def msg(self, pool: list[PoseStamped] | None = None) -> Path:
         """The nav_msgs/Path.
 
-        `pool`: PoseStamped messages to fill instead of new ones (it grows to the longest
-        path), for a caller that sends each path before it builds the next: building a
-        PoseStamped takes ~30-50 us, filling one ~2 us, and a large map's path has
-        thousands. The returned message then shares them, so it changes with the next
-        path built from the pool.
+        Without `pool` its poses are new messages (`new_poses`). `pool`: PoseStamped
+        messages to fill instead (it grows to the longest path), for a caller that sends
+        each path before it builds the next; the returned message then shares them, so it
+        changes with the next path built from the pool.
         """
         msg = Path()
         msg.header.frame_id = self.frame_id
@@ -499,14 +500,15 @@ class PathPoses:
         k = len(self.xy)
         if k == 0:
             return msg
+        header = msg.header
         if pool is None:
-            pool = []
-        while len(pool) < k:
-            pool.append(PoseStamped())
+            msg.poses = new_poses(header, self.xy, self.quat)
+            return msg
+        if len(pool) < k:
+            pool.extend(new_poses(header, self.xy[len(pool) : k], self.quat[len(pool) : k]))
         poses = pool[:k]
         # Field by field (no Quaternion or Point per pose): every field is set, so a
         # pooled pose keeps nothing of the path it held before.
-        header = msg.header
         xs, ys = self.xy[:, 0].tolist(), self.xy[:, 1].tolist()
         for ps, x, y, (qx, qy, qz, qw) in zip(poses, xs, ys, self.quat.tolist(), strict=True):
             ps.header = header
@@ -516,6 +518,81 @@ class PathPoses:
             o.x, o.y, o.z, o.w = qx, qy, qz, qw
         msg.poses = poses
         return msg
+
+
+def new_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
+    """New PoseStamped messages sharing `header`, at `xy` (k, 2) metres, z 0, facing
+    `quat` (k, 4) (x, y, z, w).
+
+    The generated constructors take ~13 us a pose (each builds its Header, Pose, Point and
+    Quaternion through keyword checks and setters; a large map's path has thousands of
+    poses); this writes the fields the constructors write, in their slots, at ~2.5 us.
+    `fast_poses` checks once that both give the same messages; where they do not (another
+    rosidl), the constructors are used.
+    """
+    if not fast_poses():
+        return _constructed_poses(header, xy, quat)
+    return _written_poses(header, xy, quat)
+
+
+def _written_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
+    """`new_poses` written into the messages' slots."""
+    check = _CHECK_FIELDS
+    new_ps, new_pose, new_pt, new_q = (
+        PoseStamped.__new__,
+        Pose.__new__,
+        Point.__new__,
+        Quaternion.__new__,
+    )
+    out = []
+    for (x, y), (qx, qy, qz, qw) in zip(xy.tolist(), quat.tolist(), strict=True):
+        p = new_pt(Point)
+        p._check_fields, p._x, p._y, p._z = check, x, y, 0.0
+        o = new_q(Quaternion)
+        o._check_fields, o._x, o._y, o._z, o._w = check, qx, qy, qz, qw
+        pose = new_pose(Pose)
+        pose._check_fields, pose._position, pose._orientation = check, p, o
+        ps = new_ps(PoseStamped)
+        ps._check_fields, ps._header, ps._pose = check, header, pose
+        out.append(ps)
+    return out
+
+
+_CHECK_FIELDS = PoseStamped()._check_fields  # what the constructors set
+
+
+def _constructed_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
+    """`new_poses` through the generated constructors."""
+    out = []
+    for (x, y), (qx, qy, qz, qw) in zip(xy.tolist(), quat.tolist(), strict=True):
+        ps = PoseStamped(header=header)
+        ps.pose.position = Point(x=x, y=y, z=0.0)
+        ps.pose.orientation = Quaternion(x=qx, y=qy, z=qz, w=qw)
+        out.append(ps)
+    return out
+
+
+@functools.cache
+def fast_poses() -> bool:
+    """Whether `new_poses`' direct writes give what the generated constructors give: the
+    messages' slots are the fields' names with a leading underscore (the constructors
+    assert as much), and rclpy converts them to the same message."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    try:
+        for cls in (PoseStamped, Pose, Point, Quaternion):
+            names = {"_" + f for f in cls.get_fields_and_field_types()}
+            if not names <= set(cls.__slots__):
+                return False
+        header = Header(frame_id="map")
+        xy = np.array([[0.5, -1.25], [3.0, 1e-9]])
+        quat = np.array([[0.0, 0.0, 0.6, 0.8], [0.1, 0.2, 0.3, 0.9]])
+        a, b = Path(header=header), Path(header=header)
+        a.poses = _written_poses(header, xy, quat)
+        b.poses = _constructed_poses(header, xy, quat)
+        return a == b and deserialize_message(serialize_message(a), Path) == b
+    except (AttributeError, TypeError, AssertionError):
+        return False
 
 
 def path_poses(

@@ -32,6 +32,7 @@ Lifecycle (as Nav2's servers; `autostart` true runs configure and activate at st
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import signal
 import sys
@@ -239,6 +240,11 @@ class PlannerNode(LifecycleNode):
 
         summary = warmup.warm(settings.colony, settings.smoothing, step).summary()
         self._first_use = warmup.FirstUse()
+        # What is alive now (modules, numba's kernels: ~10^5 objects) lives as long as
+        # the process: frozen, the collector's full passes skip it, which otherwise
+        # scan it all (tens of ms) at times set by the allocations of a plan's outputs.
+        gc.collect()
+        gc.freeze()
         if self._alive():
             self.get_logger().info(summary)
             self.get_logger().info(self._ready_line())

@@ -349,6 +349,38 @@ def test_path_bytes_built_from_arrays_read_back_as_the_path_message():
             assert convert.path_length_m(out) == pytest.approx(convert.path_length_m(msg))
 
 
+def test_new_poses_written_in_slots_are_the_constructed_messages():
+    """convert.new_poses (direct slot writes): equal to the generated constructors' poses,
+    each its own message (changing one leaves the others), read back by rclpy as the same
+    Path; and a Path built fresh equals one filled into a pool of older poses."""
+    from builtin_interfaces.msg import Time
+    from nav_msgs.msg import Path
+    from rclpy.serialization import deserialize_message, serialize_message
+    from std_msgs.msg import Header
+
+    assert convert.fast_poses()
+    rng = np.random.default_rng(5)
+    xy, quat = rng.normal(size=(50, 2)) * 1e3, rng.normal(size=(50, 4))
+    header = Header(frame_id="odom")
+    written = convert.new_poses(header, xy, quat)
+    built = convert._constructed_poses(header, xy, quat)
+    assert written == built
+    written[3].pose.position.x = 7.0
+    assert [p.pose.position.x for p in written[:3] + written[4:]] == xy[
+        [*range(3), *range(4, 50)], 0
+    ].tolist()
+    assert len({id(p.pose) for p in written}) == 50
+    msg = Path(header=header, poses=built)
+    assert deserialize_message(serialize_message(Path(header=header, poses=written)), Path) != msg
+    written[3].pose.position.x = float(xy[3, 0])
+    assert deserialize_message(serialize_message(Path(header=header, poses=written)), Path) == msg
+    grid = MapGrid(np.zeros((8, 8), np.int8), 0.05, 1.5, -2.0, 0.7, "map")
+    pts, stamp = np.cumsum(rng.normal(size=(40, 2)), axis=0), Time(sec=3)
+    pool = convert.path_poses(grid, pts[::-1] * 2, None, stamp).msg([]).poses[:25]
+    fresh = convert.path_poses(grid, pts, None, stamp).msg()
+    assert convert.path_poses(grid, pts, None, stamp).msg(pool) == fresh and len(pool) == 40
+
+
 def _pheromone_reference(pheromone, free):
     """pheromone_values as a whole-array formula (the form it replaced)."""
     tau = np.asarray(pheromone, dtype=np.float64)
