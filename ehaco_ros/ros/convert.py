@@ -531,7 +531,7 @@ def new_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStam
     rosidl), the constructors are used.
     """
     if not fast_poses():
-        return _constructed_poses(header, xy, quat)
+        return constructed_poses(header, xy, quat)
     return _written_poses(header, xy, quat)
 
 
@@ -561,8 +561,8 @@ def _written_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[Pos
 _CHECK_FIELDS = PoseStamped()._check_fields  # what the constructors set
 
 
-def _constructed_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
-    """`new_poses` through the generated constructors."""
+def constructed_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
+    """`new_poses` through the generated constructors (its fallback and its reference)."""
     out = []
     for (x, y), (qx, qy, qz, qw) in zip(xy.tolist(), quat.tolist(), strict=True):
         ps = PoseStamped(header=header)
@@ -589,7 +589,7 @@ def fast_poses() -> bool:
         quat = np.array([[0.0, 0.0, 0.6, 0.8], [0.1, 0.2, 0.3, 0.9]])
         a, b = Path(header=header), Path(header=header)
         a.poses = _written_poses(header, xy, quat)
-        b.poses = _constructed_poses(header, xy, quat)
+        b.poses = constructed_poses(header, xy, quat)
         return a == b and deserialize_message(serialize_message(a), Path) == b
     except (AttributeError, TypeError, AssertionError):
         return False

@@ -363,7 +363,7 @@ def test_new_poses_written_in_slots_are_the_constructed_messages():
     xy, quat = rng.normal(size=(50, 2)) * 1e3, rng.normal(size=(50, 4))
     header = Header(frame_id="odom")
     written = convert.new_poses(header, xy, quat)
-    built = convert._constructed_poses(header, xy, quat)
+    built = convert.constructed_poses(header, xy, quat)
     assert written == built
     written[3].pose.position.x = 7.0
     assert [p.pose.position.x for p in written[:3] + written[4:]] == xy[

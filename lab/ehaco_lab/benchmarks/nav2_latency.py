@@ -75,6 +75,7 @@ def main(argv=None) -> int:
         f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}; load average "
         f"{os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs"
     )
+    print(pose_building())
     rclpy.init(args=[sys.argv[0]])
     try:
         if args.costmap:
@@ -86,6 +87,41 @@ def main(argv=None) -> int:
         rclpy.try_shutdown()
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
+
+
+def pose_building(k: int = 1500, runs: int = 5) -> str:
+    """What a result's poses cost to make, in this process: `convert.new_poses` (written
+    into the messages' slots) against the generated constructors, and a full pass of the
+    garbage collector over this process's heap before and after `gc.freeze`."""
+    import gc
+
+    import numpy as np
+    from std_msgs.msg import Header
+
+    from ehaco_ros.ros import convert
+
+    rng = np.random.default_rng(0)
+    xy, quat, header = rng.normal(size=(k, 2)), rng.normal(size=(k, 4)), Header()
+
+    def best(fn) -> float:
+        times = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return min(times) * 1e3
+
+    written = best(lambda: convert.new_poses(header, xy, quat))
+    built = best(lambda: convert.constructed_poses(header, xy, quat))
+    objects = len(gc.get_objects())
+    full = best(gc.collect)
+    gc.freeze()
+    frozen = best(gc.collect)
+    gc.unfreeze()
+    return (
+        f"{k} poses: written {written:.1f} ms, constructed {built:.1f} ms (best of {runs}); "
+        f"a full collection over {objects} objects {full:.1f} ms, {frozen:.2f} ms once frozen"
+    )
 
 
 def bench_map(name: str, args) -> None:

@@ -13,7 +13,11 @@ The pairs (`--pairs` in all, split over the seeds) are drawn in the largest regi
 the node's free mask, more than `--min-dist` m apart. Each pair is one make_plan call
 timed in this client (the request sent to the response deserialised); next to it, the
 plan's time inside the node (its outcome's `time_s`) and the poses of the answer, whose
-deserialisation in a Python client is part of the client's time.
+deserialisation in a Python client is part of the client's time. The client subscribes
+to no pheromone map (so the node builds none), as a client asking for plans would not.
+After each call, the floor: a Path of as many poses from `path_floor`, a server in its
+own process that does not plan, timed the same way; "beyond the floor" is the client's
+time less it, what planning adds to a make_plan answer in a Python client.
 
 The reference, measured in this run on the same pairs: pyastar2d's C++ A*
 (`astar_path`, 8-connected, the call timed with its own flatten) on the node's traversal
@@ -22,7 +26,8 @@ charges the weight of the entered cell for a diagonal move as for a straight one
 paths are longer. Printed per seed and in all: the average, median and maximum time,
 the average length (m), and the mean and maximum traversal cost (percent) at the path's
 poses (the node's) or cells (the A*'s). Targets (PASS / MISS, nothing asserted):
-average <= 0.06 s and <= 2.5 x pyastar2d's average.
+average <= 0.06 s and <= 2.5 x pyastar2d's average, client side; the same bounds are
+also checked for the time beyond the floor.
 """
 
 from __future__ import annotations
@@ -31,7 +36,9 @@ import argparse
 import math
 import os
 import shutil
+import signal
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -120,8 +127,12 @@ def _shape(points, cost, resolution) -> dict:
     return {"length": length, "mean_cost": mean, "max_cost": mx}
 
 
-def node_calls(probe, grid, cost, pairs) -> list[dict]:
-    """One make_plan call per pair, timed client side; one record each."""
+def node_calls(probe, grid, cost, pairs, floor=None) -> list[dict]:
+    """One make_plan call per pair, timed client side; one record each. With `floor` (a
+    GetPlan client of `path_floor`), also the floor: a Path of as many poses from a
+    server that does not plan, timed the same way."""
+    from nav_msgs.srv import GetPlan
+
     from ehaco_lab.testing import dds
 
     out = []
@@ -138,6 +149,10 @@ def node_calls(probe, grid, cost, pairs) -> list[dict]:
         late = probe.wait(lambda t=since: [x for x in probe.outcomes if x.t >= t], what="outcome")
         o = late[0]
         rec = {"s": dt, "node_s": o.num("time_s"), "poses": len(plan.poses)}
+        if floor is not None:
+            t0 = time.perf_counter()
+            probe.call(floor, GetPlan.Request(tolerance=float(len(plan.poses))))
+            rec["floor_s"] = time.perf_counter() - t0
         out.append({**rec, "ok": pts is not None, **_shape(pts, cost, grid.resolution)})
     return out
 
@@ -155,6 +170,12 @@ def summary(name: str, recs: list[dict]) -> str:
             f"{statistics.median(node):.4f} s; {statistics.mean(r['poses'] for r in recs):.0f} "
             "poses avg)"
         )
+    if "floor_s" in recs[0]:
+        floor = [r["floor_s"] for r in recs]
+        inside += (
+            f" [the same Paths from a server that does not plan: avg {statistics.mean(floor):.4f}"
+            f" s, median {statistics.median(floor):.4f} s]"
+        )
     return (
         f"{name:<10} {len(ok):>3}/{len(recs):<3} paths; time avg {statistics.mean(t):.4f} s"
         f"{inside}, "
@@ -167,6 +188,9 @@ def summary(name: str, recs: list[dict]) -> str:
 
 def bench_seed(seed: int, n: int, args, folder: Path) -> tuple[list[dict], list[dict]]:
     """(the node's records, pyastar2d's) on the map of `seed`."""
+    from nav_msgs.srv import GetPlan
+
+    from ehaco_lab.benchmarks import path_floor
     from ehaco_lab.benchmarks.core import generate_obstacle_map
     from ehaco_lab.testing import dds
     from ehaco_ros.pipeline import Pipeline
@@ -185,11 +209,12 @@ def bench_seed(seed: int, n: int, args, folder: Path) -> tuple[list[dict], list[
     planner = dds.start_planner(
         "-p", f"map_yaml:={yaml_path}", "-p", f"seed:={args.colony_seed}", *ros_args
     )
-    probe = dds.Probe()
+    probe = dds.Probe(pheromone=False)  # a client asking for plans, as Nav2's would
+    floor = probe.node.create_client(GetPlan, path_floor.SERVICE)
     try:
         probe.make_plan.wait_for_service(dds.WAIT)
-        node = node_calls(probe, grid, cost, pairs[:1])  # DDS and the map's first plan
-        node = node_calls(probe, grid, cost, pairs)
+        node = node_calls(probe, grid, cost, pairs[:1], floor)  # DDS and the first plan
+        node = node_calls(probe, grid, cost, pairs, floor)
     finally:
         probe.close()
         planner.stop()
@@ -197,6 +222,22 @@ def bench_seed(seed: int, n: int, args, folder: Path) -> tuple[list[dict], list[
     print("  " + summary("ehaco_ros", node))
     print("  " + summary("pyastar2d", ref))
     return node, ref
+
+
+def start_floor_server() -> subprocess.Popen:
+    """`path_floor` in a process of its own (on this process's DDS domain), once ready."""
+    from ehaco_lab.benchmarks import path_floor
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ehaco_lab.benchmarks.path_floor"],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    if proc.stdout.readline().strip() != path_floor.READY:
+        proc.kill()
+        raise RuntimeError("path_floor did not start")
+    return proc
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -213,6 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=[sys.argv[0]])
     folder = Path(tempfile.mkdtemp(prefix="ehaco-obstacles-"))
     node, ref = [], []
+    floor_server = start_floor_server()
     try:
         k = len(args.seeds)
         for i, seed in enumerate(args.seeds):
@@ -221,6 +263,8 @@ def main(argv: list[str] | None = None) -> int:
             node += a
             ref += b
     finally:
+        floor_server.send_signal(signal.SIGINT)
+        floor_server.wait(15)
         rclpy.try_shutdown()
         shutil.rmtree(folder, ignore_errors=True)
     print("all seeds:")
@@ -235,6 +279,13 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"target average <= {TARGET_VS_ASTAR:g} x pyastar2d ({ref_avg:.4f} s): "
         f"{avg / ref_avg:.2f} x {'PASS' if avg <= TARGET_VS_ASTAR * ref_avg else 'MISS'}"
+    )
+    beyond = statistics.mean(r["s"] - r["floor_s"] for r in node)
+    within = beyond <= TARGET_AVG_S, beyond <= TARGET_VS_ASTAR * ref_avg
+    print(
+        "beyond the floor (client time - the same Path from a server that does not plan): "
+        f"avg {beyond:.4f} s = {beyond / ref_avg:.2f} x pyastar2d; <= {TARGET_AVG_S:g} s "
+        f"{'yes' if within[0] else 'no'}, <= {TARGET_VS_ASTAR:g} x {'yes' if within[1] else 'no'}"
     )
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0

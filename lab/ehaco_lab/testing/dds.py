@@ -234,10 +234,15 @@ class Probe:
     """The client's node: publishers, recorders and service clients around one planner."""
 
     def __init__(
-        self, planner_name: str = "ehaco_planner", namespace: str = "", plan_topic: str = "plan"
+        self,
+        planner_name: str = "ehaco_planner",
+        namespace: str = "",
+        plan_topic: str = "plan",
+        pheromone: bool = True,
     ) -> None:
         """A client of the planner `planner_name` in `namespace` (its topics and services
-        relative to it), the paths taken from `plan_topic` (a remapped `plan`)."""
+        relative to it), the paths taken from `plan_topic` (a remapped `plan`).
+        `pheromone` False: no pheromone_map subscription (the node then builds none)."""
         self.node = Node(f"ehaco_test_probe_{os.getpid()}_{id(self) % 10000}", namespace=namespace)
         n = self.node
         self._cv = threading.Condition()
@@ -250,9 +255,11 @@ class Probe:
         self.goal_pub = n.create_publisher(PoseStamped, "goal_pose", 10)
         self.start_pub = n.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
         self.plan_sub = n.create_subscription(PathMsg, plan_topic, self._rec_raw_path, 10, raw=True)
-        self.pher_sub = n.create_subscription(
-            OccupancyGrid, "pheromone_map", self._rec(self.pheromone), LATCHED
-        )
+        self.pher_sub = None
+        if pheromone:
+            self.pher_sub = n.create_subscription(
+                OccupancyGrid, "pheromone_map", self._rec(self.pheromone), LATCHED
+            )
         self.map_sub = n.create_subscription(OccupancyGrid, "map", self._rec(self.maps), LATCHED)
         self.diag_sub = n.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
         # A deep response queue: with the default (keep last 10), a burst of more than 10
@@ -346,7 +353,7 @@ class Probe:
     def wait_matched(self, timeout: float = WAIT) -> None:
         """Wait until discovery has matched the planner with every endpoint of the probe."""
         endpoints = [self.map_pub, self.goal_pub, self.start_pub]
-        subs = [self.plan_sub, self.pher_sub, self.diag_sub]
+        subs = [s for s in (self.plan_sub, self.pher_sub, self.diag_sub) if s is not None]
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if all(p.get_subscription_count() > 0 for p in endpoints) and all(
@@ -381,11 +388,10 @@ class Probe:
         if not client.wait_for_service(timeout):
             raise AssertionError(f"service {client.srv_name} not available")
         fut = client.call_async(request)
-        deadline = time.monotonic() + timeout
-        while not fut.done():
-            if time.monotonic() > deadline:
-                raise AssertionError(f"service {client.srv_name} did not answer in {timeout} s")
-            time.sleep(0.01)
+        done = threading.Event()
+        fut.add_done_callback(lambda _f: done.set())
+        if not done.wait(timeout):
+            raise AssertionError(f"service {client.srv_name} did not answer in {timeout} s")
         return fut.result()
 
     def plan_service(self, goal: PoseStamped, start: PoseStamped | None = None, tol=0.0):

@@ -1,0 +1,57 @@
+#!/usr/bin/env python3
+"""A make_plan server that does not plan: the floor of a client's make_plan time.
+
+    python -m ehaco_lab.benchmarks.path_floor     # serves `path_floor` (nav_msgs/GetPlan)
+
+It answers each request with a Path of `int(request.tolerance)` poses (a request field
+reused as the count) in the frame "map", built as the planner builds its make_plan answer
+(`convert.path_poses(...).msg(pool)`, poses filled into a pool). A client that times it
+with the planner's pose count measures what a make_plan answer costs beyond planning:
+the request and the answer through DDS, rclpy's conversions of the answer in the server
+and in the client, and both executors. `benchmarks/obstacles.py` starts it.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+SERVICE = "path_floor"
+READY = "path_floor: ready"
+
+
+def main() -> int:
+    import rclpy
+    from nav_msgs.srv import GetPlan
+
+    from ehaco_ros.mapgrid import MapGrid
+    from ehaco_ros.ros import convert
+
+    rclpy.init()
+    node = rclpy.create_node("ehaco_path_floor")
+    grid = MapGrid(np.zeros((2, 2), np.int8), 0.05, 0.0, 0.0, 0.0, "map")
+    pool: list = []
+
+    def answer(req, resp):
+        k = max(0, min(int(req.tolerance), 10**6))
+        points = np.column_stack((np.arange(k) * 0.5, np.arange(k) * 0.25))  # any line
+        resp.plan = convert.path_poses(grid, points, None, node.get_clock().now().to_msg()).msg(
+            pool
+        )
+        return resp
+
+    node.create_service(GetPlan, SERVICE, answer)
+    print(READY, flush=True)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
