@@ -424,7 +424,12 @@ def _sweep_row(
 
 @nb.njit(**JIT)
 def geodesic_sweep(
-    dist: np.ndarray, grid: Grid, source: int, stop: np.ndarray, max_rows: int
+    dist: np.ndarray,
+    grid: Grid,
+    source: int,
+    stop: np.ndarray,
+    max_rows: int,
+    min_reached: int = 0,
 ) -> tuple:
     """`geodesic_fill`'s exact field (the same float64 values) into `dist`, by sweeping
     the rows down and up in turn until a pass lowers no cell; (completed, converged,
@@ -444,6 +449,10 @@ def geodesic_sweep(
     sixth of what the bucket search does per cell; open and warehouse-like maps settle in
     2-4 passes. A map whose paths wind (a maze) needs many: after `max_rows` row sweeps
     without converging the search gives up (converged False, `dist` holds upper bounds).
+    It gives up as well if the first pass each way reached fewer than `min_reached`
+    cells: a map whose rooms or corridors most paths leave and re-enter rows through
+    (benchmarks/field.py: after those two passes, a maze reached 5 % and a map of rooms
+    19 % of their free cells, maps that settle in 3-4 passes 98.8-100 %).
     completed is False if `stop[0]` was raised (checked every 64 row sweeps).
     """
     lmask = grid.lmask
@@ -466,7 +475,11 @@ def geodesic_sweep(
     tick = 0
     quiet = 0  # passes in a row that lowered no cell: two (one each way) is the fixed point
     down = True
+    passes = 0
     while quiet < 2:
+        if passes == 2 and min_reached > 0 and np.count_nonzero(dist < np.inf) < min_reached:
+            return True, False, tick
+        passes += 1
         lowered_any = False
         if down:
             r, end, step, at = 1, rows - 1, 1, down_at
@@ -515,9 +528,13 @@ BAND_MARGIN = 16.0
 # 2-4 passes (benchmarks/field.py: the band closes 5 % of the open map, 53 % of the wall
 # map, where the sweep takes a third of the band's time).
 BAND_MAX_CLOSED_SHARE = 0.1
-# Row sweeps after which `geodesic_sweep` gives up (a maze) and the band searches on with
-# no limit, as many as this many passes over the grid's rows
+# Row sweeps after which `geodesic_sweep` gives up and the field is filled exactly
+# (`geodesic_fill`), as many as this many passes over the grid's rows
 SWEEP_MAX_PASSES = 6
+# ... or sooner, when its first pass each way reached fewer than this share of the free
+# cells (a maze, rooms): the fill then costs less than the sweeps still to come
+# (benchmarks/field.py).
+SWEEP_MIN_REACHED_SHARE = 0.5
 
 
 _warm = threading.Event()
@@ -613,7 +630,9 @@ class FieldCache:
         is computed again for the new start. A band search that would close more than
         BAND_MAX_CLOSED_SHARE of the cells stops, and the exact field is swept instead
         (`geodesic_sweep`; the same values as `geodesic_fill`), unless the sweeps
-        do not settle within SWEEP_MAX_PASSES passes: then the band is searched in full.
+        would not settle soon (their first pass each way reached less than
+        SWEEP_MIN_REACHED_SHARE of the free cells, or SWEEP_MAX_PASSES passes did not
+        settle): then the exact field is filled (`geodesic_fill`).
         """
         band = start is not None and grid.lmask.shape[0] > BOUNDED_FIELD_CELLS
         key = (goal, grid.hw)
@@ -654,8 +673,9 @@ def _band_or_sweep(
     start: int,
     flag: np.ndarray,
 ) -> tuple[bool, tuple]:
-    """(completed, cache entry) of `field`'s band field, or of the swept exact field
-    where the band would close too much of the grid."""
+    """(completed, cache entry) of `field`'s band field, or, where the band would close
+    too much of the grid, of the exact field: swept, or filled where the sweeps would
+    not settle soon (the entry None if not completed)."""
     n = grid.lmask.shape[0]
     most = int(BAND_MAX_CLOSED_SHARE * n)
     complete, limit, exact, closed = geodesic_band(
@@ -663,13 +683,13 @@ def _band_or_sweep(
     )
     if closed < 0:  # gave up
         rows = n // grid.wp
-        complete, settled, _swept = geodesic_sweep(dist, grid, goal, flag, SWEEP_MAX_PASSES * rows)
-        if complete and settled:
-            return True, _exact_entry(dist, values)
-        if complete:  # a maze: the band after all, with no limit on what it closes
-            complete, limit, exact, closed = geodesic_band(
-                dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, n * 8
-            )
+        reached = int(SWEEP_MIN_REACHED_SHARE * np.count_nonzero(grid.free))
+        complete, settled, _swept = geodesic_sweep(
+            dist, grid, goal, flag, SWEEP_MAX_PASSES * rows, reached
+        )
+        if complete and not settled:  # a maze, rooms: the exact fill, whatever it closes
+            complete, _ = geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
+        return complete, (_exact_entry(dist, values) if complete else None)
     return complete, (values, start, limit, bool(exact), int(closed))
 
 

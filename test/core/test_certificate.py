@@ -46,8 +46,8 @@ def weighted_problems(draw):
 
 # How a plan's geodesic field is computed: the full bucket search (maps up to
 # BOUNDED_FIELD_CELLS), and on larger maps the band, the sweeps where the band would close
-# too much, and the band after sweeps that did not settle (here: on every map).
-FIELD_FORMS = ["full", "band", "swept", "band after the sweeps"]
+# too much, and the exact fill after sweeps that would not settle (here: on every map).
+FIELD_FORMS = ["full", "band", "swept", "filled after the sweeps"]
 
 
 @contextlib.contextmanager
@@ -59,7 +59,7 @@ def field_form(form: str):
         "full": {},
         "band": {"BOUNDED_FIELD_CELLS": 0, "BAND_MAX_CLOSED_SHARE": 8.0},
         "swept": {"BOUNDED_FIELD_CELLS": 0, "BAND_MAX_CLOSED_SHARE": 0.0},
-        "band after the sweeps": {
+        "filled after the sweeps": {
             "BOUNDED_FIELD_CELLS": 0,
             "BAND_MAX_CLOSED_SHARE": 0.0,
             "SWEEP_MAX_PASSES": 0,

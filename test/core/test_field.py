@@ -256,7 +256,7 @@ def test_a_band_that_would_close_too_much_is_swept_exact_and_serves_every_start(
     assert again.values is f.values and grid.fields.computations == 1, "exact: served to all"
 
 
-def test_sweeps_that_do_not_settle_leave_the_field_to_the_band(
+def test_sweeps_that_do_not_settle_leave_the_field_to_the_exact_fill(
     sweeps_everywhere, monkeypatch: pytest.MonkeyPatch
 ):
     monkeypatch.setattr(F, "SWEEP_MAX_PASSES", 0)
@@ -266,5 +266,37 @@ def test_sweeps_that_do_not_settle_leave_the_field_to_the_band(
     g, s = grid.index((199, 199)), grid.index((0, 0))
     f = grid.field(g, None, s)
     exact = PreparedGrid(free).field(g).values
-    assert not f.exact and f.exact_at_start and f.values[s] == exact[s]
-    assert np.all(f.values <= exact)
+    assert f.exact and f.exact_at_start and np.array_equal(f.values, exact)
+    again = grid.field(g, None, grid.index((0, 150)))
+    assert again.values is f.values and grid.fields.computations == 1, "exact: served to all"
+
+
+def winding_map() -> np.ndarray:
+    """Columns of rooms joined at alternate ends: each way on turns back on its rows."""
+    free = np.ones((30, 41), dtype=bool)
+    for k, c in enumerate(range(4, 40, 4)):
+        free[:, c] = False
+        free[28 if k % 2 == 0 else 1, c] = True
+    return free
+
+
+def test_sweeps_give_up_after_one_pass_each_way_that_reached_too_few_cells():
+    grid = PreparedGrid(winding_map())
+    kg, g = grid.weighted(0.0), grid.index((0, 0))
+    rows, stop = grid.shape[0] + 2, np.zeros(1, np.uint8)
+    swept = np.empty(grid.cells)
+    free = int(np.count_nonzero(kg.free))
+    done, settled, n = geodesic_sweep(swept, kg, g, stop, 10**9, free)
+    assert done and not settled and n <= 2 * rows, "given up after two passes"
+    reached = int(np.count_nonzero(np.isfinite(swept)))
+    assert 0 < reached < free
+    done, settled, _ = geodesic_sweep(swept, kg, g, stop, 10**9, reached)
+    assert done and settled, "as many cells as it reaches: it sweeps on and settles"
+
+
+def test_a_winding_map_whose_band_gives_up_is_filled_exact(sweeps_everywhere):
+    free = winding_map()
+    grid = PreparedGrid(free)
+    g, s = grid.index((0, 0)), grid.index((0, 40))
+    f = grid.field(g, None, s)
+    assert f.exact and np.array_equal(f.values, PreparedGrid(free).field(g).values)

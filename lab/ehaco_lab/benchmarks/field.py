@@ -88,7 +88,7 @@ RESOLUTION = 0.05
 BUDGET_S = 2.0
 TARGET_FIRST_S = 1.2
 TARGET_LENGTH = 1.10
-MAPS = ("open", "open-plan", "wall")
+MAPS = ("open", "open-plan", "wall")  # the default; `--maps` also takes gaps, maze, rooms
 
 
 # --------------------------------------------------------------------------- maps
@@ -128,7 +128,88 @@ def wall_map(side: int) -> np.ndarray:
     return occ
 
 
-BUILD = {"open": open_map, "open-plan": open_plan_map, "wall": wall_map}
+def gaps_map(side: int, period: int = 50, gap: int = 3, every: int = 7) -> np.ndarray:
+    """A 1-cell wall every `period` cells (2.5 m) across the map, with a `gap`-cell hole
+    every `every` cells: 3 cells (0.15 m) is the narrowest hole the node's default robot
+    (radius 0.1 m) passes; narrower holes are closed by its inflation."""
+    occ = np.zeros((side, side), dtype=np.int8)
+    cols = (np.arange(side) % every) >= gap
+    occ[period:side:period, :] = np.where(cols, 100, 0).astype(np.int8)
+    return occ
+
+
+def _cell_maze(n: int, rng: np.random.Generator, extra: float) -> tuple[np.ndarray, np.ndarray]:
+    """A spanning tree of an n x n grid of cells (randomised depth-first search), plus
+    each other neighbour link with probability `extra`: (down, right) open links."""
+    down, right = np.zeros((n, n), bool), np.zeros((n, n), bool)
+    seen = np.zeros((n, n), bool)
+    stack = [(0, 0)]
+    seen[0, 0] = True
+    while stack:
+        r, c = stack[-1]
+        nbrs = [
+            (r + dr, c + dc)
+            for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= r + dr < n and 0 <= c + dc < n and not seen[r + dr, c + dc]
+        ]
+        if not nbrs:
+            stack.pop()
+            continue
+        nr, nc = nbrs[rng.integers(len(nbrs))]
+        if nr != r:
+            down[min(r, nr), c] = True
+        else:
+            right[r, min(c, nc)] = True
+        seen[nr, nc] = True
+        stack.append((nr, nc))
+    down |= rng.random((n, n)) < extra
+    right |= rng.random((n, n)) < extra
+    return down, right
+
+
+def _walled_cells(side: int, period: int, thick: int, door: int, extra: float, seed: int):
+    """Square cells of `period` map cells walled by `thick`-cell walls, a `door`-cell
+    opening (at a random place along the wall) where `_cell_maze` links two cells."""
+    rng = np.random.default_rng(seed)
+    n = side // period
+    down, right = _cell_maze(n, rng, extra)
+    occ = np.zeros((side, side), dtype=np.int8)
+    for k in range(period, n * period, period):
+        occ[k : k + thick, : n * period] = 100
+        occ[: n * period, k : k + thick] = 100
+    span = period - thick - door
+    for r in range(n):
+        for c in range(n):
+            top, left = r * period + thick, c * period + thick
+            if down[r, c] and r + 1 < n:
+                a = left + int(rng.integers(span + 1))
+                occ[(r + 1) * period : (r + 1) * period + thick, a : a + door] = 0
+            if right[r, c] and c + 1 < n:
+                a = top + int(rng.integers(span + 1))
+                occ[a : a + door, (c + 1) * period : (c + 1) * period + thick] = 0
+    return occ
+
+
+def maze_map(side: int) -> np.ndarray:
+    """A perfect maze: corridors 1 m wide (20 cells) between 0.1 m walls, one way between
+    any two places (seed 3)."""
+    return _walled_cells(side, period=22, thick=2, door=20, extra=0.0, seed=3)
+
+
+def rooms_map(side: int) -> np.ndarray:
+    """Rooms of 5 m (100 cells) behind 0.1 m walls, a 1 m door wherever a spanning tree
+    links two rooms and on 30 % of the other walls (seed 5)."""
+    return _walled_cells(side, period=100, thick=2, door=20, extra=0.3, seed=5)
+
+
+BUILD = {
+    "open": open_map,
+    "open-plan": open_plan_map,
+    "wall": wall_map,
+    "gaps": gaps_map,
+    "maze": maze_map,
+    "rooms": rooms_map,
+}
 
 
 def octile(a: tuple[int, int], b: tuple[int, int]) -> float:
@@ -436,6 +517,9 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
 
     if args.margins:
         margins(prepared, start, goal, opt, args.seeds)
+    if args.plans_only:
+        plans = plan_rows(pipeline, prepared, start, goal, {"default": None}, opt, oct_d, args)
+        return {"map": name, "ref": ref_s, **plans}
     legacy = legal_moves(prepared.free_p, prepared.wp, False)  # numba-allocated
 
     def exact_now() -> object:
@@ -497,6 +581,16 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     plans = {"HEAD bounded": head_plan_field, "default": None}
     if not args.no_coarse:
         plans["coarse 2x"] = coarse_plan_field
+    return {**row, **plan_rows(pipeline, prepared, start, goal, plans, opt, oct_d, args)}
+
+
+def plan_rows(pipeline, prepared, start, goal, plans: dict, opt: float, oct_d: float, args):
+    """Whole plans with each field of `plans` (label -> field function, None: the plan's
+    own), seeds 1..`--seeds`, printed; their summary entries."""
+    from ehaco_ros.pipeline import MaskOptions
+
+    opts = MaskOptions(robot_radius=0.1)
+    row: dict = {}
     for label, field_fn in plans.items():
         rows = [
             one_plan(pipeline, prepared, start, goal, s, field_fn, opts)
@@ -533,7 +627,10 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--side", type=int, default=4000)
-    ap.add_argument("--maps", nargs="+", default=list(MAPS), choices=MAPS)
+    ap.add_argument("--maps", nargs="+", default=list(MAPS), choices=list(BUILD))
+    ap.add_argument(
+        "--plans-only", action="store_true", help="only the reference and the default plans"
+    )
     ap.add_argument("--repeats", type=int, default=3, help="runs per field timing")
     ap.add_argument("--seeds", type=int, default=3, help="plans per field variant")
     ap.add_argument("--ref-repeats", type=int, default=1, help="scipy dijkstra calls")
