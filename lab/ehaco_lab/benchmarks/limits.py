@@ -116,6 +116,14 @@ def measure_side(side: int, threads: int) -> None:
             f"{'PASS' if took <= BUDGET_S + 0.5 else 'MISS'}); "
             f"{o.message[:90]}"
         )
+        if "time_s" in o.values:
+            inside = o.num("time_s")
+            print(
+                f"   in the node {inside:.3f} s (request to answer built), "
+                f"{o.values.get('poses', '0')} poses: goal -> outcome beyond the plan "
+                f"{took - inside:.3f} s (target <= 0.05 s: "
+                f"{'PASS' if took - inside <= 0.05 else 'MISS'})"
+            )
         first, again, idle = first_touch_seconds(side * side)
         print(
             f"   reference: one {side * side * 8 / 2**20:.0f} MB float64 array in a "
