@@ -48,12 +48,11 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass
 
 import numpy as np
 
-from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult
+from ehaco_ros.core import CancelToken, InputError, ParamError
 from ehaco_ros.core.colony import available_cores
 from ehaco_ros.mapgrid import MapGrid, Pose2D, frame_problem
 from ehaco_ros.outcomes import Outcome
@@ -66,7 +65,30 @@ from ehaco_ros.pipeline import (
     map_budget_problem,
     route,
 )
+from ehaco_ros.scheduling.requests import (
+    Outputs,
+    Report,
+    Request,
+    Ticket,
+    error_detail,
+    rejection,
+)
 from ehaco_ros.settings import Settings
+
+__all__ = [
+    "DEADLINE_GRACE",
+    "MAP_RESTARTS",
+    "SERVICE_QUEUE",
+    "TOPIC_SOURCES",
+    "Outputs",
+    "Report",
+    "Request",
+    "Scheduler",
+    "Ticket",
+    "error_detail",
+    "map_problem",
+    "rejection",
+]
 
 MAP_RESTARTS = 10  # a make_plan request restarts on a map update at most this often
 SERVICE_QUEUE = 32  # service requests that may wait behind the one planning
@@ -74,122 +96,8 @@ DEADLINE_GRACE = 0.5  # s past its time budget before a plan is answered Planner
 TOPIC_SOURCES = ("goal_pose", "replan")  # the goal worker's; every other source is submitted
 
 
-@dataclass
-class Request:
-    """One planning request: a goal, an optional explicit start, a tolerance in metres."""
-
-    # "goal_pose" | "replan" (topic goals), "make_plan" or another service or action
-    # (`Scheduler.submit`), or what a rejection came from
-    source: str
-    rid: str  # e.g. "goal#3", "goal#3/replan#2", "make_plan#2"
-    goal: Pose2D | None
-    start: Pose2D | None  # None: the current start when the plan begins
-    tolerance: float | None  # None: the goal_tolerance parameter
-    # when the request arrived (time.perf_counter()): the time budget counts from here
-    received: float = field(default_factory=time.perf_counter)
-    # a service request: a map update during its plan lets it finish on the map it began
-    # on (as Nav2's planner server plans on its costmap as it was), instead of restarting
-    # it on the new one
-    keep_map: bool = False
-
-
-@dataclass
-class Report:
-    """The record of one request: its outcome, and what the pipeline computed."""
-
-    outcome: Outcome
-    detail: str
-    request: Request
-    time_s: float = 0.0
-    path: object | None = None  # the published path message (`Outputs.path_message`)
-    path_cost: float = math.nan  # weighted cost of the published path, cells
-    planned: Planned | None = None  # what the pipeline computed (masks, result)
-    map_gen: int = 0
-    grid: MapGrid | None = None
-
-    @property
-    def result(self) -> PlanResult | None:
-        """The colony's result, if the colony ran."""
-        return self.planned.result if self.planned is not None else None
-
-
-class Outputs(Protocol):
-    """What the scheduler sends out. The `publish_*` calls come with the scheduler's lock
-    held, so they must not call back into the scheduler."""
-
-    def path_message(self, report: Report, path: Route, pooled: bool) -> object:
-        """The message of `path` for `report`'s request (no lock held: a message to
-        publish is best serialized here). `pooled`: the goal worker publishes each message
-        before it builds the next, so they may share storage."""
-
-    def publish_path(self, msg: object) -> None:
-        """Publish a path message (an intermediate or a final path of a topic goal)."""
-
-    def publish_outcome(self, report: Report) -> None:
-        """Publish the one outcome of `report`."""
-
-    def log_outcome(self, report: Report) -> None:
-        """The one log line of `report`."""
-
-    def pheromone_message(self, report: Report) -> object:
-        """The pheromone map of `report`'s plan (slow on large maps: no lock held), or
-        None when there is no one to send it to."""
-
-    def publish_pheromone(self, msg: object) -> None:
-        """Publish a pheromone map message (None: nothing)."""
-
-    def map_installed(self, grid: MapGrid, source: str) -> None:
-        """`grid` from `source` ("map", "map_yaml") is now the map planned on."""
-
-    def log(self, level: str, text: str) -> None:
-        """One log line; level "info", "warning" or "error"."""
-
-
-@dataclass(eq=False)
-class Ticket:
-    """A service request handed to `Scheduler.submit`: `cancel` it, or ask if it is `done`.
-
-    Its `on_done` is called exactly once, with the request's report, whatever ends it:
-    its plan (Success, a failure, PlannerTimedOut), `cancel`, `deactivate`, `stop`, or
-    a full queue (PlannerBusy). It is called from a scheduler thread or, for a request
-    answered at once, on the caller's thread before `submit` returns; it must not block.
-    """
-
-    request: Request
-    on_done: Callable[[Report], None] = field(repr=False)
-    scheduler: Scheduler | None = field(default=None, repr=False)
-    budget: float = 0.0  # time_budget when submitted, s (0: none)
-    report: Report | None = None  # set once answered
-    token: CancelToken | None = field(default=None, repr=False)  # the plan in progress
-
-    @property
-    def done(self) -> bool:
-        """True once the request is answered."""
-        return self.report is not None
-
-    def cancel(self, reason: str = "cancelled by the caller") -> None:
-        """Cancel this request (queued or planning): it is answered PlannerCancelled with
-        `reason` now, unless it was answered already."""
-        if self.scheduler is not None:
-            self.scheduler.cancel(self, reason)
-
-
 class _Cancelled(Exception):
     pass
-
-
-def error_detail(e: Exception) -> str:
-    """The one-line reason of a refusal: an InputError's own text, any other exception
-    (a bug) with its type's name."""
-    return str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
-
-
-def rejection(source: str, outcome: Outcome, detail: str, rid: str = "") -> tuple[str, Report]:
-    """The error line and the outcome of a message that cannot be used (`rid` defaults
-    to `source`, the topic or service it came on)."""
-    rid = rid or source
-    report = Report(outcome, detail, Request(source, rid, None, None, None))
-    return f"{rid} rejected: {outcome.label}: {detail}", report
 
 
 def map_problem(settings: Settings, width: int, height: int, resolution: float = 1.0) -> str | None:
