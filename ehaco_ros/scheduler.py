@@ -48,24 +48,16 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from ehaco_ros.core import CancelToken, InputError, ParamError
-from ehaco_ros.core.colony import available_cores
-from ehaco_ros.mapgrid import MapGrid, Pose2D, frame_problem
+from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
-from ehaco_ros.pipeline import (
-    Pipeline,
-    Planned,
-    PlannerCancelled,
-    PlanningError,
-    Route,
-    map_budget_problem,
-    route,
-)
+from ehaco_ros.pipeline import Pipeline, route
+from ehaco_ros.scheduling.planning import Cancelled, Snapshot, map_problem, plan_into
 from ehaco_ros.scheduling.requests import (
+    TOPIC_SOURCES,
     Outputs,
     Report,
     Request,
@@ -93,29 +85,6 @@ __all__ = [
 MAP_RESTARTS = 10  # a make_plan request restarts on a map update at most this often
 SERVICE_QUEUE = 32  # service requests that may wait behind the one planning
 DEADLINE_GRACE = 0.5  # s past its time budget before a plan is answered PlannerTimedOut
-TOPIC_SOURCES = ("goal_pose", "replan")  # the goal worker's; every other source is submitted
-
-
-class _Cancelled(Exception):
-    pass
-
-
-def map_problem(settings: Settings, width: int, height: int, resolution: float = 1.0) -> str | None:
-    """Why a map of width x height cells of `resolution` m cannot be planned on with
-    `settings` (None: it can): `pipeline.map_budget_problem` with their radii, ants,
-    threads and memory budget. Checked from the declared size, before anything is
-    allocated."""
-    c = settings.colony
-    return map_budget_problem(
-        width,
-        height,
-        resolution,
-        c.threads or available_cores(),
-        settings.memory_budget_mb,
-        settings.robot_radius,
-        settings.inflation_radius if c.cost_weight > 0 else None,
-        c.ants,
-    )
 
 
 class Scheduler:
@@ -573,7 +542,7 @@ class Scheduler:
         current and the deadline thread has not answered it."""
         return ticket.report is None and self._current(gen)
 
-    def _run_goal(self, ticket: Ticket, snap: _Snapshot, gen: int) -> Report:
+    def _run_goal(self, ticket: Ticket, snap: Snapshot, gen: int) -> Report:
         request, settings = ticket.request, snap.settings
         best = [math.inf, -math.inf]  # best published cost, time of the last publish
 
@@ -721,16 +690,18 @@ class Scheduler:
 
     # --- planning ---------------------------------------------------------------------
 
-    def _snapshot(self) -> _Snapshot:
-        return _Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
+    def _snapshot(self) -> Snapshot:
+        return Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
 
-    def _plan_request(self, request: Request, snap: _Snapshot, cancel, improved) -> Report:
+    def _plan_request(self, request: Request, snap: Snapshot, cancel, improved) -> Report:
         """Validate, convert, plan. Pure apart from calling `improved` and reading state."""
         t0 = time.perf_counter()
         report = Report(Outcome.UNKNOWN, "", request)
         try:
-            self._plan_into(report, snap, cancel, improved)
-        except _Cancelled:
+            plan_into(
+                report, snap, cancel, improved, self._ready_at, lambda: self._last_field, self._out
+            )
+        except Cancelled:
             report = self._cancelled(report)
         except ParamError as e:
             report.outcome, report.detail = Outcome.INVALID_PARAMETERS, str(e)
@@ -754,75 +725,6 @@ class Scheduler:
         report.path = None
         return report
 
-    def _plan_into(self, report: Report, snap: _Snapshot, cancel, improved) -> None:
-        """The planner's own checks (map, start, frames), then the planning pipeline."""
-        req, grid, s = report.request, snap.grid, snap.settings
-        if grid is None:
-            report.outcome, report.detail = Outcome.NO_MAP, "no valid map received yet"
-            return
-        report.grid, report.map_gen = grid, snap.map_gen
-        start = req.start if req.start is not None else snap.start
-        if start is None:
-            report.outcome = Outcome.NO_START
-            report.detail = "no start pose yet: publish one on initialpose or the robot pose topic"
-            return
-        for pose, what, code in (
-            (req.goal, "goal", Outcome.INVALID_GOAL),
-            (start, "start", Outcome.INVALID_START),
-        ):
-            problem = frame_problem(pose.frame_id, grid.frame_id, what)
-            if problem:
-                report.outcome, report.detail = code, problem
-                return
-
-        budget = s.colony.time_budget
-        # a request that waited for the warm-up is timed from its end on
-        deadline = max(req.received, self._ready_at) + budget if budget > 0 else None
-
-        def warm_start(key: tuple) -> np.ndarray | None:
-            last = self._last_field
-            if s.reuse_pheromone and last is not None:
-                last_key, prev = last
-                if last_key == (snap.map_gen, key) and prev.shape == grid.shape:
-                    d = s.pheromone_decay
-                    return (1.0 - d) * prev + d * s.colony.tau0
-            return None
-
-        def on_iteration(planned: Planned, _it: int, path: np.ndarray | None, cost: float) -> None:
-            if path is not None:
-                report.planned = planned
-                improved(report, path, cost)
-
-        try:
-            planned = snap.pipeline.plan_world(
-                (start.x, start.y),
-                (req.goal.x, req.goal.y),
-                s.colony,
-                s.mask_options(),
-                s.goal_tolerance if req.tolerance is None else req.tolerance,
-                cancel=cancel,
-                callback=on_iteration if improved is not None else None,
-                initial_pheromone=warm_start,
-                deadline=deadline,
-                smooth=s.smoothing,
-                # the iteration that ends the run gives the final path, published at once
-                callback_last=False,
-            )
-        except PlannerCancelled:
-            raise _Cancelled from None
-        except PlanningError as e:
-            report.outcome, report.detail, report.planned = e.outcome, str(e), e.planned
-            return
-        report.planned = planned
-        report.outcome, report.detail = Outcome.NONE, planned.detail
-        self._set_path(report, planned.route)
-
-    def _set_path(self, report: Report, path: Route) -> None:
-        report.path_cost = path.cost
-        # a service answer is sent after the worker moves on: its own storage
-        pooled = report.request.source in TOPIC_SOURCES
-        report.path = self._out.path_message(report, path, pooled)
-
     # --- helpers ----------------------------------------------------------------------
 
     @staticmethod
@@ -842,14 +744,3 @@ class Scheduler:
     def _log_outcome(self, report: Report) -> None:
         if self._live():
             self._out.log_outcome(report)
-
-
-@dataclass
-class _Snapshot:
-    """What one plan reads, taken under the lock when it begins."""
-
-    grid: MapGrid | None
-    map_gen: int
-    start: Pose2D | None
-    settings: Settings
-    pipeline: Pipeline | None

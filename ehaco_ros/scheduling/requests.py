@@ -16,6 +16,8 @@ from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Planned, Route
 
+TOPIC_SOURCES = ("goal_pose", "replan")  # the goal worker's; every other source is submitted
+
 
 @dataclass
 class Request:
