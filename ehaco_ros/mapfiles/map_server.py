@@ -246,6 +246,28 @@ def read_map_server_yaml(path: str | Path, max_cells: int | None = None) -> MapS
     resolution = _yaml_number(doc, "resolution", where)
     if resolution <= 0:
         raise InputError(f"{where}: 'resolution' must be > 0, got {resolution}")
+    origin = _yaml_origin(doc, where)
+    rule = _PixelRule.from_yaml(doc, where)
+    image_path = Path(image.strip())
+    if not image_path.is_absolute():
+        image_path = path.parent / image_path
+    occupancy = _read_occupancy(image_path, where, rule, max_cells)
+    return MapServerMap(
+        yaml_path=path,
+        image=image_path,
+        occupancy=occupancy,
+        resolution=resolution,
+        origin=origin,
+        mode=rule.mode,
+        negate=rule.negate,
+        occupied_thresh=rule.occupied_thresh,
+        free_thresh=rule.free_thresh,
+        yaml=doc,
+    )
+
+
+def _yaml_origin(doc: dict, where: str) -> tuple[float, float, float]:
+    """The YAML's ``origin`` [x, y, yaw] (metres, radians), checked finite."""
     origin = doc.get("origin")
     if (
         not isinstance(origin, (list, tuple))
@@ -256,23 +278,44 @@ def read_map_server_yaml(path: str | Path, max_cells: int | None = None) -> MapS
         )
     ):
         raise InputError(f"{where}: 'origin' must be [x, y, yaw], got {safe_io.short(origin, 40)}")
-    occ_t = _yaml_number(doc, "occupied_thresh", where)
-    free_t = _yaml_number(doc, "free_thresh", where)
-    if "negate" not in doc:
-        raise InputError(f"{where}: missing key 'negate'")
-    negate = doc["negate"]
-    if not isinstance(negate, (bool, int)):
-        raise InputError(f"{where}: 'negate' must be 0, 1, true or false")
-    mode = doc.get("mode", "trinary")
-    if not isinstance(mode, str) or mode not in MAP_MODES:
-        raise InputError(
-            f"{where}: 'mode' must be one of {', '.join(MAP_MODES)}, got {safe_io.short(mode, 40)}"
-        )
-    if mode == "scale" and not free_t < occ_t:
-        raise InputError(f"{where}: scale mode needs free_thresh < occupied_thresh")
-    image_path = Path(image.strip())
-    if not image_path.is_absolute():
-        image_path = path.parent / image_path
+    return (float(origin[0]), float(origin[1]), float(origin[2]))
+
+
+@dataclass(frozen=True)
+class _PixelRule:
+    """The YAML keys of the pixel -> occupancy rule (`occupancy_from_image`)."""
+
+    mode: str
+    negate: bool
+    occupied_thresh: float
+    free_thresh: float
+
+    @classmethod
+    def from_yaml(cls, doc: dict, where: str) -> _PixelRule:
+        """Read and check occupied_thresh, free_thresh, negate and mode, in that order."""
+        occ_t = _yaml_number(doc, "occupied_thresh", where)
+        free_t = _yaml_number(doc, "free_thresh", where)
+        if "negate" not in doc:
+            raise InputError(f"{where}: missing key 'negate'")
+        negate = doc["negate"]
+        if not isinstance(negate, (bool, int)):
+            raise InputError(f"{where}: 'negate' must be 0, 1, true or false")
+        mode = doc.get("mode", "trinary")
+        if not isinstance(mode, str) or mode not in MAP_MODES:
+            raise InputError(
+                f"{where}: 'mode' must be one of {', '.join(MAP_MODES)}, "
+                f"got {safe_io.short(mode, 40)}"
+            )
+        if mode == "scale" and not free_t < occ_t:
+            raise InputError(f"{where}: scale mode needs free_thresh < occupied_thresh")
+        return cls(mode, bool(negate), occ_t, free_t)
+
+
+def _read_occupancy(
+    image_path: Path, where: str, rule: _PixelRule, max_cells: int | None
+) -> np.ndarray:
+    """Decode the map image into occupancy (int8, row 0 = the image's top), refusing it
+    from its header's size beyond `max_cells` before decoding it."""
     shown = safe_io.clean(str(image_path), 200)
     limit = file_limit(max_cells, IMAGE_BYTES_PER_CELL)
     with safe_io.open_regular(image_path, f"{where}: image", limit) as f:
@@ -285,22 +328,13 @@ def read_map_server_yaml(path: str | Path, max_cells: int | None = None) -> MapS
                 w, h = img.size  # from the header: nothing decoded yet
                 check_cells(f"{where}: image {shown}", h, w, max_cells)
                 img.load()
-                occupancy = occupancy_from_image(img, mode, bool(negate), occ_t, free_t)
+                occupancy = occupancy_from_image(
+                    img, rule.mode, rule.negate, rule.occupied_thresh, rule.free_thresh
+                )
         except InputError:
             raise
         except Exception as e:  # any decoder exception (and MemoryError): one line
             raise InputError(f"{where}: cannot read image {shown} ({one_line(e, 80)})") from None
     if occupancy.ndim != 2 or occupancy.size == 0:
         raise InputError(f"{where}: image {image_path} is empty")
-    return MapServerMap(
-        yaml_path=path,
-        image=image_path,
-        occupancy=occupancy,
-        resolution=resolution,
-        origin=(float(origin[0]), float(origin[1]), float(origin[2])),
-        mode=mode,
-        negate=bool(negate),
-        occupied_thresh=occ_t,
-        free_thresh=free_t,
-        yaml=doc,
-    )
+    return occupancy
