@@ -79,6 +79,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The CLI's argument parser: the ``plan`` command with its colony, map and robot,
+    params-file and output options.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Its errors are one line, exit status 2.
+    """
     parser = _Parser(
         prog="ehaco",
         description="EH-ACO ant-colony grid path planner (file front end).",
@@ -145,9 +153,17 @@ CLI_NODE_DEFAULTS: dict[str, object] = {
 
 
 def add_node_options(group: argparse._ArgumentGroup) -> None:
-    """One option per CLI_NODE_DEFAULTS parameter, from its declaration in the parameter
-    table (ehaco_ros.settings): a switch for a bool, else a value (default None, so that
-    a value given overrides the --params-file's)."""
+    """Add one option per `CLI_NODE_DEFAULTS` parameter, from its declaration in the parameter
+    table (`ehaco_ros.settings`).
+
+    A bool is a switch; any other is a value with default None, so that a value given
+    overrides the --params-file's.
+
+    Parameters
+    ----------
+    group : argparse._ArgumentGroup
+        Where the options go.
+    """
     for name, default in CLI_NODE_DEFAULTS.items():
         spec, flag = SPECS[name], "--" + name.replace("_", "-")
         if isinstance(default, bool):
@@ -163,8 +179,19 @@ def add_node_options(group: argparse._ArgumentGroup) -> None:
 
 
 def colony_flag(f: dataclasses.Field) -> str:
-    """The CLI flag of a ColonyParams field: its declared `cli` name, else --name for
-    values, --no-name for switches that default on and --name for those that default off."""
+    """The CLI flag of a ColonyParams field.
+
+    Parameters
+    ----------
+    f : dataclasses.Field
+        A field of `ColonyParams` (its metadata from the parameter declaration).
+
+    Returns
+    -------
+    str
+        Its declared `cli` name, else --name for values, --no-name for switches that default
+        on and --name for those that default off.
+    """
     if f.metadata["cli"]:
         return f.metadata["cli"]
     name = f.name.replace("_", "-")
@@ -172,7 +199,13 @@ def colony_flag(f: dataclasses.Field) -> str:
 
 
 def add_colony_options(p: argparse.ArgumentParser) -> None:
-    """One option per ColonyParams field, from its declaration (help, range, choices)."""
+    """Add one option per ColonyParams field, from its declaration (help, range, choices).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The ``plan`` command's parser; the options go into two groups (values, switches).
+    """
     values = p.add_argument_group("colony parameters (ehaco_ros.core.ColonyParams)")
     switches = p.add_argument_group("strategy switches")
     types = {"int": int, "int?": int, "float": float}
@@ -203,8 +236,23 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
 
 
 def node_settings(args: argparse.Namespace) -> Settings | None:
-    """The node's settings from `--params-file` (the node's defaults where the file has
-    no value), or None without one."""
+    """The node's settings from ``--params-file``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+
+    Returns
+    -------
+    Settings or None
+        The file's values over the node's defaults; None without ``--params-file``.
+
+    Raises
+    ------
+    InputError
+        For a file that cannot be read or holds a bad value (one line).
+    """
     if args.params_file is None:
         return None
     values = {s.name: s.default for s in PARAMETERS}
@@ -245,7 +293,26 @@ def _colony_params(args: argparse.Namespace, settings: Settings | None = None) -
 
 
 def parse_point(text: str, name: str) -> tuple[float, float]:
-    """'X,Y' -> (X, Y) floats; InputError (one line) if malformed or not finite."""
+    """Parse a point given as 'X,Y'.
+
+    Parameters
+    ----------
+    text : str
+        Two numbers separated by a comma (spaces ignored): cells (X = column, Y = row) for
+        grid files, metres in the map frame for YAML maps.
+    name : str
+        The option, for the error message ("start", "goal").
+
+    Returns
+    -------
+    tuple of float
+        (X, Y).
+
+    Raises
+    ------
+    InputError
+        If malformed or not finite (one line).
+    """
     parts = text.replace(" ", "").split(",")
     try:
         if len(parts) != 2:
@@ -274,9 +341,27 @@ def _bounds(m: LoadedMap) -> str:
 
 
 def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> MaskOptions:
-    """The pipeline's mask options from the CLI's map and robot options, each checked
-    against its declaration; those not given come from the node's `settings`
-    (--params-file), else CLI_NODE_DEFAULTS."""
+    """The pipeline's mask options from the CLI's map and robot options.
+
+    Each option given is checked against its declaration; those not given come from the
+    node's `settings` (--params-file), else `CLI_NODE_DEFAULTS`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (radii in metres for YAML maps, cells for grid files).
+    settings : Settings, optional
+        The node's settings of ``--params-file``.
+
+    Returns
+    -------
+    MaskOptions
+
+    Raises
+    ------
+    InputError
+        For a value outside its range (one line naming the option).
+    """
     given = {}
     for name in CLI_NODE_DEFAULTS:
         v = getattr(args, name)
@@ -316,7 +401,25 @@ def result_json(
     """The JSON object printed by ``plan --json`` (strict JSON: inf and nan become null).
 
     Cells are [X, Y] = [col, row] of the planned grid: for grid files row 0 is the first
-    line, for YAML maps the origin row (the OccupancyGrid order).
+    line, for YAML maps the origin row (the OccupancyGrid order). Costs and lengths are in
+    cells; YAML maps add them in metres and the path in world metres.
+
+    Parameters
+    ----------
+    m : LoadedMap
+        The map planned on.
+    result : PlanResult
+        The colony's result.
+    start, goal : tuple of int
+        (row, col) cells.
+    start_xy, goal_xy : tuple of float
+        The points as given (cells or metres).
+    target : tuple of int, optional
+        The (row, col) cell planned to when it differs from `goal` (goal tolerance).
+
+    Returns
+    -------
+    dict
     """
     path = np.asarray(result.path, dtype=np.int64).reshape(-1, 2)
     d: dict[str, object] = {
@@ -359,10 +462,24 @@ def result_json(
 
 
 def final_path_json(m: LoadedMap, path: Route | None, smooth: bool) -> dict:
-    """The final path as the node publishes it (`pipeline.route`): `final_path` [X, Y]
-    cell coordinates (cell centres at whole numbers), its `final_length` and weighted
-    `final_cost` in cells, `smoothed`; for YAML maps also `final_path_world` (the node's
-    poses, metres) and the lengths in metres."""
+    """The final path as the node publishes it (`pipeline.route`).
+
+    Parameters
+    ----------
+    m : LoadedMap
+        The map planned on.
+    path : Route or None
+        The final path (None: no path).
+    smooth : bool
+        Whether it was smoothed.
+
+    Returns
+    -------
+    dict
+        `smoothed`; with a path also `final_path` [X, Y] cell coordinates (cell centres at
+        whole numbers), its `final_length` and weighted `final_cost` in cells, and for YAML
+        maps `final_path_world` (the node's poses, metres) and the lengths in metres.
+    """
     d: dict[str, object] = {"smoothed": bool(smooth)}
     if path is None:
         return d
@@ -703,7 +820,18 @@ def _join_negative_points(argv: list[str]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0 found, 1 no path, 2 bad input)."""
+    """Run the CLI.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments without the program name (None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 path found, 1 no path, 2 bad input, 130 interrupted.
+    """
     argv = _join_negative_points(list(sys.argv[1:] if argv is None else argv))
     if argv and argv[0] == "bench":
         print(BENCH_MOVED, file=sys.stderr)

@@ -118,7 +118,17 @@ class LoadedMap:
         return (g.origin_x, g.origin_y, g.origin_yaw) if self.is_metric else None
 
     def in_map(self, cell: tuple[int, int]) -> bool:
-        """Whether a (row, col) cell lies on the map."""
+        """Whether a cell lies on the map.
+
+        Parameters
+        ----------
+        cell : tuple of int
+            (row, col).
+
+        Returns
+        -------
+        bool
+        """
         return self.grid.contains(cell)
 
     def point_to_cell(self, x: float, y: float) -> tuple[int, int]:

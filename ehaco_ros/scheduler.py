@@ -140,9 +140,16 @@ class Scheduler:
     # --- life -------------------------------------------------------------------------
 
     def start(self, warm_up: Callable[[], None] | None = None) -> None:
-        """Start the workers, and `warm_up` (e.g. compiling the kernels) on its own
-        thread; plans begin once it returns (or raises: a failed warm-up is logged, and
-        plans compile what they need on first use)."""
+        """Start the workers, and `warm_up` on its own thread.
+
+        Plans begin once `warm_up` returns (or raises: a failed warm-up is logged, and plans
+        compile what they need on first use); requests that arrive meanwhile wait for it.
+
+        Parameters
+        ----------
+        warm_up : callable, optional
+            Called once with no arguments, e.g. compiling the kernels (None: nothing to warm).
+        """
         for name, target in (
             ("ehaco-goal", self._goal_loop),
             ("ehaco-make-plan", self._service_loop),
@@ -174,8 +181,19 @@ class Scheduler:
         return self._ready
 
     def wait_ready(self, timeout: float | None = None) -> bool:
-        """Block until the warm-up has ended (True), the scheduler stops or `timeout`
-        seconds pass (False)."""
+        """Block until the warm-up has ended, the scheduler stops or `timeout` passes.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            The longest wait, s (None: no limit).
+
+        Returns
+        -------
+        bool
+            True once the warm-up has ended; False when the scheduler stops or the time runs
+            out first.
+        """
         deadline = None if timeout is None else time.monotonic() + timeout
         with self._cond:
             while not self._ready and not self._stopping:
@@ -218,8 +236,16 @@ class Scheduler:
         return self._active
 
     def stop(self, reason: str = "the node is shutting down") -> None:
-        """Stop the workers (plans in progress are cancelled); every service request not
-        yet answered is answered PlannerCancelled with `reason`."""
+        """Stop the workers; the plans in progress are cancelled.
+
+        Every service request not yet answered is answered PlannerCancelled. The worker threads
+        are joined (up to 5 s each).
+
+        Parameters
+        ----------
+        reason : str, optional
+            The detail of those answers.
+        """
         with self._cond:
             self._stopping = True
             self._raise(self._goal_token)
@@ -239,7 +265,13 @@ class Scheduler:
         return self._settings
 
     def update_settings(self, settings: Settings) -> None:
-        """The next plan uses `settings`; the plan in progress keeps its own."""
+        """Use `settings` from the next plan on; the plan in progress keeps its own.
+
+        Parameters
+        ----------
+        settings : Settings
+            The planner's parameters.
+        """
         with self._lock:
             self._settings = settings
 
@@ -255,21 +287,57 @@ class Scheduler:
         return self._pipeline
 
     def map_problem(self, width: int, height: int, resolution: float) -> str | None:
-        """Why a map of this size and resolution cannot be planned on with the current
-        settings (None: it can); see `map_problem`."""
+        """Why a map of this size cannot be planned on with the current settings.
+
+        Parameters
+        ----------
+        width, height : int
+            The map's size in cells.
+        resolution : float
+            Metres per cell.
+
+        Returns
+        -------
+        str or None
+            The one-line reason, or None when it can (`scheduling.planning.map_problem`).
+        """
         return map_problem(self._settings, width, height, resolution)
 
     def submit_map(self, make_grid: Callable[[], MapGrid], source: str) -> None:
-        """Hand a map to the map worker, which calls `make_grid` (e.g. a message
-        conversion), prepares it and installs it. The newest map wins; an older one not
-        yet taken is dropped. A map that cannot be used gets an InvalidMap outcome."""
+        """Hand a map to the map worker, which converts, prepares and installs it.
+
+        The newest map wins; an older one not yet taken is dropped. A map that cannot be used
+        gets an InvalidMap outcome.
+
+        Parameters
+        ----------
+        make_grid : callable
+            Called on the map worker with no arguments; returns the `MapGrid` (e.g. a message
+            conversion). Its exceptions become the InvalidMap outcome's detail.
+        source : str
+            Where the map came from ("map", "map_yaml"), for the outcome and
+            `Outputs.map_installed`.
+        """
         with self._lock:
             self._map_inbox = (make_grid, source)
             self._cond.notify_all()
 
     def install_map(self, grid: MapGrid, source: str, pipeline: Pipeline | None = None) -> None:
-        """Make `grid` the current map (unless it is the same map); preempt and re-plan
-        the current goal as configured."""
+        """Make `grid` the current map, unless it is the same map as the current one.
+
+        Preempts the plan of the current goal and re-plans it as configured
+        (``replan_on_map_update``); a service request planning restarts on the new map unless
+        it keeps its map (`Request.keep_map`).
+
+        Parameters
+        ----------
+        grid : MapGrid
+            The new map.
+        source : str
+            Where it came from ("map", "map_yaml").
+        pipeline : Pipeline, optional
+            A pipeline already prepared on `grid` (None: a new one).
+        """
         with self._lock:
             if self._map is not None and self._map.same_map(grid):
                 return
@@ -326,13 +394,27 @@ class Scheduler:
     # --- requests ---------------------------------------------------------------------
 
     def set_start(self, start: Pose2D) -> None:
-        """The start of the next plans that have none of their own."""
+        """Set the start of the next plans that have none of their own.
+
+        Parameters
+        ----------
+        start : Pose2D
+            Metres and radians in its frame (checked against the map's frame when planned).
+        """
         with self._lock:
             self._start = start
 
     def set_goal(self, goal: Pose2D) -> None:
-        """A new topic goal: it preempts the current one (whose plan is cancelled; a goal
-        not yet taken by the worker gets its PlannerCancelled outcome)."""
+        """Plan a new topic goal; it preempts the current one.
+
+        The current goal's plan is cancelled; a goal not yet taken by the worker gets its
+        PlannerCancelled outcome. While inactive the goal gets PlannerInactive.
+
+        Parameters
+        ----------
+        goal : Pose2D
+            Metres and radians in its frame.
+        """
         dropped = None
         with self._lock:
             self._goal_seq += 1
@@ -360,7 +442,13 @@ class Scheduler:
             self._log_outcome(dropped)
 
     def next_service_rid(self) -> str:
-        """The id of the next make_plan request ("make_plan#N")."""
+        """Number the next make_plan request.
+
+        Returns
+        -------
+        str
+            "make_plan#N", N counting from 1.
+        """
         with self._lock:
             self._service_seq += 1
             return f"make_plan#{self._service_seq}"
@@ -368,10 +456,23 @@ class Scheduler:
     def submit(self, request: Request, on_done: Callable[[Report], None]) -> Ticket:
         """Queue a service request (e.g. make_plan) for the make_plan worker; never blocks.
 
-        `on_done(report)` is called exactly once (see `Ticket`): at once when the
-        planner is inactive or stopping (PlannerInactive, PlannerCancelled) or when
-        `SERVICE_QUEUE` requests already wait (PlannerBusy), otherwise when the request
-        ends. Its outcome is published and logged before `on_done` is called.
+        `on_done(report)` is called exactly once (see `Ticket`): at once when the planner is
+        inactive or stopping (PlannerInactive, PlannerCancelled) or when `SERVICE_QUEUE`
+        requests already wait (PlannerBusy), otherwise when the request ends. Its outcome is
+        published and logged before `on_done` is called.
+
+        Parameters
+        ----------
+        request : Request
+            The goal, optional start and tolerance (metres).
+        on_done : callable
+            Called with the request's `Report`; must not block.
+
+        Returns
+        -------
+        Ticket
+            Cancels the request or tells whether it is answered; its time budget is the
+            ``time_budget`` parameter when submitted.
         """
         ticket = Ticket(request, on_done, self, self._settings.colony.time_budget)
         refusal = None
@@ -395,8 +496,17 @@ class Scheduler:
         return ticket
 
     def cancel(self, ticket: Ticket, reason: str) -> None:
-        """Answer `ticket` PlannerCancelled with `reason` now (nothing if answered
-        already), and cancel its plan if it is planning."""
+        """Answer `ticket` PlannerCancelled now and cancel its plan if it is planning.
+
+        Nothing happens when it is answered already.
+
+        Parameters
+        ----------
+        ticket : Ticket
+            A ticket of `submit`.
+        reason : str
+            The detail of the answer.
+        """
         self._answer(ticket, Report(Outcome.CANCELLED, reason, ticket.request))
 
     def _take_tickets(self) -> list[Ticket]:
@@ -434,7 +544,19 @@ class Scheduler:
             self._out.log("error", f"{report.request.rid}: on_done failed: {error_detail(e)}")
 
     def reject(self, source: str, outcome: Outcome, detail: str, rid: str = "") -> None:
-        """A message that cannot be used: one error line and one outcome."""
+        """Report a message that cannot be used: one error line and one outcome.
+
+        Parameters
+        ----------
+        source : str
+            The topic or service it came on.
+        outcome : Outcome
+            Its outcome (e.g. InvalidMap, InvalidGoal).
+        detail : str
+            The one-line reason.
+        rid : str, optional
+            The request id in the line and the outcome (default: `source`).
+        """
         line, report = rejection(source, outcome, detail, rid)
         self._out.log("error", line)
         with self._lock:

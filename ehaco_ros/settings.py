@@ -136,8 +136,24 @@ NODE_COLONY_DEFAULTS: dict[str, object] = {
 
 
 def node_colony(**changes: object) -> ColonyParams:
-    """The node's default colony parameters (`NODE_COLONY_DEFAULTS` over ColonyParams'
-    own; `seed` None, a new one per plan), `changes` on top; validated."""
+    """The node's default colony parameters, `changes` on top, validated.
+
+    `NODE_COLONY_DEFAULTS` over ColonyParams' own; `seed` None (a new one per plan).
+
+    Parameters
+    ----------
+    **changes
+        ColonyParams fields to set.
+
+    Returns
+    -------
+    ColonyParams
+
+    Raises
+    ------
+    ParamError
+        For a value outside its range.
+    """
     kw = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
     return ColonyParams(**{**kw, **changes}).validate()
 

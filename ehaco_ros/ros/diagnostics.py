@@ -1,8 +1,8 @@
 """Planning outcomes as /diagnostics messages and log lines: one of each per outcome.
 
-A report is the node's record of one request (`node.Report`): its outcome and detail,
-the request (rid, source, goal), the time taken and, when the colony ran, its result
-and the published path.
+A report is the record of one request (`ehaco_ros.scheduler.Report`): its outcome and
+detail, the request (rid, source, goal), the time taken and, when the colony ran, its
+result and the published path.
 """
 
 from __future__ import annotations
@@ -25,7 +25,24 @@ def _num(v: float, form: str = "f") -> str:
 
 
 def outcome_array(report, name: str, stamp) -> DiagnosticArray:
-    """One DiagnosticStatus (level, `name`, message, key values) for `report`."""
+    """The /diagnostics message of one planning outcome.
+
+    Parameters
+    ----------
+    report : Report
+        The request's record (`ehaco_ros.scheduler.Report`).
+    name : str
+        The status name (the node's name and ": plan").
+    stamp : builtin_interfaces.msg.Time
+        The header stamp.
+
+    Returns
+    -------
+    DiagnosticArray
+        One DiagnosticStatus: level OK for Success, WARN for PlannerCancelled, ERROR else;
+        message the outcome's name and detail; key values the outcome, code, request,
+        timing and, when the colony ran, its result with costs and lengths in metres.
+    """
     req, r, grid = report.request, report.result, report.grid
     st = DiagnosticStatus()
     st.level = LEVEL.get(report.outcome, DiagnosticStatus.ERROR)
@@ -71,9 +88,27 @@ def outcome_array(report, name: str, stamp) -> DiagnosticArray:
 
 
 def readiness_array(name: str, ready: bool, message: str, stamp) -> DiagnosticArray:
-    """The node's readiness status `name`: level WARN while its kernels compile or load
-    (`message` says which and the warm-up's step), OK once it plans; key `ready`
-    "true"/"false". Its hardware_id is empty, unlike the planning outcomes'."""
+    """The /diagnostics message of the node's readiness.
+
+    Level WARN while its kernels compile or load, OK once it plans. Its hardware_id is
+    empty, unlike the planning outcomes', so clients reading those skip it.
+
+    Parameters
+    ----------
+    name : str
+        The status name.
+    ready : bool
+        Whether the node plans now.
+    message : str
+        What is compiling and the warm-up's step, or that it is ready.
+    stamp : builtin_interfaces.msg.Time
+        The header stamp.
+
+    Returns
+    -------
+    DiagnosticArray
+        One DiagnosticStatus with key `ready` "true" or "false".
+    """
     st = DiagnosticStatus()
     st.level = DiagnosticStatus.OK if ready else DiagnosticStatus.WARN
     st.name = name
@@ -86,9 +121,19 @@ def readiness_array(name: str, ready: bool, message: str, stamp) -> DiagnosticAr
 
 
 def log_outcome(log, report) -> None:
-    """One log line for `report`: INFO for success and cancels, WARN when no path was
-    found, ERROR for bad requests. The detail's control characters are escaped, so
-    outside text it quotes cannot forge a line."""
+    """Write one log line for `report`.
+
+    INFO for Success and cancels, WARN when no path was found or the time ran out, ERROR
+    for bad requests. The detail's control characters are escaped, so outside text it
+    quotes cannot forge a line.
+
+    Parameters
+    ----------
+    log : rclpy logger
+        The node's logger.
+    report : Report
+        The request's record (`ehaco_ros.scheduler.Report`).
+    """
     r, o, detail = report.result, report.outcome, clean(report.detail)
     if o is Outcome.NONE:
         log.info(

@@ -138,7 +138,16 @@ class Nav2FrontEnd:
 
     @classmethod
     def create(cls, node) -> Nav2FrontEnd:
-        """The front end on `node`.
+        """The front end on `node`: its two action servers and its service.
+
+        Parameters
+        ----------
+        node : rclpy.node.Node
+            The planner node (its scheduler answers the requests).
+
+        Returns
+        -------
+        Nav2FrontEnd
 
         Raises
         ------
@@ -160,7 +169,12 @@ class Nav2FrontEnd:
             raise InputError(f"nav2_msgs' type support cannot be loaded ({first})") from None
 
     def names(self) -> str:
-        """The resolved names, for the node's ready line."""
+        """The resolved names of the actions and the service, for the node's ready line.
+
+        Returns
+        -------
+        str
+        """
         n = self._node
         return (
             f"actions '{n.resolve_topic_name(ACTION_TO_POSE)}', "

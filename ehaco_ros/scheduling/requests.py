@@ -63,38 +63,110 @@ class Outputs(Protocol):
     held, so they must not call back into the scheduler."""
 
     def path_message(self, report: Report, path: Route, pooled: bool) -> object:
-        """The message of `path` for `report`'s request (no lock held: a message to
-        publish is best serialized here). `pooled`: the goal worker publishes each message
-        before it builds the next, so they may share storage."""
+        """Build the message of `path` for `report`'s request.
+
+        Called without the lock: a message to publish is best serialized here.
+
+        Parameters
+        ----------
+        report : Report
+            The request's report (its map and request).
+        path : Route
+            The path: world points (x, y) in metres in the map's frame, and its cost.
+        pooled : bool
+            The goal worker publishes each message before it builds the next, so messages with
+            `pooled` may share storage; a service answer's may not.
+
+        Returns
+        -------
+        object
+            The message (e.g. nav_msgs/Path).
+        """
 
     def publish_path(self, msg: object) -> None:
-        """Publish a path message (an intermediate or a final path of a topic goal)."""
+        """Publish a path message (an intermediate or a final path of a topic goal).
+
+        Parameters
+        ----------
+        msg : object
+            A message of `path_message`.
+        """
 
     def publish_outcome(self, report: Report) -> None:
-        """Publish the one outcome of `report`."""
+        """Publish the one outcome of `report`.
+
+        Parameters
+        ----------
+        report : Report
+            The answered request.
+        """
 
     def log_outcome(self, report: Report) -> None:
-        """The one log line of `report`."""
+        """Write the one log line of `report`.
+
+        Parameters
+        ----------
+        report : Report
+            The answered request.
+        """
 
     def pheromone_message(self, report: Report) -> object:
-        """The pheromone map of `report`'s plan (slow on large maps: no lock held), or
-        None when there is no one to send it to."""
+        """Build the pheromone map of `report`'s plan (slow on large maps: no lock held).
+
+        Parameters
+        ----------
+        report : Report
+            A topic goal's report whose colony ran.
+
+        Returns
+        -------
+        object
+            The message, or None when there is no one to send it to.
+        """
 
     def publish_pheromone(self, msg: object) -> None:
-        """Publish a pheromone map message (None: nothing)."""
+        """Publish a pheromone map message.
+
+        Parameters
+        ----------
+        msg : object
+            A message of `pheromone_message` (None: nothing is published).
+        """
 
     def map_installed(self, grid: MapGrid, source: str) -> None:
-        """`grid` from `source` ("map", "map_yaml") is now the map planned on."""
+        """Announce that `grid` is now the map planned on.
+
+        Parameters
+        ----------
+        grid : MapGrid
+            The installed map.
+        source : str
+            Where it came from ("map", "map_yaml").
+        """
 
     def log(self, level: str, text: str) -> None:
-        """One log line; level "info", "warning" or "error"."""
+        """Write one log line.
+
+        Parameters
+        ----------
+        level : {"info", "warning", "error"}
+        text : str
+            The line.
+        """
 
 
 class Canceller(Protocol):
     """Who answers a `Ticket`'s cancellation (the `Scheduler` that queued it)."""
 
     def cancel(self, ticket: Ticket, reason: str) -> None:
-        """Answer `ticket` PlannerCancelled with `reason` (nothing if answered already)."""
+        """Answer `ticket` PlannerCancelled now (nothing if it is answered already).
+
+        Parameters
+        ----------
+        ticket : Ticket
+        reason : str
+            The detail of the answer.
+        """
 
 
 @dataclass(eq=False)
@@ -120,21 +192,53 @@ class Ticket:
         return self.report is not None
 
     def cancel(self, reason: str = "cancelled by the caller") -> None:
-        """Cancel this request (queued or planning): it is answered PlannerCancelled with
-        `reason` now, unless it was answered already."""
+        """Cancel this request, queued or planning.
+
+        It is answered PlannerCancelled now, unless it was answered already.
+
+        Parameters
+        ----------
+        reason : str, optional
+            The detail of the answer.
+        """
         if self.scheduler is not None:
             self.scheduler.cancel(self, reason)
 
 
 def error_detail(e: Exception) -> str:
-    """The one-line reason of a refusal: an InputError's own text, any other exception
-    (a bug) with its type's name."""
+    """The one-line reason of a refusal.
+
+    Parameters
+    ----------
+    e : Exception
+        What refused it.
+
+    Returns
+    -------
+    str
+        An InputError's own text; any other exception (a bug) with its type's name.
+    """
     return str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
 
 
 def rejection(source: str, outcome: Outcome, detail: str, rid: str = "") -> tuple[str, Report]:
-    """The error line and the outcome of a message that cannot be used (`rid` defaults
-    to `source`, the topic or service it came on)."""
+    """The error line and the outcome of a message that cannot be used.
+
+    Parameters
+    ----------
+    source : str
+        The topic or service it came on.
+    outcome : Outcome
+    detail : str
+        The one-line reason.
+    rid : str, optional
+        The request id (default: `source`).
+
+    Returns
+    -------
+    tuple of (str, Report)
+        The log line "<rid> rejected: <outcome>: <detail>" and the report of the outcome.
+    """
     rid = rid or source
     report = Report(outcome, detail, Request(source, rid, None, None, None))
     return f"{rid} rejected: {outcome.label}: {detail}", report
