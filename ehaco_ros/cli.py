@@ -23,7 +23,6 @@ import math
 import re
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import NoReturn
 
 import numpy as np
@@ -45,6 +44,7 @@ from ehaco_ros.pipeline import (
     map_budget_problem,
     max_cells,
 )
+from ehaco_ros.png import require_matplotlib, write_png
 from ehaco_ros.safe_io import clean, short
 from ehaco_ros.settings import PARAMETERS, SPECS, Settings, read_params_file
 
@@ -79,6 +79,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The CLI's argument parser: the ``plan`` command with its colony, map and robot,
+    params-file and output options.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Its errors are one line, exit status 2.
+    """
     parser = _Parser(
         prog="ehaco",
         description="EH-ACO ant-colony grid path planner (file front end).",
@@ -145,9 +153,17 @@ CLI_NODE_DEFAULTS: dict[str, object] = {
 
 
 def add_node_options(group: argparse._ArgumentGroup) -> None:
-    """One option per CLI_NODE_DEFAULTS parameter, from its declaration in the parameter
-    table (ehaco_ros.settings): a switch for a bool, else a value (default None, so that
-    a value given overrides the --params-file's)."""
+    """Add one option per `CLI_NODE_DEFAULTS` parameter, from its declaration in the parameter
+    table (`ehaco_ros.settings`).
+
+    A bool is a switch; any other is a value with default None, so that a value given
+    overrides the --params-file's.
+
+    Parameters
+    ----------
+    group : argparse._ArgumentGroup
+        Where the options go.
+    """
     for name, default in CLI_NODE_DEFAULTS.items():
         spec, flag = SPECS[name], "--" + name.replace("_", "-")
         if isinstance(default, bool):
@@ -163,8 +179,19 @@ def add_node_options(group: argparse._ArgumentGroup) -> None:
 
 
 def colony_flag(f: dataclasses.Field) -> str:
-    """The CLI flag of a ColonyParams field: its declared `cli` name, else --name for
-    values, --no-name for switches that default on and --name for those that default off."""
+    """The CLI flag of a ColonyParams field.
+
+    Parameters
+    ----------
+    f : dataclasses.Field
+        A field of `ColonyParams` (its metadata from the parameter declaration).
+
+    Returns
+    -------
+    str
+        Its declared `cli` name, else --name for values, --no-name for switches that default
+        on and --name for those that default off.
+    """
     if f.metadata["cli"]:
         return f.metadata["cli"]
     name = f.name.replace("_", "-")
@@ -172,7 +199,13 @@ def colony_flag(f: dataclasses.Field) -> str:
 
 
 def add_colony_options(p: argparse.ArgumentParser) -> None:
-    """One option per ColonyParams field, from its declaration (help, range, choices)."""
+    """Add one option per ColonyParams field, from its declaration (help, range, choices).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The ``plan`` command's parser; the options go into two groups (values, switches).
+    """
     values = p.add_argument_group("colony parameters (ehaco_ros.core.ColonyParams)")
     switches = p.add_argument_group("strategy switches")
     types = {"int": int, "int?": int, "float": float}
@@ -203,8 +236,23 @@ def add_colony_options(p: argparse.ArgumentParser) -> None:
 
 
 def node_settings(args: argparse.Namespace) -> Settings | None:
-    """The node's settings from `--params-file` (the node's defaults where the file has
-    no value), or None without one."""
+    """The node's settings from ``--params-file``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+
+    Returns
+    -------
+    Settings or None
+        The file's values over the node's defaults; None without ``--params-file``.
+
+    Raises
+    ------
+    InputError
+        For a file that cannot be read or holds a bad value (one line).
+    """
     if args.params_file is None:
         return None
     values = {s.name: s.default for s in PARAMETERS}
@@ -245,7 +293,26 @@ def _colony_params(args: argparse.Namespace, settings: Settings | None = None) -
 
 
 def parse_point(text: str, name: str) -> tuple[float, float]:
-    """'X,Y' -> (X, Y) floats; InputError (one line) if malformed or not finite."""
+    """Parse a point given as 'X,Y'.
+
+    Parameters
+    ----------
+    text : str
+        Two numbers separated by a comma (spaces ignored): cells (X = column, Y = row) for
+        grid files, metres in the map frame for YAML maps.
+    name : str
+        The option, for the error message ("start", "goal").
+
+    Returns
+    -------
+    tuple of float
+        (X, Y).
+
+    Raises
+    ------
+    InputError
+        If malformed or not finite (one line).
+    """
     parts = text.replace(" ", "").split(",")
     try:
         if len(parts) != 2:
@@ -274,9 +341,27 @@ def _bounds(m: LoadedMap) -> str:
 
 
 def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> MaskOptions:
-    """The pipeline's mask options from the CLI's map and robot options, each checked
-    against its declaration; those not given come from the node's `settings`
-    (--params-file), else CLI_NODE_DEFAULTS."""
+    """The pipeline's mask options from the CLI's map and robot options.
+
+    Each option given is checked against its declaration; those not given come from the
+    node's `settings` (--params-file), else `CLI_NODE_DEFAULTS`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (radii in metres for YAML maps, cells for grid files).
+    settings : Settings, optional
+        The node's settings of ``--params-file``.
+
+    Returns
+    -------
+    MaskOptions
+
+    Raises
+    ------
+    InputError
+        For a value outside its range (one line naming the option).
+    """
     given = {}
     for name in CLI_NODE_DEFAULTS:
         v = getattr(args, name)
@@ -316,7 +401,25 @@ def result_json(
     """The JSON object printed by ``plan --json`` (strict JSON: inf and nan become null).
 
     Cells are [X, Y] = [col, row] of the planned grid: for grid files row 0 is the first
-    line, for YAML maps the origin row (the OccupancyGrid order).
+    line, for YAML maps the origin row (the OccupancyGrid order). Costs and lengths are in
+    cells; YAML maps add them in metres and the path in world metres.
+
+    Parameters
+    ----------
+    m : LoadedMap
+        The map planned on.
+    result : PlanResult
+        The colony's result.
+    start, goal : tuple of int
+        (row, col) cells.
+    start_xy, goal_xy : tuple of float
+        The points as given (cells or metres).
+    target : tuple of int, optional
+        The (row, col) cell planned to when it differs from `goal` (goal tolerance).
+
+    Returns
+    -------
+    dict
     """
     path = np.asarray(result.path, dtype=np.int64).reshape(-1, 2)
     d: dict[str, object] = {
@@ -359,10 +462,24 @@ def result_json(
 
 
 def final_path_json(m: LoadedMap, path: Route | None, smooth: bool) -> dict:
-    """The final path as the node publishes it (`pipeline.route`): `final_path` [X, Y]
-    cell coordinates (cell centres at whole numbers), its `final_length` and weighted
-    `final_cost` in cells, `smoothed`; for YAML maps also `final_path_world` (the node's
-    poses, metres) and the lengths in metres."""
+    """The final path as the node publishes it (`pipeline.route`).
+
+    Parameters
+    ----------
+    m : LoadedMap
+        The map planned on.
+    path : Route or None
+        The final path (None: no path).
+    smooth : bool
+        Whether it was smoothed.
+
+    Returns
+    -------
+    dict
+        `smoothed`; with a path also `final_path` [X, Y] cell coordinates (cell centres at
+        whole numbers), its `final_length` and weighted `final_cost` in cells, and for YAML
+        maps `final_path_world` (the node's poses, metres) and the lengths in metres.
+    """
     d: dict[str, object] = {"smoothed": bool(smooth)}
     if path is None:
         return d
@@ -408,134 +525,6 @@ def _summary(m: LoadedMap, result: PlanResult, start_xy, goal_xy) -> str:
     return "\n".join(lines)
 
 
-PNG_NEEDS_MATPLOTLIB = "--png needs matplotlib (pip install matplotlib)"
-
-
-def _require_matplotlib() -> None:
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise InputError(PNG_NEEDS_MATPLOTLIB) from None
-
-
-def write_png(
-    path: str | Path,
-    m: LoadedMap,
-    result: PlanResult,
-    start: tuple[int, int],
-    goal: tuple[int, int],
-) -> None:
-    """Draw the map (blocked dark), the pheromone field on free cells and the path.
-
-    Axes are cells (X = column right, Y = row down) for grid files and map-frame metres for
-    YAML maps with zero yaw.
-    """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")  # headless; no display needed
-        import matplotlib.pyplot as plt
-        from matplotlib.colors import LogNorm, Normalize
-        from matplotlib.ticker import MaxNLocator
-    except ImportError:
-        raise InputError(PNG_NEEDS_MATPLOTLIB) from None
-
-    h, w = m.shape
-    # Metric maps (rows in OccupancyGrid order, row 0 at the bottom) are drawn in metres
-    # when unrotated; grid files, and rotated maps, in cells with row 0 at the top.
-    metric = m.is_metric and m.origin[2] == 0.0
-    if metric:
-        ox, oy, _ = m.origin
-        res = m.resolution
-        extent = (ox, ox + w * res, oy, oy + h * res)
-
-        def xy(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            pts = m.cells_to_world(cells)
-            return pts[:, 0], pts[:, 1]
-    else:
-        extent = (-0.5, w - 0.5, h - 0.5, -0.5)
-
-        def xy(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            c = np.asarray(cells).reshape(-1, 2)
-            return c[:, 1], c[:, 0]
-
-    image_origin = "lower" if metric else "upper"
-    tau = np.asarray(result.pheromone, dtype=np.float64)
-    if tau.shape != m.free.shape:  # (0, 0): the plan stopped before the colony began
-        tau = np.zeros(m.free.shape)
-    shown = np.ma.masked_where(~m.free | ~np.isfinite(tau) | (tau <= 0), tau)
-    lo, hi = (float(shown.min()), float(shown.max())) if shown.count() else (1.0, 1.0)
-    # Pheromone spans orders of magnitude after evaporation: log scale keeps trails visible.
-    norm = LogNorm(lo, hi) if hi > lo * 10 else Normalize(lo, max(hi, lo * (1 + 1e-9)))
-
-    # Crop to the free cells plus start/goal: map_server maps are often mostly unknown.
-    cells = np.asarray(result.path).reshape(-1, 2)
-    keep = np.argwhere(m.free)
-    box = np.concatenate([keep, cells, np.array([start, goal])]) if len(keep) else cells
-    r0, c0 = box.min(axis=0)
-    r1, c1 = box.max(axis=0)
-    pad = max(2, int(0.04 * max(r1 - r0, c1 - c0)))
-    r0, c0 = max(0, r0 - pad), max(0, c0 - pad)
-    r1, c1 = min(h - 1, r1 + pad), min(w - 1, c1 + pad)
-    aspect = (r1 - r0 + 1) / (c1 - c0 + 1)
-
-    # Background: free white, unknown (map_server -1) mid grey, blocked dark grey.
-    background = np.where(m.free, 1.0, 0.2)
-    if m.is_metric:
-        background[(m.grid.values < 0) & ~m.free] = 0.55
-    fig_w = 7.0
-    fig, ax = plt.subplots(
-        figsize=(fig_w, min(max(fig_w * aspect * 0.9 + 1.2, 3.5), 12.0)),
-        dpi=120,
-        layout="constrained",
-    )
-    ax.imshow(
-        background,
-        cmap="gray",
-        vmin=0.0,
-        vmax=1.0,
-        extent=extent,
-        origin=image_origin,
-        interpolation="nearest",
-    )
-    im = ax.imshow(
-        shown,
-        cmap="viridis",
-        norm=norm,
-        extent=extent,
-        origin=image_origin,
-        interpolation="nearest",
-    )
-    fig.colorbar(im, ax=ax, shrink=0.7, label="pheromone (free cells)")
-    if len(cells):
-        px, py = xy(cells)
-        ax.plot(px, py, color="#ff3030", lw=2.0, label=f"path, cost {result.cost:.2f} cells")
-    for cell, colour, label in ((start, "#00e0ff", "start"), (goal, "#ff00d0", "goal")):
-        cx, cy = xy(np.array([cell]))
-        ax.plot(cx, cy, "o", ms=8, mec="black", mfc=colour, label=label)
-    # the lower-left and upper-right corners of the crop, as drawn
-    low, high = ([[r0, c0]], [[r1, c1]]) if metric else ([[r1, c0]], [[r0, c1]])
-    (xa, ya), (xb, yb) = ((v[0][0], v[1][0]) for v in (xy(np.array(low)), xy(np.array(high))))
-    half = m.resolution / 2 if metric else 0.5
-    ax.set_xlim(xa - half, xb + half)
-    ax.set_ylim((ya - half, yb + half) if metric else (ya + half, yb - half))
-    if not metric:
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_xlabel("x [m]" if metric else "X (column)")
-    ax.set_ylabel("y [m]" if metric else "Y (row)")
-    status = f"cost {result.cost:.3f} cells" if result.success else "no path"
-    ax.set_title(
-        f"{m.path.name}: {status}, {result.iterations} iterations, {result.stop_reason}",
-        fontsize=10,
-    )
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8)
-    try:
-        fig.savefig(Path(path))
-    finally:
-        plt.close(fig)
-
-
 BENCH_MOVED = (
     "error: the experiments are not part of the installed planner: they are the lab's "
     "(lab/ in the source repository); from a checkout run `bash scripts/setup.sh`, then "
@@ -556,7 +545,7 @@ def _plan(args: argparse.Namespace) -> int:
     if smooth is None:
         smooth = settings.smoothing if settings is not None else False
     if args.png:
-        _require_matplotlib()
+        require_matplotlib()
     budget = args.max_memory_mb
     if budget is None:
         budget = settings.memory_budget_mb if settings is not None else default_memory_budget_mb()
@@ -644,7 +633,18 @@ def _join_negative_points(argv: list[str]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0 found, 1 no path, 2 bad input)."""
+    """Run the CLI.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments without the program name (None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 path found, 1 no path, 2 bad input, 130 interrupted.
+    """
     argv = _join_negative_points(list(sys.argv[1:] if argv is None else argv))
     if argv and argv[0] == "bench":
         print(BENCH_MOVED, file=sys.stderr)

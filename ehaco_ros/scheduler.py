@@ -46,171 +46,47 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult
-from ehaco_ros.core.colony import available_cores
-from ehaco_ros.mapgrid import MapGrid, Pose2D, frame_problem
+from ehaco_ros.core import CancelToken
+from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
-from ehaco_ros.pipeline import (
-    Pipeline,
-    Planned,
-    PlannerCancelled,
-    PlanningError,
-    Route,
-    map_budget_problem,
-    route,
+from ehaco_ros.pipeline import Pipeline, route
+from ehaco_ros.scheduling.base import DEADLINE_GRACE, SchedulerBase
+from ehaco_ros.scheduling.planning import Snapshot, map_problem
+from ehaco_ros.scheduling.requests import (
+    TOPIC_SOURCES,
+    Outputs,
+    Report,
+    Request,
+    Ticket,
+    error_detail,
+    rejection,
 )
 from ehaco_ros.settings import Settings
 
+__all__ = [
+    "DEADLINE_GRACE",
+    "MAP_RESTARTS",
+    "SERVICE_QUEUE",
+    "TOPIC_SOURCES",
+    "Outputs",
+    "Report",
+    "Request",
+    "Scheduler",
+    "Ticket",
+    "error_detail",
+    "map_problem",
+    "rejection",
+]
+
 MAP_RESTARTS = 10  # a make_plan request restarts on a map update at most this often
 SERVICE_QUEUE = 32  # service requests that may wait behind the one planning
-DEADLINE_GRACE = 0.5  # s past its time budget before a plan is answered PlannerTimedOut
-TOPIC_SOURCES = ("goal_pose", "replan")  # the goal worker's; every other source is submitted
 
 
-@dataclass
-class Request:
-    """One planning request: a goal, an optional explicit start, a tolerance in metres."""
-
-    # "goal_pose" | "replan" (topic goals), "make_plan" or another service or action
-    # (`Scheduler.submit`), or what a rejection came from
-    source: str
-    rid: str  # e.g. "goal#3", "goal#3/replan#2", "make_plan#2"
-    goal: Pose2D | None
-    start: Pose2D | None  # None: the current start when the plan begins
-    tolerance: float | None  # None: the goal_tolerance parameter
-    # when the request arrived (time.perf_counter()): the time budget counts from here
-    received: float = field(default_factory=time.perf_counter)
-    # a service request: a map update during its plan lets it finish on the map it began
-    # on (as Nav2's planner server plans on its costmap as it was), instead of restarting
-    # it on the new one
-    keep_map: bool = False
-
-
-@dataclass
-class Report:
-    """The record of one request: its outcome, and what the pipeline computed."""
-
-    outcome: Outcome
-    detail: str
-    request: Request
-    time_s: float = 0.0
-    path: object | None = None  # the published path message (`Outputs.path_message`)
-    path_cost: float = math.nan  # weighted cost of the published path, cells
-    planned: Planned | None = None  # what the pipeline computed (masks, result)
-    map_gen: int = 0
-    grid: MapGrid | None = None
-
-    @property
-    def result(self) -> PlanResult | None:
-        """The colony's result, if the colony ran."""
-        return self.planned.result if self.planned is not None else None
-
-
-class Outputs(Protocol):
-    """What the scheduler sends out. The `publish_*` calls come with the scheduler's lock
-    held, so they must not call back into the scheduler."""
-
-    def path_message(self, report: Report, path: Route, pooled: bool) -> object:
-        """The message of `path` for `report`'s request (no lock held: a message to
-        publish is best serialized here). `pooled`: the goal worker publishes each message
-        before it builds the next, so they may share storage."""
-
-    def publish_path(self, msg: object) -> None:
-        """Publish a path message (an intermediate or a final path of a topic goal)."""
-
-    def publish_outcome(self, report: Report) -> None:
-        """Publish the one outcome of `report`."""
-
-    def log_outcome(self, report: Report) -> None:
-        """The one log line of `report`."""
-
-    def pheromone_message(self, report: Report) -> object:
-        """The pheromone map of `report`'s plan (slow on large maps: no lock held), or
-        None when there is no one to send it to."""
-
-    def publish_pheromone(self, msg: object) -> None:
-        """Publish a pheromone map message (None: nothing)."""
-
-    def map_installed(self, grid: MapGrid, source: str) -> None:
-        """`grid` from `source` ("map", "map_yaml") is now the map planned on."""
-
-    def log(self, level: str, text: str) -> None:
-        """One log line; level "info", "warning" or "error"."""
-
-
-@dataclass(eq=False)
-class Ticket:
-    """A service request handed to `Scheduler.submit`: `cancel` it, or ask if it is `done`.
-
-    Its `on_done` is called exactly once, with the request's report, whatever ends it:
-    its plan (Success, a failure, PlannerTimedOut), `cancel`, `deactivate`, `stop`, or
-    a full queue (PlannerBusy). It is called from a scheduler thread or, for a request
-    answered at once, on the caller's thread before `submit` returns; it must not block.
-    """
-
-    request: Request
-    on_done: Callable[[Report], None] = field(repr=False)
-    scheduler: Scheduler | None = field(default=None, repr=False)
-    budget: float = 0.0  # time_budget when submitted, s (0: none)
-    report: Report | None = None  # set once answered
-    token: CancelToken | None = field(default=None, repr=False)  # the plan in progress
-
-    @property
-    def done(self) -> bool:
-        """True once the request is answered."""
-        return self.report is not None
-
-    def cancel(self, reason: str = "cancelled by the caller") -> None:
-        """Cancel this request (queued or planning): it is answered PlannerCancelled with
-        `reason` now, unless it was answered already."""
-        if self.scheduler is not None:
-            self.scheduler.cancel(self, reason)
-
-
-class _Cancelled(Exception):
-    pass
-
-
-def error_detail(e: Exception) -> str:
-    """The one-line reason of a refusal: an InputError's own text, any other exception
-    (a bug) with its type's name."""
-    return str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
-
-
-def rejection(source: str, outcome: Outcome, detail: str, rid: str = "") -> tuple[str, Report]:
-    """The error line and the outcome of a message that cannot be used (`rid` defaults
-    to `source`, the topic or service it came on)."""
-    rid = rid or source
-    report = Report(outcome, detail, Request(source, rid, None, None, None))
-    return f"{rid} rejected: {outcome.label}: {detail}", report
-
-
-def map_problem(settings: Settings, width: int, height: int, resolution: float = 1.0) -> str | None:
-    """Why a map of width x height cells of `resolution` m cannot be planned on with
-    `settings` (None: it can): `pipeline.map_budget_problem` with their radii, ants,
-    threads and memory budget. Checked from the declared size, before anything is
-    allocated."""
-    c = settings.colony
-    return map_budget_problem(
-        width,
-        height,
-        resolution,
-        c.threads or available_cores(),
-        settings.memory_budget_mb,
-        settings.robot_radius,
-        settings.inflation_radius if c.cost_weight > 0 else None,
-        c.ants,
-    )
-
-
-class Scheduler:
+class Scheduler(SchedulerBase):
     """Plans the requests of one planner; see the module docstring.
 
     Parameters
@@ -223,49 +99,19 @@ class Scheduler:
         False once the process is shutting down (nothing more is sent then).
     """
 
-    def __init__(
-        self, settings: Settings, outputs: Outputs, alive: Callable[[], bool] = lambda: True
-    ) -> None:
-        self._out = outputs
-        self._alive = alive
-        self._lock = threading.Lock()  # guards all state below and every publish
-        self._cond = threading.Condition(self._lock)
-        self._settings = settings
-        self._stopping = False
-        self._active = False
-        self._ready = False
-        self._ready_at = 0.0  # time.perf_counter() when the warm-up ended
-        self._map: MapGrid | None = None
-        self._map_gen = 0
-        self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
-        self._map_inbox: tuple[Callable[[], MapGrid], str] | None = None
-        self._start: Pose2D | None = None
-        self._goal: Request | None = None
-        self._goal_gen = 0  # bumped by every new goal, map and deactivation
-        self._goal_seq = 0
-        self._service_seq = 0
-        self._pending = False  # self._goal waits for the goal worker
-        self._goal_taken = False  # the worker has taken self._goal (it will get an outcome)
-        self._running_gen: int | None = None
-        self._preempt_reason = ""
-        # the cancel tokens of the plans in progress, raised when they are superseded
-        self._goal_token: CancelToken | None = None
-        self._service_token: CancelToken | None = None
-        # planner_frequency: (goal generation, re-plans made, time the next one is due)
-        self._replan: tuple[int, int, float] | None = None
-        self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
-        self._queue: deque[Ticket] = deque()  # service requests waiting for the worker
-        self._service_ticket: Ticket | None = None  # the service request planning
-        # the topic goal planning: its outcome once answered, watched by the deadline thread
-        self._goal_ticket: Ticket | None = None
-        self._threads: list[threading.Thread] = []
-
     # --- life -------------------------------------------------------------------------
 
     def start(self, warm_up: Callable[[], None] | None = None) -> None:
-        """Start the workers, and `warm_up` (e.g. compiling the kernels) on its own
-        thread; plans begin once it returns (or raises: a failed warm-up is logged, and
-        plans compile what they need on first use)."""
+        """Start the workers, and `warm_up` on its own thread.
+
+        Plans begin once `warm_up` returns (or raises: a failed warm-up is logged, and plans
+        compile what they need on first use); requests that arrive meanwhile wait for it.
+
+        Parameters
+        ----------
+        warm_up : callable, optional
+            Called once with no arguments, e.g. compiling the kernels (None: nothing to warm).
+        """
         for name, target in (
             ("ehaco-goal", self._goal_loop),
             ("ehaco-make-plan", self._service_loop),
@@ -278,35 +124,6 @@ class Scheduler:
         t = threading.Thread(target=self._warm_up, args=(warm_up,), name="ehaco-warmup")
         t.daemon = True
         t.start()
-
-    def _warm_up(self, warm_up: Callable[[], None] | None) -> None:
-        try:
-            if warm_up is not None:
-                warm_up()
-        except Exception as e:  # a bug: plans still compile what they need on first use
-            if self._live():
-                self._out.log("error", f"kernel warm-up failed: {type(e).__name__}: {e}")
-        with self._cond:
-            self._ready_at = time.perf_counter()
-            self._ready = True
-            self._cond.notify_all()
-
-    @property
-    def ready(self) -> bool:
-        """True once the warm-up has ended."""
-        return self._ready
-
-    def wait_ready(self, timeout: float | None = None) -> bool:
-        """Block until the warm-up has ended (True), the scheduler stops or `timeout`
-        seconds pass (False)."""
-        deadline = None if timeout is None else time.monotonic() + timeout
-        with self._cond:
-            while not self._ready and not self._stopping:
-                left = None if deadline is None else deadline - time.monotonic()
-                if left is not None and left <= 0:
-                    return False
-                self._cond.wait(left)
-            return not self._stopping
 
     def activate(self) -> None:
         """Plan the requests that arrive from now on."""
@@ -335,14 +152,17 @@ class Scheduler:
             self._log_outcome(dropped)
         self._cancel_all(tickets, "the planner was deactivated")
 
-    @property
-    def active(self) -> bool:
-        """True while the scheduler plans (between `activate` and `deactivate`)."""
-        return self._active
-
     def stop(self, reason: str = "the node is shutting down") -> None:
-        """Stop the workers (plans in progress are cancelled); every service request not
-        yet answered is answered PlannerCancelled with `reason`."""
+        """Stop the workers; the plans in progress are cancelled.
+
+        Every service request not yet answered is answered PlannerCancelled. The worker threads
+        are joined (up to 5 s each).
+
+        Parameters
+        ----------
+        reason : str, optional
+            The detail of those answers.
+        """
         with self._cond:
             self._stopping = True
             self._raise(self._goal_token)
@@ -362,7 +182,13 @@ class Scheduler:
         return self._settings
 
     def update_settings(self, settings: Settings) -> None:
-        """The next plan uses `settings`; the plan in progress keeps its own."""
+        """Use `settings` from the next plan on; the plan in progress keeps its own.
+
+        Parameters
+        ----------
+        settings : Settings
+            The planner's parameters.
+        """
         with self._lock:
             self._settings = settings
 
@@ -378,21 +204,57 @@ class Scheduler:
         return self._pipeline
 
     def map_problem(self, width: int, height: int, resolution: float) -> str | None:
-        """Why a map of this size and resolution cannot be planned on with the current
-        settings (None: it can); see `map_problem`."""
+        """Why a map of this size cannot be planned on with the current settings.
+
+        Parameters
+        ----------
+        width, height : int
+            The map's size in cells.
+        resolution : float
+            Metres per cell.
+
+        Returns
+        -------
+        str or None
+            The one-line reason, or None when it can (`scheduling.planning.map_problem`).
+        """
         return map_problem(self._settings, width, height, resolution)
 
     def submit_map(self, make_grid: Callable[[], MapGrid], source: str) -> None:
-        """Hand a map to the map worker, which calls `make_grid` (e.g. a message
-        conversion), prepares it and installs it. The newest map wins; an older one not
-        yet taken is dropped. A map that cannot be used gets an InvalidMap outcome."""
+        """Hand a map to the map worker, which converts, prepares and installs it.
+
+        The newest map wins; an older one not yet taken is dropped. A map that cannot be used
+        gets an InvalidMap outcome.
+
+        Parameters
+        ----------
+        make_grid : callable
+            Called on the map worker with no arguments; returns the `MapGrid` (e.g. a message
+            conversion). Its exceptions become the InvalidMap outcome's detail.
+        source : str
+            Where the map came from ("map", "map_yaml"), for the outcome and
+            `Outputs.map_installed`.
+        """
         with self._lock:
             self._map_inbox = (make_grid, source)
             self._cond.notify_all()
 
     def install_map(self, grid: MapGrid, source: str, pipeline: Pipeline | None = None) -> None:
-        """Make `grid` the current map (unless it is the same map); preempt and re-plan
-        the current goal as configured."""
+        """Make `grid` the current map, unless it is the same map as the current one.
+
+        Preempts the plan of the current goal and re-plans it as configured
+        (``replan_on_map_update``); a service request planning restarts on the new map unless
+        it keeps its map (`Request.keep_map`).
+
+        Parameters
+        ----------
+        grid : MapGrid
+            The new map.
+        source : str
+            Where it came from ("map", "map_yaml").
+        pipeline : Pipeline, optional
+            A pipeline already prepared on `grid` (None: a new one).
+        """
         with self._lock:
             if self._map is not None and self._map.same_map(grid):
                 return
@@ -449,13 +311,27 @@ class Scheduler:
     # --- requests ---------------------------------------------------------------------
 
     def set_start(self, start: Pose2D) -> None:
-        """The start of the next plans that have none of their own."""
+        """Set the start of the next plans that have none of their own.
+
+        Parameters
+        ----------
+        start : Pose2D
+            Metres and radians in its frame (checked against the map's frame when planned).
+        """
         with self._lock:
             self._start = start
 
     def set_goal(self, goal: Pose2D) -> None:
-        """A new topic goal: it preempts the current one (whose plan is cancelled; a goal
-        not yet taken by the worker gets its PlannerCancelled outcome)."""
+        """Plan a new topic goal; it preempts the current one.
+
+        The current goal's plan is cancelled; a goal not yet taken by the worker gets its
+        PlannerCancelled outcome. While inactive the goal gets PlannerInactive.
+
+        Parameters
+        ----------
+        goal : Pose2D
+            Metres and radians in its frame.
+        """
         dropped = None
         with self._lock:
             self._goal_seq += 1
@@ -483,7 +359,13 @@ class Scheduler:
             self._log_outcome(dropped)
 
     def next_service_rid(self) -> str:
-        """The id of the next make_plan request ("make_plan#N")."""
+        """Number the next make_plan request.
+
+        Returns
+        -------
+        str
+            "make_plan#N", N counting from 1.
+        """
         with self._lock:
             self._service_seq += 1
             return f"make_plan#{self._service_seq}"
@@ -491,10 +373,23 @@ class Scheduler:
     def submit(self, request: Request, on_done: Callable[[Report], None]) -> Ticket:
         """Queue a service request (e.g. make_plan) for the make_plan worker; never blocks.
 
-        `on_done(report)` is called exactly once (see `Ticket`): at once when the
-        planner is inactive or stopping (PlannerInactive, PlannerCancelled) or when
-        `SERVICE_QUEUE` requests already wait (PlannerBusy), otherwise when the request
-        ends. Its outcome is published and logged before `on_done` is called.
+        `on_done(report)` is called exactly once (see `Ticket`): at once when the planner is
+        inactive or stopping (PlannerInactive, PlannerCancelled) or when `SERVICE_QUEUE`
+        requests already wait (PlannerBusy), otherwise when the request ends. Its outcome is
+        published and logged before `on_done` is called.
+
+        Parameters
+        ----------
+        request : Request
+            The goal, optional start and tolerance (metres).
+        on_done : callable
+            Called with the request's `Report`; must not block.
+
+        Returns
+        -------
+        Ticket
+            Cancels the request or tells whether it is answered; its time budget is the
+            ``time_budget`` parameter when submitted.
         """
         ticket = Ticket(request, on_done, self, self._settings.colony.time_budget)
         refusal = None
@@ -516,52 +411,6 @@ class Scheduler:
         if refusal is not None:
             self._answer(ticket, refusal, force=True)
         return ticket
-
-    def cancel(self, ticket: Ticket, reason: str) -> None:
-        """Answer `ticket` PlannerCancelled with `reason` now (nothing if answered
-        already), and cancel its plan if it is planning."""
-        self._answer(ticket, Report(Outcome.CANCELLED, reason, ticket.request))
-
-    def _take_tickets(self) -> list[Ticket]:
-        """Every service request not answered yet, the queue emptied (caller holds the
-        lock)."""
-        tickets = list(self._queue)
-        self._queue.clear()
-        if self._service_ticket is not None:
-            tickets.append(self._service_ticket)
-        return tickets
-
-    def _cancel_all(self, tickets: list[Ticket], reason: str) -> None:
-        for ticket in tickets:
-            self._answer(ticket, Report(Outcome.CANCELLED, reason, ticket.request), force=True)
-
-    def _answer(self, ticket: Ticket, report: Report, force: bool = False) -> None:
-        """The one answer of `ticket`: publish and log its outcome, call its on_done. A
-        later answer is dropped. `force`: publish while stopping too (a cleanup's
-        cancellations still reach /diagnostics)."""
-        with self._lock:
-            if ticket.report is not None:
-                return
-            ticket.report = report
-            if ticket in self._queue:
-                self._queue.remove(ticket)
-            self._raise(ticket.token)  # the plan in progress, if any (a done one ignores it)
-            if self._live() or (force and self._alive()):
-                self._out.publish_outcome(report)
-            self._cond.notify_all()
-        if self._live() or (force and self._alive()):
-            self._out.log_outcome(report)
-        try:
-            ticket.on_done(report)
-        except Exception as e:  # the caller's bug: the scheduler goes on
-            self._out.log("error", f"{report.request.rid}: on_done failed: {error_detail(e)}")
-
-    def reject(self, source: str, outcome: Outcome, detail: str, rid: str = "") -> None:
-        """A message that cannot be used: one error line and one outcome."""
-        line, report = rejection(source, outcome, detail, rid)
-        self._out.log("error", line)
-        with self._lock:
-            self._publish_outcome(report)
 
     # --- the goal worker --------------------------------------------------------------
 
@@ -656,16 +505,7 @@ class Scheduler:
         k = self._replan[1] if self._replan is not None and self._replan[0] == gen else 0
         self._replan = (gen, k, report.request.received + 1.0 / hz)
 
-    def _current(self, gen: int) -> bool:
-        """The goal of generation `gen` is still the one to plan (caller holds the lock)."""
-        return self._goal_gen == gen and self._active and self._live()
-
-    def _goal_current(self, ticket: Ticket, gen: int) -> bool:
-        """The plan of `ticket` may still publish (caller holds the lock): its goal is
-        current and the deadline thread has not answered it."""
-        return ticket.report is None and self._current(gen)
-
-    def _run_goal(self, ticket: Ticket, snap: _Snapshot, gen: int) -> Report:
+    def _run_goal(self, ticket: Ticket, snap: Snapshot, gen: int) -> Report:
         request, settings = ticket.request, snap.settings
         best = [math.inf, -math.inf]  # best published cost, time of the last publish
 
@@ -764,184 +604,3 @@ class Scheduler:
             if not (report.outcome is Outcome.CANCELLED and self._map_gen != snap.map_gen):
                 break
         return report
-
-    # --- the deadline thread ----------------------------------------------------------
-
-    def _deadline(self, ticket: Ticket) -> float:
-        """When `ticket` is answered PlannerTimedOut (time.perf_counter(); inf: never).
-        Its budget counts from its arrival or the warm-up's end, whichever is later, as
-        the pipeline's own deadline; the plan in progress gets `DEADLINE_GRACE` more to
-        end by itself (with its best path)."""
-        if ticket.budget <= 0 or not self._ready:
-            return math.inf
-        end = max(ticket.request.received, self._ready_at) + ticket.budget
-        planning = ticket is self._service_ticket or ticket is self._goal_ticket
-        return end + DEADLINE_GRACE if planning else end
-
-    def _deadline_loop(self) -> None:
-        while True:
-            expired = []
-            with self._cond:
-                if self._stopping:
-                    return
-                now = time.perf_counter()
-                tickets = list(self._queue)
-                for t in (self._service_ticket, self._goal_ticket):
-                    if t is not None and not t.done:
-                        tickets.append(t)
-                due = math.inf
-                for t in tickets:
-                    d = self._deadline(t)
-                    if d <= now:
-                        expired.append((t, self._overrun(t)))
-                    due = min(due, d)
-                if not expired:
-                    self._cond.wait(None if due == math.inf else due - now)
-                    continue
-            for t, report in expired:
-                self._answer(t, report)
-
-    def _overrun(self, ticket: Ticket) -> Report:
-        """The answer of `ticket` past its deadline (caller holds the lock):
-        PlannerTimedOut, or PlannerCancelled for a topic goal superseded meanwhile (its
-        plan did not stop when asked: it gets the outcome it would have had)."""
-        if ticket is self._goal_ticket and not self._current(self._running_gen):
-            return self._cancelled(Report(Outcome.UNKNOWN, "", ticket.request))
-        waited = time.perf_counter() - ticket.request.received
-        why = f"no plan within the time budget of {ticket.budget:g} s (waited {waited:.2f} s)"
-        return Report(Outcome.TIMEOUT, why, ticket.request)
-
-    # --- planning ---------------------------------------------------------------------
-
-    def _snapshot(self) -> _Snapshot:
-        return _Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
-
-    def _plan_request(self, request: Request, snap: _Snapshot, cancel, improved) -> Report:
-        """Validate, convert, plan. Pure apart from calling `improved` and reading state."""
-        t0 = time.perf_counter()
-        report = Report(Outcome.UNKNOWN, "", request)
-        try:
-            self._plan_into(report, snap, cancel, improved)
-        except _Cancelled:
-            report = self._cancelled(report)
-        except ParamError as e:
-            report.outcome, report.detail = Outcome.INVALID_PARAMETERS, str(e)
-        except InputError as e:
-            report.outcome, report.detail = Outcome.UNKNOWN, str(e)
-        except Exception as e:  # a bug: still one outcome and one log line
-            report.outcome, report.detail = Outcome.UNKNOWN, f"{type(e).__name__}: {e}"
-        report.time_s = time.perf_counter() - t0
-        return report
-
-    def _cancelled(self, report: Report) -> Report:
-        report.outcome = Outcome.CANCELLED
-        if not self._live():
-            report.detail = "the node is shutting down"
-        elif not self._active:
-            report.detail = "the planner was deactivated"
-        elif report.request.source not in TOPIC_SOURCES:
-            report.detail = "the map kept changing"
-        else:
-            report.detail = self._preempt_reason or "superseded"
-        report.path = None
-        return report
-
-    def _plan_into(self, report: Report, snap: _Snapshot, cancel, improved) -> None:
-        """The planner's own checks (map, start, frames), then the planning pipeline."""
-        req, grid, s = report.request, snap.grid, snap.settings
-        if grid is None:
-            report.outcome, report.detail = Outcome.NO_MAP, "no valid map received yet"
-            return
-        report.grid, report.map_gen = grid, snap.map_gen
-        start = req.start if req.start is not None else snap.start
-        if start is None:
-            report.outcome = Outcome.NO_START
-            report.detail = "no start pose yet: publish one on initialpose or the robot pose topic"
-            return
-        for pose, what, code in (
-            (req.goal, "goal", Outcome.INVALID_GOAL),
-            (start, "start", Outcome.INVALID_START),
-        ):
-            problem = frame_problem(pose.frame_id, grid.frame_id, what)
-            if problem:
-                report.outcome, report.detail = code, problem
-                return
-
-        budget = s.colony.time_budget
-        # a request that waited for the warm-up is timed from its end on
-        deadline = max(req.received, self._ready_at) + budget if budget > 0 else None
-
-        def warm_start(key: tuple) -> np.ndarray | None:
-            last = self._last_field
-            if s.reuse_pheromone and last is not None:
-                last_key, prev = last
-                if last_key == (snap.map_gen, key) and prev.shape == grid.shape:
-                    d = s.pheromone_decay
-                    return (1.0 - d) * prev + d * s.colony.tau0
-            return None
-
-        def on_iteration(planned: Planned, _it: int, path: np.ndarray | None, cost: float) -> None:
-            if path is not None:
-                report.planned = planned
-                improved(report, path, cost)
-
-        try:
-            planned = snap.pipeline.plan_world(
-                (start.x, start.y),
-                (req.goal.x, req.goal.y),
-                s.colony,
-                s.mask_options(),
-                s.goal_tolerance if req.tolerance is None else req.tolerance,
-                cancel=cancel,
-                callback=on_iteration if improved is not None else None,
-                initial_pheromone=warm_start,
-                deadline=deadline,
-                smooth=s.smoothing,
-                # the iteration that ends the run gives the final path, published at once
-                callback_last=False,
-            )
-        except PlannerCancelled:
-            raise _Cancelled from None
-        except PlanningError as e:
-            report.outcome, report.detail, report.planned = e.outcome, str(e), e.planned
-            return
-        report.planned = planned
-        report.outcome, report.detail = Outcome.NONE, planned.detail
-        self._set_path(report, planned.route)
-
-    def _set_path(self, report: Report, path: Route) -> None:
-        report.path_cost = path.cost
-        # a service answer is sent after the worker moves on: its own storage
-        pooled = report.request.source in TOPIC_SOURCES
-        report.path = self._out.path_message(report, path, pooled)
-
-    # --- helpers ----------------------------------------------------------------------
-
-    @staticmethod
-    def _raise(token: CancelToken | None) -> None:
-        """Cancel the plan of `token` (caller holds the lock)."""
-        if token is not None:
-            token.cancel()
-
-    def _live(self) -> bool:
-        return not self._stopping and self._alive()
-
-    def _publish_outcome(self, report: Report) -> None:
-        """Publish one outcome (caller holds the lock)."""
-        if self._live():
-            self._out.publish_outcome(report)
-
-    def _log_outcome(self, report: Report) -> None:
-        if self._live():
-            self._out.log_outcome(report)
-
-
-@dataclass
-class _Snapshot:
-    """What one plan reads, taken under the lock when it begins."""
-
-    grid: MapGrid | None
-    map_gen: int
-    start: Pose2D | None
-    settings: Settings
-    pipeline: Pipeline | None
