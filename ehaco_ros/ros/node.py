@@ -256,11 +256,15 @@ class PlannerNode(LifecycleNode):
         after which the timer stops."""
         with self._ready_lock:
             if self._warm_step == "":
-                return  # ready already: the OK status was the last one
+                # ready already: the OK status was the last one. The timer is cancelled
+                # here, in its own callback on the executor's thread: cancelled from the
+                # warm-up's thread, an executor that had found it due fails calling it
+                # (RCLError "timer is canceled") and the node exits.
+                if not ready and self._ready_timer is not None:
+                    self._ready_timer.cancel()
+                return
             if ready:
                 self._warm_step = ""
-                if self._ready_timer is not None:
-                    self._ready_timer.cancel()
                 message, ok = f"ready: {ready}", True
             else:
                 message, ok = f"loading the numba kernels: {self._warm_step}", False
