@@ -55,6 +55,7 @@ import numpy as np
 
 from ehaco_ros.core import CancelToken, InputError, ParamError, PlanResult
 from ehaco_ros.core.colony import available_cores
+from ehaco_ros.core.params import PheromoneField
 from ehaco_ros.mapgrid import MapGrid, Pose2D, frame_problem
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import (
@@ -253,7 +254,7 @@ class Scheduler:
         self._service_token: CancelToken | None = None
         # planner_frequency: (goal generation, re-plans made, time the next one is due)
         self._replan: tuple[int, int, float] | None = None
-        self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
+        self._last_field: tuple[tuple, PheromoneField] | None = None  # (mask key, pheromone)
         self._queue: deque[Ticket] = deque()  # service requests waiting for the worker
         self._service_ticket: Ticket | None = None  # the service request planning
         # the topic goal planning: its outcome once answered, watched by the deadline thread
@@ -708,9 +709,9 @@ class Scheduler:
                 self._out.publish_path(report.path)
             r = report.result
             # a plan that stopped before its colony began has no pheromone, shape (0, 0)
-            fresh = r is not None and r.pheromone.size > 0
+            fresh = r is not None and r.pheromone_field.size > 0
             if current and fresh:
-                self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone)
+                self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone_field)
             self._publish_outcome(report)
         self._log_outcome(report)
         # The pheromone map last: on a large map converting and sending it takes seconds,
@@ -877,7 +878,7 @@ class Scheduler:
                 last_key, prev = last
                 if last_key == (snap.map_gen, key) and prev.shape == grid.shape:
                     d = s.pheromone_decay
-                    return (1.0 - d) * prev + d * s.colony.tau0
+                    return (1.0 - d) * prev.array() + d * s.colony.tau0
             return None
 
         def on_iteration(planned: Planned, _it: int, path: np.ndarray | None, cost: float) -> None:

@@ -28,7 +28,7 @@ from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES, heuristic_field
 from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
 from ehaco_ros.core.jit import FILL_BLOCK
 from ehaco_ros.core.moves import pad, reaches
-from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
+from ehaco_ros.core.params import ColonyParams, InputError, PheromoneField, PlanResult
 from ehaco_ros.core.prepared import (
     PHEROMONE,
     PreparedGrid,
@@ -58,6 +58,7 @@ from ehaco_ros.core.rules import (
     Colony,
     Rules,
     Schedule,
+    Spread,
 )
 from ehaco_ros.core.settle import run_iterations, settle_iteration
 from ehaco_ros.core.walkers import (
@@ -117,14 +118,35 @@ def _no_path(reason: str) -> _Ended:
     return _Ended(np.empty((0, 2), dtype=np.int64), math.inf, reason, 0, no_stats)
 
 
-def _pheromone(tau: np.ndarray | None, shape: tuple[int, int], sigma: float) -> np.ndarray:
-    """The (H, W) pheromone to report from the padded flat `tau` and its scale `sigma`
-    (rules.Colony), scaled in place (no (H, W) copy); empty if the colony never began."""
+_NO_CELLS = np.empty(0, dtype=np.int32)  # no cell's pheromone changed
+
+
+def _pheromone(
+    grid: PreparedGrid,
+    tau: np.ndarray | None,
+    tau0: float,
+    sigma: float = 1.0,
+    dirty: np.ndarray | None = None,
+) -> PheromoneField:
+    """The plan's final pheromone from the padded flat `tau` and its scale `sigma`
+    (rules.Colony); empty if the colony never began (`tau` None). With `dirty`, the
+    cells whose stored tau left its initial value (tau0 on free cells, Colony.dirty), the
+    field keeps only their values, and `tau`, those cells reset, goes back to the grid for
+    the next plan: no pass over the map. Without (any cell may have changed: a warm
+    start, ACO-PDG's spread, a renormalisation) the field is `tau` itself, scaled in place."""
     if tau is None:
-        return np.empty((0, 0), dtype=np.float64)
-    h, w = shape
-    np.multiply(tau, sigma, out=tau)
-    return tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
+        return PheromoneField((0, 0))
+    h, w = grid.shape
+    if dirty is None:
+        np.multiply(tau, sigma, out=tau)
+        return PheromoneField(grid.shape, dense=tau.reshape(h + 2, w + 2)[1:-1, 1:-1])
+    cells = dirty.astype(np.int64)
+    values = tau[cells] * sigma
+    tau[cells] = grid.free_p[cells] * float(tau0)  # tau0 on a free cell, 0 on a blocked one
+    grid.keep_array(PHEROMONE, tau, holds=float(tau0))
+    return PheromoneField(
+        grid.shape, free=grid.free, base=float(tau0) * sigma, cells=cells, values=values
+    )
 
 
 def _result(
@@ -132,7 +154,7 @@ def _result(
     t0: float,
     lower_bound: float,
     ended: _Ended,
-    pheromone: np.ndarray,
+    pheromone: PheromoneField,
     run: _Run | None,
 ) -> PlanResult:
     """The PlanResult of a plan begun at `t0` (perf_counter seconds) that ended as `ended`,
@@ -160,7 +182,7 @@ def _result(
         successful_ants=int(stats[STAT_SUCCESSES]),
         visited_cells=ended.visited,
         ant_steps=int(stats[STAT_STEPS]),
-        pheromone=pheromone,
+        pheromone_field=pheromone,
         time_s=time.perf_counter() - t0,
         stop_reason=ended.reason,
         params=params,
@@ -222,15 +244,14 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     prepared (the node's map worker), so that the first plan on a large map does not pay
     for them: on a 16 M-cell map they are 290 MB, a third of a second to write. A plan that
     reads the geodesic field also gets that field's arrays; the pheromone array is written
-    ahead too (`PreparedGrid.prepare_arrays`)."""
+    ahead too, tau0 on every free cell (`PreparedGrid.prepare_filled`)."""
     comp = variants.composition(params)
     walkers = walker_count(params, int(comp.spread))
     scratch = take_scratch(grid, walkers, int(comp.deposit), int(comp.merging))
     grid.keep_spare(scratch.key, scratch._replace(clean=True))
-    names = {PHEROMONE: np.float64}
+    grid.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
     if _geodesic(params, int(comp.visibility)):
-        names.update({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
-    grid.prepare_arrays(names)
+        grid.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
 
 
 class CancelToken:
@@ -307,12 +328,16 @@ class _Run:
             iteration_best=np.full(1, np.inf, dtype=np.float64),
             steps=np.array([hard, hard], dtype=np.int64),
             first=np.full(1, -1, dtype=np.int64),
+            dirty=self.scratch.dirty,
+            # ACO-PDG's spread writes pheromone outside the deposits' list
+            n_dirty=np.array([0 if rules.spread == Spread.NONE else -1], dtype=np.int64),
         )
         self.sched = Schedule(
             rho=float(params.rho),
             step_factor=float(params.step_budget_factor),
             optimal=float(optimal),  # a best cost <= this is proven optimal (-1: off)
             stop_at_first=bool(params.stop_at_first_success),
+            tau0=float(params.tau0),
         )
         # growable buffers of settle_iteration: best path, merge output, deposit and graph lists
         self.best = np.empty(0, dtype=np.int32)
@@ -464,18 +489,22 @@ def _initial_tau(
     stop_now: Callable[[], str | None] | None = None,
 ) -> np.ndarray | None:
     """Step 1: tau0 on every free cell, or the warm-start field `init` (H, W) where it is
-    positive; None if `stop_now()` said stop first. Written in blocks of _TAU_BLOCK cells
-    with a stop check between them: on a 100 M-cell map this first touch of 800 MB took
-    2 s, longer than the node's whole time budget."""
+    positive; None if `stop_now()` said stop first. The grid's array holds tau0 already
+    when the last plan gave it back (`_pheromone`) or the map's preparation wrote it;
+    otherwise it is written in blocks of _TAU_BLOCK cells with a stop check between them:
+    on a 100 M-cell map this first touch of 800 MB took 2 s, longer than the node's whole
+    time budget."""
     h, w = grid.shape
     n = grid.free_p.shape[0]
-    tau = grid.take_array(PHEROMONE, np.float64)
-    for a in range(0, n, _TAU_BLOCK):
-        if a and stop_now is not None and stop_now():
-            return None
-        b = min(n, a + _TAU_BLOCK)
-        # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
-        np.multiply(grid.free_p[a:b], float(tau0), out=tau[a:b], dtype=np.float64)
+    tau, holds = grid.take_filled(PHEROMONE, np.float64)
+    if holds != float(tau0):
+        for a in range(0, n, _TAU_BLOCK):
+            if a and stop_now is not None and stop_now():
+                grid.keep_array(PHEROMONE, tau, replace=False)  # written in part: unknown
+                return None
+            b = min(n, a + _TAU_BLOCK)
+            # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
+            np.multiply(grid.free_p[a:b], float(tau0), out=tau[a:b], dtype=np.float64)
     if init is not None:
         ip = np.zeros((h + 2, w + 2))
         ip[1:-1, 1:-1] = init
@@ -642,7 +671,10 @@ def plan(
         reason = "optimal" if params.stop_at_optimum else "completed"
         no_stats = np.zeros(N_STATS, dtype=np.int64)
         ended = _Ended(np.array([start], dtype=np.int64), 0.0, reason, 1, no_stats)
-        return _result(params, t0, 0.0, ended, _pheromone(tau, grid.shape, 1.0), None)
+        untouched = _NO_CELLS if init is None else None
+        return _result(
+            params, t0, 0.0, ended, _pheromone(grid, tau, params.tau0, 1.0, untouched), None
+        )
     return _colony(grid, start, goal, params, t0, clock, init, callback_last)
 
 
@@ -677,7 +709,8 @@ def _colony(
 
     def no_path(reason: str) -> PlanResult:
         """The result of a plan that ended before its colony ran."""
-        return _result(params, t0, bound, _no_path(reason), _pheromone(tau, grid.shape, 1.0), None)
+        tau_out = _pheromone(grid, tau, params.tau0, 1.0, _NO_CELLS if init is None else None)
+        return _result(params, t0, bound, _no_path(reason), tau_out, None)
 
     why = clock.stop_now()
     if why:  # the budget ended (or the caller cancelled) before the colony could start
@@ -717,7 +750,10 @@ def _colony(
     grid.keep_spare(run.scratch.key, run.scratch)  # the next plan on this grid reuses it
     path = path if path is not None else np.empty((0, 2), dtype=np.int64)
     ended = _Ended(path, float(run.col.best_cost[0]), reason, visited, run.col.stats)
-    return _result(params, t0, bound, ended, _pheromone(tau, grid.shape, run.col.sigma[0]), run)
+    nd = int(run.col.n_dirty[0])  # -1 when any cell may have changed
+    dirty = run.col.dirty[:nd] if nd >= 0 and init is None else None
+    tau_out = _pheromone(grid, tau, params.tau0, run.col.sigma[0], dirty)
+    return _result(params, t0, bound, ended, tau_out, run)
 
 
 def warm(params: ColonyParams | None = None) -> float:

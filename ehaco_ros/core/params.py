@@ -397,6 +397,62 @@ class ColonyParams:
         return dataclasses.asdict(self)
 
 
+class PheromoneField:
+    """A plan's final pheromone field, built as an (H, W) float64 array when first asked
+    for (`array`): a plan writes pheromone only where its ants deposited, so it keeps
+    those cells' values and the one value every other free cell holds, and a caller
+    that never looks at the field (the node without a pheromone_map subscriber) never
+    pays a pass over the map. Thread-safe; the array, once built, is kept and shared.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        (H, W); (0, 0) for a plan that stopped before its colony began.
+    dense : ndarray of float64, shape (H, W), optional
+        The field itself (then nothing else is read).
+    free : ndarray of bool, shape (H, W), optional
+        The cells that hold `base` (the others 0) unless listed in `cells`.
+    base : float, optional
+        The pheromone of every free cell no deposit reached.
+    cells : ndarray of int64, shape (k,), optional
+        Flat indices of the padded (H + 2) x (W + 2) layout (core/moves.py) of the cells
+        whose pheromone is `values`.
+    values : ndarray of float64, shape (k,), optional
+    """
+
+    def __init__(
+        self,
+        shape: tuple[int, int],
+        dense: np.ndarray | None = None,
+        free: np.ndarray | None = None,
+        base: float = 0.0,
+        cells: np.ndarray | None = None,
+        values: np.ndarray | None = None,
+    ) -> None:
+        self.shape = (int(shape[0]), int(shape[1]))
+        self._dense = dense
+        self._free, self._base, self._cells, self._values = free, float(base), cells, values
+
+    @property
+    def size(self) -> int:
+        """Cells of the field (0 for a plan that stopped before its colony began)."""
+        return self.shape[0] * self.shape[1]
+
+    def array(self) -> np.ndarray:
+        """The (H, W) float64 field, 0 on blocked cells (built on the first call)."""
+        if self._dense is None:
+            h, w = self.shape
+            if self._free is None:
+                out = np.zeros((h, w), dtype=np.float64)
+            else:
+                out = np.multiply(self._free, self._base, dtype=np.float64)
+            if self._cells is not None and len(self._cells):
+                wp = w + 2
+                out[self._cells // wp - 1, self._cells % wp - 1] = self._values
+            self._dense = out
+        return self._dense
+
+
 @dataclass(frozen=True)
 class PlanResult:
     """What a colony run returns (frozen). Cells are (row, col); costs are in cells.
@@ -432,7 +488,10 @@ class PlanResult:
         Forward + backward moves of all ants, over the run.
     pheromone : ndarray of float64, shape (H, W)
         The final pheromone field, 0 on blocked cells; (0, 0) if the plan stopped
-        before its colony began.
+        before its colony began. A property: built from `pheromone_field` when first
+        read (a pass over the map).
+    pheromone_field : PheromoneField
+        The final pheromone as the plan left it (its shape without building it).
     time_s : float
         Seconds from the call to the return, preprocessing included.
     stop_reason : str
@@ -463,8 +522,8 @@ class PlanResult:
     successful_ants: int
     visited_cells: int  # distinct cells entered by any ant, over the run
     ant_steps: int  # forward + backward moves of all ants, over the run
-    # (H, W) float64, 0 on blocked cells; (0, 0) if the plan stopped before its colony began
-    pheromone: np.ndarray = field(repr=False)
+    # the final pheromone (`pheromone` builds it); shape (0, 0) if the colony never began
+    pheromone_field: PheromoneField = field(repr=False)
     time_s: float
     # completed | optimal | first_success | time_budget | cancelled | unreachable
     stop_reason: str
@@ -476,3 +535,8 @@ class PlanResult:
     lower_bound: float = math.nan
     # cost / lower_bound - 1 (0 = proven optimal; inf without a path, nan without a bound)
     gap: float = math.nan
+
+    @property
+    def pheromone(self) -> np.ndarray:
+        """The final (H, W) pheromone field (`PheromoneField.array`)."""
+        return self.pheromone_field.array()

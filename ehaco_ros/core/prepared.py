@@ -21,7 +21,7 @@ from ehaco_ros.core.grid import Cell
 from ehaco_ros.core.moves import Grid, bfs_steps, legal_moves_into, pad
 from ehaco_ros.core.params import InputError
 
-PHEROMONE = "pheromone"  # a plan's float64 pheromone (its result's, so taken once)
+PHEROMONE = "pheromone"  # a plan's float64 pheromone (given back reset, `colony._pheromone`)
 
 
 def as_free(free: np.ndarray) -> np.ndarray:
@@ -97,8 +97,9 @@ class PreparedGrid:
         self.grid = Grid(self.free_p, self.lmask, int(self.wp), np.empty(0, np.uint8), 0.0)
         self.fields = FieldCache(self.cells)  # geodesic fields per (goal, weight)
         self._spare: tuple[tuple, object] | None = None  # one plan's working arrays
-        # Per-cell arrays written ahead of the plans that take them (`keep_array`)
-        self._arrays: dict[str, np.ndarray] = {}
+        # Per-cell arrays written ahead of the plans that take them (`keep_array`), with
+        # the value each holds on the free cells (None: unknown)
+        self._arrays: dict[str, tuple[np.ndarray, float | None]] = {}
         self._lock = threading.Lock()
 
     def take_spare(self, key: tuple) -> object | None:
@@ -116,12 +117,15 @@ class PreparedGrid:
         with self._lock:
             self._spare = (key, arrays)
 
-    def keep_array(self, name: str, array: np.ndarray, replace: bool = True) -> None:
+    def keep_array(
+        self, name: str, array: np.ndarray, replace: bool = True, holds: float | None = None
+    ) -> None:
         """Keep one per-cell array under `name` for the next `take_array(name, ...)`
-        (with `replace` False only if none is kept there)."""
+        (with `replace` False only if none is kept there). `holds`: the value it holds
+        on every free cell, 0 on every blocked one, if it does (`take_filled`)."""
         with self._lock:
             if replace or name not in self._arrays:
-                self._arrays[name] = array
+                self._arrays[name] = (array, holds)
 
     def take_array(self, name: str, dtype: type) -> np.ndarray:
         """The array kept under `name`, once; a new one (`cells` of `dtype`, contents
@@ -132,10 +136,17 @@ class PreparedGrid:
         and on a 16 M-cell map faulting in the 320 MB of a first plan's field and
         pheromone took 0.2-0.5 s of that plan.
         """
+        return self.take_filled(name, dtype)[0]
+
+    def take_filled(self, name: str, dtype: type) -> tuple[np.ndarray, float | None]:
+        """`take_array`, and the value the array holds on every free cell (0 on every
+        blocked one), None if not known (a new array, or one kept without `holds`)."""
         with self._lock:
-            a = self._arrays.pop(name, None)
+            kept = self._arrays.pop(name, None)
+        if kept is not None:
+            return kept
         # a numpy allocation, not a numba one: numpy backs large arrays with huge pages
-        return a if a is not None else np.empty(self.cells, dtype=dtype)
+        return np.empty(self.cells, dtype=dtype), None
 
     def prepare_arrays(self, names: dict[str, type]) -> None:
         """Allocate and write now one array per name (name -> dtype), each for the next
@@ -144,7 +155,12 @@ class PreparedGrid:
         for name, dtype in names.items():
             a = np.empty(self.cells, dtype=dtype)
             a.fill(0)
-            self.keep_array(name, a)
+            self.keep_array(name, a, holds=0.0)
+
+    def prepare_filled(self, name: str, value: float) -> None:
+        """Allocate now a float64 array holding `value` on every free cell and 0 on every
+        blocked one, for the next `take_filled(name, ...)` (the pheromone's Step 1)."""
+        self.keep_array(name, np.multiply(self.free_p, float(value), dtype=np.float64), holds=value)
 
     def weighted(self, cost_weight: float) -> Grid:
         """The kernels' view of this grid for plans with `cost_weight` (the unweighted

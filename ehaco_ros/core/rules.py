@@ -172,6 +172,7 @@ class Schedule(NamedTuple):
     step_factor: float  # adaptive step budget: factor x the arrived ants' mean walk (0 = off)
     optimal: float  # a best cost <= this ends the run (the certified stop; -1 = off)
     stop_at_first: bool  # the first arrival ends the run
+    tau0: float  # the stored pheromone of a cell no deposit has reached (Colony.dirty)
 
 
 class Slot(NamedTuple):
@@ -203,3 +204,7 @@ class Colony(NamedTuple):
     iteration_best: np.ndarray  # float64 (1,): the best cost of the current iteration
     steps: np.ndarray  # int64 (2,): an ant's step budget now, and its hard limit
     first: np.ndarray  # int64 (1,): the first iteration with an arrival, -1 before it
+    # int32 (n,): the cells whose stored tau left the plan's initial value (tau0), in the
+    # order they did, so that the next plan resets only them; dirty[:n_dirty[0]] is set
+    dirty: np.ndarray
+    n_dirty: np.ndarray  # int64 (1,): the cells listed, -1 if any cell may have changed

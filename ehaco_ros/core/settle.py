@@ -112,24 +112,38 @@ def diffuse_deposit(
 
 @nb.njit(**JIT)
 def apply_pheromone(
-    col: Colony, rho: float, dlist: np.ndarray, n_dlist: int, free: np.ndarray
+    col: Colony, rho: float, dlist: np.ndarray, n_dlist: int, free: np.ndarray, tau0: float
 ) -> None:
-    """eq (4): tau <- (1 - rho) tau + sum of deposits; evaporation through the scale sigma."""
+    """eq (4): tau <- (1 - rho) tau + sum of deposits; evaporation through the scale sigma.
+
+    A cell whose stored tau leaves its initial value (`tau0` on a free cell, 0 on a
+    blocked one, which every cell not yet deposited on holds) joins `col.dirty`, so
+    that the next plan resets only those cells; the renormalisation, which rewrites
+    every free cell, sets `col.n_dirty` to -1.
+    """
     tau = col.tau
     delta = col.delta
     sigma = col.sigma
+    dirty = col.dirty
+    nd = col.n_dirty[0]
     sigma[0] *= 1.0 - rho
     inv = 1.0 / sigma[0]
     for i in range(n_dlist):
         c = dlist[i]
-        tau[c] += delta[c] * inv
+        old = tau[c]
+        tau[c] = old + delta[c] * inv
         delta[c] = 0.0
+        if nd >= 0 and old == (tau0 if free[c] != 0 else 0.0) and tau[c] != old:
+            dirty[nd] = c
+            nd += 1
+    col.n_dirty[0] = nd
     if sigma[0] < 1e-200:  # renormalise long before the stored values could overflow
         s = sigma[0]
         for c in range(tau.shape[0]):
             if free[c] != 0:
                 tau[c] *= s
         sigma[0] = 1.0
+        col.n_dirty[0] = -1
 
 
 @nb.njit(**JIT)
@@ -284,7 +298,7 @@ def settle_iteration(
             copy_into(best, 0, merged, 0, k)
             col.best_cost[0] = cost
             col.best_len[0] = k
-    apply_pheromone(col, sched.rho, dlist, n_dl, grid.free)
+    apply_pheromone(col, sched.rho, dlist, n_dl, grid.free, sched.tau0)
     if sched.step_factor > 0 and stats[STAT_SUCCESSES] > 0:
         # Adaptive step budget: once ants have arrived, a later ant that needs many times
         # the mean walk of the arrived ants is exhausting a pocket (a backtracking DFS of

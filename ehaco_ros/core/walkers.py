@@ -195,6 +195,7 @@ class Scratch(NamedTuple):
     parent: np.ndarray
     stamps: list[np.ndarray]
     bases: list[np.ndarray]  # per walker, its Slot's base: (next base, the plan's floor)
+    dirty: np.ndarray  # int32: the cells a plan's deposits reached (rules.Colony.dirty)
     clean: bool = False  # still zero: prepared, no plan has used it yet
 
 
@@ -233,4 +234,6 @@ def take_scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -
         parent=np.full(n if merging else 0, 0, dtype=np.uint8),
         stamps=[np.full(n, 0, dtype=np.int32) for _ in range(walkers)],
         bases=[np.ones(2, dtype=np.int64) for _ in range(walkers)],
+        # a list filled from its start, never reset: only the pages a plan lists are touched
+        dirty=np.empty(n, dtype=np.int32),
     )

@@ -495,10 +495,11 @@ def test_prepared_working_arrays_include_the_pheromone_and_a_geodesic_plans_fiel
     params = ColonyParams.geodesic(seed=1, iterations=2)
     prepare_working_arrays(geo, params)
     assert set(geo._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
-    tau = geo._arrays[PHEROMONE]
+    tau, holds = geo._arrays[PHEROMONE]
+    assert holds == params.tau0 and np.array_equal(tau, geo.free_p * params.tau0), "Step 1"
     r = plan(geo, (0, 0), (29, 29), params)
-    assert r.success and np.shares_memory(r.pheromone, tau), "the plan's pheromone"
-    assert PHEROMONE not in geo._arrays, "taken once: it is the result's"
+    assert r.success and not np.shares_memory(r.pheromone, tau), "the result's own field"
+    assert geo._arrays[PHEROMONE][0] is tau, "given back for the next plan"
     again = plan(PreparedGrid(free), (0, 0), (29, 29), params)
     assert np.array_equal(again.path, r.path) and np.array_equal(again.pheromone, r.pheromone)
 
@@ -547,3 +548,47 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
     fresh = plan(PreparedGrid(free, params.allow_corner_cutting), (0, 39), (39, 0), params)
     _same_run(plan(used, (0, 39), (39, 0), params), fresh)
     assert used._spare[1].bases[0][0] < 2**20, "the stamps restarted (the first walker walks)"
+
+
+def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
+    """A plan gives its pheromone array back with only the cells its deposits reached
+    reset (`Colony.dirty`): after every plan the array is Step 1's (tau0 on the free cells,
+    0 on the blocked ones), and each plan, whatever the last one's tau0, warm start or
+    algorithm, runs bit for bit as on a freshly prepared grid; the result's field is its
+    own and built only when read."""
+    from ehaco_ros.core.prepared import PHEROMONE, PreparedGrid
+
+    rng = np.random.default_rng(5)
+    free = rng.random((30, 30)) > 0.2
+    free[0, 0] = free[29, 29] = True
+    if not reachable(free, (0, 0))[29, 29]:
+        pytest.skip("draw not connected")
+    used = PreparedGrid(free)
+    geo = ColonyParams.geodesic(seed=2, iterations=3)
+    runs = [
+        (geo, None),
+        (geo.replace(tau0=2.5), None),
+        (ColonyParams(seed=3, iterations=4, diffusion_combine="max"), None),
+        (geo, "warm"),
+        (ColonyParams(seed=4, iterations=3, algorithm="aco-pdg"), None),
+        (geo, None),
+    ]
+    last = None
+    for params, warm in runs:
+        init = last.pheromone if warm else None
+        fresh = plan(PreparedGrid(free), (0, 0), (29, 29), params, initial_pheromone=init)
+        got = plan(used, (0, 0), (29, 29), params, initial_pheromone=init)
+        assert got.pheromone_field.size == free.size
+        _same_run(got, fresh)
+        kept = used._arrays.get(PHEROMONE)
+        if warm is None and params.algorithm != "aco-pdg":
+            tau, holds = kept
+            assert holds == params.tau0 and np.array_equal(tau, used.free_p * params.tau0)
+            assert not np.shares_memory(got.pheromone, tau)
+        else:  # any cell may have changed: the result keeps the array
+            assert kept is None
+        last = got
+    lazy = plan(used, (29, 29), (0, 0), geo)
+    assert lazy.pheromone_field._dense is None, "not built before it is read"
+    assert lazy.pheromone is lazy.pheromone, "built once"
+    assert np.all(lazy.pheromone[~free] == 0) and lazy.pheromone.max() > geo.tau0

@@ -339,13 +339,20 @@ def test_deposit_rules_eq5_and_eq11(deposit, next_to_both):
 def test_evaporation_scales_sigma_and_applies_the_deposits():
     col = bare_colony(4)
     col.delta[2] = 0.5
-    apply_pheromone(col, 0.5, np.array([2], dtype=np.int32), np.int64(1), np.ones(4, np.uint8))
+    col.delta[[1, 3]] = 0.25, 0.0  # a listed cell with no deposit stays as it was
+    dl = np.array([2, 1, 3], dtype=np.int32)
+    apply_pheromone(col, 0.5, dl, np.int64(3), np.ones(4, np.uint8), 1.0)
     true_tau = col.sigma[0] * col.tau
-    assert true_tau.tolist() == [0.5, 0.5, 1.0, 0.5]  # eq (4): (1 - rho) tau + delta
+    assert true_tau.tolist() == [0.5, 0.75, 1.0, 0.5]  # eq (4): (1 - rho) tau + delta
     assert col.delta[2] == 0.0
+    assert col.dirty[: col.n_dirty[0]].tolist() == [2, 1], "the cells that left tau0"
+    col.delta[2] = 0.5  # again on a listed cell: listed once
+    apply_pheromone(col, 0.5, dl[:1], np.int64(1), np.ones(4, np.uint8), 1.0)
+    assert col.n_dirty[0] == 2
     col.sigma[0] = 1e-201  # far below any real run: renormalised
-    apply_pheromone(col, 0.5, np.empty(0, np.int32), np.int64(0), np.ones(4, np.uint8))
+    apply_pheromone(col, 0.5, np.empty(0, np.int32), np.int64(0), np.ones(4, np.uint8), 1.0)
     assert col.sigma[0] == 1.0 and col.tau[0] == pytest.approx(0.5e-201, rel=1e-12, abs=0.0)
+    assert col.n_dirty[0] == -1, "every free cell rewritten: no list"
 
 
 def test_heap_pops_in_key_order():
@@ -443,21 +450,21 @@ def _one_iteration(sched: Schedule, complete: bool = True) -> tuple[int, Colony]
 
 
 def test_settle_keeps_the_first_arrival_and_the_step_budget():
-    status, col = _one_iteration(Schedule(0.1, 4.0, -1.0, False))
+    status, col = _one_iteration(Schedule(0.1, 4.0, -1.0, False, 1.0))
     assert status == RUN_GO_ON
     ok = col.stats[STAT_SUCCESSES]
     assert ok == col.stats[STAT_ARRIVALS] > 0 and col.stats[STAT_LOST] == 4 - ok
     assert col.first[0] == 0
     mean = col.stats[STAT_SUCCESS_STEPS] / ok
     assert col.steps[0] == min(1000, max(64, int(4.0 * mean)))
-    _, off = _one_iteration(Schedule(0.1, 0.0, -1.0, False))
+    _, off = _one_iteration(Schedule(0.1, 0.0, -1.0, False, 1.0))
     assert off.steps[0] == 1000  # factor 0: no adaptive budget
 
 
 def test_settle_reports_the_runs_own_stops():
-    assert _one_iteration(Schedule(0.1, 4.0, -1.0, True))[0] == RUN_FIRST_SUCCESS
-    assert _one_iteration(Schedule(0.1, 4.0, 1e9, True))[0] == RUN_OPTIMAL  # first
-    status, col = _one_iteration(Schedule(0.1, 4.0, 1e9, True), complete=False)
+    assert _one_iteration(Schedule(0.1, 4.0, -1.0, True, 1.0))[0] == RUN_FIRST_SUCCESS
+    assert _one_iteration(Schedule(0.1, 4.0, 1e9, True, 1.0))[0] == RUN_OPTIMAL  # first
+    status, col = _one_iteration(Schedule(0.1, 4.0, 1e9, True, 1.0), complete=False)
     assert status == RUN_INTERRUPTED
     assert col.sigma[0] == 1.0 and col.steps[0] == 1000  # no evaporation, no new budget
     assert col.first[0] == 0  # its arrivals still count

@@ -32,6 +32,8 @@ def bare_colony(
         iteration_best=np.full(1, np.inf),
         steps=np.array([steps, steps], dtype=np.int64),
         first=np.full(1, -1, dtype=np.int64),
+        dirty=np.empty(n, dtype=np.int32),
+        n_dirty=np.zeros(1, dtype=np.int64),
     )
 
 
