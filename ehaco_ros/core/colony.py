@@ -309,6 +309,7 @@ class _Run:
             params.ants,
             self.scratch.stamps,
             self.scratch.bases,
+            self.scratch.seen,
             stop_now,
         )
         # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells

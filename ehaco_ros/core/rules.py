@@ -184,9 +184,14 @@ class Slot(NamedTuple):
     """
 
     stamp: np.ndarray  # int32 (n,)
-    # int64 (1,): the next ant's base; or (2,): and the plan's floor, below which every
-    # stamp is an earlier plan's (a slot kept between plans is never cleared)
+    # int64 (1,): the next ant's base; or (3,): and the plan's floor, below which every
+    # stamp is an earlier plan's (a slot kept between plans is never cleared), and the
+    # cells listed in `seen`
     base: np.ndarray
+    # int32 (n,) with a floor, else empty: the cells whose stamp rose to the floor, in
+    # that order (each once: `walk.note_seen`), so that the plan's visited cells are
+    # counted without a pass over the map
+    seen: np.ndarray
 
 
 class Colony(NamedTuple):

@@ -52,7 +52,7 @@ from ehaco_ros.core.rules import (
     Schedule,
     Slot,
 )
-from ehaco_ros.core.walk import claim_base, shortcut, walk_ants
+from ehaco_ros.core.walk import claim_base, note_seen, shortcut, walk_ants
 
 
 @nb.njit(**JIT)
@@ -272,8 +272,10 @@ def settle_iteration(
         if rules.optimise == OPTIMISE_SHORTCUT:
             # the merged path is shortcut like an ant's: stamped as a pseudo-ant of `slot`
             b = claim_base(slot, m + 1)
+            stamp, seen, base = slot.stamp, slot.seen, slot.base
             for i in range(m):
-                slot.stamp[buf[i]] = b + i
+                note_seen(stamp, seen, base, buf[i])
+                stamp[buf[i]] = b + i
             slot.base[0] = b + m
             k = shortcut(grid, buf, m, slot.stamp, b, buf, m)
             merged = buf[m : m + k]

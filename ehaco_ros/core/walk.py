@@ -104,6 +104,15 @@ def step_back(n: int, steps: int) -> tuple:
     return n - 1, steps + 1
 
 
+@nb.njit(inline="always", **JIT)
+def note_seen(stamp: np.ndarray, seen: np.ndarray, base: np.ndarray, c: int) -> None:
+    """Before cell c is stamped at or above the plan's floor (`Slot`): list it in `seen`
+    if its stamp is below the floor, the first time the plan reaches it on this slot."""
+    if base.shape[0] > 2 and stamp[c] < base[1]:
+        seen[base[2]] = c
+        base[2] += 1
+
+
 @nb.njit(**JIT)
 def walk(
     grid: Grid,
@@ -114,6 +123,8 @@ def walk(
     max_steps: int,
     x: np.uint64,
     stamp: np.ndarray,
+    seen: np.ndarray,
+    base: np.ndarray,
     b: int,
     path: np.ndarray,
     n: int,
@@ -123,9 +134,10 @@ def walk(
     n_log: int,
     stop: np.ndarray,
 ) -> tuple:
-    """One ant towards goal, Steps 2-5, with tabu base `b` (see `Slot`), from the state
-    (path[:n], steps, cells entered, log[:n_log], random state x) that `walk_ants` starts
-    it in: path[:1] = [start], stamped b.
+    """One ant towards goal, Steps 2-5, with tabu base `b` (see `Slot`, whose stamp, seen
+    and base arrays come unpacked; `note_seen` lists a cell the plan first enters), from
+    the state (path[:n], steps, cells entered, log[:n_log], random state x) that
+    `walk_ants` starts it in: path[:1] = [start], stamped b.
 
     Candidates are eq (1): legal, unvisited neighbours, picked by `roulette` on the eq (3)
     weights tau^alpha * eta^beta. A blocked ant backtracks (Step 5): it pops its path;
@@ -228,6 +240,7 @@ def walk(
                 if free[tgt] != 0:
                     radius = 1.5 * SQRT2
                     tau[tgt] += rules.spread_gamma * tau[cur] * (radius - STEP[fd]) / radius
+        note_seen(stamp, seen, base, nxt)
         stamp[nxt] = b + n
         path[n] = nxt
         n += 1
@@ -349,6 +362,7 @@ def walk_ants(
         b = claim_base(slot, span)
         log0 = n_log
         path[0] = start
+        note_seen(slot.stamp, slot.seen, slot.base, start)
         slot.stamp[start] = b
         x = ant_stream(seed, iteration, a)
         n, steps, entered = np.int64(1), np.int64(0), np.int64(1)
@@ -362,6 +376,8 @@ def walk_ants(
                 max_steps,
                 x,
                 slot.stamp,
+                slot.seen,
+                slot.base,
                 b,
                 path,
                 n,

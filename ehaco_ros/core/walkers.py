@@ -78,6 +78,7 @@ class Walks:
         ants: int,
         stamps: list[np.ndarray],
         bases: list[np.ndarray],
+        seen: list[np.ndarray],
         stop_now: Callable[[], str | None],
     ) -> None:
         self.grid, self.kgrid, self.rules, self.hfield, self.tau = grid, kgrid, rules, hfield, tau
@@ -88,10 +89,11 @@ class Walks:
         self.reason: str | None = None
         self.threads = len(stamps)
         # each slot's base continues from the last plan's (its stamps are not cleared);
-        # from here on the plan's ants stamp at least the floor, base[1]
+        # from here on the plan's ants stamp at least the floor, base[1], and list the
+        # cells they bring up to it, base[2] of them
         for b in bases:
-            b[1] = b[0]
-        self.slots = [Slot(stamp, base) for stamp, base in zip(stamps, bases, strict=True)]
+            b[1], b[2] = b[0], 0
+        self.slots = [Slot(*s) for s in zip(stamps, bases, seen, strict=True)]
         self.inline = grid.cells < INLINE_CELLS
 
     def _call(self, it: int, a0: int, a1: int, max_steps: int, slot: Slot) -> tuple:
@@ -148,12 +150,15 @@ class Walks:
         )
 
     def visited(self) -> int:
-        """Cells entered by any ant of the run: stamped at least the slot's floor."""
-        # a Python int floor: the comparison stays in int32 (no int64 pass over the map)
-        v = self.slots[0].stamp >= int(self.slots[0].base[1])
-        for s in self.slots[1:]:
-            v |= s.stamp >= int(s.base[1])
-        return int(np.count_nonzero(v))
+        """Cells entered by any ant of the run: those each slot listed (`Slot.seen`), a
+        cell listed by several slots counted at the first; no pass over the map."""
+        total = 0
+        for i, s in enumerate(self.slots):
+            cells = s.seen[: int(s.base[2])]
+            for e in self.slots[:i]:  # not already counted by an earlier slot
+                cells = cells[e.stamp[cells] < int(e.base[1])]
+            total += len(cells)
+        return total
 
 
 def _concat(results: list[tuple]) -> tuple:
@@ -194,7 +199,8 @@ class Scratch(NamedTuple):
     moves: np.ndarray
     parent: np.ndarray
     stamps: list[np.ndarray]
-    bases: list[np.ndarray]  # per walker, its Slot's base: (next base, the plan's floor)
+    bases: list[np.ndarray]  # per walker, its Slot's base: (next base, the plan's floor, seen)
+    seen: list[np.ndarray]  # per walker, its Slot's list of the cells the plan reached
     dirty: np.ndarray  # int32: the cells a plan's deposits reached (rules.Colony.dirty)
     clean: bool = False  # still zero: prepared, no plan has used it yet
 
@@ -233,7 +239,9 @@ def take_scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -
         moves=np.full(n if merging else 0, 0, dtype=np.uint8),
         parent=np.full(n if merging else 0, 0, dtype=np.uint8),
         stamps=[np.full(n, 0, dtype=np.int32) for _ in range(walkers)],
-        bases=[np.ones(2, dtype=np.int64) for _ in range(walkers)],
+        bases=[np.ones(3, dtype=np.int64) for _ in range(walkers)],
+        # lists filled from their start, never reset: only the pages a plan lists are touched
+        seen=[np.empty(n, dtype=np.int32) for _ in range(walkers)],
         # a list filled from its start, never reset: only the pages a plan lists are touched
         dirty=np.empty(n, dtype=np.int32),
     )

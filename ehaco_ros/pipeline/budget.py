@@ -17,13 +17,14 @@ from ehaco_ros.pipeline.masks import radius_cells
 # progress (the first one's pheromone written ahead when the map is prepared) the pheromone
 # and the deposits (16), the list of the cells deposited on (4: int32, written only as
 # far as the plan's deposits go), the move graph and merge parents (2), the pheromone
-# message and its float temporaries (17), and an int32 tabu stamp per walker thread (4 each).
+# message and its float temporaries (17), and per walker thread an int32 tabu stamp and
+# the int32 list of the cells it entered (8 each; the list written only as far as it goes).
 # A map image is decoded through float64 channels (`maps.occupancy_from_image`, at most
 # ~56 bytes a cell at its peak), less than the 104 + that planning needs, so a map that
 # fits the budget can also be decoded.
 BYTES_PER_CELL_MAP = 26
 BYTES_PER_CELL_PLAN = 39
-BYTES_PER_CELL_THREAD = 4
+BYTES_PER_CELL_THREAD = 8
 # core.grid.inflate with a reach of 16 cells or more: the distance kernel's int16
 # column distances and its output (3) up to INFLATE_KERNEL_REACH, beyond it three
 # int32 (int64 on maps of more than 32767 rows + columns) distance arrays (24).

@@ -540,9 +540,15 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
     used = PreparedGrid(free, params.allow_corner_cutting)
     for start, goal in (((0, 0), (39, 39)), ((39, 0), (0, 39)), ((0, 0), (39, 39))):
         fresh = plan(PreparedGrid(free, params.allow_corner_cutting), start, goal, params)
-        _same_run(plan(used, start, goal, params), fresh)
+        got = plan(used, start, goal, params)
+        _same_run(got, fresh)
         spare = used._spare[1]
         assert not spare.delta.any() and not spare.moves.any(), "a settled plan leaves zeros"
+        # the slots' lists count the cells whose stamps the plan raised to its floor
+        reached = np.logical_or.reduce(
+            [s >= b[1] for s, b in zip(spare.stamps, spare.bases, strict=True)]
+        )
+        assert got.visited_cells == np.count_nonzero(reached) > 0
     for base in spare.bases:  # the next ant claims past the int32 range: a restart
         base[0] = INT32_MAX - 50
     fresh = plan(PreparedGrid(free, params.allow_corner_cutting), (0, 39), (39, 0), params)

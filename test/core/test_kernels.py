@@ -274,7 +274,7 @@ def test_step_back_pops_one_cell_for_one_step():
 
 def test_claim_base_restarts_stamps_before_int32_overflow():
     stamp = np.array([0, 7, 0, INT32_MAX - 1], dtype=np.int32)
-    slot = Slot(stamp, np.array([100], dtype=np.int64))
+    slot = Slot(stamp, np.array([100], dtype=np.int64), np.empty(0, dtype=np.int32))
     assert claim_base(slot, np.int64(10)) == 100
     slot.base[0] = INT32_MAX - 5
     assert claim_base(slot, np.int64(10)) == 2
@@ -435,7 +435,7 @@ def _one_iteration(sched: Schedule, complete: bool = True) -> tuple[int, Colony]
     start, goal = _idx((0, 0), 8), _idx((7, 7), 8)
     rules = _rules()
     col = bare_colony(n)
-    slot = Slot(np.zeros(n, dtype=np.int32), np.ones(1, dtype=np.int64))
+    slot = Slot(np.zeros(n, dtype=np.int32), np.ones(1, dtype=np.int64), np.empty(0, np.int32))
     hfield = heuristic_field(n, 10, goal, False)
     stop = np.zeros(1, dtype=np.uint8)
     walked = walk_ants(
