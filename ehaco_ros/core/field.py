@@ -254,6 +254,9 @@ def geodesic_band(
     size[bucket & ring_mask] = 1
     pending = 1
     done = 0
+    closed = 0  # cells closed now (a closed cell that re-opens is no longer)
+    # every cell as it closes (a re-closed one again): the output pass's exact values
+    shut = np.empty(min(n, 1 << 16), dtype=np.int64)
     stop_at = np.inf
     while pending > 0:
         if bucket > stop_at:
@@ -271,8 +274,12 @@ def geodesic_band(
                 continue
             dist[u] = -du
             done += 1
+            closed += 1
             if done > max_closed:
                 return False, np.inf, False, -1
+            if done > shut.shape[0]:
+                shut = grow(shut, done)
+            shut[done - 1] = u
             if (done & 65535) == 0 and stop[0] != 0:
                 return False, np.inf, False, 0
             ru = int(u * inv_wp)  # u // wp without a division (exact after the fix-up)
@@ -294,6 +301,8 @@ def geodesic_band(
                 was_closed = math.copysign(1.0, dv) < 0.0
                 if nd >= abs(dv):
                     continue
+                if was_closed:
+                    closed -= 1  # re-opened
                 hv = _octile(ru + DR[k] - tr, cu_ + DC[k] - tc)
                 t = int(nd + hv)
                 dist[v] = nd
@@ -319,24 +328,32 @@ def geodesic_band(
     # The bound is lowered by a relative 1e-9: the float64 sums of the exact values may
     # fall below the real costs by ~1e-12 (relative), and the bound must stay below them.
     shrink = 1.0 - 1e-9
-    closed = 0
-    # One pass over the map, branch-free per cell (selects, which the compiler turns into
-    # vector code): closed cells (open cells have g >= 1, unseen ones +inf) keep -dist,
-    # the other free cells get the bound, blocked ones (and all of them when exhausted) inf
-    bounded = not exhausted
-    for r in range(n // wp):
-        base = r * wp
-        at = float(abs(r - tr))
-        ag = float(abs(r - sr))
-        for c in range(wp):
-            x = base + c
-            d = dist[x]
-            bt = float(abs(c - tc))
-            bg = float(abs(c - sc))
-            lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bg) + diag * min(ag, bg))
-            shut = d <= 0.0
-            closed += shut
-            out[x] = -d if shut else (lb * shrink if free[x] != 0 and bounded else np.inf)
+    # One pass over the map that reads no search state, row by row over column tables,
+    # which the compiler turns into vector code (a band of 284 cells on a 4 M-cell map:
+    # 4.5 ms with the +inf fill, 12.6 ms as one pass reading dist): every free cell gets
+    # the bound, blocked ones (and all of them when exhausted) inf; then the closed cells
+    # (open cells have g >= 1) their exact -dist
+    if exhausted:
+        out[:] = np.inf
+    else:
+        col_t = np.abs(np.arange(wp) - tc).astype(np.float64)
+        col_s = np.abs(np.arange(wp) - sc).astype(np.float64)
+        inf32 = np.float32(np.inf)
+        for r in range(n // wp):
+            base = r * wp
+            at = float(abs(r - tr))
+            ag = float(abs(r - sr))
+            row = out[base : base + wp]
+            row_free = free[base : base + wp]
+            for c in range(wp):
+                bt = col_t[c]
+                bs = col_s[c]
+                lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bs) + diag * min(ag, bs))
+                row[c] = np.float32(lb * shrink) if row_free[c] != 0 else inf32
+    for i in range(done):
+        u = shut[i]
+        if dist[u] <= 0.0:  # still closed
+            out[u] = -dist[u]
     return True, limit, exhausted, closed
 
 
