@@ -197,6 +197,7 @@ def geodesic_band(
     slack: float,
     margin: float,
     max_closed: int,
+    clean: bool,
 ) -> tuple:
     """The exact cost to `source` (the goal) on every cell that a path from `target` (the
     start) costing at most (1 + slack) x the optimum + margin can enter, and an
@@ -222,20 +223,23 @@ def geodesic_band(
     first, every cell that is not closed is unreachable (+inf) and the field is exact.
 
     Closed cells store -g in `dist` (-0.0 for the source), so no per-cell state array
-    is needed. Returns (completed, limit, exhausted, closed): completed False if
+    is needed. `dist` needs no +inf fill if it is +inf on every cell (`clean`), as a
+    search that completes leaves it: it resets the cells it wrote (the closed ones and
+    those still queued), so a plan's band costs the cells it reaches and one pass that
+    writes `out`. Returns (completed, limit, exhausted, closed): completed False if
     `stop[0]` was raised (checked every 65536 cells), limit = L (inf if exhausted),
     exhausted True if every value is exact, closed the number of cells with an exact
     value that the search closed. Once more than `max_closed` cells are closed the search
     gives up: (False, inf, False, -1), `out` not written (a caller that can compute the
     field otherwise does it then: `geodesic_sweep` costs less than closing a large share
-    of a grid).
+    of a grid). Only a completed search leaves `dist` +inf on every cell.
     """
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
     wp = grid.wp
     n = lmask.shape[0]
-    if not fill_inf(dist, stop):
+    if not clean and not fill_inf(dist, stop):
         return False, np.inf, False, 0
     off = offsets(wp)
     # f grows by at most the move cost + 1 step of h per relaxation
@@ -354,6 +358,13 @@ def geodesic_band(
         u = shut[i]
         if dist[u] <= 0.0:  # still closed
             out[u] = -dist[u]
+    # +inf again on every cell the search wrote: each has an entry in a bucket not yet
+    # processed, or is closed (every entry of a processed bucket closed its cell)
+    for i in range(done):
+        dist[shut[i]] = np.inf
+    for t in range(nr):
+        for i in range(size[t]):
+            dist[ring[t][i]] = np.inf
     return True, limit, exhausted, closed
 
 
@@ -557,7 +568,7 @@ def warm() -> float:
         out = np.empty(n, dtype=np.float32)
         g = grid._replace(hw=hw)
         geodesic_fill(np.empty(n), g, 6, stop, -1, 1.0, 0.0)
-        geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n)
+        geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n, False)
         geodesic_sweep(np.empty(n), g, 6, stop, n)
     heuristic_field(n, wp, 6, True)
     _warm.set()
@@ -581,11 +592,17 @@ class Field(NamedTuple):
 
 
 class ArrayStore(Protocol):
-    """Where a field's per-cell arrays come from and go back to (a `PreparedGrid`)."""
+    """Where a field's per-cell arrays come from and go back to (a `PreparedGrid`), with
+    what each holds (`holds`: +inf on every cell for a scratch that a band search left
+    clean, None if not known)."""
 
     def take_array(self, name: str, dtype: type) -> np.ndarray: ...
 
-    def keep_array(self, name: str, array: np.ndarray, replace: bool = True) -> None: ...
+    def take_filled(self, name: str, dtype: type) -> tuple[np.ndarray, float | None]: ...
+
+    def keep_array(
+        self, name: str, array: np.ndarray, replace: bool = True, holds: float | None = None
+    ) -> None: ...
 
 
 class FieldCache:
@@ -642,16 +659,20 @@ class FieldCache:
                     self.entries.move_to_end(key)
                     return served
         flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
-        dist = arrays.take_array(FIELD_SCRATCH, np.float64)
+        dist, holds = arrays.take_filled(FIELD_SCRATCH, np.float64)
         values = arrays.take_array(FIELD_VALUES, np.float32)
+        clean = False  # whether dist is left +inf on every cell (by a band search)
         try:
             if band:
-                complete, entry = _band_or_sweep(dist, values, grid, goal, start, flag)
+                complete, entry, clean = _band_or_sweep(
+                    dist, values, grid, goal, start, flag, holds == math.inf
+                )
             else:
                 complete, _ = geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
                 entry = _exact_entry(dist, values) if complete else None
         finally:
-            arrays.keep_array(FIELD_SCRATCH, dist, replace=False)  # scratch: kept for the next
+            # scratch: kept for the next field
+            arrays.keep_array(FIELD_SCRATCH, dist, False, math.inf if clean else None)
         if not complete:
             arrays.keep_array(FIELD_VALUES, values, replace=False)  # unused: serves the next
             return None
@@ -670,24 +691,27 @@ def _band_or_sweep(
     goal: int,
     start: int,
     flag: np.ndarray,
-) -> tuple[bool, tuple]:
-    """(completed, cache entry) of `field`'s band field, or of the swept exact field
-    where the band would close too much of the grid."""
+    clean: bool,
+) -> tuple[bool, tuple, bool]:
+    """(completed, cache entry, whether `dist` is left +inf on every cell) of `field`'s
+    band field, or of the swept exact field where the band would close too much of the
+    grid; `clean`: `dist` is +inf on every cell now."""
     n = grid.lmask.shape[0]
     most = int(BAND_MAX_CLOSED_SHARE * n)
     complete, limit, exact, closed = geodesic_band(
-        dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, most
+        dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, most, clean
     )
     if closed < 0:  # gave up
         rows = n // grid.wp
         complete, settled, _swept = geodesic_sweep(dist, grid, goal, flag, SWEEP_MAX_PASSES * rows)
         if complete and settled:
-            return True, _exact_entry(dist, values)
+            return True, _exact_entry(dist, values), False
         if complete:  # a maze: the band after all, with no limit on what it closes
             complete, limit, exact, closed = geodesic_band(
-                dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, n * 8
+                dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, n * 8, False
             )
-    return complete, (values, start, limit, bool(exact), int(closed))
+    left_clean = complete and closed >= 0
+    return complete, (values, start, limit, bool(exact), int(closed)), left_clean
 
 
 def _serve(entry: tuple, start: int | None, wp: int) -> Field | None:

@@ -165,6 +165,28 @@ def test_a_band_field_serves_a_start_further_along_its_path_and_no_other(band_ev
     assert grid.field(g, None, grid.index((0, 0))).exact and grid.fields.computations == 3
 
 
+def test_band_fields_leave_their_scratch_clean_for_the_next_one(band_everywhere):
+    """A completed band search leaves its float64 scratch +inf on every cell, so the next
+    band field on the grid skips the fill; each field equals the one on a fresh grid,
+    also after an exact field left the scratch dirty."""
+    rng = np.random.default_rng(4)
+    free = rng.random((60, 70)) > 0.3
+    cells = np.argwhere(free)
+    grid = PreparedGrid(free)
+    for i in range(8):
+        goal, start = (tuple(cells[j]) for j in rng.choice(len(cells), 2, replace=False))
+        if i == 3:
+            grid.field(grid.index(goal))  # the exact fill: the scratch is left dirty
+            assert grid._arrays[F.FIELD_SCRATCH][1] is None
+            grid.fields.entries.clear()
+        got = grid.field(grid.index(goal), None, grid.index(start))
+        want = PreparedGrid(free).field(PreparedGrid(free).index(goal), None, grid.index(start))
+        assert np.array_equal(got.values, want.values)
+        scratch, holds = grid._arrays[F.FIELD_SCRATCH]
+        assert holds == np.inf and np.all(scratch == np.inf)
+        grid.fields.entries.clear()  # every field computed
+
+
 def test_a_stopped_band_field_is_none_and_not_cached(band_everywhere):
     grid = PreparedGrid(np.ones((2100, 2100), dtype=bool))  # more than one fill block
     stop = np.ones(1, dtype=np.uint8)

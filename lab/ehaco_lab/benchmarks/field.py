@@ -366,7 +366,7 @@ def margins(prepared, start, goal, opt: float, seeds: int) -> None:
         out = np.empty(prepared.cells, dtype=np.float32)
         c = time.thread_time()
         _, _, _, closed = geodesic_band(
-            dist, out, kg, g, s, np.zeros(1, np.uint8), slack, margin, prepared.cells
+            dist, out, kg, g, s, np.zeros(1, np.uint8), slack, margin, prepared.cells, False
         )
         variants[f"slack {slack:g}, margin {margin:g}"] = (
             out,
