@@ -16,10 +16,11 @@ the message.
 Each stage is timed by wrapping the function that does it (the wrappers add about a
 microsecond a call). Printed per stage: its share of the plan, the average and median
 milliseconds per plan and, from a second pass of the same pairs under tracemalloc (not
-timed), the largest block of memory it allocated in one plan (numpy allocations only:
-numba's inside the kernels are not seen) and whether that is map-sized (at least one
-byte per cell). The band's kernel is listed with the cells it closed, so its cost per
-closed cell shows; its +inf fill of the map's scratch and its output pass are inside it.
+timed), the most memory it held at once above what it started with, over the plans, in
+MB and in bytes per map cell (a per-cell array shows as 1, 4 or 8 bytes per cell; the
+kernels' own allocations are counted too). The band's kernel is listed with the cells
+it closed, so its cost per closed cell shows; its +inf fill of the map's scratch (on
+the first band field of a grid only) and its output pass are inside it.
 """
 
 from __future__ import annotations
@@ -220,8 +221,7 @@ def report(stages: Stages, times: list[float], cells: int, alloc: bool) -> None:
         line = f"{label:<44} {avg / total:>6.1%} {avg * 1e3:>8.2f} {med * 1e3:>8.2f}"
         if alloc:
             b = stages.peak.get(label, 0)
-            size = "map-sized" if b >= cells else ""
-            line += f"  {b / 1e6:>8.2f} MB {size}"
+            line += f"  {b / 1e6:>8.2f} MB ({b / cells:.2f} B per map cell)"
         print(line)
     if stages.closed:
         band = statistics.mean(stages.seconds["      geodesic_band kernel"])
