@@ -251,7 +251,9 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     grid.keep_spare(scratch.key, scratch._replace(clean=True))
     grid.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
     if _geodesic(params, int(comp.visibility)):
-        grid.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
+        grid.prepare_arrays({FIELD_VALUES: np.float32})
+        # +inf everywhere, as a band search leaves it: the first band field needs no fill
+        grid.keep_array(FIELD_SCRATCH, np.full(grid.cells, np.inf), holds=math.inf)
 
 
 class CancelToken:

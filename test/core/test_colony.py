@@ -497,6 +497,8 @@ def test_prepared_working_arrays_include_the_pheromone_and_a_geodesic_plans_fiel
     assert set(geo._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
     tau, holds = geo._arrays[PHEROMONE]
     assert holds == params.tau0 and np.array_equal(tau, geo.free_p * params.tau0), "Step 1"
+    scratch, clean = geo._arrays[FIELD_SCRATCH]
+    assert clean == np.inf and np.all(scratch == np.inf), "as a band search leaves it"
     r = plan(geo, (0, 0), (29, 29), params)
     assert r.success and not np.shares_memory(r.pheromone, tau), "the result's own field"
     assert geo._arrays[PHEROMONE][0] is tau, "given back for the next plan"
