@@ -260,7 +260,7 @@ def geodesic_band(
     done = 0
     closed = 0  # cells closed now (a closed cell that re-opens is no longer)
     # every cell as it closes (a re-closed one again): the output pass's exact values
-    shut = np.empty(min(n, 1 << 16), dtype=np.int64)
+    shut = np.empty(min(n, 1 << 16), dtype=np.int32)
     stop_at = np.inf
     while pending > 0:
         if bucket > stop_at:
