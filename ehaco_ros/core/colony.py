@@ -670,15 +670,20 @@ def plan(
     clock = _Clock(deadline, cancel, reserve, callback)
     init = _initial_field(grid, initial_pheromone)
     if start == goal:
-        tau = _initial_tau(grid, params.tau0, init)
-        reason = "optimal" if params.stop_at_optimum else "completed"
-        no_stats = np.zeros(N_STATS, dtype=np.int64)
-        ended = _Ended(np.array([start], dtype=np.int64), 0.0, reason, 1, no_stats)
-        untouched = _NO_CELLS if init is None else None
-        return _result(
-            params, t0, 0.0, ended, _pheromone(grid, tau, params.tau0, 1.0, untouched), None
-        )
+        return _at_goal(grid, start, params, t0, init)
     return _colony(grid, start, goal, params, t0, clock, init, callback_last)
+
+
+def _at_goal(
+    grid: PreparedGrid, start: Cell, params: ColonyParams, t0: float, init: np.ndarray | None
+) -> PlanResult:
+    """The result of a plan whose start is its goal: the one-cell path, Step 1's pheromone."""
+    tau = _initial_tau(grid, params.tau0, init)
+    reason = "optimal" if params.stop_at_optimum else "completed"
+    no_stats = np.zeros(N_STATS, dtype=np.int64)
+    ended = _Ended(np.array([start], dtype=np.int64), 0.0, reason, 1, no_stats)
+    untouched = _NO_CELLS if init is None else None
+    return _result(params, t0, 0.0, ended, _pheromone(grid, tau, params.tau0, 1.0, untouched), None)
 
 
 def _grid_for(
