@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import threading
 from collections.abc import Collection
 from dataclasses import dataclass, field
 from typing import Any
@@ -432,6 +433,7 @@ class PheromoneField:
         self.shape = (int(shape[0]), int(shape[1]))
         self._dense = dense
         self._free, self._base, self._cells, self._values = free, float(base), cells, values
+        self._lock = threading.Lock()  # one build, whichever thread asks first
 
     @property
     def size(self) -> int:
@@ -440,6 +442,10 @@ class PheromoneField:
 
     def array(self) -> np.ndarray:
         """The (H, W) float64 field, 0 on blocked cells (built on the first call)."""
+        with self._lock:
+            return self._build()
+
+    def _build(self) -> np.ndarray:
         if self._dense is None:
             h, w = self.shape
             if self._free is None:
