@@ -548,9 +548,9 @@ class Scheduler(SchedulerBase):
                 self._out.publish_path(report.path)
             r = report.result
             # a plan that stopped before its colony began has no pheromone, shape (0, 0)
-            fresh = r is not None and r.pheromone.size > 0
+            fresh = r is not None and r.pheromone_field.size > 0
             if current and fresh:
-                self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone)
+                self._last_field = ((report.map_gen, report.planned.mask_key), r.pheromone_field)
             self._publish_outcome(report)
         self._log_outcome(report)
         # The pheromone map last: on a large map converting and sending it takes seconds,

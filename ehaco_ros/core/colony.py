@@ -28,7 +28,7 @@ from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES, heuristic_field
 from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
 from ehaco_ros.core.jit import FILL_BLOCK
 from ehaco_ros.core.moves import pad, reaches
-from ehaco_ros.core.params import ColonyParams, InputError, PlanResult
+from ehaco_ros.core.params import ColonyParams, InputError, PheromoneField, PlanResult
 from ehaco_ros.core.prepared import (
     PHEROMONE,
     PreparedGrid,
@@ -58,8 +58,10 @@ from ehaco_ros.core.rules import (
     Colony,
     Rules,
     Schedule,
+    Spread,
 )
 from ehaco_ros.core.settle import run_iterations, settle_iteration
+from ehaco_ros.core.stops import Callback, CancelToken, Clock
 from ehaco_ros.core.walkers import (
     INLINE_SECONDS,
     POLL_SECONDS,
@@ -81,7 +83,6 @@ __all__ = [
     "warm",
 ]
 
-Callback = Callable[[int, "np.ndarray | None", float], None]
 
 # Small maps run several iterations per kernel call, about this long: the planning thread
 # then asks for the GIL once per chunk. Other threads of the process (a ROS executor)
@@ -117,14 +118,35 @@ def _no_path(reason: str) -> _Ended:
     return _Ended(np.empty((0, 2), dtype=np.int64), math.inf, reason, 0, no_stats)
 
 
-def _pheromone(tau: np.ndarray | None, shape: tuple[int, int], sigma: float) -> np.ndarray:
-    """The (H, W) pheromone to report from the padded flat `tau` and its scale `sigma`
-    (rules.Colony), scaled in place (no (H, W) copy); empty if the colony never began."""
+_NO_CELLS = np.empty(0, dtype=np.int32)  # no cell's pheromone changed
+
+
+def _pheromone(
+    grid: PreparedGrid,
+    tau: np.ndarray | None,
+    tau0: float,
+    sigma: float = 1.0,
+    dirty: np.ndarray | None = None,
+) -> PheromoneField:
+    """The plan's final pheromone from the padded flat `tau` and its scale `sigma`
+    (rules.Colony); empty if the colony never began (`tau` None). With `dirty`, the
+    cells whose stored tau left its initial value (tau0 on free cells, Colony.dirty), the
+    field keeps only their values, and `tau`, those cells reset, goes back to the grid for
+    the next plan: no pass over the map. Without (any cell may have changed: a warm
+    start, ACO-PDG's spread, a renormalisation) the field is `tau` itself, scaled in place."""
     if tau is None:
-        return np.empty((0, 0), dtype=np.float64)
-    h, w = shape
-    np.multiply(tau, sigma, out=tau)
-    return tau.reshape(h + 2, w + 2)[1:-1, 1:-1]
+        return PheromoneField((0, 0))
+    h, w = grid.shape
+    if dirty is None:
+        np.multiply(tau, sigma, out=tau)
+        return PheromoneField(grid.shape, dense=tau.reshape(h + 2, w + 2)[1:-1, 1:-1])
+    cells = dirty.astype(np.int64)
+    values = tau[cells] * sigma
+    tau[cells] = grid.free_p[cells] * float(tau0)  # tau0 on a free cell, 0 on a blocked one
+    grid.keep_array(PHEROMONE, tau, holds=float(tau0))
+    return PheromoneField(
+        grid.shape, free=grid.free, base=float(tau0) * sigma, cells=cells, values=values
+    )
 
 
 def _result(
@@ -132,7 +154,7 @@ def _result(
     t0: float,
     lower_bound: float,
     ended: _Ended,
-    pheromone: np.ndarray,
+    pheromone: PheromoneField,
     run: _Run | None,
 ) -> PlanResult:
     """The PlanResult of a plan begun at `t0` (perf_counter seconds) that ended as `ended`,
@@ -160,7 +182,7 @@ def _result(
         successful_ants=int(stats[STAT_SUCCESSES]),
         visited_cells=ended.visited,
         ant_steps=int(stats[STAT_STEPS]),
-        pheromone=pheromone,
+        pheromone_field=pheromone,
         time_s=time.perf_counter() - t0,
         stop_reason=ended.reason,
         params=params,
@@ -168,42 +190,6 @@ def _result(
         lower_bound=lower_bound,
         gap=gap,
     )
-
-
-class _Clock:
-    """A plan's stops: the caller's `cancel` and the `deadline` (perf_counter seconds),
-    which moves to `reserve` seconds before it once a path exists (for the caller's work
-    on the final path); `first_path` is the iteration callback that notices the path."""
-
-    def __init__(
-        self,
-        deadline: float,
-        cancel: Callable[[], bool] | None,
-        reserve: float,
-        callback: Callback | None,
-    ) -> None:
-        self.deadline, self.cancel, self.reserve, self.callback = (
-            deadline,
-            cancel,
-            reserve,
-            callback,
-        )
-        self.found = math.inf  # the deadline once a path exists
-
-    def stop_now(self) -> str | None:
-        """Why the plan stops now ("cancelled", "time_budget"), or None."""
-        if self.cancel is not None and self.cancel():
-            return "cancelled"
-        if time.perf_counter() >= min(self.deadline, self.found):
-            return "time_budget"
-        return None
-
-    def first_path(self, it: int, path: np.ndarray | None, cost: float) -> None:
-        """The caller's callback, after moving the deadline at the first path."""
-        if path is not None and math.isinf(self.found):
-            self.found = self.deadline - self.reserve
-        if self.callback is not None:
-            self.callback(it, path, cost)
 
 
 # The stop reason of a RUN_* status (None: the run goes on).
@@ -222,34 +208,16 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     prepared (the node's map worker), so that the first plan on a large map does not pay
     for them: on a 16 M-cell map they are 290 MB, a third of a second to write. A plan that
     reads the geodesic field also gets that field's arrays; the pheromone array is written
-    ahead too (`PreparedGrid.prepare_arrays`)."""
+    ahead too, tau0 on every free cell (`PreparedGrid.prepare_filled`)."""
     comp = variants.composition(params)
     walkers = walker_count(params, int(comp.spread))
     scratch = take_scratch(grid, walkers, int(comp.deposit), int(comp.merging))
     grid.keep_spare(scratch.key, scratch._replace(clean=True))
-    names = {PHEROMONE: np.float64}
+    grid.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
     if _geodesic(params, int(comp.visibility)):
-        names.update({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
-    grid.prepare_arrays(names)
-
-
-class CancelToken:
-    """A cancel flag that another thread raises; pass it as `plan(..., cancel=token)`.
-
-    Calling it tells whether it was raised, so it is a `cancel` callable too, but unlike
-    an arbitrary callable the kernels read its flag directly: a raised token stops a
-    walk within 1024 steps and a chunk of iterations before its next iteration.
-    """
-
-    def __init__(self) -> None:
-        self.flag = np.zeros(1, dtype=np.uint8)
-
-    def cancel(self) -> None:
-        """Raise the flag: the plan ends with `stop_reason` "cancelled"."""
-        self.flag[0] = 1
-
-    def __call__(self) -> bool:
-        return bool(self.flag[0])
+        grid.prepare_arrays({FIELD_VALUES: np.float32})
+        # +inf everywhere, as a band search leaves it: the first band field needs no fill
+        grid.keep_array(FIELD_SCRATCH, np.full(grid.cells, np.inf), holds=math.inf)
 
 
 class _Run:
@@ -288,6 +256,7 @@ class _Run:
             params.ants,
             self.scratch.stamps,
             self.scratch.bases,
+            self.scratch.seen,
             stop_now,
         )
         # Each ant enters a cell at most once and leaves it at most once, so 2 x free cells
@@ -307,12 +276,16 @@ class _Run:
             iteration_best=np.full(1, np.inf, dtype=np.float64),
             steps=np.array([hard, hard], dtype=np.int64),
             first=np.full(1, -1, dtype=np.int64),
+            dirty=self.scratch.dirty,
+            # ACO-PDG's spread writes pheromone outside the deposits' list
+            n_dirty=np.array([0 if rules.spread == Spread.NONE else -1], dtype=np.int64),
         )
         self.sched = Schedule(
             rho=float(params.rho),
             step_factor=float(params.step_budget_factor),
             optimal=float(optimal),  # a best cost <= this is proven optimal (-1: off)
             stop_at_first=bool(params.stop_at_first_success),
+            tau0=float(params.tau0),
         )
         # growable buffers of settle_iteration: best path, merge output, deposit and graph lists
         self.best = np.empty(0, dtype=np.int32)
@@ -464,18 +437,22 @@ def _initial_tau(
     stop_now: Callable[[], str | None] | None = None,
 ) -> np.ndarray | None:
     """Step 1: tau0 on every free cell, or the warm-start field `init` (H, W) where it is
-    positive; None if `stop_now()` said stop first. Written in blocks of _TAU_BLOCK cells
-    with a stop check between them: on a 100 M-cell map this first touch of 800 MB took
-    2 s, longer than the node's whole time budget."""
+    positive; None if `stop_now()` said stop first. The grid's array holds tau0 already
+    when the last plan gave it back (`_pheromone`) or the map's preparation wrote it;
+    otherwise it is written in blocks of _TAU_BLOCK cells with a stop check between them:
+    on a 100 M-cell map this first touch of 800 MB took 2 s, longer than the node's whole
+    time budget."""
     h, w = grid.shape
     n = grid.free_p.shape[0]
-    tau = grid.take_array(PHEROMONE, np.float64)
-    for a in range(0, n, _TAU_BLOCK):
-        if a and stop_now is not None and stop_now():
-            return None
-        b = min(n, a + _TAU_BLOCK)
-        # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
-        np.multiply(grid.free_p[a:b], float(tau0), out=tau[a:b], dtype=np.float64)
+    tau, holds = grid.take_filled(PHEROMONE, np.float64)
+    if holds != float(tau0):
+        for a in range(0, n, _TAU_BLOCK):
+            if a and stop_now is not None and stop_now():
+                grid.keep_array(PHEROMONE, tau, replace=False)  # written in part: unknown
+                return None
+            b = min(n, a + _TAU_BLOCK)
+            # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
+            np.multiply(grid.free_p[a:b], float(tau0), out=tau[a:b], dtype=np.float64)
     if init is not None:
         ip = np.zeros((h + 2, w + 2))
         ip[1:-1, 1:-1] = init
@@ -635,15 +612,23 @@ def plan(
         params = params.replace(seed=secrets.randbits(63))
     own = t0 + params.time_budget if params.time_budget > 0 else math.inf
     deadline = min(own, deadline) if deadline is not None else own
-    clock = _Clock(deadline, cancel, reserve, callback)
+    clock = Clock(deadline, cancel, reserve, callback)
     init = _initial_field(grid, initial_pheromone)
     if start == goal:
-        tau = _initial_tau(grid, params.tau0, init)
-        reason = "optimal" if params.stop_at_optimum else "completed"
-        no_stats = np.zeros(N_STATS, dtype=np.int64)
-        ended = _Ended(np.array([start], dtype=np.int64), 0.0, reason, 1, no_stats)
-        return _result(params, t0, 0.0, ended, _pheromone(tau, grid.shape, 1.0), None)
+        return _at_goal(grid, start, params, t0, init)
     return _colony(grid, start, goal, params, t0, clock, init, callback_last)
+
+
+def _at_goal(
+    grid: PreparedGrid, start: Cell, params: ColonyParams, t0: float, init: np.ndarray | None
+) -> PlanResult:
+    """The result of a plan whose start is its goal: the one-cell path, Step 1's pheromone."""
+    tau = _initial_tau(grid, params.tau0, init)
+    reason = "optimal" if params.stop_at_optimum else "completed"
+    no_stats = np.zeros(N_STATS, dtype=np.int64)
+    ended = _Ended(np.array([start], dtype=np.int64), 0.0, reason, 1, no_stats)
+    untouched = _NO_CELLS if init is None else None
+    return _result(params, t0, 0.0, ended, _pheromone(grid, tau, params.tau0, 1.0, untouched), None)
 
 
 def _grid_for(
@@ -665,7 +650,7 @@ def _colony(
     goal: Cell,
     params: ColonyParams,
     t0: float,
-    clock: _Clock,
+    clock: Clock,
     init: np.ndarray | None,
     callback_last: bool,
 ) -> PlanResult:
@@ -677,7 +662,8 @@ def _colony(
 
     def no_path(reason: str) -> PlanResult:
         """The result of a plan that ended before its colony ran."""
-        return _result(params, t0, bound, _no_path(reason), _pheromone(tau, grid.shape, 1.0), None)
+        tau_out = _pheromone(grid, tau, params.tau0, 1.0, _NO_CELLS if init is None else None)
+        return _result(params, t0, bound, _no_path(reason), tau_out, None)
 
     why = clock.stop_now()
     if why:  # the budget ended (or the caller cancelled) before the colony could start
@@ -717,7 +703,10 @@ def _colony(
     grid.keep_spare(run.scratch.key, run.scratch)  # the next plan on this grid reuses it
     path = path if path is not None else np.empty((0, 2), dtype=np.int64)
     ended = _Ended(path, float(run.col.best_cost[0]), reason, visited, run.col.stats)
-    return _result(params, t0, bound, ended, _pheromone(tau, grid.shape, run.col.sigma[0]), run)
+    nd = int(run.col.n_dirty[0])  # -1 when any cell may have changed
+    dirty = run.col.dirty[:nd] if nd >= 0 and init is None else None
+    tau_out = _pheromone(grid, tau, params.tau0, run.col.sigma[0], dirty)
+    return _result(params, t0, bound, ended, tau_out, run)
 
 
 def warm(params: ColonyParams | None = None) -> float:

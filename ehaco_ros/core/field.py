@@ -197,6 +197,7 @@ def geodesic_band(
     slack: float,
     margin: float,
     max_closed: int,
+    clean: bool,
 ) -> tuple:
     """The exact cost to `source` (the goal) on every cell that a path from `target` (the
     start) costing at most (1 + slack) x the optimum + margin can enter, and an
@@ -222,20 +223,23 @@ def geodesic_band(
     first, every cell that is not closed is unreachable (+inf) and the field is exact.
 
     Closed cells store -g in `dist` (-0.0 for the source), so no per-cell state array
-    is needed. Returns (completed, limit, exhausted, closed): completed False if
+    is needed. `dist` needs no +inf fill if it is +inf on every cell (`clean`), as a
+    search that completes leaves it: it resets the cells it wrote (the closed ones and
+    those still queued), so a plan's band costs the cells it reaches and one pass that
+    writes `out`. Returns (completed, limit, exhausted, closed): completed False if
     `stop[0]` was raised (checked every 65536 cells), limit = L (inf if exhausted),
     exhausted True if every value is exact, closed the number of cells with an exact
     value that the search closed. Once more than `max_closed` cells are closed the search
     gives up: (False, inf, False, -1), `out` not written (a caller that can compute the
     field otherwise does it then: `geodesic_sweep` costs less than closing a large share
-    of a grid).
+    of a grid). Only a completed search leaves `dist` +inf on every cell.
     """
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
     wp = grid.wp
     n = lmask.shape[0]
-    if not fill_inf(dist, stop):
+    if not clean and not fill_inf(dist, stop):
         return False, np.inf, False, 0
     off = offsets(wp)
     # f grows by at most the move cost + 1 step of h per relaxation
@@ -254,6 +258,9 @@ def geodesic_band(
     size[bucket & ring_mask] = 1
     pending = 1
     done = 0
+    closed = 0  # cells closed now (a closed cell that re-opens is no longer)
+    # every cell as it closes (a re-closed one again): the output pass's exact values
+    shut = np.empty(min(n, 1 << 16), dtype=np.int32)
     stop_at = np.inf
     while pending > 0:
         if bucket > stop_at:
@@ -271,8 +278,12 @@ def geodesic_band(
                 continue
             dist[u] = -du
             done += 1
+            closed += 1
             if done > max_closed:
                 return False, np.inf, False, -1
+            if done > shut.shape[0]:
+                shut = grow(shut, done)
+            shut[done - 1] = u
             if (done & 65535) == 0 and stop[0] != 0:
                 return False, np.inf, False, 0
             ru = int(u * inv_wp)  # u // wp without a division (exact after the fix-up)
@@ -294,6 +305,8 @@ def geodesic_band(
                 was_closed = math.copysign(1.0, dv) < 0.0
                 if nd >= abs(dv):
                     continue
+                if was_closed:
+                    closed -= 1  # re-opened
                 hv = _octile(ru + DR[k] - tr, cu_ + DC[k] - tc)
                 t = int(nd + hv)
                 dist[v] = nd
@@ -319,24 +332,39 @@ def geodesic_band(
     # The bound is lowered by a relative 1e-9: the float64 sums of the exact values may
     # fall below the real costs by ~1e-12 (relative), and the bound must stay below them.
     shrink = 1.0 - 1e-9
-    closed = 0
-    # One pass over the map, branch-free per cell (selects, which the compiler turns into
-    # vector code): closed cells (open cells have g >= 1, unseen ones +inf) keep -dist,
-    # the other free cells get the bound, blocked ones (and all of them when exhausted) inf
-    bounded = not exhausted
-    for r in range(n // wp):
-        base = r * wp
-        at = float(abs(r - tr))
-        ag = float(abs(r - sr))
-        for c in range(wp):
-            x = base + c
-            d = dist[x]
-            bt = float(abs(c - tc))
-            bg = float(abs(c - sc))
-            lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bg) + diag * min(ag, bg))
-            shut = d <= 0.0
-            closed += shut
-            out[x] = -d if shut else (lb * shrink if free[x] != 0 and bounded else np.inf)
+    # One pass over the map that reads no search state, row by row over column tables,
+    # which the compiler turns into vector code (a band of 284 cells on a 4 M-cell map:
+    # 4.5 ms with the +inf fill, 12.6 ms as one pass reading dist): every free cell gets
+    # the bound, blocked ones (and all of them when exhausted) inf; then the closed cells
+    # (open cells have g >= 1) their exact -dist
+    if exhausted:
+        out[:] = np.inf
+    else:
+        col_t = np.abs(np.arange(wp) - tc).astype(np.float64)
+        col_s = np.abs(np.arange(wp) - sc).astype(np.float64)
+        inf32 = np.float32(np.inf)
+        for r in range(n // wp):
+            base = r * wp
+            at = float(abs(r - tr))
+            ag = float(abs(r - sr))
+            row = out[base : base + wp]
+            row_free = free[base : base + wp]
+            for c in range(wp):
+                bt = col_t[c]
+                bs = col_s[c]
+                lb = max(limit - max(at, bt) - diag * min(at, bt), max(ag, bs) + diag * min(ag, bs))
+                row[c] = np.float32(lb * shrink) if row_free[c] != 0 else inf32
+    for i in range(done):
+        u = shut[i]
+        if dist[u] <= 0.0:  # still closed
+            out[u] = -dist[u]
+    # +inf again on every cell the search wrote: each has an entry in a bucket not yet
+    # processed, or is closed (every entry of a processed bucket closed its cell)
+    for i in range(done):
+        dist[shut[i]] = np.inf
+    for t in range(nr):
+        for i in range(size[t]):
+            dist[ring[t][i]] = np.inf
     return True, limit, exhausted, closed
 
 
@@ -557,7 +585,7 @@ def warm() -> float:
         out = np.empty(n, dtype=np.float32)
         g = grid._replace(hw=hw)
         geodesic_fill(np.empty(n), g, 6, stop, -1, 1.0, 0.0)
-        geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n)
+        geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n, False)
         geodesic_sweep(np.empty(n), g, 6, stop, n)
     heuristic_field(n, wp, 6, True)
     _warm.set()
@@ -581,11 +609,17 @@ class Field(NamedTuple):
 
 
 class ArrayStore(Protocol):
-    """Where a field's per-cell arrays come from and go back to (a `PreparedGrid`)."""
+    """Where a field's per-cell arrays come from and go back to (a `PreparedGrid`), with
+    what each holds (`holds`: +inf on every cell for a scratch that a band search left
+    clean, None if not known)."""
 
     def take_array(self, name: str, dtype: type) -> np.ndarray: ...
 
-    def keep_array(self, name: str, array: np.ndarray, replace: bool = True) -> None: ...
+    def take_filled(self, name: str, dtype: type) -> tuple[np.ndarray, float | None]: ...
+
+    def keep_array(
+        self, name: str, array: np.ndarray, replace: bool = True, holds: float | None = None
+    ) -> None: ...
 
 
 class FieldCache:
@@ -644,16 +678,20 @@ class FieldCache:
                     self.entries.move_to_end(key)
                     return served
         flag = stop if stop is not None else np.zeros(1, dtype=np.uint8)
-        dist = arrays.take_array(FIELD_SCRATCH, np.float64)
+        dist, holds = arrays.take_filled(FIELD_SCRATCH, np.float64)
         values = arrays.take_array(FIELD_VALUES, np.float32)
+        clean = False  # whether dist is left +inf on every cell (by a band search)
         try:
             if band:
-                complete, entry = _band_or_sweep(dist, values, grid, goal, start, flag)
+                complete, entry, clean = _band_or_sweep(
+                    dist, values, grid, goal, start, flag, holds == math.inf
+                )
             else:
                 complete, _ = geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
                 entry = _exact_entry(dist, values) if complete else None
         finally:
-            arrays.keep_array(FIELD_SCRATCH, dist, replace=False)  # scratch: kept for the next
+            # scratch: kept for the next field
+            arrays.keep_array(FIELD_SCRATCH, dist, False, math.inf if clean else None)
         if not complete:
             arrays.keep_array(FIELD_VALUES, values, replace=False)  # unused: serves the next
             return None
@@ -672,14 +710,16 @@ def _band_or_sweep(
     goal: int,
     start: int,
     flag: np.ndarray,
-) -> tuple[bool, tuple]:
-    """(completed, cache entry) of `field`'s band field, or, where the band would close
-    too much of the grid, of the exact field: swept, or filled where the sweeps would
-    not settle soon (the entry None if not completed)."""
+    clean: bool,
+) -> tuple[bool, tuple, bool]:
+    """(completed, cache entry, whether `dist` is left +inf on every cell) of `field`'s
+    band field, or, where the band would close too much of the grid, of the exact field:
+    swept, or filled where the sweeps would not settle soon (the entry None if not
+    completed); `clean`: `dist` is +inf on every cell now."""
     n = grid.lmask.shape[0]
     most = int(BAND_MAX_CLOSED_SHARE * n)
     complete, limit, exact, closed = geodesic_band(
-        dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, most
+        dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, most, clean
     )
     if closed < 0:  # gave up
         rows = n // grid.wp
@@ -689,8 +729,9 @@ def _band_or_sweep(
         )
         if complete and not settled:  # a maze, rooms: the exact fill, whatever it closes
             complete, _ = geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
-        return complete, (_exact_entry(dist, values) if complete else None)
-    return complete, (values, start, limit, bool(exact), int(closed))
+        return complete, (_exact_entry(dist, values) if complete else None), False
+    left_clean = complete and closed >= 0
+    return complete, (values, start, limit, bool(exact), int(closed)), left_clean
 
 
 def _serve(entry: tuple, start: int | None, wp: int) -> Field | None:

@@ -172,6 +172,7 @@ class Schedule(NamedTuple):
     step_factor: float  # adaptive step budget: factor x the arrived ants' mean walk (0 = off)
     optimal: float  # a best cost <= this ends the run (the certified stop; -1 = off)
     stop_at_first: bool  # the first arrival ends the run
+    tau0: float  # the stored pheromone of a cell no deposit has reached (Colony.dirty)
 
 
 class Slot(NamedTuple):
@@ -183,9 +184,14 @@ class Slot(NamedTuple):
     """
 
     stamp: np.ndarray  # int32 (n,)
-    # int64 (1,): the next ant's base; or (2,): and the plan's floor, below which every
-    # stamp is an earlier plan's (a slot kept between plans is never cleared)
+    # int64 (1,): the next ant's base; or (3,): and the plan's floor, below which every
+    # stamp is an earlier plan's (a slot kept between plans is never cleared), and the
+    # cells listed in `seen`
     base: np.ndarray
+    # int32 (n,) with a floor, else empty: the cells whose stamp rose to the floor, in
+    # that order (each once: `walk.note_seen`), so that the plan's visited cells are
+    # counted without a pass over the map
+    seen: np.ndarray
 
 
 class Colony(NamedTuple):
@@ -203,3 +209,7 @@ class Colony(NamedTuple):
     iteration_best: np.ndarray  # float64 (1,): the best cost of the current iteration
     steps: np.ndarray  # int64 (2,): an ant's step budget now, and its hard limit
     first: np.ndarray  # int64 (1,): the first iteration with an arrival, -1 before it
+    # int32 (n,): the cells whose stored tau left the plan's initial value (tau0), in the
+    # order they did, so that the next plan resets only them; dirty[:n_dirty[0]] is set
+    dirty: np.ndarray
+    n_dirty: np.ndarray  # int64 (1,): the cells listed, -1 if any cell may have changed

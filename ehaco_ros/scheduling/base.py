@@ -12,9 +12,8 @@ import time
 from collections import deque
 from collections.abc import Callable
 
-import numpy as np
-
 from ehaco_ros.core import CancelToken, InputError, ParamError
+from ehaco_ros.core.params import PheromoneField
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Pipeline
@@ -77,7 +76,7 @@ class SchedulerBase:
         self._service_token: CancelToken | None = None
         # planner_frequency: (goal generation, re-plans made, time the next one is due)
         self._replan: tuple[int, int, float] | None = None
-        self._last_field: tuple[tuple, np.ndarray] | None = None  # (mask key, pheromone)
+        self._last_field: tuple[tuple, PheromoneField] | None = None  # (mask key, pheromone)
         self._queue: deque[Ticket] = deque()  # service requests waiting for the worker
         self._service_ticket: Ticket | None = None  # the service request planning
         # the topic goal planning: its outcome once answered, watched by the deadline thread

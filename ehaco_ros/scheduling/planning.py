@@ -115,7 +115,7 @@ def _warm_start(
             last_key, prev = last
             if last_key == (snap.map_gen, key) and prev.shape == grid.shape:
                 d = s.pheromone_decay
-                return (1.0 - d) * prev + d * s.colony.tau0
+                return (1.0 - d) * prev.array() + d * s.colony.tau0
         return None
 
     return warm_start

@@ -1,0 +1,66 @@
+"""A plan's stops: the caller's cancel token and the time budget's deadline."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+Callback = Callable[[int, "np.ndarray | None", float], None]  # iteration, best path, cost
+
+
+class CancelToken:
+    """A cancel flag that another thread raises; pass it as `plan(..., cancel=token)`.
+
+    Calling it tells whether it was raised, so it is a `cancel` callable too, but unlike
+    an arbitrary callable the kernels read its flag directly: a raised token stops a
+    walk within 1024 steps and a chunk of iterations before its next iteration.
+    """
+
+    def __init__(self) -> None:
+        self.flag = np.zeros(1, dtype=np.uint8)
+
+    def cancel(self) -> None:
+        """Raise the flag: the plan ends with `stop_reason` "cancelled"."""
+        self.flag[0] = 1
+
+    def __call__(self) -> bool:
+        return bool(self.flag[0])
+
+
+class Clock:
+    """A plan's stops: the caller's `cancel` and the `deadline` (perf_counter seconds),
+    which moves to `reserve` seconds before it once a path exists (for the caller's work
+    on the final path); `first_path` is the iteration callback that notices the path."""
+
+    def __init__(
+        self,
+        deadline: float,
+        cancel: Callable[[], bool] | None,
+        reserve: float,
+        callback: Callback | None,
+    ) -> None:
+        self.deadline, self.cancel, self.reserve, self.callback = (
+            deadline,
+            cancel,
+            reserve,
+            callback,
+        )
+        self.found = math.inf  # the deadline once a path exists
+
+    def stop_now(self) -> str | None:
+        """Why the plan stops now ("cancelled", "time_budget"), or None."""
+        if self.cancel is not None and self.cancel():
+            return "cancelled"
+        if time.perf_counter() >= min(self.deadline, self.found):
+            return "time_budget"
+        return None
+
+    def first_path(self, it: int, path: np.ndarray | None, cost: float) -> None:
+        """The caller's callback, after moving the deadline at the first path."""
+        if path is not None and math.isinf(self.found):
+            self.found = self.deadline - self.reserve
+        if self.callback is not None:
+            self.callback(it, path, cost)
