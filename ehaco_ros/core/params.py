@@ -30,6 +30,30 @@ MAX_THREADS = 256
 DIFFUSION_COMBINE = ("sum", "max")
 
 
+def cost_per_percent(cost_weight: float) -> float:
+    """The one scaling of `cost_weight`: the added cost per unit length per percent of a
+    cell's traversal cost.
+
+    Every weighted cost of a plan is length x (1 + cost_weight x c), c = p / 100 in
+    [0, 1) the traversal cost p in percent (0..99): per unit length inside a cell,
+    1 + `cost_per_percent(w)` x p. The smoothing integrates that along a segment
+    (core/smoothing.py); a grid move runs half in each of its two cells, so the kernels'
+    move cost is STEP x (1 + `cost_per_percent(w)` / 2 x (p_u + p_v)) (`moves.Grid.hw`,
+    set in core/prepared.py): the same model, halved for the mean of two cells.
+
+    Parameters
+    ----------
+    cost_weight : float
+        The move-cost weight w (`ColonyParams.cost_weight`), >= 0.
+
+    Returns
+    -------
+    float
+        w / 100, per percent point (0 = moves cost their length).
+    """
+    return float(cost_weight) / 100.0
+
+
 class InputError(ValueError):
     """A documented, user-facing input error; its message is one line naming the problem."""
 

@@ -19,7 +19,7 @@ import numpy as np
 from ehaco_ros.core.field import Field, FieldCache, geodesic_distances
 from ehaco_ros.core.grid import Cell
 from ehaco_ros.core.moves import Grid, bfs_steps, legal_moves_into, pad
-from ehaco_ros.core.params import InputError
+from ehaco_ros.core.params import InputError, cost_per_percent
 
 PHEROMONE = "pheromone"  # a plan's float64 pheromone (its result's, so taken once)
 
@@ -151,7 +151,8 @@ class PreparedGrid:
         `grid` when the weight is 0 or there is no traversal cost)."""
         if cost_weight == 0.0 or self.cost is None:
             return self.grid
-        return self.grid._replace(cost=self.cost_p, hw=float(cost_weight) / 200.0)
+        # the mean of the move's two cells: hw x (p_u + p_v), half the per-cell scaling
+        return self.grid._replace(cost=self.cost_p, hw=cost_per_percent(cost_weight) / 2.0)
 
     @property
     def cells(self) -> int:

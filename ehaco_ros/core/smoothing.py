@@ -28,6 +28,8 @@ import math
 import numba as nb
 import numpy as np
 
+from ehaco_ros.core.params import cost_per_percent
+
 _JIT = dict(nogil=True, cache=True)
 # Paths longer than this (cells) take `_smooth_indices`' test of clear boxes: on shorter
 # ones, building its table costs more than walking the segments.
@@ -302,7 +304,7 @@ def _cost_args(cost: np.ndarray | None, cost_weight: float, shape: tuple) -> tup
     c = np.ascontiguousarray(cost, dtype=np.uint8)
     if c.shape != shape:
         raise ValueError(f"cost has shape {c.shape}, the mask {shape}")
-    return c, float(cost_weight) / 100.0
+    return c, cost_per_percent(cost_weight)
 
 
 def smooth_path(
