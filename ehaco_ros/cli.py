@@ -29,7 +29,7 @@ import numpy as np
 
 from ehaco_ros.core import ColonyParams, InputError, PlanResult
 from ehaco_ros.core.colony import available_cores
-from ehaco_ros.core.params import GEODESIC_EPSILON, kind_of, range_text
+from ehaco_ros.core.params import kind_of, range_text
 from ehaco_ros.core.variants import params_for
 from ehaco_ros.maps import LoadedMap, load_map
 from ehaco_ros.pipeline import (
@@ -46,18 +46,16 @@ from ehaco_ros.pipeline import (
 )
 from ehaco_ros.png import require_matplotlib, write_png
 from ehaco_ros.safe_io import clean, short
-from ehaco_ros.settings import PARAMETERS, SPECS, Settings, read_params_file
+from ehaco_ros.settings import (
+    GEODESIC_PLAN_DEFAULTS,
+    NODE_PARAMETERS,
+    SPECS,
+    Settings,
+    default_values,
+    read_params_file,
+)
 
 EXIT_FOUND, EXIT_NO_PATH, EXIT_INPUT = 0, 1, 2
-
-# What a plan with `--heuristic geodesic` defaults to, unless an option says otherwise:
-# the geodesic epsilon, the certified stop (the field at the start is the optimum) and the
-# wider merge, which meets it sooner.
-GEODESIC_PLAN_DEFAULTS: dict[str, object] = {
-    "epsilon": GEODESIC_EPSILON,
-    "stop_at_optimum": True,
-    "merge_neighbours": True,
-}
 
 
 def _geodesic_options() -> str:
@@ -139,22 +137,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# The node's map and robot parameters that the CLI takes, with the CLI's own defaults
-# (the core's: no robot radius, no goal tolerance) where no --params-file gives them.
-CLI_NODE_DEFAULTS: dict[str, object] = {
-    "allow_unknown": False,
-    "inflate_unknown": False,
-    "occupied_threshold": 65,
-    "robot_radius": 0.0,
-    "inflation_radius": MaskOptions.inflation_radius,
-    "cost_scaling_factor": MaskOptions.cost_scaling_factor,
-    "goal_tolerance": 0.0,
-}
+CORE_GOAL_TOLERANCE = 0.0  # Pipeline.plan_cells' goal_tolerance default: none
+
+
+def cli_node_defaults() -> dict[str, object]:
+    """The node's map and robot parameters that the CLI takes (`Spec.cli` in the table),
+    with the CLI's defaults where no --params-file gives them.
+
+    The CLI plans with the core's defaults where the core has one, not the node's: the
+    pipeline's `MaskOptions` (a point robot: grid files are in cells) and no goal
+    tolerance (a blocked goal is an error, `Pipeline.plan_cells`' default); else the
+    node's (the table's).
+
+    Returns
+    -------
+    dict
+        Parameter name -> the CLI's default, in the table's order.
+    """
+    core = {**dataclasses.asdict(MaskOptions()), "goal_tolerance": CORE_GOAL_TOLERANCE}
+    return {s.name: core.get(s.name, s.default) for s in NODE_PARAMETERS if s.cli}
 
 
 def add_node_options(group: argparse._ArgumentGroup) -> None:
-    """Add one option per `CLI_NODE_DEFAULTS` parameter, from its declaration in the parameter
-    table (`ehaco_ros.settings`).
+    """Add one option per parameter of `cli_node_defaults`, from its declaration in the
+    parameter table (`ehaco_ros.settings`).
 
     A bool is a switch; any other is a value with default None, so that a value given
     overrides the --params-file's.
@@ -164,7 +170,7 @@ def add_node_options(group: argparse._ArgumentGroup) -> None:
     group : argparse._ArgumentGroup
         Where the options go.
     """
-    for name, default in CLI_NODE_DEFAULTS.items():
+    for name, default in cli_node_defaults().items():
         spec, flag = SPECS[name], "--" + name.replace("_", "-")
         if isinstance(default, bool):
             group.add_argument(flag, action="store_true", help=spec.description)
@@ -255,7 +261,7 @@ def node_settings(args: argparse.Namespace) -> Settings | None:
     """
     if args.params_file is None:
         return None
-    values = {s.name: s.default for s in PARAMETERS}
+    values = default_values()
     try:
         values.update(read_params_file(args.params_file))
     except InputError:
@@ -344,7 +350,7 @@ def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> 
     """The pipeline's mask options from the CLI's map and robot options.
 
     Each option given is checked against its declaration; those not given come from the
-    node's `settings` (--params-file), else `CLI_NODE_DEFAULTS`.
+    node's `settings` (--params-file), else `cli_node_defaults()`.
 
     Parameters
     ----------
@@ -362,8 +368,9 @@ def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> 
     InputError
         For a value outside its range (one line naming the option).
     """
+    defaults = cli_node_defaults()
     given = {}
-    for name in CLI_NODE_DEFAULTS:
+    for name in defaults:
         v = getattr(args, name)
         if v is None or v is False:  # not given (a switch can only switch on)
             continue
@@ -371,13 +378,13 @@ def mask_options(args: argparse.Namespace, settings: Settings | None = None) -> 
         if why:
             raise InputError(f"--{name.replace('_', '-')} {v!r} {why}")
         given[name] = v
-    given.pop("goal_tolerance", None)
+    masks = {f.name for f in dataclasses.fields(MaskOptions)}  # goal_tolerance is not one
     base = (
         settings.mask_options()
         if settings is not None
-        else MaskOptions(**{k: v for k, v in CLI_NODE_DEFAULTS.items() if k != "goal_tolerance"})
+        else MaskOptions(**{k: v for k, v in defaults.items() if k in masks})
     )
-    return dataclasses.replace(base, **given)
+    return dataclasses.replace(base, **{k: v for k, v in given.items() if k in masks})
 
 
 def _user_point(m: LoadedMap, xy: tuple[float, float]) -> list:
@@ -540,7 +547,7 @@ def _plan(args: argparse.Namespace) -> int:
     options = mask_options(args, settings)
     tolerance = args.goal_tolerance
     if tolerance is None:
-        tolerance = settings.goal_tolerance if settings is not None else 0.0
+        tolerance = settings.goal_tolerance if settings is not None else CORE_GOAL_TOLERANCE
     smooth = args.smooth
     if smooth is None:
         smooth = settings.smoothing if settings is not None else False

@@ -3,11 +3,14 @@ the reader of ROS 2 parameter files.
 
 The colony's parameters are not declared here: their defaults, ranges, choices and
 help come from `ehaco_ros.core.params.ColonyParams`' field declarations, with the
-node's own defaults on top (`NODE_COLONY_DEFAULTS`: geodesic d, its epsilon, a time
-budget, a traversal cost, the certified stop). The node's own parameters (map, robot,
-publishing) are declared below. From this table come the node's declarations
-(`ehaco_ros.ros.parameters`), config/planner.yaml (`planner_yaml`, checked by a test)
-and the file CLI's `--params-file` (`read_params_file`).
+node's own defaults on top (`NODE_COLONY_DEFAULTS`: geodesic d with its companions
+`GEODESIC_PLAN_DEFAULTS`, a time budget, a traversal cost). The node's own parameters
+(map, robot, publishing) are declared below, the map and robot ones at the pipeline's
+defaults (`MaskOptions`) unless the node's differ. From this table come the node's
+declarations (`ehaco_ros.ros.parameters`), config/planner.yaml (`planner_yaml`, checked
+by a test), docs/NODE.md's table (`parameters_table`), the file CLI's map and robot
+options (`Spec.cli`) and its `--params-file` (`read_params_file`), and the Settings
+snapshot (`Settings.from_values`).
 """
 
 from __future__ import annotations
@@ -48,6 +51,10 @@ class Spec:
     lo_open, hi_open : bool
         The range excludes `lo` / `hi`. ROS ranges are closed, so the node's on-set
         check refuses the open end.
+    cli : bool
+        The file CLI takes it as an option ``--name`` (`ehaco_ros.cli.add_node_options`),
+        with the core's default there (`ehaco_ros.cli.cli_node_defaults`). The colony's
+        parameters are the CLI's options from ColonyParams' declarations.
     """
 
     name: str
@@ -60,6 +67,7 @@ class Spec:
     colony: bool = False
     lo_open: bool = False  # the range excludes lo (ROS ranges are closed: the on-set
     hi_open: bool = False  # check refuses it)
+    cli: bool = False
 
     def range_text(self) -> str:
         """The allowed values as text.
@@ -121,16 +129,24 @@ class Spec:
         return None
 
 
-# The node's defaults for colony parameters where they differ from ColonyParams': robots
-# plan with the geodesic d, a time budget (Smac2D's max_planning_time default) and a
-# traversal cost that keeps them off obstacles (Smac's cost_travel_multiplier default).
-NODE_COLONY_DEFAULTS: dict[str, object] = {
-    "heuristic": "geodesic",
+# What goes with the geodesic d wherever it is chosen (the node's default; the CLI's
+# `--heuristic geodesic`, unless an option says otherwise): its epsilon, the certified
+# stop (the field at the start is the optimum's cost) and the wider merge, which meets it
+# sooner.
+GEODESIC_PLAN_DEFAULTS: dict[str, object] = {
     "epsilon": GEODESIC_EPSILON,
-    "cost_weight": 2.0,
-    "time_budget": 2.0,
     "stop_at_optimum": True,
     "merge_neighbours": True,
+}
+
+# The node's one layer of colony defaults over ColonyParams' (the paper's): robots plan
+# with the geodesic d, a traversal cost that keeps them off obstacles (Smac's
+# cost_travel_multiplier default) and a time budget (Smac2D's max_planning_time default).
+NODE_COLONY_DEFAULTS: dict[str, object] = {
+    "heuristic": "geodesic",
+    **GEODESIC_PLAN_DEFAULTS,
+    "cost_weight": 2.0,
+    "time_budget": 2.0,
     "seed": -1,
 }
 
@@ -180,11 +196,20 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
         "subscribe robot_pose_topic transient local (as AMCL publishes); false = volatile",
         read_only=True,
     ),
-    Spec("occupied_threshold", 65, "a cell with value >= this (percent) is an obstacle", 1, 100),
-    Spec("allow_unknown", False, "plan through unknown (-1) cells"),
+    # The map and robot parameters: the pipeline's defaults (MaskOptions, also the
+    # CLI's) unless the node's own differ.
+    Spec(
+        "occupied_threshold",
+        MaskOptions.occupied_threshold,
+        "a cell with value >= this (percent) is an obstacle",
+        1,
+        100,
+        cli=True,
+    ),
+    Spec("allow_unknown", MaskOptions.allow_unknown, "plan through unknown (-1) cells", cli=True),
     Spec(
         "map_is_costmap",
-        False,
+        MaskOptions.costmap,
         "the map is a Nav2 costmap as an OccupancyGrid (0..100, 99 inscribed, 100 lethal, "
         "-1 unknown): plan on its own values, 99 and 100 blocked, 1..98 the traversal cost, "
         "nothing inflated again (occupied_threshold, robot_radius, inflation_radius, "
@@ -192,26 +217,38 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
     ),
     Spec(
         "inflate_unknown",
-        False,
+        MaskOptions.inflate_unknown,
         "inflate blocked unknown cells by robot_radius and the inflation cost, as lethal "
         "ones (false: Nav2's inflation layer default, only known obstacles are inflated)",
+        cli=True,
     ),
-    Spec("robot_radius", 0.1, "robot radius in m: obstacles are inflated by this disc", 0.0, 100.0),
+    # The node's own: costmap_2d's robot_radius default (the pipeline's is a point robot)
+    Spec(
+        "robot_radius",
+        0.1,
+        "robot radius in m: obstacles are inflated by this disc",
+        0.0,
+        100.0,
+        cli=True,
+    ),
     Spec(
         "inflation_radius",
-        0.55,
+        MaskOptions.inflation_radius,
         "m: cells this close to an obstacle carry Nav2's inflation cost (costmap_2d's "
         "inflation_radius; inscribed radius = robot_radius); used when cost_weight > 0",
         0.0,
         100.0,
+        cli=True,
     ),
     Spec(
         "cost_scaling_factor",
-        3.0,
+        MaskOptions.cost_scaling_factor,
         "1/m: inflation cost 252 exp(-factor (d - robot_radius)), as costmap_2d",
         0.0,
         1e6,
+        cli=True,
     ),
+    # The node's own: NavFn's default (the pipeline's is none)
     Spec(
         "goal_tolerance",
         0.5,
@@ -219,6 +256,7 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
         "within this distance (topic goals; make_plan uses the request's tolerance)",
         0.0,
         1e6,
+        cli=True,
     ),
     Spec(
         "smoothing",
@@ -390,8 +428,31 @@ def colony_specs() -> tuple[Spec, ...]:
     return tuple(out)
 
 
-PARAMETERS: tuple[Spec, ...] = NODE_PARAMETERS + colony_specs()
+def parameters() -> tuple[Spec, ...]:
+    """Every parameter of the node: its own (`NODE_PARAMETERS`), then the colony's.
+
+    Returns
+    -------
+    tuple of Spec
+        `NODE_PARAMETERS` + `colony_specs()`; `PARAMETERS` is this at import.
+    """
+    return NODE_PARAMETERS + colony_specs()
+
+
+PARAMETERS: tuple[Spec, ...] = parameters()
 SPECS = {s.name: s for s in PARAMETERS}
+
+
+def default_values() -> dict[str, object]:
+    """Every parameter at the node's default, by name (the input of `Settings.from_values`
+    for the node's defaults, and the base under a parameters file).
+
+    Returns
+    -------
+    dict
+        Name -> default, in `PARAMETERS` order.
+    """
+    return {s.name: s.default for s in PARAMETERS}
 
 
 def _yaml_entry(s: Spec) -> str:
@@ -439,8 +500,10 @@ def planner_yaml(header: str) -> str:
 class Settings:
     """A consistent snapshot of every parameter; a plan uses the one current at its start.
 
-    Build it with `from_values`, which validates. Distances are metres (the node plans on
-    metric maps), rates in Hz, periods in seconds; see docs/NODE.md for each parameter.
+    Build it with `from_values`, which validates. One field per parameter of the node that
+    is not read-only, of its Spec's type (the read-only ones are read once at start); the
+    colony's are in `colony`. Distances are metres (the node plans on metric maps), rates
+    in Hz, periods in seconds; see docs/NODE.md for each parameter.
 
     Attributes
     ----------
@@ -540,10 +603,13 @@ class Settings:
         ------
         ParamError
             One line naming the bad parameter: a string not among its choices, an
-            invalid colony value (`ColonyParams.validate`), or a non-finite distance,
-            rate or decay.
+            invalid colony value (`ColonyParams.validate`), or a non-finite double of the
+            node (a distance, rate, period or decay).
         KeyError
             If a parameter is missing from `values`.
+        TypeError
+            If a node parameter that is not read-only has no Settings field (a new
+            node parameter of the table needs one; a colony parameter does not).
         """
         for s in PARAMETERS:
             v = values[s.name]
@@ -552,20 +618,12 @@ class Settings:
         kw = {s.name: values[s.name] for s in PARAMETERS if s.colony}
         kw["seed"] = None if int(kw["seed"]) < 0 else int(kw["seed"])
         colony = ColonyParams(**kw).validate()
-        for name in (
-            "robot_radius",
-            "inflation_radius",
-            "cost_scaling_factor",
-            "goal_tolerance",
-            "pheromone_decay",
-            "planner_frequency",
-        ):
-            if not math.isfinite(float(values[name])):
-                raise ParamError(f"{name}={short(values[name])}: must be finite")
-        node = {s.name: values[s.name] for s in PARAMETERS if not s.colony}
-        node.pop("autostart")
-        node.pop("robot_pose_topic")
-        node.pop("robot_pose_transient_local")
+        own = [s for s in PARAMETERS if not s.colony]
+        for s in own:
+            if isinstance(s.default, float) and not math.isfinite(float(values[s.name])):
+                raise ParamError(f"{s.name}={short(values[s.name])}: must be finite")
+        # the read-only parameters are the node's start-up ones, read once, not a plan's
+        node = {s.name: values[s.name] for s in own if not s.read_only}
         return Settings(colony=colony, **node)
 
 

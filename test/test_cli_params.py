@@ -29,7 +29,7 @@ from test.nondefault import NON_DEFAULT
 RES = 0.1
 START, GOAL = (15, 5), (15, 35)  # (row, col); the goal cell is an obstacle
 
-#: the CLI's defaults of the node's map and robot keys (cli.CLI_NODE_DEFAULTS, written out)
+#: the CLI's defaults of the node's map and robot keys (cli.cli_node_defaults(), written out)
 CLI_DEFAULTS = {
     "occupied_threshold": 65,
     "allow_unknown": False,

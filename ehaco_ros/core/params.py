@@ -310,17 +310,19 @@ class ColonyParams:
         choices=("A", "B"),
     )
 
-    @staticmethod
-    def fields_info() -> tuple[dataclasses.Field, ...]:
+    @classmethod
+    def fields_info(cls) -> tuple[dataclasses.Field, ...]:
         """Every field with its declaration.
 
         Returns
         -------
         tuple of dataclasses.Field
             In declaration order; `field.metadata` holds help, lo, hi, lo_open, hi_open,
-            choices, cli and negatable.
+            choices, cli and negatable. The node's parameters, its YAML and docs table
+            and the CLI's colony options derive from them, so a new field declared with
+            `param` is one line.
         """
-        return dataclasses.fields(ColonyParams)
+        return dataclasses.fields(cls)
 
     def validate(self) -> ColonyParams:
         """Check every field against its declaration.

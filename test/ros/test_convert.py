@@ -20,6 +20,7 @@ from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome, from_label
 from ehaco_ros.ros import convert
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings
+from ehaco_ros.settings import default_values
 
 
 def grid(h=4, w=6, res=0.5, origin=(1.0, -2.0, 0.0), frame="map") -> MapGrid:
@@ -233,7 +234,7 @@ def test_config_yaml_matches_the_declared_defaults():
 
 
 def test_defaults_are_in_range_and_valid():
-    values = {s.name: s.default for s in PARAMETERS}
+    values = default_values()
     s = Settings.from_values(values)
     for spec in PARAMETERS:
         if spec.lo is not None:
@@ -259,7 +260,7 @@ def test_defaults_are_in_range_and_valid():
     "name, value", [("rho", 1.0), ("q", 0.0), ("algorithm", "x"), ("epsilon", 0.0)]
 )
 def test_settings_refuse_bad_values(name, value):
-    values = {s.name: s.default for s in PARAMETERS}
+    values = default_values()
     values[name] = value
     with pytest.raises(ValueError, match=name):
         Settings.from_values(values)

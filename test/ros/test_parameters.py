@@ -12,11 +12,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from ehaco_ros.core import ColonyParams, ParamError
 from ehaco_ros.ros import parameters
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
-from ehaco_ros.settings import NODE_PARAMETERS
-
-
-def defaults() -> dict[str, object]:
-    return {s.name: s.default for s in PARAMETERS}
+from ehaco_ros.settings import NODE_PARAMETERS, default_values
 
 
 def test_the_module_exports_the_settings_table():
@@ -120,7 +116,7 @@ def test_values_at_the_closed_ends_pass():
     "name, value", [("ants", 0), ("rho", 1.0), ("threads", 257), ("heuristic", "manhattan")]
 )
 def test_settings_refuse_a_colony_value_out_of_range(name, value):
-    values = defaults()
+    values = default_values()
     values[name] = value
     with pytest.raises(ParamError, match=name):
         Settings.from_values(values)
@@ -128,18 +124,18 @@ def test_settings_refuse_a_colony_value_out_of_range(name, value):
 
 @pytest.mark.parametrize("name", ["robot_radius", "goal_tolerance", "planner_frequency"])
 def test_settings_refuse_a_non_finite_node_value(name):
-    values = defaults()
+    values = default_values()
     values[name] = float("inf")
     with pytest.raises(ParamError, match=f"{name}=inf: must be finite"):
         Settings.from_values(values)
 
 
-def test_settings_of_the_defaults():
-    s = Settings.from_values(defaults())
+def test_settings_of_the_default_values():
+    s = Settings.from_values(default_values())
     assert s.colony.seed is None  # -1: a new seed per plan
     assert s.mask_options().robot_radius == SPECS["robot_radius"].default
     assert s.memory_budget_mb > 0  # 0 = the default share of the machine's memory
-    values = defaults()
+    values = default_values()
     values["seed"] = 7
     values["max_memory_mb"] = 123
     s = Settings.from_values(values)
