@@ -15,12 +15,13 @@ snapshot (`Settings.from_values`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from ehaco_ros.core import ColonyParams, ParamError
-from ehaco_ros.core.params import GEODESIC_EPSILON
+from ehaco_ros.core.params import GEODESIC_EPSILON, range_text
 from ehaco_ros.pipeline import MaskOptions, default_memory_budget_mb
 from ehaco_ros.safe_io import short
 
@@ -83,8 +84,7 @@ class Spec:
         if self.lo is None:
             return ""
         if self.lo_open or self.hi_open:
-            left, right = "(" if self.lo_open else "[", ")" if self.hi_open else "]"
-            return f"{left}{self.lo:g}, {self.hi:g}{right}"
+            return range_text(dataclasses.asdict(self))  # as ColonyParams' help says it
         return f"[{self.lo:g} .. {self.hi:g}]"
 
     def problem(self, value: object) -> str | None:
@@ -567,18 +567,13 @@ class Settings:
         Returns
         -------
         MaskOptions
+            Each field the Settings field of its name (`costmap` from map_is_costmap):
             occupied_threshold, allow_unknown, robot_radius, inflation_radius,
-            cost_scaling_factor, inflate_unknown and map_is_costmap.
+            cost_scaling_factor, inflate_unknown.
         """
-        return MaskOptions(
-            self.occupied_threshold,
-            self.allow_unknown,
-            self.robot_radius,
-            self.inflation_radius,
-            self.cost_scaling_factor,
-            self.inflate_unknown,
-            self.map_is_costmap,
-        )
+        names = {f.name: f.name for f in dataclasses.fields(MaskOptions)}
+        names["costmap"] = "map_is_costmap"
+        return MaskOptions(**{k: getattr(self, v) for k, v in names.items()})
 
     @property
     def memory_budget_mb(self) -> int:

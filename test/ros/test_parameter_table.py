@@ -19,6 +19,7 @@ from ehaco_ros.core.params import param
 from ehaco_ros.pipeline import MaskOptions
 from ehaco_ros.ros.parameters import descriptor
 from ehaco_ros.settings import Settings, Spec
+from test.nondefault import NON_DEFAULT
 
 
 @dataclass(frozen=True)
@@ -122,3 +123,11 @@ def test_settings_fields_are_the_run_time_node_parameters_with_their_types():
     fields = {f.name: f.type for f in dataclasses.fields(Settings) if f.name != "colony"}
     own = [s for s in settings.NODE_PARAMETERS if not s.read_only]
     assert fields == {s.name: type(s.default).__name__ for s in own}
+
+
+def test_mask_options_take_each_field_from_the_settings_field_of_its_name():
+    s = Settings.from_values({**settings.default_values(), **NON_DEFAULT})
+    got = dataclasses.asdict(s.mask_options())
+    want = {k: NON_DEFAULT[k] for k in got if k != "costmap"}
+    assert got == {**want, "costmap": NON_DEFAULT["map_is_costmap"]}
+    assert got != dataclasses.asdict(Settings.from_values(settings.default_values()).mask_options())
