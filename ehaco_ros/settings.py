@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ehaco_ros.core import ColonyParams, ParamError
-from ehaco_ros.core.params import GEODESIC_EPSILON, range_text
+from ehaco_ros.core.params import GEODESIC_EPSILON, range_text, type_problem
 from ehaco_ros.pipeline import MaskOptions, default_memory_budget_mb
 from ehaco_ros.safe_io import short
 
@@ -103,18 +103,9 @@ class Spec:
             for a double, a bool is never a number), a string must be one of the
             choices, a number must be finite and in the range.
         """
-        d = self.default
-        if isinstance(d, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(d, int):
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        elif isinstance(d, float):
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        else:
-            ok = isinstance(value, str)
-        if not ok:
-            kinds = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
-            return f"must be {kinds[type(d)]}"
+        why = type_problem(type(self.default).__name__, value)
+        if why:
+            return why
         if self.choices and value not in self.choices:
             return f"must be one of {', '.join(self.choices)}"
         if self.lo is not None:

@@ -76,23 +76,50 @@ def range_text(m: dict) -> str:
     return f"{left}{m['lo']:g}, {m['hi']:g}{right}"
 
 
-def check_value(f: dataclasses.Field, v: object) -> str | None:
-    """Why `v` is not a valid value of field `f` (None if it is), from its declaration."""
-    m, kind = f.metadata, kind_of(f)
+def type_problem(kind: str, v: object) -> str | None:
+    """Why `v` is not of a parameter's type, for ColonyParams' fields and the node's table.
+
+    Parameters
+    ----------
+    kind : {"bool", "int", "int?", "float", "str"}
+        The type (`kind_of`); "int?" is an int or None. An integer is taken for a
+        float; a bool is never a number.
+    v : object
+        The value.
+
+    Returns
+    -------
+    str or None
+        None if `v` is of that type, else the reason, e.g. "must be an integer".
+    """
     if kind == "bool":
         return None if isinstance(v, (bool, np.bool_)) else "must be true or false"
     if kind == "str":
-        return None if v in m["choices"] else f"must be one of {', '.join(m['choices'])}"
+        return None if isinstance(v, str) else "must be a string"
     if kind == "int?" and v is None:
         return None
-    if kind in ("int", "int?"):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            return "must be an integer" + (" or None" if kind == "int?" else "")
-    elif isinstance(v, (bool, np.bool_)) or not isinstance(
-        v, (int, float, np.floating, np.integer)
-    ):
+    if isinstance(v, (bool, np.bool_)):
+        ok = False
+    elif kind in ("int", "int?"):
+        ok = isinstance(v, (int, np.integer))
+    else:
+        ok = isinstance(v, (int, float, np.floating, np.integer))
+    if ok:
+        return None
+    if kind == "float":
         return "must be a number"
-    elif not math.isfinite(v):
+    return "must be an integer" + (" or None" if kind == "int?" else "")
+
+
+def check_value(f: dataclasses.Field, v: object) -> str | None:
+    """Why `v` is not a valid value of field `f` (None if it is), from its declaration."""
+    m, kind = f.metadata, kind_of(f)
+    if kind == "str":
+        return None if v in m["choices"] else f"must be one of {', '.join(m['choices'])}"
+    why = type_problem(kind, v)
+    if why or kind == "bool" or v is None:
+        return why
+    if kind == "float" and not math.isfinite(v):
         return "must be finite"
     lo, hi = m["lo"], m["hi"]
     if lo is not None and (v < lo or (m["lo_open"] and v == lo)):

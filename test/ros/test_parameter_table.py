@@ -15,7 +15,7 @@ import pytest
 
 from ehaco_ros import cli, settings
 from ehaco_ros.core import ColonyParams, InputError
-from ehaco_ros.core.params import param
+from ehaco_ros.core.params import check_value, kind_of, param
 from ehaco_ros.pipeline import MaskOptions
 from ehaco_ros.ros.parameters import descriptor
 from ehaco_ros.settings import Settings, Spec
@@ -131,3 +131,15 @@ def test_mask_options_take_each_field_from_the_settings_field_of_its_name():
     want = {k: NON_DEFAULT[k] for k in got if k != "costmap"}
     assert got == {**want, "costmap": NON_DEFAULT["map_is_costmap"]}
     assert got != dataclasses.asdict(Settings.from_values(settings.default_values()).mask_options())
+
+
+def test_the_table_and_colony_params_refuse_a_wrong_type_in_the_same_words():
+    wrong = {"bool": 1, "int": 0.5, "float": "x"}
+    checked = 0
+    for f in ColonyParams.fields_info():
+        kind = kind_of(f)
+        if kind in wrong:
+            why = check_value(f, wrong[kind])
+            assert why and settings.SPECS[f.name].problem(wrong[kind]) == why, f.name
+            checked += 1
+    assert checked >= 20
