@@ -31,6 +31,30 @@ MAX_THREADS = 256
 DIFFUSION_COMBINE = ("sum", "max")
 
 
+def cost_per_percent(cost_weight: float) -> float:
+    """The one scaling of `cost_weight`: the added cost per unit length per percent of a
+    cell's traversal cost.
+
+    Every weighted cost of a plan is length x (1 + cost_weight x c), c = p / 100 in
+    [0, 1) the traversal cost p in percent (0..99): per unit length inside a cell,
+    1 + `cost_per_percent(w)` x p. The smoothing integrates that along a segment
+    (core/smoothing.py); a grid move runs half in each of its two cells, so the kernels'
+    move cost is STEP x (1 + `cost_per_percent(w)` / 2 x (p_u + p_v)) (`moves.Grid.hw`,
+    set in core/prepared.py): the same model, halved for the mean of two cells.
+
+    Parameters
+    ----------
+    cost_weight : float
+        The move-cost weight w (`ColonyParams.cost_weight`), >= 0.
+
+    Returns
+    -------
+    float
+        w / 100, per percent point (0 = moves cost their length).
+    """
+    return float(cost_weight) / 100.0
+
+
 class InputError(ValueError):
     """A documented, user-facing input error; its message is one line naming the problem."""
 
@@ -53,23 +77,50 @@ def range_text(m: dict) -> str:
     return f"{left}{m['lo']:g}, {m['hi']:g}{right}"
 
 
-def check_value(f: dataclasses.Field, v: object) -> str | None:
-    """Why `v` is not a valid value of field `f` (None if it is), from its declaration."""
-    m, kind = f.metadata, kind_of(f)
+def type_problem(kind: str, v: object) -> str | None:
+    """Why `v` is not of a parameter's type, for ColonyParams' fields and the node's table.
+
+    Parameters
+    ----------
+    kind : {"bool", "int", "int?", "float", "str"}
+        The type (`kind_of`); "int?" is an int or None. An integer is taken for a
+        float; a bool is never a number.
+    v : object
+        The value.
+
+    Returns
+    -------
+    str or None
+        None if `v` is of that type, else the reason, e.g. "must be an integer".
+    """
     if kind == "bool":
         return None if isinstance(v, (bool, np.bool_)) else "must be true or false"
     if kind == "str":
-        return None if v in m["choices"] else f"must be one of {', '.join(m['choices'])}"
+        return None if isinstance(v, str) else "must be a string"
     if kind == "int?" and v is None:
         return None
-    if kind in ("int", "int?"):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            return "must be an integer" + (" or None" if kind == "int?" else "")
-    elif isinstance(v, (bool, np.bool_)) or not isinstance(
-        v, (int, float, np.floating, np.integer)
-    ):
+    if isinstance(v, (bool, np.bool_)):
+        ok = False
+    elif kind in ("int", "int?"):
+        ok = isinstance(v, (int, np.integer))
+    else:
+        ok = isinstance(v, (int, float, np.floating, np.integer))
+    if ok:
+        return None
+    if kind == "float":
         return "must be a number"
-    elif not math.isfinite(v):
+    return "must be an integer" + (" or None" if kind == "int?" else "")
+
+
+def check_value(f: dataclasses.Field, v: object) -> str | None:
+    """Why `v` is not a valid value of field `f` (None if it is), from its declaration."""
+    m, kind = f.metadata, kind_of(f)
+    if kind == "str":
+        return None if v in m["choices"] else f"must be one of {', '.join(m['choices'])}"
+    why = type_problem(kind, v)
+    if why or kind == "bool" or v is None:
+        return why
+    if kind == "float" and not math.isfinite(v):
         return "must be finite"
     lo, hi = m["lo"], m["hi"]
     if lo is not None and (v < lo or (m["lo_open"] and v == lo)):
@@ -287,17 +338,19 @@ class ColonyParams:
         choices=("A", "B"),
     )
 
-    @staticmethod
-    def fields_info() -> tuple[dataclasses.Field, ...]:
+    @classmethod
+    def fields_info(cls) -> tuple[dataclasses.Field, ...]:
         """Every field with its declaration.
 
         Returns
         -------
         tuple of dataclasses.Field
             In declaration order; `field.metadata` holds help, lo, hi, lo_open, hi_open,
-            choices, cli and negatable.
+            choices, cli and negatable. The node's parameters, its YAML and docs table
+            and the CLI's colony options derive from them, so a new field declared with
+            `param` is one line.
         """
-        return dataclasses.fields(ColonyParams)
+        return dataclasses.fields(cls)
 
     def validate(self) -> ColonyParams:
         """Check every field against its declaration.
