@@ -113,6 +113,7 @@ class Nav2FrontEnd:
         self._to_pose, self._through, self._is_valid = interfaces
         self._slots = {ACTION_TO_POSE: _Slot(), ACTION_THROUGH_POSES: _Slot()}
         self._canceling: set[bytes] = set()  # goals whose cancel was accepted (`_goal_key`)
+        self._early: dict[bytes, tuple] = {}  # `_start_to_pose` of accepted goals, by key
         self._seq = 0
         self._seq_lock = threading.Lock()
         group = ReentrantCallbackGroup()
@@ -189,6 +190,7 @@ class Nav2FrontEnd:
                 ticket, slot.handle, slot.ticket = slot.ticket, None, None
             if ticket is not None:
                 ticket.cancel("the planner was cleaned up")
+        self._early.clear()
         for server in self._servers:
             server.destroy()
         self._servers = []
@@ -228,6 +230,11 @@ class Nav2FrontEnd:
                 old, slot.handle, slot.ticket = slot.ticket, handle, None
             if old is not None:
                 old.cancel("preempted by a new goal")
+            if name == ACTION_TO_POSE:
+                # planning starts now, not once the executor runs the execute callback
+                # (a task it schedules next): the plan overlaps that and the client's
+                # result request
+                self._early[_goal_key(handle)] = self._start_to_pose(handle)
             handle.execute()
 
         return accepted
@@ -240,21 +247,34 @@ class Nav2FrontEnd:
     async def _plan(self, name: str, handle, rid: str, goal: Pose2D, start) -> Report:
         """Plan one request of `handle`'s goal and return its report (PlannerCancelled
         if the goal was replaced or canceled before its request was submitted)."""
+        return await self._planned(name, self._submit(name, handle, rid, goal, start))
+
+    def _submit(self, name: str, handle, rid: str, goal: Pose2D, start) -> tuple:
+        """Submit one request of `handle`'s goal: (its Future, its Ticket), or (its
+        Report, None) when it is not planned (not configured, preempted, canceled)."""
         node, slot = self._node, self._slots[name]
         # as the planner server, which plans on its costmap as it is: a costmap update
         # does not restart a plan in progress (the next goal plans on the new one)
         request = Request(name, rid, goal, start, None, keep_map=True)
         scheduler = node._scheduler
         if scheduler is None:
-            return Report(Outcome.INACTIVE, "the planner is not configured", request)
+            return Report(Outcome.INACTIVE, "the planner is not configured", request), None
         with slot.lock:
             if not slot.current(handle):
-                return Report(Outcome.CANCELLED, "preempted by a new goal", request)
+                return Report(Outcome.CANCELLED, "preempted by a new goal", request), None
             if _goal_key(handle) in self._canceling:
-                return Report(Outcome.CANCELLED, "the goal was canceled", request)
+                return Report(Outcome.CANCELLED, "the goal was canceled", request), None
             future, ticket = node.submit_request(scheduler, request)
             slot.ticket = ticket
-        report = await future
+        return future, ticket
+
+    async def _planned(self, name: str, submitted: tuple) -> Report:
+        """The report of a `_submit`ted request, once planned."""
+        pending, ticket = submitted
+        if ticket is None:
+            return pending
+        report = await pending
+        slot = self._slots[name]
         with slot.lock:
             if slot.ticket is ticket:
                 slot.ticket = None
@@ -306,25 +326,31 @@ class Nav2FrontEnd:
             result.error_msg = "PlannerCancelled: preempted by a new goal"
         return _end(handle.abort, result)
 
-    async def _execute_to_pose(self, handle):
+    def _start_to_pose(self, handle) -> tuple:
+        """A compute_path_to_pose goal checked and, if it holds, submitted: (t0, its
+        `_submit` pair or None, the error code and message if it does not hold)."""
         t0 = time.perf_counter()
-        req, result = handle.request, self._to_pose.Result()
-        unknown = self._to_pose.Result.UNKNOWN
-        result.path.header.frame_id = self._node._map_frame()
+        req, unknown = handle.request, self._to_pose.Result.UNKNOWN
         why = self._planner_id_problem(req.planner_id)
         if why:
-            return self._finish(
-                handle, result, t0, unknown, ACTION_TO_POSE, unknown + INVALID_PLANNER, why
-            )
+            return t0, None, unknown + INVALID_PLANNER, why
         goal, why_goal = self._pose(req.goal, "goal")
         start, why_start = self._start_of(req)
         if goal is None or why_start:
             outcome = "InvalidGoal" if goal is None else "InvalidStart"
-            msg = f"{outcome}: {why_goal or why_start}"
-            return self._finish(handle, result, t0, unknown, ACTION_TO_POSE, unknown, msg)
-        report = await self._plan(
-            ACTION_TO_POSE, handle, self._next_rid(ACTION_TO_POSE), goal, start
-        )
+            return t0, None, unknown, f"{outcome}: {why_goal or why_start}"
+        rid = self._next_rid(ACTION_TO_POSE)
+        return t0, self._submit(ACTION_TO_POSE, handle, rid, goal, start), 0, ""
+
+    async def _execute_to_pose(self, handle):
+        # started when the goal was accepted (`_accepted`), or now
+        started = self._early.pop(_goal_key(handle), None) or self._start_to_pose(handle)
+        t0, submitted, code, msg = started
+        result, unknown = self._to_pose.Result(), self._to_pose.Result.UNKNOWN
+        result.path.header.frame_id = self._node._map_frame()
+        if submitted is None:
+            return self._finish(handle, result, t0, unknown, ACTION_TO_POSE, code, msg)
+        report = await self._planned(ACTION_TO_POSE, submitted)
         code, msg = nav2_error(report, unknown)
         if report.path is not None:
             result.path = report.path.msg()

@@ -23,8 +23,10 @@ Every answer must be a path. Printed: the medians, min
 and max of each, the median of the paired differences (action - make_plan), the
 action's planning_time and the rest of its time (DDS both ways, the goal's acceptance,
 the result request), and the
-target (action median <= make_plan median + 10 ms) with PASS or MISS. Nothing is
-asserted.
+target (action median <= make_plan median + 10 ms) with PASS or MISS, and the same
+bound on the median of the paired differences: the medians of the two samples move
+with the queries' own spread (tens of ms between runs), which the same query's
+difference does not carry. Nothing is asserted.
 
 `--costmap N`: an N x N costmap (`map_is_costmap`, 5 cm cells, a wall with a gap, a
 different cell each time so that no re-publication is ignored) is published on `map`
@@ -39,6 +41,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
 import statistics
 import sys
 import time
@@ -55,7 +58,7 @@ TARGET_S = 0.010  # action median <= make_plan median + this
 def parse_args(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--maps", nargs="+", default=["warehouse"], choices=list(MAPS))
-    ap.add_argument("--pairs", type=int, default=20, help="queries per map (default %(default)s)")
+    ap.add_argument("--pairs", type=int, default=40, help="queries per map (default %(default)s)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the start/goal draw")
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--costmap", type=int, default=0, metavar="N", help="N x N costmap mode")
@@ -125,19 +128,28 @@ def pose_building(k: int = 1500, runs: int = 5) -> str:
 
 
 def bench_map(name: str, args) -> None:
+    from nav_msgs.srv import GetPlan
+    from rclpy.action import ActionClient
+
+    from ehaco_lab.benchmarks import path_floor
+    from ehaco_lab.benchmarks.obstacles import start_floor_server
     from ehaco_lab.testing.dds import Probe, map_queries, pose, start_planner
     from ehaco_lab.testing.nav2 import Nav2Client, fixture_env
 
     yaml_path, min_dist = MAPS[name]
     grid, _free, pairs = map_queries(yaml_path, args.pairs, args.seed, 0.1, min_dist)
     proc = start_planner("-p", f"map_yaml:={yaml_path}", "-p", "seed:=1", env=fixture_env())
+    floor_server = start_floor_server(fixture_env())
     probe = Probe()
     try:
         probe.wait_matched()
         client = Nav2Client(probe)
         client.wait_servers()
+        floor_service = probe.node.create_client(GetPlan, path_floor.SERVICE)
+        floor_action = ActionClient(probe.node, client.to_pose_type, path_floor.ACTION)
+        floor_action.wait_for_server(30)
         tol = float(probe.get("goal_tolerance")["goal_tolerance"])
-        service, action, inside = [], [], []
+        service, action, inside, floor = [], [], [], []
 
         def world(cell):
             x, y = grid.cells_to_world([cell])[0]
@@ -152,12 +164,15 @@ def bench_map(name: str, args) -> None:
             else:
                 action.append(time_action(client, goal, start, args.timeout, inside))
                 service.append(time_service(probe, goal, start, tol))
+            floor.append(time_floor(probe, client, floor_service, floor_action, last_poses[0]))
     except BaseException:
         print(f"the planner's last lines:\n{proc.output_unlocked()}", file=sys.stderr)
         raise
     finally:
         probe.close()
         proc.stop()
+        floor_server.send_signal(signal.SIGINT)
+        floor_server.wait(15)
     diffs = [a - b for a, b in zip(action, service, strict=True)]
     ms = 1e3
     print(f"{name}: {grid.width}x{grid.height} cells, {len(pairs)} queries")
@@ -174,9 +189,19 @@ def bench_map(name: str, args) -> None:
         f"  action: planning_time median {statistics.median(inside) * ms:.1f} ms; the rest "
         f"(DDS, acceptance, result request) median {statistics.median(outside) * ms:.1f} ms"
     )
+    floor_diff = [a - b for b, a in floor]
+    print(
+        f"  the same Paths from a server that does not plan: make_plan median "
+        f"{statistics.median([b for b, _ in floor]) * ms:.1f} ms, the action median "
+        f"{statistics.median([a for _, a in floor]) * ms:.1f} ms, paired difference median "
+        f"{statistics.median(floor_diff) * ms:+.1f} ms (what rclpy's action costs beyond "
+        "a service)"
+    )
     ok = statistics.median(action) <= statistics.median(service) + TARGET_S
     verdict = "PASS" if ok else "MISS"
     print(f"  target: action median <= make_plan median + {TARGET_S * ms:g} ms: {verdict}")
+    paired = "PASS" if statistics.median(diffs) <= TARGET_S else "MISS"
+    print(f"  the same on the paired differences (median <= {TARGET_S * ms:g} ms): {paired}")
     assert all(math.isfinite(x) for x in service + action)
 
 
@@ -234,12 +259,30 @@ def bench_costmap(args) -> None:
     )
 
 
+last_poses = [0]  # the poses of the last make_plan answer
+
+
 def time_service(probe, goal, start, tol: float) -> float:
     """Seconds from a make_plan call to its answer (a path)."""
     t = time.monotonic()
     path = probe.plan_service(goal, start, tol)
+    took = time.monotonic() - t
     assert path.poses, "make_plan found no path"
-    return time.monotonic() - t
+    last_poses[0] = len(path.poses)
+    return took
+
+
+def time_floor(probe, client, service, action, poses: int) -> tuple[float, float]:
+    """(make_plan, action) seconds for a Path of `poses` poses from `path_floor`, timed
+    as `time_service` and `time_action` time the planner's."""
+    from nav_msgs.srv import GetPlan
+
+    t = time.monotonic()
+    probe.call(service, GetPlan.Request(tolerance=float(poses)))
+    took = time.monotonic() - t
+    out = client.plan(action, client.to_pose_type.Goal(planner_id=str(poses)))
+    assert out.accepted and len(out.result.path.poses) == poses
+    return took, out.t_done - out.t_sent
 
 
 def time_action(client, goal, start, timeout: float, inside: list | None = None) -> float:

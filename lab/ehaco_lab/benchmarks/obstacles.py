@@ -224,15 +224,18 @@ def bench_seed(seed: int, n: int, args, folder: Path) -> tuple[list[dict], list[
     return node, ref
 
 
-def start_floor_server() -> subprocess.Popen:
-    """`path_floor` in a process of its own (on this process's DDS domain), once ready."""
+def start_floor_server(env: dict[str, str] | None = None) -> subprocess.Popen:
+    """`path_floor` in a process of its own (on this process's DDS domain, with `env`,
+    else this process's environment), once ready."""
     from ehaco_lab.benchmarks import path_floor
 
+    base = dict(os.environ if env is None else env)
+    path = os.pathsep.join(p for p in (*sys.path, base.get("PYTHONPATH", "")) if p)
     proc = subprocess.Popen(
         [sys.executable, "-m", "ehaco_lab.benchmarks.path_floor"],
         stdout=subprocess.PIPE,
         text=True,
-        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+        env={**base, "PYTHONPATH": path},
     )
     if proc.stdout.readline().strip() != path_floor.READY:
         proc.kill()

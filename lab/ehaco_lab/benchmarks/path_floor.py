@@ -8,7 +8,10 @@ reused as the count) in the frame "map", built as the planner builds its make_pl
 (`convert.path_poses(...).msg(pool)`, poses filled into a pool). A client that times it
 with the planner's pose count measures what a make_plan answer costs beyond planning:
 the request and the answer through DDS, rclpy's conversions of the answer in the server
-and in the client, and both executors. `benchmarks/obstacles.py` starts it.
+and in the client, and both executors. `benchmarks/obstacles.py` starts it. With
+nav2_msgs importable it also serves `path_floor_action` (ComputePathToPose), whose result
+is such a Path of `int(goal.planner_id)` poses, built new as the planner's action
+result is: `benchmarks/nav2_latency.py` compares the two.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import sys
 import numpy as np
 
 SERVICE = "path_floor"
+ACTION = "path_floor_action"  # nav2_msgs/action/ComputePathToPose, when importable
 READY = "path_floor: ready"
 
 
@@ -42,6 +46,22 @@ def main() -> int:
         return resp
 
     node.create_service(GetPlan, SERVICE, answer)
+    try:  # with nav2_msgs (the test fixture): the same Path as an action's result
+        from nav2_msgs.action import ComputePathToPose
+        from rclpy.action import ActionServer
+
+        def execute(handle):
+            result = ComputePathToPose.Result()
+            k = max(0, min(int(handle.request.planner_id or 0), 10**6))
+            points = np.column_stack((np.arange(k) * 0.5, np.arange(k) * 0.25))
+            stamp = node.get_clock().now().to_msg()
+            result.path = convert.path_poses(grid, points, None, stamp).msg()
+            handle.succeed()
+            return result
+
+        ActionServer(node, ComputePathToPose, ACTION, execute_callback=execute)
+    except ImportError:
+        pass
     print(READY, flush=True)
     try:
         rclpy.spin(node)

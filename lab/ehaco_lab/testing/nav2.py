@@ -18,6 +18,7 @@ import ctypes
 import os
 import sys
 import sysconfig
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,13 +142,30 @@ class Nav2Client:
             g.start, g.use_start = start, True
         return g
 
+    def plan(self, client, goal, timeout: float = WAIT) -> ActionOutcome:
+        """Send a goal and, in the same coroutine on the probe's executor, ask for its
+        result as soon as it is accepted (as an action client that only wants the
+        result does); the outcome, timed from the goal sent to the result taken."""
+
+        async def run():
+            handle = await client.send_goal_async(goal)
+            if not handle.accepted:
+                return handle, None
+            return handle, await handle.get_result_async()
+
+        t = time.monotonic()
+        fut = self.probe.executor.create_task(run)
+        _wait(fut, timeout, "a goal's result")
+        handle, r = fut.result()
+        if r is None:
+            return ActionOutcome(False, t_sent=t, t_done=time.monotonic())
+        return ActionOutcome(True, r.status, r.result, t, time.monotonic())
+
     def plan_to_pose(self, goal, start=None, planner_id: str = "", timeout: float = WAIT):
-        handle, t = self.send(self.to_pose, self.to_pose_goal(goal, start, planner_id))
-        return self.result(handle, t, timeout)
+        return self.plan(self.to_pose, self.to_pose_goal(goal, start, planner_id), timeout)
 
     def plan_through(self, goals: list, start=None, planner_id: str = "", timeout=WAIT):
-        handle, t = self.send(self.through, self.through_goal(goals, start, planner_id))
-        return self.result(handle, t, timeout)
+        return self.plan(self.through, self.through_goal(goals, start, planner_id), timeout)
 
     def check_path(self, path):
         req = self.valid_type.Request()
@@ -156,8 +174,7 @@ class Nav2Client:
 
 
 def _wait(fut, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not fut.done():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"no {what} within {timeout} s")
-        time.sleep(0.002)
+    done = threading.Event()
+    fut.add_done_callback(lambda _f: done.set())
+    if not done.wait(timeout):
+        raise AssertionError(f"no {what} within {timeout} s")
