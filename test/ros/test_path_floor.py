@@ -33,3 +33,26 @@ def test_path_floor_answers_with_as_many_poses_as_asked():
         node.destroy_node()
         server.send_signal(signal.SIGINT)
         assert server.wait(15) == 0
+
+
+def test_path_floor_with_nav2_msgs_serves_the_same_path_as_an_action_result():
+    from rclpy.action import ActionClient
+
+    from ehaco_lab.testing.nav2 import fixture_env, import_fixture
+
+    to_pose = import_fixture()[0]
+    server = obstacles.start_floor_server(fixture_env())
+    node = Node("ehaco_test_path_floor_action_client")
+    try:
+        client = ActionClient(node, to_pose, path_floor.ACTION)
+        assert client.wait_for_server(WAIT)
+        sent = client.send_goal_async(to_pose.Goal(planner_id="321"))
+        rclpy.spin_until_future_complete(node, sent, timeout_sec=WAIT)
+        got = sent.result().get_result_async()
+        rclpy.spin_until_future_complete(node, got, timeout_sec=WAIT)
+        path = got.result().result.path
+        assert len(path.poses) == 321 and path.header.frame_id == "map"
+    finally:
+        node.destroy_node()
+        server.send_signal(signal.SIGINT)
+        assert server.wait(15) == 0

@@ -60,7 +60,7 @@ def main() -> int:
             return result
 
         ActionServer(node, ComputePathToPose, ACTION, execute_callback=execute)
-    except ImportError:
+    except (ImportError, ValueError, RuntimeError):  # no nav2_msgs, or no type support
         pass
     print(READY, flush=True)
     try:
