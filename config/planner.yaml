@@ -47,6 +47,8 @@
     planner_frequency: 0.0
     # publish the pheromone field on pheromone_map
     publish_pheromone: true
+    # Hz: at most this many pheromone maps a second; a plan's map due sooner is sent when the period ends, unless a newer plan's replaces it (0 = every plan's at once) [0 .. 100]
+    pheromone_max_rate: 1.0
     # warm-start a re-plan on the same map from the previous pheromone field
     reuse_pheromone: false
     # reuse: initial = (1 - decay) * previous field + decay * tau0 (1 = no reuse) [0 .. 1]

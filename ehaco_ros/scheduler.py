@@ -163,6 +163,7 @@ class Scheduler(SchedulerBase):
         reason : str, optional
             The detail of those answers.
         """
+        self._pheromone.close()
         with self._cond:
             self._stopping = True
             self._raise(self._goal_token)
@@ -556,10 +557,7 @@ class Scheduler(SchedulerBase):
         # The pheromone map last: on a large map converting and sending it takes seconds,
         # which must not delay the path and the outcome (the time budget ends there).
         if current and fresh and settings.publish_pheromone:
-            msg = self._out.pheromone_message(report)
-            with self._lock:
-                if self._current(gen):
-                    self._out.publish_pheromone(msg)
+            self._pheromone.offer(report, gen, settings.pheromone_max_rate)
         return report
 
     # --- the make_plan worker ---------------------------------------------------------

@@ -287,6 +287,14 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
     ),
     Spec("publish_pheromone", True, "publish the pheromone field on pheromone_map"),
     Spec(
+        "pheromone_max_rate",
+        1.0,
+        "Hz: at most this many pheromone maps a second; a plan's map due sooner is sent "
+        "when the period ends, unless a newer plan's replaces it (0 = every plan's at once)",
+        0.0,
+        100.0,
+    ),
+    Spec(
         "reuse_pheromone",
         False,
         "warm-start a re-plan on the same map from the previous pheromone field",
@@ -524,6 +532,8 @@ class Settings:
     planner_frequency : float
         Hz (0 = plan each goal once).
     publish_pheromone, reuse_pheromone : bool
+    pheromone_max_rate : float
+        Hz (0 = no limit).
     pheromone_decay : float
         In [0, 1].
     max_memory_mb : int
@@ -548,6 +558,7 @@ class Settings:
     replan_on_map_update: bool
     planner_frequency: float
     publish_pheromone: bool
+    pheromone_max_rate: float
     reuse_pheromone: bool
     pheromone_decay: float
     max_memory_mb: int

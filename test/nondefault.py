@@ -26,6 +26,7 @@ NON_DEFAULT: dict[str, object] = {
     "replan_on_map_update": False,
     "planner_frequency": 1.5,
     "publish_pheromone": False,
+    "pheromone_max_rate": 4.0,
     "reuse_pheromone": True,
     "pheromone_decay": 0.25,
     "max_memory_mb": 900,

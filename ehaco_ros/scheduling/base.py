@@ -17,6 +17,7 @@ from ehaco_ros.core.params import PheromoneField
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Pipeline
+from ehaco_ros.scheduling.pacing import PheromonePacer
 from ehaco_ros.scheduling.planning import Cancelled, Snapshot, plan_into
 from ehaco_ros.scheduling.requests import (
     TOPIC_SOURCES,
@@ -82,6 +83,15 @@ class SchedulerBase:
         # the topic goal planning: its outcome once answered, watched by the deadline thread
         self._goal_ticket: Ticket | None = None
         self._threads: list[threading.Thread] = []
+        self._pheromone = PheromonePacer(self._send_pheromone, self._out.log)
+
+    def _send_pheromone(self, report: Report, gen: int) -> None:
+        """Build `report`'s pheromone map (off the lock) and publish it if its goal is
+        still the current one (the `PheromonePacer`'s send)."""
+        msg = self._out.pheromone_message(report)
+        with self._lock:
+            if self._current(gen):
+                self._out.publish_pheromone(msg)
 
     # --- readiness ------------------------------------------------------------------
 
