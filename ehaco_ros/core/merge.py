@@ -59,7 +59,30 @@ def add_moves(
     graph (bit m at the cell for move m, OPP[m] at its target); cells are listed in `touched` the
     first time they gain an edge. Returns the new count. One call for many moves: an
     inlined helper with array arguments costs an atomic reference count increment and
-    decrement per call, which took 3.5 x as long as the moves themselves."""
+    decrement per call, which took 3.5 x as long as the moves themselves.
+
+    Parameters
+    ----------
+    moves : ndarray of uint8, shape (n,)
+        The move-union graph: per padded cell, bit m set for move m; updated.
+    log : ndarray of int64
+        Logged moves, cell * 8 + move with the cell a padded flat index.
+    o : int
+        Offset of the first move in `log`.
+    k : int
+        Number of moves to add.
+    wp : int
+        Padded width W + 2, in cells.
+    touched : ndarray of int32
+        The graph's padded flat cells; needs room for nt + 2 * k entries.
+    nt : int
+        Entries of `touched` filled on entry.
+
+    Returns
+    -------
+    int
+        The new count of `touched`.
+    """
     for j in range(o, o + k):
         a = log[j] >> 3
         m = log[j] & 7
@@ -79,7 +102,28 @@ def add_moves(
 def add_path_moves(
     grid: Grid, moves: np.ndarray, path: np.ndarray, n: int, touched: np.ndarray, nt: int
 ) -> tuple:
-    """OR the moves of path[:n] into the move-union graph; returns (touched, nt)."""
+    """OR the moves of path[:n] into the move-union graph; returns (touched, nt).
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map.
+    moves : ndarray of uint8, shape (n,)
+        The move-union graph (bit m per move m), updated.
+    path : ndarray of int32
+        The path as padded flat indices, consecutive cells one move apart.
+    n : int
+        Cells of the path.
+    touched : ndarray of int32
+        The graph's padded flat cells, touched[:nt] filled, each listed once.
+    nt : int
+        Entries of `touched` filled on entry.
+
+    Returns
+    -------
+    tuple of (ndarray of int32, int)
+        `touched` (possibly grown) and its new count.
+    """
     off = offsets(grid.wp)
     log = np.empty(max(n - 1, 0), dtype=np.int64)
     k = np.int64(0)  # see _JIT: a literal 0 would compile add_moves once more
@@ -103,7 +147,24 @@ def widen_union(grid: Grid, moves: np.ndarray, touched: np.ndarray, nt: int) -> 
     of the ants' paths and the best path so far, not only along their moves: a path that
     runs one cell beside the optimum for a stretch, which no single move can repair and
     which ants in open space meet again and again, is repaired in the same iteration.
-    The graph stays symmetric (legal moves are). Returns (touched, nt), grown."""
+    The graph stays symmetric (legal moves are). Returns (touched, nt), grown.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (legal moves in grid.lmask).
+    moves : ndarray of uint8, shape (n,)
+        The move-union graph (bit m per move m), updated.
+    touched : ndarray of int32
+        The graph's padded flat cells, touched[:nt] filled, each listed once.
+    nt : int
+        Entries of `touched` filled on entry.
+
+    Returns
+    -------
+    tuple of (ndarray of int32, int)
+        `touched` (possibly grown) and its new count.
+    """
     off = offsets(grid.wp)
     lmask = grid.lmask
     touched = grow(touched, nt * 9 + 1)
@@ -221,6 +282,30 @@ def merge_paths(
     `col.delta` (all 0 before the iteration's deposits) on the graph's cells only, and
     are reset to 0. Clears the graph. Returns the length of the path written to `out`
     (room for every graph cell), 0 if the goal is not in the graph.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (legal moves, traversal cost, hw).
+    col : Colony
+        The colony: the graph in col.moves, distances in col.delta, moves back in
+        col.parent.
+    touched : ndarray of int32
+        The graph's padded flat cells, touched[:nt] filled, each listed once.
+    nt : int
+        Entries of `touched` filled on entry.
+    start, goal : int
+        Padded flat indices of the start and goal cells.
+    out : ndarray of int32
+        Receives the merged path (padded flat indices, start first).
+    merge_h : ndarray of float32, shape (n,) or (0,)
+        The weighted geodesic cost to the goal per padded cell, in cells of length; empty
+        for the octile distance.
+
+    Returns
+    -------
+    int
+        Cells of the merged path written to out[:m]; 0 if none.
     """
     wp = grid.wp
     off = offsets(wp)

@@ -45,7 +45,18 @@ class Grid(NamedTuple):
 
 
 def pad(free: np.ndarray) -> np.ndarray:
-    """The kernels' layout: a blocked border of one cell, flattened row-major as uint8."""
+    """The kernels' layout: a blocked border of one cell, flattened row-major as uint8.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+
+    Returns
+    -------
+    ndarray of uint8, shape ((H + 2) * (W + 2),)
+        1 = traversable; cell (row, col) at padded flat index (row + 1) * (W + 2) + col + 1.
+    """
     h, w = free.shape
     p = np.zeros((h + 2, w + 2), dtype=np.uint8)
     p[1:-1, 1:-1] = free
@@ -54,6 +65,18 @@ def pad(free: np.ndarray) -> np.ndarray:
 
 @nb.njit(**JIT)
 def offsets(wp: int) -> np.ndarray:
+    """The flat index offset of each of the 8 moves (grid.MOVES order) in the padded layout.
+
+    Parameters
+    ----------
+    wp : int
+        Padded width W + 2, in cells.
+
+    Returns
+    -------
+    ndarray of int64, shape (8,)
+        OFF[k] = DR[k] * wp + DC[k]: padded flat index of the neighbour minus that of the cell.
+    """
     off = np.empty(8, dtype=np.int64)
     for k in range(8):
         off[k] = DR[k] * wp + DC[k]
@@ -62,7 +85,22 @@ def offsets(wp: int) -> np.ndarray:
 
 @nb.njit(**JIT)
 def heuristic(r: int, c: int, gr: int, gc: int, octile: bool) -> float:
-    """d(g, target) in cells: Euclidean, or octile (the exact free-space 8-connected length)."""
+    """d(g, target) in cells: Euclidean, or octile (the exact free-space 8-connected length).
+
+    Parameters
+    ----------
+    r, c : int
+        (row, col) of the cell g.
+    gr, gc : int
+        (row, col) of the target.
+    octile : bool
+        Octile distance if True, else Euclidean.
+
+    Returns
+    -------
+    float
+        The distance in cells (float64).
+    """
     dr = abs(r - gr)
     dc = abs(c - gc)
     if octile:
@@ -75,7 +113,24 @@ def heuristic(r: int, c: int, gr: int, gc: int, octile: bool) -> float:
 def move_cost(k: int, u: int, v: int, cost: np.ndarray, hw: float) -> float:
     """The cost of move k from u to v (see `Grid`): its length, weighted by the mean
     traversal cost of the two cells when hw > 0. (The same expression, in float64, as
-    `path_cost` and the oracle's graph, so that their sums agree to the last bit.)"""
+    `path_cost` and the oracle's graph, so that their sums agree to the last bit.)
+
+    Parameters
+    ----------
+    k : int
+        Move index 0..7 (grid.MOVES order; only straight (k < 4) or diagonal matters).
+    u, v : int
+        Padded flat indices of the move's two cells.
+    cost : ndarray of uint8, shape (n,)
+        Traversal cost per padded cell in percent (0..99); not read when hw = 0.
+    hw : float
+        cost_weight / 200 (0 = the move costs its length).
+
+    Returns
+    -------
+    float
+        The move's cost in cells of length (float64).
+    """
     if hw == 0.0:
         return STEP[k]
     return STEP[k] * (1.0 + hw * (np.float64(cost[u]) + np.float64(cost[v])))
@@ -84,7 +139,26 @@ def move_cost(k: int, u: int, v: int, cost: np.ndarray, hw: float) -> float:
 @nb.njit(**JIT)
 def legal(free: np.ndarray, cur: int, k: int, wp: int, allow_cut: bool) -> bool:
     """Move k from cur is legal: target free and, for a diagonal without corner cutting,
-    both orthogonal side cells free."""
+    both orthogonal side cells free.
+
+    Parameters
+    ----------
+    free : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    cur : int
+        Padded flat index of the move's start.
+    k : int
+        Move index 0..7 (grid.MOVES order).
+    wp : int
+        Padded width W + 2, in cells.
+    allow_cut : bool
+        Allow a diagonal move past a blocked side cell.
+
+    Returns
+    -------
+    bool
+        True if the move is legal.
+    """
     if free[cur + DR[k] * wp + DC[k]] == 0:
         return False
     if k >= 4 and not allow_cut:
@@ -95,7 +169,22 @@ def legal(free: np.ndarray, cur: int, k: int, wp: int, allow_cut: bool) -> bool:
 
 @nb.njit(**JIT)
 def legal_moves(free: np.ndarray, wp: int, allow_cut: bool) -> np.ndarray:
-    """Per padded cell, the bit mask of its legal moves (bit k = move k, see `legal`)."""
+    """Per padded cell, the bit mask of its legal moves (bit k = move k, see `legal`).
+
+    Parameters
+    ----------
+    free : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    allow_cut : bool
+        Allow a diagonal move past a blocked side cell.
+
+    Returns
+    -------
+    ndarray of uint8, shape (n,)
+        Per padded cell, bit k set when move k is legal (0 on blocked and border cells).
+    """
     out = np.empty(free.shape[0], dtype=np.uint8)
     legal_moves_into(free, wp, allow_cut, out)
     return out
@@ -104,7 +193,24 @@ def legal_moves(free: np.ndarray, wp: int, allow_cut: bool) -> np.ndarray:
 @nb.njit(**JIT)
 def legal_moves_into(free: np.ndarray, wp: int, allow_cut: bool, out: np.ndarray) -> None:
     """`legal_moves` into `out` (uint8, one per padded cell), so that the caller allocates
-    it (see `geodesic_fill`: numpy backs large arrays with huge pages)."""
+    it (see `geodesic_fill`: numpy backs large arrays with huge pages).
+
+    Parameters
+    ----------
+    free : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    allow_cut : bool
+        Allow a diagonal move past a blocked side cell.
+    out : ndarray of uint8, shape (n,)
+        Written in place: per padded cell, bit k set when move k is legal.
+
+    Returns
+    -------
+    ndarray of uint8, shape (n,)
+        `out` itself.
+    """
     n = free.shape[0]
     out[:] = 0
     for c in range(wp + 1, n - wp - 1):
@@ -130,7 +236,22 @@ def legal_moves_into(free: np.ndarray, wp: int, allow_cut: bool, out: np.ndarray
 
 @nb.njit(**JIT)
 def cell_path_cost(path: np.ndarray, n: int, wp: int) -> float:
-    """eq (7): the length of path[:n], the sum of its move lengths."""
+    """eq (7): the length of path[:n], the sum of its move lengths.
+
+    Parameters
+    ----------
+    path : ndarray of int, shape (>= n,)
+        Padded flat indices of consecutive cells, each one move from the previous.
+    n : int
+        Number of cells of the path to count.
+    wp : int
+        Padded width W + 2, in cells.
+
+    Returns
+    -------
+    float
+        The length in cells (float64): 1 per straight move, sqrt(2) per diagonal one.
+    """
     cost = 0.0
     for i in range(n - 1):
         d = abs(path[i + 1] - path[i])
@@ -141,7 +262,22 @@ def cell_path_cost(path: np.ndarray, n: int, wp: int) -> float:
 @nb.njit(**JIT)
 def path_cost(grid: Grid, path: np.ndarray, n: int) -> float:
     """eq (7) with the traversal cost: the sum of `move_cost` along path[:n] (its length
-    when grid.hw = 0). The L of eq (2)/(7) and of the deposits Q/L."""
+    when grid.hw = 0). The L of eq (2)/(7) and of the deposits Q/L.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    path : ndarray of int, shape (>= n,)
+        Padded flat indices of consecutive cells, each one move from the previous.
+    n : int
+        Number of cells of the path to count.
+
+    Returns
+    -------
+    float
+        The path's cost in cells of length (float64).
+    """
     wp = grid.wp
     if grid.hw == 0.0:
         return cell_path_cost(path, n, wp)
@@ -160,7 +296,22 @@ def path_cost(grid: Grid, path: np.ndarray, n: int) -> float:
 @nb.njit(**JIT)
 def reaches(lmask: np.ndarray, wp: int, source: int, target: int) -> bool:
     """Whether `target` can be reached from `source` by legal moves (a flood fill that
-    stops at the target; 5 bytes a cell of scratch)."""
+    stops at the target; 5 bytes a cell of scratch).
+
+    Parameters
+    ----------
+    lmask : ndarray of uint8, shape (n,)
+        Per padded cell, the bit mask of its legal moves (see `legal_moves`).
+    wp : int
+        Padded width W + 2, in cells.
+    source, target : int
+        Padded flat indices.
+
+    Returns
+    -------
+    bool
+        True if a sequence of legal moves leads from `source` to `target`.
+    """
     if source == target:
         return True
     n = lmask.shape[0]
@@ -192,6 +343,23 @@ def bfs_steps(free: np.ndarray, wp: int, source: int, allow_cut: bool) -> np.nda
     """Move count from `source` to every cell over legal moves (-1 = unreachable).
 
     The Two-stage ACO scent field (its "1-minus" rule: one unit less per pervasion step).
+
+    Parameters
+    ----------
+    free : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    source : int
+        Padded flat index of the source cell.
+    allow_cut : bool
+        Allow a diagonal move past a blocked side cell.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        Per padded cell, the fewest moves from `source` (straight and diagonal count 1
+        each), -1 where unreachable; all -1 if `source` is blocked.
     """
     n = free.shape[0]
     dist = np.full(n, -1, dtype=np.int64)
@@ -227,6 +395,20 @@ def distance_lookup(blocked: np.ndarray, r2: int, table: np.ndarray) -> np.ndarr
     the lower envelope of the parabolas V(q)^2 + (c - q)^2 (Felzenszwalb and
     Huttenlocher's squared distance transform), O(H x W) whatever r2; 2 bytes a cell of
     scratch. Used for the inflation cost (core.grid.inflation_cost).
+
+    Parameters
+    ----------
+    blocked : ndarray of uint8, shape (H, W)
+        1 = blocked, indexed (row, col); not padded.
+    r2 : int
+        The largest squared distance, in cells squared, looked up exactly.
+    table : ndarray, shape (r2 + 2,)
+        The value per squared distance 0..r2, then the value beyond r2.
+
+    Returns
+    -------
+    ndarray, shape (H, W), of `table`'s dtype
+        table[d2] per cell (row, col), as described above.
     """
     h, w = blocked.shape
     r = int(math.sqrt(float(r2)))  # no cell within r2 lies more than r rows away

@@ -25,7 +25,23 @@ PHEROMONE = "pheromone"  # a plan's float64 pheromone (given back reset, `colony
 
 
 def as_free(free: np.ndarray) -> np.ndarray:
-    """`free` as a bool array, or InputError."""
+    """`free` as a bool array, or InputError.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+
+    Returns
+    -------
+    ndarray of bool, shape (H, W)
+        `free` itself (np.asarray, no copy).
+
+    Raises
+    ------
+    InputError
+        If it is not a 2-D bool array.
+    """
     f = np.asarray(free)
     if f.dtype != bool:
         raise InputError(f"free mask must be a bool array, got dtype {f.dtype}")
@@ -35,12 +51,38 @@ def as_free(free: np.ndarray) -> np.ndarray:
 
 
 def to_index(cell: Cell, w: int) -> int:
-    """(row, col) -> padded flat index on a map of width w."""
+    """(row, col) -> padded flat index on a map of width w.
+
+    Parameters
+    ----------
+    cell : tuple of int
+        (row, col) cell on the map.
+    w : int
+        The map's width W in cells (not padded).
+
+    Returns
+    -------
+    int
+        (row + 1) * (w + 2) + col + 1.
+    """
     return (int(cell[0]) + 1) * (w + 2) + (int(cell[1]) + 1)
 
 
 def to_cells(idx: np.ndarray, w: int) -> np.ndarray:
-    """Padded flat indices -> (n, 2) int64 (row, col)."""
+    """Padded flat indices -> (n, 2) int64 (row, col).
+
+    Parameters
+    ----------
+    idx : ndarray of int, shape (n,)
+        Padded flat indices.
+    w : int
+        The map's width W in cells (not padded).
+
+    Returns
+    -------
+    ndarray of int64, shape (n, 2)
+        (row, col) per index.
+    """
     idx = np.asarray(idx, dtype=np.int64)
     wp = w + 2
     return np.stack([idx // wp - 1, idx % wp - 1], axis=1)
@@ -50,7 +92,25 @@ MAX_COST = 99  # percent: a traversal cost c = p / 100 stays below 1 (100 is let
 
 
 def check_cost(cost: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """`cost` as uint8 (H, W) traversal costs in percent (integers 0..99), or InputError."""
+    """`cost` as uint8 (H, W) traversal costs in percent (integers 0..99), or InputError.
+
+    Parameters
+    ----------
+    cost : ndarray of int, shape (H, W)
+        Traversal cost per cell in percent, indexed (row, col).
+    shape : tuple of int
+        The map's (H, W).
+
+    Returns
+    -------
+    ndarray of uint8, shape (H, W)
+        The costs (no copy if already uint8).
+
+    Raises
+    ------
+    InputError
+        On another shape, a non-integer dtype or a value outside 0..99.
+    """
     c = np.asarray(cost)
     if c.shape != shape:
         raise InputError(f"traversal cost has shape {c.shape}, the map is {shape}")
@@ -104,7 +164,18 @@ class PreparedGrid:
 
     def take_spare(self, key: tuple) -> object | None:
         """The working arrays a finished plan left with `keep_spare(key, ...)`, once (None
-        if there are none for this key, or another plan has them)."""
+        if there are none for this key, or another plan has them).
+
+        Parameters
+        ----------
+        key : tuple
+            What the arrays were kept for (their plan's sizes and options).
+
+        Returns
+        -------
+        object or None
+            The kept arrays, or None.
+        """
         with self._lock:
             if self._spare is None or self._spare[0] != key:
                 return None
@@ -113,7 +184,15 @@ class PreparedGrid:
 
     def keep_spare(self, key: tuple, arrays: object) -> None:
         """Keep one plan's working arrays for the next plan on this grid (one set: a
-        second plan at the same time makes its own; memory.planning_bytes counts both)."""
+        second plan at the same time makes its own; memory.planning_bytes counts both).
+
+        Parameters
+        ----------
+        key : tuple
+            What the arrays are for (`take_spare` matches it).
+        arrays : object
+            The plan's working arrays.
+        """
         with self._lock:
             self._spare = (key, arrays)
 
@@ -122,7 +201,19 @@ class PreparedGrid:
     ) -> None:
         """Keep one per-cell array under `name` for the next `take_array(name, ...)`
         (with `replace` False only if none is kept there). `holds`: the value it holds
-        on every free cell, 0 on every blocked one, if it does (`take_filled`)."""
+        on every free cell, 0 on every blocked one, if it does (`take_filled`).
+
+        Parameters
+        ----------
+        name : str
+            The array's name (e.g. PHEROMONE, field.FIELD_SCRATCH).
+        array : ndarray, shape (cells,)
+            One entry per padded cell.
+        replace : bool, optional
+            Replace an array kept under `name` (default True).
+        holds : float or None, optional
+            The value it holds on every free cell, None (default) if not known.
+        """
         with self._lock:
             if replace or name not in self._arrays:
                 self._arrays[name] = (array, holds)
@@ -135,12 +226,37 @@ class PreparedGrid:
         write of fresh memory is what costs: numpy backs large arrays with huge pages,
         and on a 16 M-cell map faulting in the 320 MB of a first plan's field and
         pheromone took 0.2-0.5 s of that plan.
+
+        Parameters
+        ----------
+        name : str
+            The array's name.
+        dtype : type
+            Its dtype, for a new array.
+
+        Returns
+        -------
+        ndarray, shape (cells,)
+            One entry per padded cell.
         """
         return self.take_filled(name, dtype)[0]
 
     def take_filled(self, name: str, dtype: type) -> tuple[np.ndarray, float | None]:
         """`take_array`, and the value the array holds on every free cell (0 on every
-        blocked one), None if not known (a new array, or one kept without `holds`)."""
+        blocked one), None if not known (a new array, or one kept without `holds`).
+
+        Parameters
+        ----------
+        name : str
+            The array's name.
+        dtype : type
+            Its dtype, for a new array.
+
+        Returns
+        -------
+        tuple of (ndarray, float or None)
+            The array (one entry per padded cell) and the value it holds on every free cell.
+        """
         with self._lock:
             kept = self._arrays.pop(name, None)
         if kept is not None:
@@ -151,7 +267,13 @@ class PreparedGrid:
     def prepare_arrays(self, names: dict[str, type]) -> None:
         """Allocate and write now one array per name (name -> dtype), each for the next
         `take_array` of that name. Called where a map is prepared (the node's map
-        worker)."""
+        worker).
+
+        Parameters
+        ----------
+        names : dict of str to type
+            Array name -> dtype; each array is zero-filled.
+        """
         for name, dtype in names.items():
             a = np.empty(self.cells, dtype=dtype)
             a.fill(0)
@@ -159,12 +281,32 @@ class PreparedGrid:
 
     def prepare_filled(self, name: str, value: float) -> None:
         """Allocate now a float64 array holding `value` on every free cell and 0 on every
-        blocked one, for the next `take_filled(name, ...)` (the pheromone's Step 1)."""
+        blocked one, for the next `take_filled(name, ...)` (the pheromone's Step 1).
+
+        Parameters
+        ----------
+        name : str
+            The array's name (PHEROMONE).
+        value : float
+            The value on every free cell (the pheromone's tau0).
+        """
         self.keep_array(name, np.multiply(self.free_p, float(value), dtype=np.float64), holds=value)
 
     def weighted(self, cost_weight: float) -> Grid:
         """The kernels' view of this grid for plans with `cost_weight` (the unweighted
-        `grid` when the weight is 0 or there is no traversal cost)."""
+        `grid` when the weight is 0 or there is no traversal cost).
+
+        Parameters
+        ----------
+        cost_weight : float
+            The move-cost weight w >= 0 (`ColonyParams.cost_weight`).
+
+        Returns
+        -------
+        Grid
+            The padded layout with the traversal cost (percent, uint8) and hw, or the
+            unweighted `grid`.
+        """
         if cost_weight == 0.0 or self.cost is None:
             return self.grid
         # the mean of the move's two cells: hw x (p_u + p_v), half the per-cell scaling
@@ -176,6 +318,18 @@ class PreparedGrid:
         return int(self.free_p.shape[0])
 
     def index(self, cell: Cell) -> int:
+        """The padded flat index of a (row, col) cell of this grid (`to_index`).
+
+        Parameters
+        ----------
+        cell : tuple of int
+            (row, col) cell on the map.
+
+        Returns
+        -------
+        int
+            (row + 1) * (W + 2) + col + 1.
+        """
         return to_index(cell, self.shape[1])
 
     def geodesic_field(
@@ -187,7 +341,26 @@ class PreparedGrid:
     ) -> np.ndarray | None:
         """`field(...).values` (None if the field was stopped): d(c, goal) per padded cell,
         float32, exact or, on large grids away from near-optimal paths from `start`, a
-        lower bound (see `field`)."""
+        lower bound (see `field`).
+
+        Parameters
+        ----------
+        goal : int
+            Padded flat index of the goal.
+        stop : ndarray of uint8, shape (1,), or None, optional
+            The stop flag (non-zero = stop); None (default) = never stopped.
+        start : int or None, optional
+            Padded flat index of the plan's start, for a band field on a large grid; None
+            (default) = the exact field.
+        cost_weight : float, optional
+            The move-cost weight w >= 0 (`ColonyParams.cost_weight`); default 0 (lengths).
+
+        Returns
+        -------
+        ndarray of float32, shape (cells,), or None
+            The cost to the goal per padded cell, in cells of length; +inf where blocked or
+            unreachable.
+        """
         f = self.field(goal, stop, start, cost_weight)
         return None if f is None else f.values
 
@@ -199,7 +372,25 @@ class PreparedGrid:
         cost_weight: float = 0.0,
     ) -> Field | None:
         """The geodesic field of `goal` (a padded index) on this grid, exact or a band
-        field for `start`, from this grid's cache (`FieldCache.field`)."""
+        field for `start`, from this grid's cache (`FieldCache.field`).
+
+        Parameters
+        ----------
+        goal : int
+            Padded flat index of the goal.
+        stop : ndarray of uint8, shape (1,), or None, optional
+            The stop flag (non-zero = stop); None (default) = never stopped.
+        start : int or None, optional
+            Padded flat index of the plan's start, for a band field on a large grid; None
+            (default) = the exact field.
+        cost_weight : float, optional
+            The move-cost weight w >= 0 (`ColonyParams.cost_weight`); default 0 (lengths).
+
+        Returns
+        -------
+        Field or None
+            The field, or None if `stop` was raised first.
+        """
         return self.fields.field(self.weighted(cost_weight), goal, stop, start, self)
 
 
@@ -212,7 +403,26 @@ def distance_map(
 ) -> np.ndarray:
     """(H, W) float64: the exact shortest-path cost in cells from every cell to `goal`
     over legal 8-connected moves (lengths 1 and sqrt 2, weighted by the traversal
-    `cost` in percent with `cost_weight` as in `PreparedGrid`), +inf where unreachable."""
+    `cost` in percent with `cost_weight` as in `PreparedGrid`), +inf where unreachable.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (H, W)
+        True = traversable, indexed (row, col).
+    goal : tuple of int
+        (row, col) cell.
+    allow_corner_cutting : bool, optional
+        The move rule. Default False (the Moving AI rule).
+    cost : ndarray of int, shape (H, W), optional
+        Traversal cost per cell in percent 0..99; None (default) = none.
+    cost_weight : float, optional
+        The move-cost weight w >= 0; default 0 (lengths).
+
+    Returns
+    -------
+    ndarray of float64, shape (H, W)
+        The cost to `goal` per (row, col) cell, in cells of length.
+    """
     g = PreparedGrid(free, allow_corner_cutting, cost)
     h, w = g.shape
     dist, _, _ = geodesic_distances(

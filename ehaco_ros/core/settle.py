@@ -74,6 +74,33 @@ def diffuse_deposit(
     8-neighbour. `Deposit.DIFFUSE_SUM` sums the kernels as eq (11) is written (a cell
     next to two path cells gets 2 x 0.5); `Deposit.DIFFUSE_MAX` takes, per ant, the max
     instead (path cells 1, other touched free cells 0.5).
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    rules : Rules
+        The variant's rules (deposit, merging, optimisation, q).
+    col : Colony
+        The plan's colony state, updated in place.
+    path : ndarray of int32
+        The path as padded flat indices; path[:n] deposits.
+    n : int
+        Cells of the path.
+    amount : float
+        The deposit per path cell, Q/L (pheromone per cell, L in cells of length).
+    duid : int
+        The deposit's id: the stamp of Deposit.DIFFUSE_MAX is 2 * duid (path) or
+        2 * duid + 1 (neighbour).
+    dlist : ndarray of int32
+        The padded flat cells whose delta left 0 so far, dlist[:n_dlist] filled.
+    n_dlist : int
+        Entries of `dlist` filled on entry.
+
+    Returns
+    -------
+    tuple of (ndarray of int32, int)
+        `dlist` (possibly grown) and its new count.
     """
     delta = col.delta
     dstamp = col.dstamp
@@ -120,6 +147,22 @@ def apply_pheromone(
     blocked one, which every cell not yet deposited on holds) joins `col.dirty`, so
     that the next plan resets only those cells; the renormalisation, which rewrites
     every free cell, sets `col.n_dirty` to -1.
+
+    Parameters
+    ----------
+    col : Colony
+        The plan's colony state, updated in place.
+    rho : float
+        The evaporation rate of eq (4), in [0, 1).
+    dlist : ndarray of int32
+        The padded flat cells with a deposit this iteration, dlist[:n_dlist]; their delta
+        is reset to 0.
+    n_dlist : int
+        Entries of `dlist`.
+    free : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    tau0 : float
+        The initial pheromone of a free cell.
     """
     tau = col.tau
     delta = col.delta
@@ -186,6 +229,45 @@ def settle_iteration(
     and whether the run ends here. Returns (status, best, buf, dlist, touched): status
     RUN_INTERRUPTED (not `complete`), RUN_OPTIMAL, RUN_FIRST_SUCCESS or RUN_GO_ON; the
     buffers possibly grown.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    rules : Rules
+        The variant's rules (deposit, merging, optimisation, q).
+    col : Colony
+        The plan's colony state, updated in place.
+    slot : Slot
+        Scratch for the merged path's shortcut.
+    recs : ndarray of int64, shape (ants, N_REC)
+        The ants' REC_* records (`walk.walk_ants`).
+    costs, raw_costs : ndarray of float64, shape (ants,)
+        Cost of each ant's optimised and raw path, in cells of length (inf: not arrived).
+    paths : ndarray of int32
+        The ants' paths as padded flat indices, at the records' offsets.
+    log : ndarray of int64
+        The ants' logged moves (cell * 8 + k), at the records' offsets.
+    uid_base : int
+        The deposit id of the iteration's first ant (see above).
+    iteration : int
+        The iteration's index, 0-based.
+    start, goal : int
+        Padded flat indices of the start and goal cells.
+    complete : bool
+        False if a walk of the iteration was stopped: no merge, deposit nor evaporation.
+    sched : Schedule
+        Evaporation, step budget and the run's stops.
+    best : ndarray of int32
+        The best path so far as padded flat indices (col.best_len cells).
+    buf, dlist, touched : ndarray
+        Growing scratch buffers: the merge's path, the deposited cells, the cells of the
+        move-union graph.
+
+    Returns
+    -------
+    tuple
+        (status, best, buf, dlist, touched) as described above.
     """
     wp = grid.wp
     stats = col.stats
@@ -338,6 +420,38 @@ def run_iterations(
     improvements, best, bufs): status one of RUN_*; history[j] and iteration_best[j]
     per iteration run; improvements = (paths, offsets, iterations), a copy of the best
     path after each iteration that improved it.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    rules : Rules
+        The variant's rules.
+    hfield : ndarray of float32 or float64, shape (n,)
+        d(j, T) per padded cell, in cells: Euclidean, octile or geodesic.
+    col : Colony
+        The plan's colony state, updated in place.
+    slot : Slot
+        The walker's scratch, used by every ant of the chunk.
+    query : ndarray of int64, shape (5,)
+        The Q_* columns; start and goal as padded flat indices.
+    seed : uint64
+        The plan's random seed.
+    sched : Schedule
+        Evaporation, step budget and the run's stops.
+    stop : ndarray of uint8, shape (1,)
+        The stop flag (non-zero = stop).
+    best : ndarray of int32
+        The best path so far as padded flat indices.
+    bufs : tuple of ndarray
+        (buf, dlist, touched), `settle_iteration`'s scratch.
+
+    Returns
+    -------
+    tuple
+        (done, status, history, iteration_best, improvements, best, bufs): done the
+        iterations run (int), costs in cells of length (float64, inf: no path yet), paths
+        as padded flat int32 indices, as described above.
     """
     start, goal = query[Q_START], query[Q_GOAL]
     it0, n_iter, ants = query[Q_FIRST_ITERATION], query[Q_ITERATIONS], query[Q_ANTS]

@@ -68,6 +68,24 @@ def visibility_weight(
     h_i = d(i, T) and h_j = d(j, T) (read only by eq 8/9), eta_j = eta_field[j] (read
     only by VIS_FIELD). Scalars only, as every helper of the walk's inner loop: an array
     argument costs an atomic reference count increment and decrement per inlined call.
+
+    Parameters
+    ----------
+    visibility : int
+        The rule, a rules.VIS_* constant.
+    d_ij : float
+        Cost of the move from i to j, in cells of length.
+    h_i, h_j : float
+        d(i, T) and d(j, T), in cells.
+    eps : float
+        Keeps eq (9)'s denominator positive (> 0).
+    eta_j : float
+        The precomputed visibility of j (VIS_FIELD).
+
+    Returns
+    -------
+    float
+        eta_ij (float64, > 0).
     """
     if visibility == VIS_EQ9:
         # d(i,j) + d(j,T) - d(i,T) >= 0 by the triangle inequality; eps > 0 keeps it finite.
@@ -82,7 +100,24 @@ def visibility_weight(
 @nb.njit(inline="always", **JIT)
 def roulette(weights: np.ndarray, cnt: int, total: float, x: np.uint64) -> tuple:
     """eq (3) by roulette: candidate j with probability weights[j] / total, or uniformly
-    if the weights are all 0 or not finite. Returns (pick, next random state)."""
+    if the weights are all 0 or not finite. Returns (pick, next random state).
+
+    Parameters
+    ----------
+    weights : ndarray of float64, shape (>= cnt,)
+        The candidates' eq (3) weights, each >= 0.
+    cnt : int
+        Number of candidates, >= 1.
+    total : float
+        Sum of weights[:cnt].
+    x : uint64
+        The ant's random state (`rng.next_uniform`).
+
+    Returns
+    -------
+    tuple of (int, uint64)
+        The picked candidate's index in 0..cnt-1 and the next random state.
+    """
     if total > 0.0 and math.isfinite(total):
         x, u = next_uniform(x)
         u *= total
@@ -100,14 +135,39 @@ def roulette(weights: np.ndarray, cnt: int, total: float, x: np.uint64) -> tuple
 def step_back(n: int, steps: int) -> tuple:
     """Step 5, backtracking: a blocked ant pops its last cell and stands on the one before
     (one more step). The popped cell keeps its stamp, so it stays tabu: a proven dead end.
-    Returns (path length, steps)."""
+    Returns (path length, steps).
+
+    Parameters
+    ----------
+    n : int
+        The path's length in cells before the step back.
+    steps : int
+        The ant's steps so far.
+
+    Returns
+    -------
+    tuple of (int, int)
+        n - 1 and steps + 1.
+    """
     return n - 1, steps + 1
 
 
 @nb.njit(inline="always", **JIT)
 def note_seen(stamp: np.ndarray, seen: np.ndarray, base: np.ndarray, c: int) -> None:
     """Before cell c is stamped at or above the plan's floor (`Slot`): list it in `seen`
-    if its stamp is below the floor, the first time the plan reaches it on this slot."""
+    if its stamp is below the floor, the first time the plan reaches it on this slot.
+
+    Parameters
+    ----------
+    stamp : ndarray of int32, shape (n,)
+        The slot's stamps per padded cell (`Slot.stamp`).
+    seen : ndarray of int32
+        The slot's list of cells that reached the floor (`Slot.seen`); appended to.
+    base : ndarray of int64, shape (1,) or (3,)
+        The slot's base, floor and count of `seen` (`Slot.base`); base[2] is incremented.
+    c : int
+        Padded flat index of the cell about to be stamped.
+    """
     if base.shape[0] > 2 and stamp[c] < base[1]:
         seen[base[2]] = c
         base[2] += 1
@@ -148,6 +208,49 @@ def walk(
     room for another move, and the caller calls again with larger buffers and the state
     returned, which goes on with the same walk. (Growing them here would rebind arrays in
     the loop, which costs numba an atomic reference count update on every step.)
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    rules : Rules
+        The variant's walk rules (visibility, candidates, exponents, dead ends, merging).
+    hfield : ndarray of float32 or float64, shape (n,)
+        d(j, T) per padded cell, in cells (read by eq 8/9 only): Euclidean, octile or
+        geodesic (`field.Field`).
+    tau : ndarray of float64, shape (n,)
+        Pheromone per padded cell, divided by the colony's scale sigma (rules.Colony);
+        written only by ACO-PDG's in-walk spread.
+    goal : int
+        Padded flat index of the goal cell.
+    max_steps : int
+        The ant's step budget (moves and steps back).
+    x : uint64
+        The ant's random state.
+    stamp, seen, base : ndarray
+        The slot's arrays (`Slot`): int32 stamps, int32 seen list, int64 base.
+    b : int
+        The ant's tabu base (`claim_base`).
+    path : ndarray of int32
+        The ant's path as padded flat indices; path[:n] on entry, written from n.
+    n : int
+        Cells of `path` filled on entry (>= 1).
+    steps : int
+        Steps taken so far.
+    entered : int
+        Cells entered so far (stamped cells, a bound on the stamps used).
+    log : ndarray of int64
+        The logged moves (cell * 8 + k, padded flat cell); log[:n_log] on entry.
+    n_log : int
+        Entries of `log` filled on entry.
+    stop : ndarray of uint8, shape (1,)
+        The stop flag, polled every STOP_CHECK_STEPS steps (non-zero = stop).
+
+    Returns
+    -------
+    tuple of (int, int, int, int, int, uint64)
+        (outcome, n, steps, entered, n_log, x): a rules.WALK_* outcome and the state after
+        it.
     """
     off = offsets(grid.wp)
     cand = np.empty(8, dtype=np.int64)
@@ -264,6 +367,28 @@ def shortcut(
 
     `path[:n]` must be a simple path whose i-th cell has stamp b + i (see `Slot`).
     Writes the result to out[o:], which must have room for n cells; returns its length.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    path : ndarray of int32
+        The ant's path as padded flat indices, path[:n] read.
+    n : int
+        Cells of the path, >= 1.
+    stamp : ndarray of int32, shape (n_cells,)
+        The slot's stamps: path cell i holds b + i.
+    b : int
+        The ant's tabu base.
+    out : ndarray of int32
+        Receives the optimised path at out[o:o + m] (padded flat indices).
+    o : int
+        Offset in `out` of the result's first cell.
+
+    Returns
+    -------
+    int
+        m, the optimised path's length in cells (1 <= m <= n).
     """
     off = offsets(grid.wp)
     lmask = grid.lmask
@@ -303,7 +428,20 @@ def claim_base(slot: Slot, span: int) -> int:
     stamps would overflow, they restart (cells ever entered keep a non-zero stamp). A slot
     whose `base` has a second entry, the plan's floor (every stamp of the plan's ants is
     at least that), keeps it so through a restart: the plan's cells restart at 2, older
-    ones at 1."""
+    ones at 1.
+
+    Parameters
+    ----------
+    slot : Slot
+        The walker's scratch; its stamps and floor are rewritten on a restart.
+    span : int
+        The most cells the ant can stamp (the free cells + 1).
+
+    Returns
+    -------
+    int
+        The ant's base b (>= 2); its stamps b .. b + span stay below 2**31 - 1.
+    """
     b = slot.base[0]
     if b + span + 1 > INT32_MAX:
         st = slot.stamp
@@ -345,6 +483,42 @@ def walk_ants(
     a0 + i; its optimised path is paths[opt_off:opt_off + opt_len] (and its raw path
     at raw_off with `DepositPaths.RAW_AND_OPTIMISED`), its logged moves log[log_off:...]; costs are
     eq (7) lengths of those paths.
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (free mask, legal moves, traversal cost, hw).
+    rules : Rules
+        The variant's walk rules (visibility, candidates, exponents, dead ends, merging).
+    hfield : ndarray of float32 or float64, shape (n,)
+        d(j, T) per padded cell, in cells (read by eq 8/9 only): Euclidean, octile or
+        geodesic (`field.Field`).
+    tau : ndarray of float64, shape (n,)
+        Pheromone per padded cell, divided by the colony's scale sigma (rules.Colony);
+        written only by ACO-PDG's in-walk spread.
+    start, goal : int
+        Padded flat indices of the start and goal cells.
+    seed : uint64
+        The plan's random seed (`rng.ant_stream`).
+    iteration : int
+        The iteration's index, 0-based.
+    a0, a1 : int
+        The ants to walk, a0 <= a < a1 (0-based indices within the iteration).
+    max_steps : int
+        Each ant's step budget.
+    span : int
+        The most cells one ant can enter (the free cells + 1).
+    slot : Slot
+        The walker's scratch (stamps, base, seen), updated.
+    stop : ndarray of uint8, shape (1,)
+        The stop flag, polled every STOP_CHECK_STEPS steps (non-zero = stop).
+
+    Returns
+    -------
+    tuple of ndarray
+        records (int64, (a1 - a0, N_REC)), costs and raw_costs (float64, (a1 - a0,),
+        inf where the ant did not arrive), paths (int32, padded flat indices) and log
+        (int64, cell * 8 + k), as described above.
     """
     m = a1 - a0
     record = rules.merging != MERGE_NONE
