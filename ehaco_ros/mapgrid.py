@@ -49,7 +49,22 @@ def same_frame(a: str, b: str) -> bool:
 
 def frame_problem(frame_id: str, map_frame: str, what: str) -> str | None:
     """None if a pose in `frame_id` can be used on the map (empty = the map frame), else
-    the one-line reason naming `what` ("goal", "start")."""
+    the one-line reason naming `what` ("goal", "start").
+
+    Parameters
+    ----------
+    frame_id : str
+        The pose's frame ('' = the map frame).
+    map_frame : str
+        The map's frame.
+    what : str
+        What the pose is, for the message ("goal", "start").
+
+    Returns
+    -------
+    str or None
+        None if usable, else the reason.
+    """
     if frame_id == "" or same_frame(frame_id, map_frame):
         return None
     return (

@@ -36,6 +36,7 @@ class Outcome(enum.IntEnum):
 
     @property
     def label(self) -> str:
+        """The name published on /diagnostics, Nav2's exception name where Nav2 has one."""
         return _LABELS[self]
 
 
@@ -61,7 +62,23 @@ _LABELS = {
 
 
 def from_label(label: str) -> Outcome:
-    """The Outcome whose label is `label` (KeyError if none)."""
+    """The Outcome whose label is `label` (KeyError if none).
+
+    Parameters
+    ----------
+    label : str
+        A label, e.g. "PlannerTimedOut".
+
+    Returns
+    -------
+    Outcome
+        The outcome.
+
+    Raises
+    ------
+    KeyError
+        If no outcome has that label.
+    """
     for o, name in _LABELS.items():
         if name == label:
             return o

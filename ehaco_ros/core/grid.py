@@ -251,7 +251,20 @@ def costmap_cost(values: np.ndarray, occupied_threshold: int) -> np.ndarray:
 
 
 def in_bounds(shape: tuple[int, int], cell: Cell) -> bool:
-    """Whether a (row, col) cell lies in a grid of `shape` (H, W)."""
+    """Whether a (row, col) cell lies in a grid of `shape` (H, W).
+
+    Parameters
+    ----------
+    shape : tuple of int
+        The grid's (H, W), in cells.
+    cell : tuple of int
+        (row, col).
+
+    Returns
+    -------
+    bool
+        True if 0 <= row < H and 0 <= col < W.
+    """
     return 0 <= cell[0] < shape[0] and 0 <= cell[1] < shape[1]
 
 

@@ -22,7 +22,20 @@ JIT = dict(nogil=True, cache=True)
 
 @nb.njit(**JIT)
 def grow(buf: np.ndarray, need: int) -> np.ndarray:
-    """`buf` if it holds `need` items, else a copy at least twice as large."""
+    """`buf` if it holds `need` items, else a copy at least twice as large.
+
+    Parameters
+    ----------
+    buf : ndarray, 1-D
+        The buffer; its first buf.shape[0] items are kept.
+    need : int
+        Items it must hold.
+
+    Returns
+    -------
+    ndarray, 1-D, of `buf`'s dtype
+        `buf` or a larger copy (at least 64 items).
+    """
     if need <= buf.shape[0]:
         return buf
     out = np.empty(max(need, 2 * buf.shape[0], 64), dtype=buf.dtype)
@@ -33,7 +46,21 @@ def grow(buf: np.ndarray, need: int) -> np.ndarray:
 @nb.njit(inline="always", **JIT)
 def copy_into(dst: np.ndarray, d0: int, src: np.ndarray, s0: int, n: int) -> None:
     """dst[d0:d0 + n] = src[s0:s0 + n] as a loop: an array assigned to a slice compiles
-    numba's shape-mismatch message (string formatting), 3.7 s of a cold start."""
+    numba's shape-mismatch message (string formatting), 3.7 s of a cold start.
+
+    Parameters
+    ----------
+    dst : ndarray, 1-D
+        Written at dst[d0:d0 + n].
+    d0 : int
+        Offset in `dst`.
+    src : ndarray, 1-D
+        Read at src[s0:s0 + n].
+    s0 : int
+        Offset in `src`.
+    n : int
+        Items to copy.
+    """
     for i in range(n):
         dst[d0 + i] = src[s0 + i]
 
@@ -42,7 +69,20 @@ def copy_into(dst: np.ndarray, d0: int, src: np.ndarray, s0: int, n: int) -> Non
 def fill_inf(dist: np.ndarray, stop: np.ndarray) -> bool:
     """Write +inf into every cell of `dist`, in blocks of FILL_BLOCK with a stop check
     between them; False if `stop[0]` was raised first. On a 100 M-cell map this first
-    touch of 800 MB takes seconds, as long as the node's whole time budget."""
+    touch of 800 MB takes seconds, as long as the node's whole time budget.
+
+    Parameters
+    ----------
+    dist : ndarray of float, 1-D
+        One per padded cell; written.
+    stop : ndarray of uint8, shape (1,)
+        The stop flag (non-zero = stop).
+
+    Returns
+    -------
+    bool
+        True if every cell was written.
+    """
     n = dist.shape[0]
     for a in range(0, n, FILL_BLOCK):
         if a > 0 and stop[0] != 0:

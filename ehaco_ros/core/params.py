@@ -65,13 +65,35 @@ class ParamError(InputError):
 
 @functools.cache  # validate() asks for every field on every plan
 def kind_of(f: dataclasses.Field) -> str:
-    """'bool', 'int', 'float', 'str' or 'int?' (an int or None) for a ColonyParams field."""
+    """'bool', 'int', 'float', 'str' or 'int?' (an int or None) for a ColonyParams field.
+
+    Parameters
+    ----------
+    f : dataclasses.Field
+        A field of ColonyParams.
+
+    Returns
+    -------
+    str
+        The kind, one of the above.
+    """
     t = str(f.type).replace(" ", "")
     return {"int|None": "int?", "Optional[int]": "int?"}.get(t, t)
 
 
 def range_text(m: dict) -> str:
-    """A field's range in interval notation, e.g. [0, 1)."""
+    """A field's range in interval notation, e.g. [0, 1).
+
+    Parameters
+    ----------
+    m : dict
+        The field's metadata (`param`): lo, hi, lo_open, hi_open.
+
+    Returns
+    -------
+    str
+        E.g. "[0, 1)", the bounds in %g notation.
+    """
     left = "(" if m["lo_open"] else "["
     right = ")" if m["hi_open"] else "]"
     return f"{left}{m['lo']:g}, {m['hi']:g}{right}"
@@ -113,7 +135,20 @@ def type_problem(kind: str, v: object) -> str | None:
 
 
 def check_value(f: dataclasses.Field, v: object) -> str | None:
-    """Why `v` is not a valid value of field `f` (None if it is), from its declaration."""
+    """Why `v` is not a valid value of field `f` (None if it is), from its declaration.
+
+    Parameters
+    ----------
+    f : dataclasses.Field
+        A field of ColonyParams, declared with `param`.
+    v : object
+        The value.
+
+    Returns
+    -------
+    str or None
+        None if valid, else the reason, e.g. "must be in [0, 1)".
+    """
     m, kind = f.metadata, kind_of(f)
     if kind == "str":
         return None if v in m["choices"] else f"must be one of {', '.join(m['choices'])}"
@@ -147,7 +182,30 @@ def param(
     `validate()`, the node's parameter descriptors, the CLI options and the check of
     config/planner.yaml all derive from it. `cli` overrides the CLI flag ('' = none);
     a `negatable` switch gets both --name and --no-name (its CLI default may depend on
-    other options)."""
+    other options).
+
+    Parameters
+    ----------
+    default : object
+        The field's default.
+    help : str
+        One line of help text.
+    lo, hi : float or None, optional
+        The range's bounds (None = unbounded), in the field's own unit.
+    lo_open, hi_open : bool, optional
+        Exclude the bound (default False: closed).
+    choices : collection of str, optional
+        The allowed values of a str field.
+    cli : str or None, optional
+        The CLI flag instead of the one derived from the name ('' = none).
+    negatable : bool, optional
+        A switch with both --name and --no-name (default False).
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, its declaration in `metadata`.
+    """
     meta = dict(
         help=help,
         lo=lo,
@@ -447,7 +505,13 @@ class ColonyParams:
         return cls(**base).validate()
 
     def to_dict(self) -> dict:
-        """Every field by name (`dataclasses.asdict`), e.g. for the CLI's JSON."""
+        """Every field by name (`dataclasses.asdict`), e.g. for the CLI's JSON.
+
+        Returns
+        -------
+        dict
+            Field name -> value.
+        """
         return dataclasses.asdict(self)
 
 
@@ -494,7 +558,13 @@ class PheromoneField:
         return self.shape[0] * self.shape[1]
 
     def array(self) -> np.ndarray:
-        """The (H, W) float64 field, 0 on blocked cells (built on the first call)."""
+        """The (H, W) float64 field, 0 on blocked cells (built on the first call).
+
+        Returns
+        -------
+        ndarray of float64, shape (H, W)
+            Pheromone per (row, col) cell (shared: do not write to it).
+        """
         with self._lock:
             return self._build()
 

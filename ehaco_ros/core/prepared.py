@@ -169,7 +169,7 @@ class PreparedGrid:
         Parameters
         ----------
         key : tuple
-            What the arrays were kept for (their plan's sizes and options).
+            What the arrays were kept for (walkers.Scratch.key: walkers and rule components).
 
         Returns
         -------

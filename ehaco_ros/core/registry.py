@@ -63,7 +63,18 @@ class Composition:
     merging: Merging | None = None
 
     def over(self, base: Composition) -> Composition:
-        """`base` with every component that this composition fixes replaced."""
+        """`base` with every component that this composition fixes replaced.
+
+        Parameters
+        ----------
+        base : Composition
+            The composition to start from.
+
+        Returns
+        -------
+        Composition
+            A new composition (frozen dataclasses.replace).
+        """
         fixed = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         return dataclasses.replace(base, **{k: v for k, v in fixed.items() if v is not None})
 
@@ -170,6 +181,21 @@ def register(variant: Variant) -> Variant:
     The built-ins are the entries above. A test adds an example variant with this and
     removes it with ``del VARIANTS[name]``; a variant meant for the node is an entry
     above, since the node reads its parameter table at import.
+
+    Parameters
+    ----------
+    variant : Variant
+        The variant to add, under `variant.name`.
+
+    Returns
+    -------
+    Variant
+        `variant` itself.
+
+    Raises
+    ------
+    ValueError
+        If a variant of that name is registered already.
     """
     if variant.name in VARIANTS:
         raise ValueError(f"variant {variant.name!r} is already registered")

@@ -490,7 +490,13 @@ def polyline_length(points: np.ndarray) -> float:
 
 def warm() -> float:
     """Compile (or load from numba's cache) the smoothing's kernels on a tiny grid, with
-    and without a traversal cost; returns seconds taken."""
+    and without a traversal cost; returns seconds taken.
+
+    Returns
+    -------
+    float
+        Seconds taken.
+    """
     import time
 
     t0 = time.perf_counter()

@@ -51,7 +51,13 @@ class Clock:
         self.found = math.inf  # the deadline once a path exists
 
     def stop_now(self) -> str | None:
-        """Why the plan stops now ("cancelled", "time_budget"), or None."""
+        """Why the plan stops now ("cancelled", "time_budget"), or None.
+
+        Returns
+        -------
+        str or None
+            "cancelled", "time_budget" or None (go on).
+        """
         if self.cancel is not None and self.cancel():
             return "cancelled"
         if time.perf_counter() >= min(self.deadline, self.found):
@@ -59,7 +65,17 @@ class Clock:
         return None
 
     def first_path(self, it: int, path: np.ndarray | None, cost: float) -> None:
-        """The caller's callback, after moving the deadline at the first path."""
+        """The caller's callback, after moving the deadline at the first path.
+
+        Parameters
+        ----------
+        it : int
+            The iteration just settled, 0-based.
+        path : ndarray of int64, shape (n, 2), or None
+            The best path so far as (row, col) cells; None if there is none yet.
+        cost : float
+            Its cost in cells of length (inf without a path).
+        """
         if path is not None and math.isinf(self.found):
             self.found = self.deadline - self.reserve
         if self.callback is not None:

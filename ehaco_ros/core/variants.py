@@ -147,18 +147,46 @@ def composition(params: ColonyParams) -> Composition:
 
 
 def names() -> tuple[str, ...]:
-    """Every registered algorithm, in registry order (the built-ins: ehaco first)."""
+    """Every registered algorithm, in registry order (the built-ins: ehaco first).
+
+    Returns
+    -------
+    tuple of str
+        The algorithm names.
+    """
     return tuple(VARIANTS)
 
 
 def paper_algorithms() -> tuple[str, ...]:
-    """The algorithms of Gao et al. 2020 Table 4, in its column order."""
+    """The algorithms of Gao et al. 2020 Table 4, in its column order.
+
+    Returns
+    -------
+    tuple of str
+        The algorithm names.
+    """
     cols = [(v.table4_column, v.name) for v in VARIANTS.values() if v.table4_column]
     return tuple(n for _, n in sorted(cols))
 
 
 def get(name: str) -> Variant:
-    """The variant `name`; ParamError naming the registered ones if there is none."""
+    """The variant `name`; ParamError naming the registered ones if there is none.
+
+    Parameters
+    ----------
+    name : str
+        The algorithm's name.
+
+    Returns
+    -------
+    Variant
+        The registry entry.
+
+    Raises
+    ------
+    ParamError
+        If no variant of that name is registered.
+    """
     try:
         return VARIANTS[name]
     except KeyError:
@@ -203,13 +231,41 @@ def params_for(algorithm: str, **overrides: Any) -> ColonyParams:
 def scent_field(free_p: np.ndarray, wp: int, goal: int, allow_cut: bool) -> np.ndarray:
     """Two-stage ACO stage 1 ("scent pervasion"): step distance from the goal to every padded
     cell over legal moves (-1 = unreached). The scent is S_max minus this, so "one unit less
-    per pervasion step" is the breadth-first wave from the goal."""
+    per pervasion step" is the breadth-first wave from the goal.
+
+    Parameters
+    ----------
+    free_p : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    goal : int
+        Padded flat index of the goal.
+    allow_cut : bool
+        Allow a diagonal move past a blocked side cell.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        Moves from the goal per padded cell, -1 where unreached.
+    """
     return bfs_steps(free_p, wp, goal, allow_cut)
 
 
 def scent_eta(steps: np.ndarray) -> np.ndarray:
     """Two-stage reading B's eta per cell: the normalised scent S(j) = (S_max - steps_j) /
-    S_max, S_max = max steps + 1 so every reached cell has eta in (0, 1]; unreached 0."""
+    S_max, S_max = max steps + 1 so every reached cell has eta in (0, 1]; unreached 0.
+
+    Parameters
+    ----------
+    steps : ndarray of int64, shape (n,)
+        `scent_field`'s move counts per padded cell (-1 = unreached).
+
+    Returns
+    -------
+    ndarray of float64, shape (n,)
+        eta per padded cell, in (0, 1] where reached, 0 elsewhere.
+    """
     s_max = float(steps.max()) + 1.0
     return np.where(steps >= 0, (s_max - steps) / s_max, 0.0).astype(np.float64)
 
@@ -228,6 +284,26 @@ def potential_force_dir(
     f_rep = kr (1/d - 1/rho0) / d^2 * (p - o)/d, d = |p - o|, "one attraction and m
     repulsions". Picking the move that maximises f . u_k (u_k the unit move vector) is
     Liu's eq (5) sector rule: sector k spans +-pi/8 around move k. Units: cells.
+
+    Parameters
+    ----------
+    free : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    goal : int
+        Padded flat index of the goal.
+    ka : float
+        Attraction gain.
+    kr : float
+        Repulsion gain.
+    rho0 : float
+        Repulsion range, in cells.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        Move index 0..7 (grid.MOVES order) per padded cell, -1 = none.
     """
     n = free.shape[0]
     hp = n // wp
@@ -273,7 +349,23 @@ def potential_force_dir(
 
 
 def pdg_force_dir(free_p: np.ndarray, wp: int, goal: int) -> np.ndarray:
-    """ACO-PDG's force direction per padded cell (move index 0..7, -1 = none)."""
+    """ACO-PDG's force direction per padded cell (move index 0..7, -1 = none).
+
+    Parameters
+    ----------
+    free_p : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    goal : int
+        Padded flat index of the goal.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        Move index 0..7 per padded cell, -1 = none (`potential_force_dir` with Liu's
+        PDG_KA, PDG_KR, PDG_RHO0).
+    """
     return potential_force_dir(free_p, wp, goal, PDG_KA, PDG_KR, PDG_RHO0)
 
 
@@ -283,6 +375,23 @@ def rules_for(params: ColonyParams, free_p: np.ndarray, wp: int, goal: int) -> R
 
     `free_p` is the padded flat uint8 free mask, `wp` its width and `goal` the goal's
     padded flat index. Called once per plan, inside its timing.
+
+    Parameters
+    ----------
+    params : ColonyParams
+        The plan's validated parameters.
+    free_p : ndarray of uint8, shape (n,)
+        Padded flat free mask (1 = traversable).
+    wp : int
+        Padded width W + 2, in cells.
+    goal : int
+        Padded flat index of the goal.
+
+    Returns
+    -------
+    Rules
+        The kernels' rules (restrict, eta_field and force_dir arrays per padded cell, empty
+        where the composition reads none).
     """
     comp = composition(params)
     empty_i = np.empty(0, dtype=np.int64)

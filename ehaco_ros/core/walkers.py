@@ -46,7 +46,14 @@ _pool_lock = threading.Lock()
 
 
 def available_cores() -> int:
-    """The cores this process may run on."""
+    """The cores this process may run on.
+
+    Returns
+    -------
+    int
+        The CPUs in the process's affinity mask (os.cpu_count() where that is not known),
+        at least 1.
+    """
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
@@ -115,7 +122,21 @@ class Walks:
         )
 
     def run(self, it: int, max_steps: int) -> tuple[tuple, bool]:
-        """Walk every ant of iteration `it`; returns (walk_ants output, complete)."""
+        """Walk every ant of iteration `it`; returns (walk_ants output, complete).
+
+        Parameters
+        ----------
+        it : int
+            The iteration's index, 0-based.
+        max_steps : int
+            Each ant's step budget.
+
+        Returns
+        -------
+        tuple of (tuple, bool)
+            `walk.walk_ants`'s (records, costs, raw_costs, paths, log) for all the ants in
+            index order, and whether no walk was stopped.
+        """
         if self.inline:
             t = time.perf_counter()
             out = self._call(it, 0, self.ants, max_steps, self.slots[0])
@@ -151,7 +172,13 @@ class Walks:
 
     def visited(self) -> int:
         """Cells entered by any ant of the run: those each slot listed (`Slot.seen`), a
-        cell listed by several slots counted at the first; no pass over the map."""
+        cell listed by several slots counted at the first; no pass over the map.
+
+        Returns
+        -------
+        int
+            The number of distinct cells entered.
+        """
         total = 0
         for i, s in enumerate(self.slots):
             cells = s.seen[: int(s.base[2])]
@@ -208,7 +235,20 @@ class Scratch(NamedTuple):
 def walker_count(params: ColonyParams, spread: int) -> int:
     """Walker threads of a plan. A spread (ACO-PDG) writes pheromone during the walk and
     the next ant sees it, so the ants walk one after another; every other rule only
-    reads shared state."""
+    reads shared state.
+
+    Parameters
+    ----------
+    params : ColonyParams
+        The plan's parameters (`threads`: 0 = every available core; `ants`).
+    spread : int
+        The variant's spread rule (rules.Spread).
+
+    Returns
+    -------
+    int
+        1 <= walkers <= max(1, ants).
+    """
     threads = params.threads if params.threads > 0 else available_cores()
     return 1 if spread != Spread.NONE else max(1, min(threads, params.ants))
 
@@ -217,7 +257,24 @@ def take_scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -
     """Zeroed working arrays for a plan on `grid` with `walkers` and the rule components
     `deposit` and `merging`: the grid's spare set when it fits, else new ones (np.full,
     not np.zeros: written once here, sequentially, the pages are not faulted in one by
-    one where a path first touches them)."""
+    one where a path first touches them).
+
+    Parameters
+    ----------
+    grid : PreparedGrid
+        The grid the plan runs on (its spare set, its cell count).
+    walkers : int
+        Walker threads, one stamp array each.
+    deposit : int
+        The variant's deposit rule (rules.Deposit).
+    merging : int
+        The variant's merging rule (rules.Merging).
+
+    Returns
+    -------
+    Scratch
+        The arrays, one entry per padded cell (empty where the rules need none).
+    """
     n = grid.cells
     combine_max = deposit == Deposit.DIFFUSE_MAX
     merging = merging != Merging.NONE
