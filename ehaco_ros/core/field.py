@@ -31,24 +31,7 @@ from ehaco_ros.core.moves import (
 
 @nb.njit(**JIT)
 def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
-    """d(c, goal) (`heuristic`) for every padded cell c, as eq (8)/(9) read it.
-
-    Parameters
-    ----------
-    n : int
-        Number of padded cells, (H + 2) * (W + 2).
-    wp : int
-        Padded width W + 2, in cells.
-    goal : int
-        Padded flat index of the goal.
-    octile : bool
-        Octile distance if True, else Euclidean.
-
-    Returns
-    -------
-    ndarray of float64, shape (n,)
-        The distance to the goal per padded cell, in cells.
-    """
+    """d(c, goal) (`heuristic`) for every padded cell c, as eq (8)/(9) read it."""
     out = np.empty(n, dtype=np.float64)
     gr = goal // wp
     gc = goal % wp
@@ -97,28 +80,7 @@ def geodesic_fill(
     """`geodesic_distances` into `dist` (float64, one per padded cell, written here), so
     that the caller allocates it: a numpy allocation of this size is backed by huge pages
     (numpy asks for them), a numba one is not, and with 4 kB pages the search front of a
-    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit).
-
-    Parameters
-    ----------
-    dist : ndarray of float64, shape (n,)
-        One per padded cell, written here: the cost from `source` in cells of length.
-    grid : Grid
-        The padded map (legal moves, traversal cost, hw).
-    source : int
-        Padded flat index of the source (the goal of a plan).
-    stop : ndarray of uint8, shape (1,)
-        The stop flag (non-zero = stop).
-    until : int
-        Padded flat index of the cell that bounds the search, or -1 (unbounded).
-    factor, margin : float
-        The bound: factor * d(until) + margin, in cells of length.
-
-    Returns
-    -------
-    tuple of (bool, float)
-        completed (False if stopped) and the bound (inf if none).
-    """
+    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit)."""
     lmask = grid.lmask
     cost = grid.cost
     hw = grid.hw
@@ -209,24 +171,6 @@ def geodesic_distances(
     distances included). Returns (dist, completed, limit): completed is False if
     `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
     (`geodesic_fill` is the same search into an array the caller allocates.)
-
-    Parameters
-    ----------
-    grid : Grid
-        The padded map (legal moves, traversal cost, hw).
-    source : int
-        Padded flat index of the source (the goal of a plan).
-    stop : ndarray of uint8, shape (1,)
-        The stop flag (non-zero = stop).
-    until : int
-        Padded flat index of the cell that bounds the search, or -1 (unbounded).
-    factor, margin : float
-        The bound: factor * d(until) + margin, in cells of length.
-
-    Returns
-    -------
-    tuple of (ndarray of float64, bool, float)
-        (dist, completed, limit) as described above.
     """
     dist = np.empty(grid.lmask.shape[0], dtype=np.float64)
     complete, limit = geodesic_fill(dist, grid, source, stop, until, factor, margin)
@@ -289,34 +233,6 @@ def geodesic_band(
     gives up: (False, inf, False, -1), `out` not written (a caller that can compute the
     field otherwise does it then: `geodesic_sweep` costs less than closing a large share
     of a grid). Only a completed search leaves `dist` +inf on every cell.
-
-    Parameters
-    ----------
-    dist : ndarray of float64, shape (n,)
-        Scratch, one per padded cell; +inf everywhere on entry if `clean`.
-    out : ndarray of float32, shape (n,)
-        Receives the field per padded cell, in cells of length.
-    grid : Grid
-        The padded map (legal moves, traversal cost, hw).
-    source : int
-        Padded flat index of the source (the goal of a plan).
-    target : int
-        Padded flat index of the start of the plan.
-    stop : ndarray of uint8, shape (1,)
-        The stop flag (non-zero = stop).
-    slack : float
-        Relative slack of the band over the optimum (0 = paths of the optimal cost).
-    margin : float
-        Absolute margin of the band, in cells of length.
-    max_closed : int
-        The most cells the search may close before it gives up.
-    clean : bool
-        Whether `dist` is +inf on every cell already (no fill needed).
-
-    Returns
-    -------
-    tuple of (bool, float, bool, int)
-        (completed, limit, exhausted, closed) as described above.
     """
     lmask = grid.lmask
     cost = grid.cost
@@ -566,26 +482,6 @@ def geodesic_sweep(
     (benchmarks/field.py: after those two passes, a maze reached 5 % and a map of rooms
     19 % of their free cells, maps that settle in 3-4 passes 98.8-100 %).
     completed is False if `stop[0]` was raised (checked every 64 row sweeps).
-
-    Parameters
-    ----------
-    dist : ndarray of float64, shape (n,)
-        Written here: the cost from `source` per padded cell, in cells of length.
-    grid : Grid
-        The padded map (legal moves, traversal cost, hw).
-    source : int
-        Padded flat index of the source (the goal of a plan).
-    stop : ndarray of uint8, shape (1,)
-        The stop flag (non-zero = stop).
-    max_rows : int
-        The most row sweeps before the search gives up.
-    min_reached : int, optional
-        The fewest cells the first pass each way must reach (default 0: no such test).
-
-    Returns
-    -------
-    tuple of (bool, bool, int)
-        (completed, converged, rows swept).
     """
     lmask = grid.lmask
     wp = grid.wp
@@ -676,13 +572,7 @@ def warm() -> float:
     """Compile (or load from numba's cache) the field's kernels on a tiny grid, with and
     without a traversal cost, once per process; returns seconds taken. A FieldCache of a
     grid that will compute band fields calls it when it is made (on the node's map
-    worker), so that no plan's time budget pays for the band and the sweep.
-
-    Returns
-    -------
-    float
-        Seconds taken (0 or so after the first call).
-    """
+    worker), so that no plan's time budget pays for the band and the sweep."""
     t0 = time.perf_counter()
     if _warm.is_set():
         return time.perf_counter() - t0
@@ -723,59 +613,13 @@ class ArrayStore(Protocol):
     what each holds (`holds`: +inf on every cell for a scratch that a band search left
     clean, None if not known)."""
 
-    def take_array(self, name: str, dtype: type) -> np.ndarray:
-        """The array kept under `name`, once, or a new one (contents undefined).
+    def take_array(self, name: str, dtype: type) -> np.ndarray: ...
 
-        Parameters
-        ----------
-        name : str
-            The array's name (FIELD_SCRATCH, FIELD_VALUES).
-        dtype : type
-            Its dtype (np.float64 for the scratch, np.float32 for the values).
-
-        Returns
-        -------
-        ndarray, shape (n,)
-            One entry per padded cell.
-        """
-        ...
-
-    def take_filled(self, name: str, dtype: type) -> tuple[np.ndarray, float | None]:
-        """`take_array`, and the value the array holds on every free cell.
-
-        Parameters
-        ----------
-        name : str
-            The array's name.
-        dtype : type
-            Its dtype.
-
-        Returns
-        -------
-        tuple of (ndarray, float or None)
-            The array (one entry per padded cell) and the value it holds on every free
-            cell (+inf for a clean scratch), None if not known.
-        """
-        ...
+    def take_filled(self, name: str, dtype: type) -> tuple[np.ndarray, float | None]: ...
 
     def keep_array(
         self, name: str, array: np.ndarray, replace: bool = True, holds: float | None = None
-    ) -> None:
-        """Give an array back for the next `take_array(name, ...)`.
-
-        Parameters
-        ----------
-        name : str
-            The array's name.
-        array : ndarray, shape (n,)
-            One entry per padded cell.
-        replace : bool, optional
-            Replace an array kept under `name` (default True); if False, keep it only if
-            none is kept there.
-        holds : float or None, optional
-            The value it holds on every free cell, None (default) if not known.
-        """
-        ...
+    ) -> None: ...
 
 
 class FieldCache:
@@ -823,24 +667,6 @@ class FieldCache:
         would not settle soon (their first pass each way reached less than
         SWEEP_MIN_REACHED_SHARE of the free cells, or SWEEP_MAX_PASSES passes did not
         settle): then the exact field is filled (`geodesic_fill`).
-
-        Parameters
-        ----------
-        grid : Grid
-            The kernels' view of the prepared grid (weighted or not).
-        goal : int
-            Padded flat index of the goal.
-        stop : ndarray of uint8, shape (1,), or None
-            The stop flag (non-zero = stop); None = never stopped.
-        start : int or None
-            Padded flat index of the start, for a band field on a large grid; None = exact.
-        arrays : ArrayStore
-            Lends the float64 scratch and the float32 values (`PreparedGrid`).
-
-        Returns
-        -------
-        Field or None
-            The field (float32 values per padded cell, in cells of length), or None if stopped.
         """
         band = start is not None and grid.lmask.shape[0] > BOUNDED_FIELD_CELLS
         key = (goal, grid.hw)
