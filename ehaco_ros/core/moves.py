@@ -90,9 +90,9 @@ def heuristic(r: int, c: int, gr: int, gc: int, octile: bool) -> float:
     Parameters
     ----------
     r, c : int
-        (row, col) of the cell g.
+        (row, col) of the cell g, padded or not (only the differences to gr, gc count).
     gr, gc : int
-        (row, col) of the target.
+        (row, col) of the target, in the same frame as r, c.
     octile : bool
         Octile distance if True, else Euclidean.
 

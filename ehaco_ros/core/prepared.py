@@ -35,7 +35,7 @@ def as_free(free: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray of bool, shape (H, W)
-        `free` itself (np.asarray, no copy).
+        `free` as np.asarray gives it (an array is not copied).
 
     Raises
     ------

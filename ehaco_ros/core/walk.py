@@ -440,7 +440,7 @@ def claim_base(slot: Slot, span: int) -> int:
     Returns
     -------
     int
-        The ant's base b (>= 2); its stamps b .. b + span stay below 2**31 - 1.
+        The ant's base b (>= 1); its stamps b .. b + span stay below 2**31 - 1.
     """
     b = slot.base[0]
     if b + span + 1 > INT32_MAX:
