@@ -534,7 +534,7 @@ class Scheduler(SchedulerBase):
                 if self._goal_current(ticket, gen):
                     self._out.publish_path(msg)
 
-        report = self._plan_request(request, snap, cancel, improved)
+        report = self._plan_request(ticket, snap, cancel, improved)
         with self._lock:
             if ticket.report is not None:
                 # the deadline thread answered it (a stage overran the budget): its one
@@ -600,7 +600,7 @@ class Scheduler(SchedulerBase):
                     return Report(Outcome.INACTIVE, "the planner is not active", request)
                 snap = self._snapshot()
                 self._service_token = ticket.token = cancel
-            report = self._plan_request(request, snap, cancel, None)
+            report = self._plan_request(ticket, snap, cancel, None)
             if not (report.outcome is Outcome.CANCELLED and self._map_gen != snap.map_gen):
                 break
         return report

@@ -7,6 +7,7 @@ than 2x."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import threading
@@ -16,6 +17,7 @@ import numpy as np
 import pytest
 
 from ehaco_ros.core import CancelToken, ColonyParams, plan
+from ehaco_ros.core.stops import budget_deadline
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions, Pipeline, PlannerTimedOut
 
@@ -28,6 +30,44 @@ def two_walls(n: int) -> np.ndarray:
     free[n // 8 :, n // 3] = False
     free[: n - n // 8, 2 * n // 3] = False
     return free
+
+
+def test_the_deadline_of_a_time_budget():
+    assert budget_deadline(0.5, 10.0) == 10.5
+    assert budget_deadline(0.0, 10.0) == budget_deadline(-1.0, 10.0) == math.inf
+
+
+def test_a_deadline_passed_down_is_used_unchanged():
+    """Nothing below the caller recomputes its deadline: a budget far too short for
+    the run does not end it when the caller's deadline is later."""
+    free = two_walls(60)
+    params = ColonyParams(seed=1, iterations=3, time_budget=1e-6)
+    assert plan(free, (0, 0), (59, 59), params).stop_reason == "time_budget"
+    r = plan(free, (0, 0), (59, 59), params, deadline=math.inf)
+    assert r.stop_reason == "completed" and r.iterations == 3
+
+
+def test_the_pipeline_computes_a_missing_deadline_once_and_passes_it_down(monkeypatch):
+    import ehaco_ros.pipeline.planning as P
+
+    seen = []
+
+    def spy(*args, **kw):
+        seen.append(kw["deadline"])
+        return plan(*args, **kw)
+
+    monkeypatch.setattr(P, "plan", spy)
+    pipe = Pipeline(MapGrid.from_image(np.zeros((20, 20), np.int8), 0.05, (0.0, 0.0, 0.0)))
+    params = ColonyParams.geodesic(seed=1, iterations=2, time_budget=5.0)
+    given = time.perf_counter() + 100.0
+    pipe.plan_cells((0, 0), (19, 19), params, deadline=given)
+    t0 = time.perf_counter()
+    pipe.plan_cells((0, 0), (19, 19), params, smooth=True)
+    t1 = time.perf_counter()
+    pipe.plan_cells((0, 0), (19, 19), params.replace(time_budget=0.0))
+    assert seen[0] == given
+    assert t0 + 5.0 <= seen[1] <= t1 + 5.0
+    assert seen[2] == math.inf
 
 
 @pytest.mark.parametrize("budget", [0.3, 0.6])

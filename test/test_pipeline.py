@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -73,15 +74,16 @@ def test_a_plan_past_its_budget_publishes_the_grid_path_resampled_unshortcut(mon
     assert steps.max() <= 1.0 + 1e-9, "resampled at one cell, as a smoothed path"
     assert late.length == pytest.approx(path_cost(cells)), "the grid path's own segments"
     # a plan that ends past its budget takes that form and says so (the pipeline's clock
-    # jumps 10 s between the reserve and the end of the plan; the colony's is real)
+    # jumps 10 s at each reading after the first, which sets the deadline the colony
+    # gets: the colony's clock is real)
     import ehaco_ros.pipeline.planning as P
 
     class Clock:
-        t = 0.0
+        jumps = 0
 
         def perf_counter(self) -> float:
-            self.t += 10.0
-            return self.t
+            self.jumps += 1
+            return time.perf_counter() + 10.0 * (self.jumps - 1)
 
     monkeypatch.setattr(P, "time", Clock())
     late_plan = pipe.plan_cells(

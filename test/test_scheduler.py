@@ -390,13 +390,13 @@ def stick(s: Scheduler, rid: str | None = None, after: bool = False) -> Stall:
     release = Stall()
     real = s._plan_request
 
-    def stuck(request, snap, cancel, improved):
-        if rid is not None and request.rid != rid:
-            return real(request, snap, cancel, improved)
+    def stuck(ticket, snap, cancel, improved):
+        if rid is not None and ticket.request.rid != rid:
+            return real(ticket, snap, cancel, improved)
         release.entered.set()
         if not after:
             release.wait(WAIT)
-        report = real(request, snap, cancel, improved)
+        report = real(ticket, snap, cancel, improved)
         if after:
             release.wait(WAIT)
         return report
@@ -666,3 +666,22 @@ def test_intermediate_min_period_spaces_the_intermediate_paths():
     # the period runs from the scheduler's decision to publish, the recorder stamps the
     # message once built (its smoothing takes a few ms, not always the same)
     assert gaps[0.3].min() >= 0.3 - 0.05, gaps[0.3]
+
+
+def test_the_plan_gets_the_schedulers_deadline_unchanged(run, monkeypatch):
+    """One time budget: the pipeline is given the deadline the deadline thread answers
+    by (the request's arrival + the budget it was submitted with), not one it
+    recomputes."""
+    seen = []
+    real = Pipeline.plan_world
+
+    def spy(self, *args, **kw):
+        seen.append(kw["deadline"])
+        return real(self, *args, **kw)
+
+    monkeypatch.setattr(Pipeline, "plan_world", spy)
+    s, _out = run(time_budget=3.0)
+    ticket, answers = submit(s, "make_plan#1", GOAL, None, 0.0)
+    assert answers.of("make_plan#1").outcome is Outcome.NONE
+    received = ticket.request.received
+    assert seen == [max(received, s._ready_at) + 3.0] == [s._plan_deadline(ticket)]

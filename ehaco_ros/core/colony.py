@@ -61,7 +61,7 @@ from ehaco_ros.core.rules import (
     Spread,
 )
 from ehaco_ros.core.settle import run_iterations, settle_iteration
-from ehaco_ros.core.stops import Callback, CancelToken, Clock
+from ehaco_ros.core.stops import Callback, CancelToken, Clock, budget_deadline
 from ehaco_ros.core.walkers import (
     INLINE_SECONDS,
     POLL_SECONDS,
@@ -541,8 +541,8 @@ def plan(
     the time budget runs out, `cancel()` returns True, the first ant arrives with
     `stop_at_first_success`, or, with `stop_at_optimum`, the best cost meets the plan's
     lower bound (`stop_reason` "optimal": with the geodesic heuristic the field at the
-    start is the optimum's cost, so the first optimal path ends the run). Unless a time
-    budget, deadline or cancel ends it, the result depends only on the inputs and
+    start is the optimum's cost, so the first optimal path ends the run). Unless the
+    deadline or a cancel ends it, the result depends only on the inputs and
     `params.seed`, not on `params.threads`.
 
     Parameters
@@ -552,14 +552,12 @@ def plan(
         mask keeps the per-map work and the geodesic fields between plans (its move
         rule must be `params`'; otherwise the mask is prepared again).
     start, goal : tuple of int
-        (row, col) cells, both free.
+        Free (row, col) cells.
     params : ColonyParams, optional
-        The colony's parameters; default `ColonyParams()` (the paper's Table 4).
-        Validated here.
+        The colony's parameters, validated here; default `ColonyParams()` (Table 4).
     callback : callable, optional
-        ``callback(iteration, best_path, best_cost)`` after every iteration, with the
-        best (n, 2) (row, col) path so far (None before the first success) and its cost
-        in cells.
+        ``callback(iteration, best_path, best_cost)`` after every iteration: the best
+        (n, 2) (row, col) path so far (None before the first success), its cost in cells.
     cancel : callable, optional
         Returns True to end the run (`stop_reason` "cancelled"). A `CancelToken` is
         also read inside the kernels: a raised token stops a walk within 1024 steps.
@@ -567,42 +565,54 @@ def plan(
         Warm-starts the pheromone field instead of `tau0`; free cells with a
         non-positive or non-finite value get `tau0`.
     deadline : float, optional
-        A `time.perf_counter()` value that ends the run like the time budget (the
-        earlier of the two counts). A caller whose budget started earlier (when a
-        request arrived) passes it, and every part of the plan, the geodesic field
-        included, stops at it.
+        A `time.perf_counter()` value where every part of the plan, the geodesic field
+        included, stops, used as given (a caller whose budget began earlier passes its
+        own). Default: `params.time_budget` from this call (`stops.budget_deadline`).
     cost : ndarray of uint8, shape (H, W), optional
-        Integer percent 0..99, the cells' traversal cost, for a bool mask (a
-        `PreparedGrid` brings its own). With `params.cost_weight` > 0 every move costs
-        length x (1 + cost_weight x the mean c = percent / 100 of its two cells), see
-        moves.Grid; without a cost the weight has no effect.
+        The cells' traversal cost in integer percent 0..99, for a bool mask (a
+        `PreparedGrid` brings its own): with `params.cost_weight` > 0 a move costs
+        length x (1 + cost_weight x the mean percent / 100 of its two cells).
     reserve : float, optional
-        Seconds: once a path exists, the iterations stop this long before the
-        deadline, for the caller's work on the final path (the node's smoothing); the
-        field and the search for a first path may use the whole budget. Default 0.
+        Seconds: once a path exists, the iterations stop this long before the deadline,
+        for the caller's work on the final path (the node's smoothing). Default 0.
     callback_last : bool, optional
-        False: no callback for an iteration that ends the run by itself (the last
-        iteration, an "optimal" or a first-success stop), whose best path is the
-        result returned at once: a caller that publishes each callback's path (the
-        node) would publish it twice. Default True.
+        False: no callback for an iteration that ends the run by itself (the last, an
+        "optimal" or a first-success stop): its path is the result, which a caller that
+        publishes each callback's path (the node) would publish twice. Default True.
 
     Returns
     -------
     PlanResult
-        The best path ((row, col) cells), its cost and length in cells, the lower
-        bound and gap, the pheromone field, the statistics and the stop reason. A plan
-        that finds no path returns ``success=False`` (`stop_reason` "unreachable",
-        "time_budget", "cancelled" or "completed"); it does not raise.
+        The best (row, col) path, its cost and length in cells, the lower bound and gap,
+        the pheromone field, the statistics and the stop reason. Without a path:
+        ``success=False`` ("unreachable", "time_budget", "cancelled" or "completed").
 
     Raises
     ------
-    ParamError
-        If `params` is invalid.
-    InputError
-        If the map is not a non-empty 2-D grid, `start` or `goal` is off the map or
-        blocked, or `cost` is given with a `PreparedGrid`.
+    ParamError, InputError
+        Invalid `params`; a map that is not a non-empty 2-D grid, `start` or `goal` off
+        the map or blocked, or `cost` given with a `PreparedGrid`.
     """
     t0 = time.perf_counter()
+    grid, start, goal, params = _checked(free, start, goal, params, cost)
+    deadline = budget_deadline(params.time_budget, t0) if deadline is None else deadline
+    clock = Clock(deadline, cancel, reserve, callback)
+    init = _initial_field(grid, initial_pheromone)
+    if start == goal:
+        return _at_goal(grid, start, params, t0, init)
+    return _colony(grid, start, goal, params, t0, clock, init, callback_last)
+
+
+def _checked(
+    free: np.ndarray | PreparedGrid,
+    start: Cell,
+    goal: Cell,
+    params: ColonyParams | None,
+    cost: np.ndarray | None,
+) -> tuple[PreparedGrid, Cell, Cell, ColonyParams]:
+    """`plan`'s inputs checked: the PreparedGrid, the (row, col) endpoints as ints, and
+    the validated parameters with a drawn seed if they had none. ParamError, InputError
+    as `plan`."""
     params = (params or ColonyParams()).validate()
     grid = _grid_for(free, params.allow_corner_cutting, cost)
     start = (int(start[0]), int(start[1]))
@@ -610,13 +620,7 @@ def plan(
     check_endpoints(grid.free, start, goal)
     if params.seed is None:
         params = params.replace(seed=secrets.randbits(63))
-    own = t0 + params.time_budget if params.time_budget > 0 else math.inf
-    deadline = min(own, deadline) if deadline is not None else own
-    clock = Clock(deadline, cancel, reserve, callback)
-    init = _initial_field(grid, initial_pheromone)
-    if start == goal:
-        return _at_goal(grid, start, params, t0, init)
-    return _colony(grid, start, goal, params, t0, clock, init, callback_last)
+    return grid, start, goal, params
 
 
 def _at_goal(

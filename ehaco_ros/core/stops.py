@@ -1,4 +1,9 @@
-"""A plan's stops: the caller's cancel token and the time budget's deadline."""
+"""A plan's stops: the caller's cancel token and the time budget's deadline.
+
+A plan's deadline is computed once, by `budget_deadline` at the call that has none (the
+scheduler at a request's arrival, `Pipeline.plan_cells` or `colony.plan` called without
+one), and passed down unchanged: nothing below recomputes it.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,24 @@ from collections.abc import Callable
 import numpy as np
 
 Callback = Callable[[int, "np.ndarray | None", float], None]  # iteration, best path, cost
+
+
+def budget_deadline(time_budget: float, t0: float) -> float:
+    """The deadline of a time budget that starts at `t0`.
+
+    Parameters
+    ----------
+    time_budget : float
+        Seconds; 0 (or less) is no budget.
+    t0 : float
+        When the budget starts, a `time.perf_counter()` value (s).
+
+    Returns
+    -------
+    float
+        ``t0 + time_budget`` (perf_counter seconds), or inf without a budget.
+    """
+    return t0 + time_budget if time_budget > 0 else math.inf
 
 
 class CancelToken:

@@ -26,6 +26,7 @@ from ehaco_ros.core import ColonyParams, PlanResult, plan, smoothing
 from ehaco_ros.core.colony import prepare_working_arrays
 from ehaco_ros.core.grid import costmap_cost, inflate, inflation_cost
 from ehaco_ros.core.prepared import PreparedGrid
+from ehaco_ros.core.stops import budget_deadline
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline.errors import (
     GoalOccupied,
@@ -487,74 +488,116 @@ class Pipeline:
             ``initial_pheromone(mask_key)`` may return an (H, W) warm-start field for
             the mask, or None.
         deadline : float, optional
-            A `time.perf_counter()` value (e.g. the request's arrival + its time
-            budget) that bounds the whole plan, this setup included.
+            A `time.perf_counter()` value (the request's arrival + its time budget)
+            bounding the whole plan, this setup included, passed to `colony.plan` as
+            is. Default: `params.time_budget` from this call (`stops.budget_deadline`).
         smooth : bool, optional
             The final path's published form (`Planned.route`) is smoothed, as the
             node's `smoothing`. Default False.
         callback_last : bool, optional
-            As `colony.plan`'s: False, no callback for the iteration that ends the
-            run by itself (its path is the result). Default True.
+            As `colony.plan`'s (False: none for the iteration that ends the run). Default True.
 
         Returns
         -------
         Planned
-            With `result` (the colony's) and `route` (the published path, (row, col)
-            cell coordinates).
+            With `result` (the colony's) and `route` (the published (row, col) path).
 
         Raises
         ------
-        StartOutsideMapBounds, GoalOutsideMapBounds
-            A point off the map (no tolerance search for a goal off the map, as Nav2).
-        StartOccupied
-            The start is blocked by the occupancy itself (inside the robot radius only,
-            it escapes through the raw-free cells within the radius).
-        GoalOccupied
-            The goal is blocked and no reachable free cell is within the tolerance.
-        PlannerTimedOut
-            No path within the time budget or deadline.
-        NoValidPathCouldBeFound
-            The goal is unreachable, or no ant reached it.
-        PlannerCancelled
-            `cancel()` returned True.
+        PlanningError
+            StartOutsideMapBounds, GoalOutsideMapBounds: a point off the map (no
+            tolerance search for a goal off the map, as Nav2). StartOccupied: the
+            occupancy itself blocks the start (inside the robot radius only, it escapes
+            through the raw-free cells within the radius). GoalOccupied: the goal is
+            blocked and no reachable free cell is within the tolerance. PlannerTimedOut:
+            no path by the deadline. NoValidPathCouldBeFound: the goal is unreachable,
+            or no ant reached it. PlannerCancelled: `cancel()` returned True.
         """
-        g = self.grid
+        if deadline is None:  # the caller has none: the time budget starts with this call
+            deadline = budget_deadline(params.time_budget, time.perf_counter())
+        start, goal, s_name, g_name = self._endpoints(start, goal, start_label, goal_label)
+        planned, raw = self._planned(start, goal, options, params, smooth, s_name)
+        occupied = self._goal_occupied(planned, g_name, goal_tolerance, options, raw)
+        candidates = self._goal_candidates(planned, goal_tolerance, occupied)
+        if cancel is not None and cancel():
+            raise PlannerCancelled("cancelled before the colony started", planned)
+        colony, prepared = self._colony(
+            planned, params, deadline, smooth, cancel, callback, initial_pheromone, callback_last
+        )
+        self._search(colony, prepared, params, planned, candidates)
+        return self._outcome(planned, params, smooth, deadline, occupied)
+
+    def _endpoints(
+        self, start: Cell, goal: Cell, start_label: str | None, goal_label: str | None
+    ) -> tuple[Cell, Cell, str, str]:
+        """The (row, col) start and goal as ints and their names in messages; the
+        bounds errors of `plan_cells` for one off the map (as Nav2: no tolerance search
+        for a goal off the map)."""
         start = (int(start[0]), int(start[1]))
         goal = (int(goal[0]), int(goal[1]))
         s_name = f"start {start_label or start}"
         g_name = f"goal {goal_label or goal}"
-        if not g.contains(start):
+        if not self.grid.contains(start):
             raise StartOutsideMapBounds(f"{s_name} is outside the map")
-        if not g.contains(goal):  # as Nav2: no tolerance search for a goal off the map
+        if not self.grid.contains(goal):
             raise GoalOutsideMapBounds(f"{g_name} is outside the map")
-        planned, raw = self._planned(start, goal, options, params, smooth, s_name)
-        free, key, cost = planned.free, planned.mask_key, planned.cost
-        allow_cut = params.allow_corner_cutting
-        tol_cells = goal_tolerance / g.resolution
-        # The goal tolerance's candidates, nearest first; one that proves unreachable
-        # drops with every other candidate of its region (`_unreached`)
-        candidates = tolerance_cells(free, goal, tol_cells) if tol_cells > 0 else None
+        return start, goal, s_name, g_name
+
+    def _goal_occupied(
+        self,
+        planned: Planned,
+        g_name: str,
+        goal_tolerance: float,
+        options: MaskOptions,
+        raw: np.ndarray,
+    ) -> Callable[[], GoalOccupied]:
+        """The GoalOccupied error of `planned`'s goal (named `g_name`; `raw` is the raw
+        free mask), blocked with no reachable free cell within the tolerance (map
+        units), made when it is raised."""
 
         def occupied() -> GoalOccupied:
             return GoalOccupied(
-                f"{g_name} {self.why_blocked(goal, options, raw)}"
-                f" and no reachable free cell is within {goal_tolerance:g} {g.unit}",
+                f"{g_name} {self.why_blocked(planned.goal_cell, options, raw)}"
+                f" and no reachable free cell is within {goal_tolerance:g} {self.grid.unit}",
                 planned,
             )
 
-        target = goal
-        if not free[goal]:
-            if candidates is None or len(candidates) == 0:
-                raise occupied()
-            target = (int(candidates[0, 0]), int(candidates[0, 1]))
-        if cancel is not None and cancel():
-            raise PlannerCancelled("cancelled before the colony started", planned)
-        prepared = self.prepared(key, free, allow_cut, cost)
+        return occupied
+
+    def _goal_candidates(
+        self, planned: Planned, goal_tolerance: float, occupied: Callable[[], GoalOccupied]
+    ) -> np.ndarray | None:
+        """The free (row, col) cells within `goal_tolerance` (map units) of the goal,
+        nearest first, (k, 2); None without a tolerance. `occupied()` is raised for a
+        blocked goal without any."""
+        tol_cells = goal_tolerance / self.grid.resolution
+        cells = (
+            tolerance_cells(planned.free, planned.goal_cell, tol_cells) if tol_cells > 0 else None
+        )
+        if not planned.free[planned.goal_cell] and (cells is None or len(cells) == 0):
+            raise occupied()
+        return cells
+
+    def _colony(
+        self,
+        planned: Planned,
+        params: ColonyParams,
+        deadline: float,
+        smooth: bool,
+        cancel: Callable[[], bool] | None,
+        callback: Callable[[Planned, int, np.ndarray | None, float], None] | None,
+        initial_pheromone: Callable[[tuple], np.ndarray | None] | None,
+        callback_last: bool,
+    ) -> tuple[Callable[[Cell], PlanResult], PreparedGrid]:
+        """`colony.plan` from `planned`'s start to a target cell on the mask's
+        PreparedGrid (returned too), with `plan_cells`' arguments, the deadline
+        unchanged and, for a smoothed plan, the smoothing reserve (no intermediate path
+        inside it)."""
+        key = planned.mask_key
+        prepared = self.prepared(key, planned.free, params.allow_corner_cutting, planned.cost)
         initial = initial_pheromone(key) if initial_pheromone is not None else None
-        reserve, last_call, end = 0.0, math.inf, math.inf
-        if smooth:
-            reserve, end = self._smoothing_reserve(deadline, params)
-            last_call = end - reserve
+        reserve = self._smoothing_reserve(deadline) if smooth else 0.0
+        last_call = deadline - reserve if smooth else math.inf
         cb = None
         if callback is not None:
 
@@ -567,7 +610,7 @@ class Pipeline:
         def colony(to: Cell) -> PlanResult:
             return plan(
                 prepared,
-                start,
+                planned.start_cell,
                 to,
                 params,
                 callback=cb,
@@ -578,25 +621,33 @@ class Pipeline:
                 callback_last=callback_last,
             )
 
+        return colony, prepared
+
+    @staticmethod
+    def _search(
+        colony: Callable[[Cell], PlanResult],
+        prepared: PreparedGrid,
+        params: ColonyParams,
+        planned: Planned,
+        candidates: np.ndarray | None,
+    ) -> None:
+        """Set `planned`'s result (the colony's) and target cell: the goal if free, else
+        the nearest candidate of the goal tolerance; a target that proves unreachable
+        drops with every other candidate of its region (`_unreached`) and the next is
+        planned."""
+        start, goal = planned.start_cell, planned.goal_cell
+        target = goal
+        if not planned.free[goal]:
+            target = (int(candidates[0, 0]), int(candidates[0, 1]))
         result = colony(target)
         while result.stop_reason == "unreachable" and candidates is not None:
-            candidates = candidates[~_unreached(prepared, params, target, start, candidates)]
+            gone = _unreached(prepared, params, target, start, candidates)
+            candidates = candidates[~gone]
             if len(candidates) == 0:
                 break
             target = (int(candidates[0, 0]), int(candidates[0, 1]))
             result = colony(target)
         planned.result, planned.target_cell = result, target
-        if result.stop_reason == "unreachable" and not free[goal]:
-            raise occupied()
-        if result.success:
-            # past the budget (a large map's last iteration or field overran it) the grid
-            # path goes out without shortcuts (resampled as a smoothed one would be): a
-            # valid path on time rather than a smoother one late
-            planned.late = smooth and time.perf_counter() >= end
-            planned.route = route(
-                planned, result.path, smooth, params.cost_weight, shortcut=not planned.late
-            )
-        return self._outcome(planned, params)
 
     def _planned(
         self,
@@ -637,25 +688,37 @@ class Pipeline:
     # within the budget.
     SMOOTH_S_PER_CELL2 = 5e-9
 
-    def _smoothing_reserve(
-        self, deadline: float | None, params: ColonyParams
-    ) -> tuple[float, float]:
-        """(seconds kept for smoothing the final path, `colony.plan`'s `reserve`; the
-        plan's deadline, the request's or its own time budget from now, inf if none)."""
-        now = time.perf_counter()
-        if params.time_budget > 0:
-            own = now + params.time_budget
-            deadline = own if deadline is None else min(deadline, own)
-        if deadline is None:
-            return 0.0, math.inf
+    def _smoothing_reserve(self, deadline: float) -> float:
+        """Seconds kept for smoothing the final path before `deadline` (perf_counter
+        seconds; inf: none, and no reserve), `colony.plan`'s `reserve`."""
+        if not math.isfinite(deadline):
+            return 0.0
         reserve = self.SMOOTH_S_PER_CELL2 * float(sum(self.grid.shape)) ** 2
-        return min(reserve, 0.25 * max(0.0, deadline - now)), deadline
+        return min(reserve, 0.25 * max(0.0, deadline - time.perf_counter()))
 
-    def _outcome(self, planned: Planned, params: ColonyParams) -> Planned:
+    def _outcome(
+        self,
+        planned: Planned,
+        params: ColonyParams,
+        smooth: bool,
+        deadline: float,
+        occupied: Callable[[], GoalOccupied],
+    ) -> Planned:
+        """`planned` with its colony's result as `plan_cells` returns it (its route and
+        detail), or the PlanningError of a plan without a path (`occupied()` for a
+        blocked goal the colony found unreachable)."""
         r, g = planned.result, self.grid
+        if r.stop_reason == "unreachable" and not planned.free[planned.goal_cell]:
+            raise occupied()
         if r.stop_reason == "cancelled":
             raise PlannerCancelled("cancelled", planned)
         if r.success:
+            # past the budget (a large map's last iteration or field overran it) the grid
+            # path goes out without shortcuts (resampled as a smoothed one would be): a
+            # valid path on time rather than a smoother one late
+            planned.late = smooth and time.perf_counter() >= deadline
+            w = params.cost_weight
+            planned.route = route(planned, r.path, smooth, w, shortcut=not planned.late)
             shifted = ""
             if planned.target_cell != planned.goal_cell:
                 shifted = f", goal moved to the nearest free cell {planned.target_cell}"

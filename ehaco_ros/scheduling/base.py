@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 from ehaco_ros.core import CancelToken, InputError, ParamError
 from ehaco_ros.core.params import PheromoneField
+from ehaco_ros.core.stops import budget_deadline
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Pipeline
@@ -210,14 +211,20 @@ class SchedulerBase:
         current and the deadline thread has not answered it."""
         return ticket.report is None and self._current(gen)
 
-    def _deadline(self, ticket: Ticket) -> float:
-        """When `ticket` is answered PlannerTimedOut (time.perf_counter(); inf: never).
-        Its budget counts from its arrival or the warm-up's end, whichever is later, as
-        the pipeline's own deadline; the plan in progress gets `DEADLINE_GRACE` more to
-        end by itself (with its best path)."""
-        if ticket.budget <= 0 or not self._ready:
+    def _plan_deadline(self, ticket: Ticket) -> float:
+        """The deadline of `ticket`'s plan (time.perf_counter(); inf: none), the one the
+        pipeline is given: its budget counts from its arrival or the warm-up's end,
+        whichever is later (a request that waited for the warm-up is timed from its end
+        on). Inf before the warm-up ends."""
+        if not self._ready:
             return math.inf
-        end = max(ticket.request.received, self._ready_at) + ticket.budget
+        return budget_deadline(ticket.budget, max(ticket.request.received, self._ready_at))
+
+    def _deadline(self, ticket: Ticket) -> float:
+        """When `ticket` is answered PlannerTimedOut (time.perf_counter(); inf: never):
+        its plan's deadline; the plan in progress gets `DEADLINE_GRACE` more to end by
+        itself (with its best path)."""
+        end = self._plan_deadline(ticket)
         planning = ticket is self._service_ticket or ticket is self._goal_ticket
         return end + DEADLINE_GRACE if planning else end
 
@@ -259,14 +266,14 @@ class SchedulerBase:
     def _snapshot(self) -> Snapshot:
         return Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
 
-    def _plan_request(self, request: Request, snap: Snapshot, cancel, improved) -> Report:
-        """Validate, convert, plan. Pure apart from calling `improved` and reading state."""
+    def _plan_request(self, ticket: Ticket, snap: Snapshot, cancel, improved) -> Report:
+        """Validate, convert, plan `ticket`'s request by its deadline. Pure apart from
+        calling `improved` and reading state."""
         t0 = time.perf_counter()
-        report = Report(Outcome.UNKNOWN, "", request)
+        report = Report(Outcome.UNKNOWN, "", ticket.request)
+        deadline = self._plan_deadline(ticket)
         try:
-            plan_into(
-                report, snap, cancel, improved, self._ready_at, lambda: self._last_field, self._out
-            )
+            plan_into(report, snap, cancel, improved, deadline, lambda: self._last_field, self._out)
         except Cancelled:
             report = self._cancelled(report)
         except ParamError as e:

@@ -126,7 +126,7 @@ def plan_into(
     snap: Snapshot,
     cancel: CancelToken,
     improved: Improved | None,
-    ready_at: float,
+    deadline: float,
     last_field: Callable[[], LastField | None],
     outputs: Outputs,
 ) -> None:
@@ -143,9 +143,9 @@ def plan_into(
         Raised when the plan is superseded.
     improved : callable, optional
         Called on each improved path (topic goals' intermediate paths).
-    ready_at : float
-        When the warm-up ended (time.perf_counter(), s): a request that waited for it has
-        its time budget counted from then on.
+    deadline : float
+        The plan's deadline (time.perf_counter(), s; inf: none), the scheduler's, passed
+        to the pipeline unchanged.
     last_field : callable
         The last topic goal's (key, pheromone), read when the pipeline asks for it.
     outputs : Outputs
@@ -163,9 +163,6 @@ def plan_into(
     if outcome is not Outcome.NONE:
         report.outcome, report.detail = outcome, detail
         return
-    budget = s.colony.time_budget
-    # a request that waited for the warm-up is timed from its end on
-    deadline = max(req.received, ready_at) + budget if budget > 0 else None
 
     def on_iteration(planned: Planned, _it: int, path: np.ndarray | None, cost: float) -> None:
         if path is not None:

@@ -378,6 +378,7 @@ def band_share(prepared, free: np.ndarray, exact32: np.ndarray) -> float:
 def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict:
     """A node-default plan with `field_fn` in place of the prepared grid's field."""
     from ehaco_ros.core import smoothing
+    from ehaco_ros.core.stops import budget_deadline
     from ehaco_ros.pipeline import PlanningError
     from ehaco_ros.settings import node_colony
 
@@ -394,7 +395,7 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
     t0 = time.perf_counter()
     try:
         planned = pipeline.plan_cells(
-            start, goal, params, opts, deadline=t0 + BUDGET_S, callback=cb
+            start, goal, params, opts, deadline=budget_deadline(BUDGET_S, t0), callback=cb
         )
         outcome = "Success"
     except PlanningError as e:

@@ -146,6 +146,7 @@ def run_seed(seed: int, n: int, args, folder: Path, stages: Stages) -> list[floa
     from ehaco_lab.benchmarks.obstacles import settings, write_map
     from ehaco_lab.testing import dds
     from ehaco_ros.core import CancelToken
+    from ehaco_ros.core.stops import budget_deadline
     from ehaco_ros.pipeline import Pipeline, PlanningError
 
     free, _attempts = generate_obstacle_map(args.size, seed, 0.2)
@@ -177,7 +178,7 @@ def run_seed(seed: int, n: int, args, folder: Path, stages: Stages) -> list[floa
                 s.mask_options(),
                 s.goal_tolerance,
                 cancel=CancelToken(),
-                deadline=t0 + budget if budget > 0 else None,
+                deadline=budget_deadline(budget, t0),
                 smooth=s.smoothing,
                 callback_last=False,
             )
