@@ -1,7 +1,7 @@
 """The installed package's shape, read from its source with `ast`: no import cycle between
-its modules, no module over 800 lines, no function over 80 lines outside the core and
-the pipeline (whose numba kernels may need longer loops), and numpydoc Parameters on
-every public function with arguments of the shell's modules.
+its modules, no module over 800 lines, no function over 80 lines but the numba kernels
+of the core listed in `LONG_KERNELS` (each with why it stays whole), and numpydoc
+Parameters on every public function with arguments of the shell's modules.
 """
 
 from __future__ import annotations
@@ -15,7 +15,17 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "ehaco_ros"
 MAX_MODULE_LINES = 800
 MAX_FUNCTION_LINES = 80
-LONG_FUNCTIONS_ALLOWED = ("core", "pipeline")  # folders under PACKAGE
+# The numba kernels of the core over MAX_FUNCTION_LINES ("module:function" under PACKAGE),
+# each one compiled loop kept whole, and why
+LONG_KERNELS = {
+    "core/field.py:geodesic_fill": "one bucket-queue loop over the cells; split, a call per cell",
+    "core/field.py:geodesic_band": "one A* bucket loop; half of it is the docstring's proof",
+    "core/settle.py:settle_iteration": "Steps 6-8 in one call; each piece would take its 19 args",
+    "core/settle.py:run_iterations": "a chunk's iterations in one call: the GIL taken once a chunk",
+    "core/smoothing.py:_smooth_indices": "one string-pulling loop; split, a call per vertex",
+    "core/walk.py:walk": "one ant's step loop; split, a call per step",
+    "core/walk.py:walk_ants": "the loop over a batch of ants; split, a call per ant",
+}
 # the modules whose public functions all carry numpydoc Parameters (and Returns)
 NUMPYDOC = (
     "cli.py",
@@ -139,16 +149,49 @@ def test_no_module_over_800_lines():
     assert not long, long
 
 
-def test_no_function_over_80_lines_outside_core_and_pipeline():
-    long = {}
-    for f in _modules().values():
-        rel = f.relative_to(PACKAGE)
-        if rel.parts[0] in LONG_FUNCTIONS_ALLOWED:
-            continue
+def _numba_kernel(fn: ast.FunctionDef) -> bool:
+    """Decorated with ``nb.njit``/``numba.njit`` (with or without arguments)."""
+    return any("njit" in ast.unparse(d) for d in fn.decorator_list)
+
+
+def long_functions(root: Path, exempt: dict[str, str]) -> tuple[dict[str, int], set[str]]:
+    """The functions under `root` over MAX_FUNCTION_LINES ("module:function" -> lines)
+    but the core's numba kernels named in `exempt`, and the names of `exempt` so
+    excused (each of them a long numba kernel of the core)."""
+    long, excused = {}, set()
+    for f in _modules(root).values():
+        rel = f.relative_to(root)
         for fn in _functions(ast.parse(f.read_text())):
-            if (n := fn.end_lineno - fn.lineno + 1) > MAX_FUNCTION_LINES:
-                long[f"{rel}:{fn.name}"] = n
+            if (n := fn.end_lineno - fn.lineno + 1) <= MAX_FUNCTION_LINES:
+                continue
+            name = f"{rel.as_posix()}:{fn.name}"
+            if name in exempt and rel.parts[0] == "core" and _numba_kernel(fn):
+                excused.add(name)
+            else:
+                long[name] = n
+    return long, excused
+
+
+def test_no_function_over_80_lines_but_the_listed_numba_kernels():
+    long, excused = long_functions(PACKAGE, LONG_KERNELS)
     assert not long, long
+    assert excused == set(LONG_KERNELS), f"not long numba kernels: {set(LONG_KERNELS) - excused}"
+
+
+def test_the_length_check_excuses_only_listed_long_kernels(tmp_path):
+    body = "".join(f"    x{i} = {i}\n" for i in range(MAX_FUNCTION_LINES))
+    (tmp_path / "core").mkdir()
+    (tmp_path / "pipeline").mkdir()
+    for d in ("core", "pipeline"):
+        (tmp_path / d / "__init__.py").write_text("")
+    kernel = f"@nb.njit(**JIT)\ndef k():\n{body}\n\ndef plain():\n{body}"
+    (tmp_path / "core" / "m.py").write_text(kernel)
+    (tmp_path / "pipeline" / "p.py").write_text(kernel)
+    exempt = dict.fromkeys(["core/m.py:k", "core/m.py:plain", "pipeline/p.py:k"], "why")
+    long, excused = long_functions(tmp_path, exempt)
+    assert excused == {"core/m.py:k"}
+    assert set(long) == {"core/m.py:plain", "pipeline/p.py:k", "pipeline/p.py:plain"}
+    assert long_functions(tmp_path, {})[0].keys() >= {"core/m.py:k"}
 
 
 def _numpydoc_files() -> list[Path]:
