@@ -490,7 +490,7 @@ class Pipeline:
         deadline : float, optional
             A `time.perf_counter()` value (the request's arrival + its time budget)
             bounding the whole plan, this setup included, passed to `colony.plan` as
-            is. Default: `params.time_budget` from this call (`stops.budget_deadline`).
+            is. Default: `params.time_budget` from the colony's start, computed once.
         smooth : bool, optional
             The final path's published form (`Planned.route`) is smoothed, as the
             node's `smoothing`. Default False.
@@ -513,15 +513,13 @@ class Pipeline:
             no path by the deadline. NoValidPathCouldBeFound: the goal is unreachable,
             or no ant reached it. PlannerCancelled: `cancel()` returned True.
         """
-        if deadline is None:  # the caller has none: the time budget starts with this call
-            deadline = budget_deadline(params.time_budget, time.perf_counter())
         start, goal, s_name, g_name = self._endpoints(start, goal, start_label, goal_label)
         planned, raw = self._planned(start, goal, options, params, smooth, s_name)
         occupied = self._goal_occupied(planned, g_name, goal_tolerance, options, raw)
         candidates = self._goal_candidates(planned, goal_tolerance, occupied)
         if cancel is not None and cancel():
             raise PlannerCancelled("cancelled before the colony started", planned)
-        colony, prepared = self._colony(
+        colony, prepared, deadline = self._colony(
             planned, params, deadline, smooth, cancel, callback, initial_pheromone, callback_last
         )
         self._search(colony, prepared, params, planned, candidates)
@@ -582,20 +580,23 @@ class Pipeline:
         self,
         planned: Planned,
         params: ColonyParams,
-        deadline: float,
+        deadline: float | None,
         smooth: bool,
         cancel: Callable[[], bool] | None,
         callback: Callable[[Planned, int, np.ndarray | None, float], None] | None,
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None,
         callback_last: bool,
-    ) -> tuple[Callable[[Cell], PlanResult], PreparedGrid]:
+    ) -> tuple[Callable[[Cell], PlanResult], PreparedGrid, float]:
         """`colony.plan` from `planned`'s start to a target cell on the mask's
-        PreparedGrid (returned too), with `plan_cells`' arguments, the deadline
-        unchanged and, for a smoothed plan, the smoothing reserve (no intermediate path
-        inside it)."""
+        PreparedGrid, with `plan_cells`' arguments and, for a smoothed plan, the
+        smoothing reserve (no intermediate path inside it); the PreparedGrid; the
+        plan's deadline, the caller's unchanged or, without one, `params.time_budget`
+        from now on, once the per-map work is done."""
         key = planned.mask_key
         prepared = self.prepared(key, planned.free, params.allow_corner_cutting, planned.cost)
         initial = initial_pheromone(key) if initial_pheromone is not None else None
+        if deadline is None:  # the caller has none (the CLI, the lab): the search's budget
+            deadline = budget_deadline(params.time_budget, time.perf_counter())
         reserve = self._smoothing_reserve(deadline) if smooth else 0.0
         last_call = deadline - reserve if smooth else math.inf
         cb = None
@@ -621,7 +622,7 @@ class Pipeline:
                 callback_last=callback_last,
             )
 
-        return colony, prepared
+        return colony, prepared, deadline
 
     @staticmethod
     def _search(
