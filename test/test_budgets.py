@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from ehaco_ros.core import CancelToken, ColonyParams, plan
+from ehaco_ros.core import CancelToken, ColonyParams, field, plan
 from ehaco_ros.core.stops import budget_deadline
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions, Pipeline, PlannerTimedOut
@@ -97,6 +97,7 @@ def test_a_plan_without_a_path_in_time_is_planner_timed_out_at_its_deadline():
     n, budget = 4000, 0.2
     small = Pipeline(MapGrid.from_image(np.zeros((20, 20), np.int8), 0.05, (0.0, 0.0, 0.0)))
     small.plan_cells((0, 0), (19, 19), ColonyParams.geodesic(seed=1, iterations=2))  # compiled
+    field.warm()  # and the band, the sweep and the fill of large maps (a cold cache)
     values = np.where(two_walls(n), 0, 100).astype(np.int8)
     pipe = Pipeline(MapGrid.from_image(values, 0.05, (0.0, 0.0, 0.0)))
     params = ColonyParams.geodesic(seed=1, time_budget=budget)

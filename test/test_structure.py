@@ -20,6 +20,7 @@ MAX_FUNCTION_LINES = 80
 LONG_KERNELS = {
     "core/field.py:geodesic_fill": "one bucket-queue loop over the cells; split, a call per cell",
     "core/field.py:geodesic_band": "one A* bucket loop; half of it is the docstring's proof",
+    "core/merge.py:merge_paths": "one A* loop over the move graph; 41 of its lines are docs",
     "core/settle.py:settle_iteration": "Steps 6-8 in one call; each piece would take its 19 args",
     "core/settle.py:run_iterations": "a chunk's iterations in one call: the GIL taken once a chunk",
     "core/smoothing.py:_smooth_indices": "one string-pulling loop; split, a call per vertex",
