@@ -208,7 +208,15 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     prepared (the node's map worker), so that the first plan on a large map does not pay
     for them: on a 16 M-cell map they are 290 MB, a third of a second to write. A plan that
     reads the geodesic field also gets that field's arrays; the pheromone array is written
-    ahead too, tau0 on every free cell (`PreparedGrid.prepare_filled`)."""
+    ahead too, tau0 on every free cell (`PreparedGrid.prepare_filled`).
+
+    Parameters
+    ----------
+    grid : PreparedGrid
+        The prepared map the plans will run on.
+    params : ColonyParams
+        The plans' parameters (their variant, threads and tau0 size the arrays).
+    """
     comp = variants.composition(params)
     walkers = walker_count(params, int(comp.spread))
     scratch = take_scratch(grid, walkers, int(comp.deposit), int(comp.merging))
@@ -412,7 +420,22 @@ def lower_bound(field: np.ndarray | None, start: Cell, goal: Cell, s_idx: int) -
     col) under the plan's move model: the octile distance (every move costs at least its
     length), or the geodesic `field` (padded, float32) at the start index `s_idx` when
     that is larger. Where the field is exact this is the optimum's cost; it is taken
-    2^-23 below the stored value, which float32 rounding moved by up to 2^-24."""
+    2^-23 below the stored value, which float32 rounding moved by up to 2^-24.
+
+    Parameters
+    ----------
+    field : ndarray of float32, shape (n,), or None
+        The geodesic cost to `goal` per padded flat cell, in cells of length.
+    start, goal : tuple of int
+        (row, col) cells.
+    s_idx : int
+        The padded flat index of `start`.
+
+    Returns
+    -------
+    float
+        The bound, in cells of length (the unit of a straight move).
+    """
     dr, dc = abs(start[0] - goal[0]), abs(start[1] - goal[1])
     octile = max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
     if field is None or not math.isfinite(field[s_idx]):
