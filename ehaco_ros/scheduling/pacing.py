@@ -61,7 +61,7 @@ class PheromonePacer:
             if wait > 0:
                 self._start_timer(wait)
                 return
-            job, self._pending, self._busy = self._pending, None, True
+            job = self._take()
         self._run(job)
 
     def close(self) -> None:
@@ -71,6 +71,11 @@ class PheromonePacer:
             timer, self._timer = self._timer, None
         if timer is not None:
             timer.cancel()
+
+    def _take(self) -> tuple[object, int]:
+        """The waiting map, now being sent (caller holds the lock)."""
+        job, self._pending, self._busy = self._pending, None, True
+        return job
 
     def _start_timer(self, wait: float) -> None:
         self._timer = threading.Timer(wait, self._flush)
@@ -82,7 +87,7 @@ class PheromonePacer:
             self._timer = None
             if self._closed or self._pending is None or self._busy:
                 return
-            job, self._pending, self._busy = self._pending, None, True
+            job = self._take()
         try:
             self._run(job)
         except Exception as e:  # a deferred send has no caller to raise to

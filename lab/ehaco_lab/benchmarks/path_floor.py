@@ -37,12 +37,16 @@ def main() -> int:
     grid = MapGrid(np.zeros((2, 2), np.int8), 0.05, 0.0, 0.0, 0.0, "map")
     pool: list = []
 
-    def answer(req, resp):
-        k = max(0, min(int(req.tolerance), 10**6))
+    def path_of(count: float, into: list | None) -> object:
+        """A Path of `count` poses (clamped to 0..10^6) along a line, filled into the
+        pool `into` (as make_plan's answer is) or new (as an action's result is)."""
+        k = max(0, min(int(count), 10**6))
         points = np.column_stack((np.arange(k) * 0.5, np.arange(k) * 0.25))  # any line
-        resp.plan = convert.path_poses(grid, points, None, node.get_clock().now().to_msg()).msg(
-            pool
-        )
+        stamp = node.get_clock().now().to_msg()
+        return convert.path_poses(grid, points, None, stamp).msg(into)
+
+    def answer(req, resp):
+        resp.plan = path_of(req.tolerance, pool)
         return resp
 
     node.create_service(GetPlan, SERVICE, answer)
@@ -52,10 +56,7 @@ def main() -> int:
 
         def execute(handle):
             result = ComputePathToPose.Result()
-            k = max(0, min(int(handle.request.planner_id or 0), 10**6))
-            points = np.column_stack((np.arange(k) * 0.5, np.arange(k) * 0.25))
-            stamp = node.get_clock().now().to_msg()
-            result.path = convert.path_poses(grid, points, None, stamp).msg()
+            result.path = path_of(int(handle.request.planner_id or 0), None)
             handle.succeed()
             return result
 
