@@ -119,12 +119,13 @@ def _stats() -> dict[str, tuple[int, int]]:
 # Core modules whose kernels (or frozen constants) other modules' kernels use: numba keys
 # a kernel's cache by its own file only, so a change in one of these leaves the cached
 # code of their callers stale (numba's documented limitation).
-SHARED_KERNEL_MODULES = ("jit", "moves", "rng", "rules", "walk", "merge")
+# the core modules (under core/) whose kernels or constants other modules' kernels use
+SHARED_KERNEL_MODULES = ("jit", "moves", "rng", "rules", "walk", "merge", "field/fill")
 
 
 def drop_stale_cache(folder: Path | None = None) -> int:
-    """Delete the numba cache files beside the core's sources that are older than the
-    newest of SHARED_KERNEL_MODULES.
+    """Delete the numba cache files beside the core's sources (core/ and its stage
+    packages) that are older than the newest of SHARED_KERNEL_MODULES.
 
     An install never changes after its warm-up, so nothing goes; in a checkout an edit
     or a `git checkout` of such a module makes its callers' entries stale, and they
@@ -144,7 +145,7 @@ def drop_stale_cache(folder: Path | None = None) -> int:
     sources = [folder / f"{m}.py" for m in SHARED_KERNEL_MODULES]
     newest = max(f.stat().st_mtime for f in sources if f.exists())
     dropped = 0
-    for f in (folder / "__pycache__").glob("*.nb[ic]"):
+    for f in folder.glob("**/__pycache__/*.nb[ic]"):
         try:
             if f.stat().st_mtime < newest:
                 f.unlink()

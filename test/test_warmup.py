@@ -184,8 +184,14 @@ def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
     cache = tmp_path / "__pycache__"
     cache.mkdir()
     for m in (*SHARED_KERNEL_MODULES, "colony"):
+        (tmp_path / f"{m}.py").parent.mkdir(exist_ok=True)
         (tmp_path / f"{m}.py").write_text("")
-    old = [cache / "settle.settle_iteration-10.py311.nbi", cache / "settle.x-10.py311.1.nbc"]
+    (tmp_path / "field" / "__pycache__").mkdir()
+    old = [
+        cache / "settle.settle_iteration-10.py311.nbi",
+        cache / "settle.x-10.py311.1.nbc",
+        tmp_path / "field" / "__pycache__" / "band.geodesic_band-20.py311.nbi",  # a stage package
+    ]
     for f in old:
         f.write_text("")
     then = clock.time() - 100
@@ -193,7 +199,7 @@ def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
         os.utime(f, (then, then))
     fresh = cache / "walk.walk-20.py311.nbi"
     fresh.write_text("")
-    assert drop_stale_cache(tmp_path) == 2  # older than merge.py & co.: stale callers
+    assert drop_stale_cache(tmp_path) == 3  # older than merge.py & co.: stale callers
     assert not any(f.exists() for f in old) and fresh.exists()
     # a newer colony.py (no kernel another module calls) drops nothing
     (tmp_path / "colony.py").write_text("# edited")

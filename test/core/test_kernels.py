@@ -1,5 +1,5 @@
 """Unit tests of the core's small kernels, stage by stage (core/moves.py, rules.py,
-rng.py, walk.py, settle.py, merge.py, field.py): the move tables, the rule components
+rng.py, walk.py, settle.py, merge.py, field/): the move tables, the rule components
 and named records, the random streams, the move model and path costs, the walk's
 helpers, the deposit and evaporation, the merge's heap, and the run's Step 8
 bookkeeping in settle_iteration."""
@@ -14,7 +14,8 @@ import pytest
 from ehaco_lab.testing.kernels import bare_colony
 from ehaco_ros.core import colony
 from ehaco_ros.core import rules as rules_module
-from ehaco_ros.core.field import _bucket_ring, _cost_table, _octile, heuristic_field
+from ehaco_ros.core.field.band import _octile
+from ehaco_ros.core.field.fill import _bucket_ring, _cost_table, heuristic_field
 from ehaco_ros.core.grid import MOVES
 from ehaco_ros.core.jit import INT32_MAX, copy_into, grow
 from ehaco_ros.core.merge import _heap_pop, _heap_push, add_moves, widen_union

@@ -1,0 +1,218 @@
+"""The exact geodesic field of eq (9) by a bucket Dijkstra (`geodesic_fill`), its
+allocating form (`geodesic_distances`), the plain heuristic field of eq (8)
+(`heuristic_field`) and the bucket queue's tables that the band and the sweep share, on
+the padded layout of core/moves.py. Distances are in cells (weighted by the traversal
+cost).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ehaco_ros.core.jit import JIT, fill_inf, grow
+from ehaco_ros.core.moves import SQRT2, STEP, Grid, heuristic, offsets
+
+
+@nb.njit(**JIT)
+def heuristic_field(n: int, wp: int, goal: int, octile: bool) -> np.ndarray:
+    """d(c, goal) (`heuristic`) for every padded cell c, as eq (8)/(9) read it.
+
+    Parameters
+    ----------
+    n : int
+        Number of padded cells, (H + 2) * (W + 2).
+    wp : int
+        Padded width W + 2, in cells.
+    goal : int
+        Padded flat index of the goal.
+    octile : bool
+        Octile distance if True, else Euclidean.
+
+    Returns
+    -------
+    ndarray of float64, shape (n,)
+        The distance to the goal per padded cell, in cells.
+    """
+    out = np.empty(n, dtype=np.float64)
+    gr = goal // wp
+    gc = goal % wp
+    for r in range(n // wp):
+        base = r * wp
+        for c in range(wp):
+            out[base + c] = heuristic(r, c, gr, gc, octile)
+    return out
+
+
+@nb.njit(**JIT)
+def _bucket_ring(hw: float, spread: float) -> int:
+    """Buckets in the ring of a bucket queue whose keys grow by at most `spread` x the
+    costliest move (sqrt 2 x (1 + 198 hw): costs are <= 99 %) per relaxation, + 2, rounded
+    up to a power of two (so that the bucket of a key is a mask, not a division)."""
+    need = int(spread * SQRT2 * (1.0 + 198.0 * hw)) + 2
+    nr = 4
+    while nr < need:
+        nr *= 2
+    return nr
+
+
+@nb.njit(**JIT)
+def _cost_table(hw: float) -> np.ndarray:
+    """move_cost for every move k and cost sum t = cu + cv (exactly its value: the sum of
+    two integers is exact) at k * 199 + t, read instead of computed in the inner loops;
+    empty without a traversal cost."""
+    weighted = hw != 0.0
+    tbl = np.empty(8 * 199 if weighted else 0, dtype=np.float64)
+    for k in range(8):
+        for t in range(199 if weighted else 0):
+            tbl[k * 199 + t] = STEP[k] * (1.0 + hw * np.float64(t))
+    return tbl
+
+
+@nb.njit(**JIT)
+def geodesic_fill(
+    dist: np.ndarray,
+    grid: Grid,
+    source: int,
+    stop: np.ndarray,
+    until: int,
+    factor: float,
+    margin: float,
+) -> tuple:
+    """`geodesic_distances` into `dist` (float64, one per padded cell, written here), so
+    that the caller allocates it: a numpy allocation of this size is backed by huge pages
+    (numpy asks for them), a numba one is not, and with 4 kB pages the search front of a
+    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit).
+
+    Parameters
+    ----------
+    dist : ndarray of float64, shape (n,)
+        One per padded cell, written here: the cost from `source` in cells of length.
+    grid : Grid
+        The padded map (legal moves, traversal cost, hw).
+    source : int
+        Padded flat index of the source (the goal of a plan).
+    stop : ndarray of uint8, shape (1,)
+        The stop flag (non-zero = stop).
+    until : int
+        Padded flat index of the cell that bounds the search, or -1 (unbounded).
+    factor, margin : float
+        The bound: factor * d(until) + margin, in cells of length.
+
+    Returns
+    -------
+    tuple of (bool, float)
+        completed (False if stopped) and the bound (inf if none).
+    """
+    lmask = grid.lmask
+    cost = grid.cost
+    hw = grid.hw
+    limit = np.inf
+    if not fill_inf(dist, stop):
+        return False, limit
+    off = offsets(grid.wp)
+    nr = _bucket_ring(hw, 1.0)
+    ring_mask = nr - 1
+    weighted = hw != 0.0
+    tbl = _cost_table(hw)
+    ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
+    size = np.zeros(nr, dtype=np.int64)
+    dist[source] = 0.0
+    ring[0][0] = source
+    size[0] = 1
+    bucket = 0
+    pending = 1
+    done = 0
+    while pending > 0:
+        if bucket > limit:
+            # Cells not yet final are beyond the bound: their tentative distances are not
+            # exact, so they become unknown. (An entry may be stale, its cell final in an
+            # earlier bucket: that cell keeps its distance.)
+            for t in range(nr):
+                for i in range(size[t]):
+                    v = ring[t][i]
+                    if dist[v] >= bucket:
+                        dist[v] = np.inf
+            break
+        b = bucket & ring_mask
+        i = 0
+        while i < size[b]:
+            u = ring[b][i]
+            i += 1
+            du = dist[u]
+            if int(du) != bucket:
+                continue  # a stale entry: u improved into an earlier bucket
+            done += 1
+            if (done & 65535) == 0 and stop[0] != 0:
+                return False, limit
+            if u == until:
+                limit = factor * du + margin
+            bits = lmask[u]
+            cu = np.int64(cost[u]) if weighted else 0
+            for k in range(8):
+                if (bits >> k) & 1 == 0:
+                    continue
+                v = u + off[k]
+                nd = du + (tbl[k * 199 + cu + np.int64(cost[v])] if weighted else STEP[k])
+                dv = dist[v]
+                if nd < dv:
+                    dist[v] = nd
+                    t = int(nd)
+                    if dv != np.inf and t == int(dv):
+                        # v stays in the bucket it is filed under: that entry reads the
+                        # lower distance when the bucket comes, a second would expand v twice
+                        continue
+                    t &= ring_mask
+                    if size[t] == ring[t].shape[0]:
+                        ring[t] = grow(ring[t], size[t] + 1)
+                    ring[t][size[t]] = v
+                    size[t] += 1
+                    pending += 1
+        pending -= size[b]
+        size[b] = 0
+        bucket += 1
+    return True, limit
+
+
+@nb.njit(**JIT)
+def geodesic_distances(
+    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+) -> tuple:
+    """Exact shortest-path cost from `source` to every cell over the legal moves of
+    `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
+    grid.hw > 0), +inf where unreachable; float64 (n,).
+
+    Dinitz's bucket variant of Dijkstra: with buckets one unit wide (no move costs less
+    than 1), no cell of a bucket can improve another of the same bucket, so each bucket
+    is final once reached and needs no ordering inside. A move reaches at most
+    sqrt 2 x (1 + 198 hw) units further, so a ring of that many buckets + 2 suffices (3
+    without cost; rounded up to a power of two). Move costs are symmetric, so this is
+    also the cost from every cell to `source`.
+
+    With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
+    stops past factor * d + margin, and every cell further away stays +inf (tentative
+    distances included). Returns (dist, completed, limit): completed is False if
+    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
+    (`geodesic_fill` is the same search into an array the caller allocates.)
+
+    Parameters
+    ----------
+    grid : Grid
+        The padded map (legal moves, traversal cost, hw).
+    source : int
+        Padded flat index of the source (the goal of a plan).
+    stop : ndarray of uint8, shape (1,)
+        The stop flag (non-zero = stop).
+    until : int
+        Padded flat index of the cell that bounds the search, or -1 (unbounded).
+    factor, margin : float
+        The bound: factor * d(until) + margin, in cells of length.
+
+    Returns
+    -------
+    tuple of (ndarray of float64, bool, float)
+        (dist, completed, limit) as described above.
+    """
+    dist = np.empty(grid.lmask.shape[0], dtype=np.float64)
+    complete, limit = geodesic_fill(dist, grid, source, stop, until, factor, margin)
+    return dist, complete, limit
