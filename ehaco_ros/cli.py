@@ -27,7 +27,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from ehaco_ros.core import ColonyParams, InputError, PlanResult
+from ehaco_ros.core import ColonyParams, ColonyResult, InputError
 from ehaco_ros.core.colony import available_cores
 from ehaco_ros.core.params import kind_of, range_text
 from ehaco_ros.core.variants import params_for
@@ -398,7 +398,7 @@ def _finite_or_none(v: float) -> float | None:
 
 def result_json(
     m: LoadedMap,
-    result: PlanResult,
+    result: ColonyResult,
     start: tuple[int, int],
     goal: tuple[int, int],
     start_xy: tuple[float, float],
@@ -415,7 +415,7 @@ def result_json(
     ----------
     m : LoadedMap
         The map planned on.
-    result : PlanResult
+    result : ColonyResult
         The colony's result.
     start, goal : tuple of int
         (row, col) cells.
@@ -499,7 +499,7 @@ def final_path_json(m: LoadedMap, path: Route | None, smooth: bool) -> dict:
     return d
 
 
-def _summary(m: LoadedMap, result: PlanResult, start_xy, goal_xy) -> str:
+def _summary(m: LoadedMap, result: ColonyResult, start_xy, goal_xy) -> str:
     h, w = m.shape
     if m.is_metric:
         kind = f"map_server map, {m.resolution:g} m/cell"

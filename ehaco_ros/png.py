@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ehaco_ros.core import InputError, PlanResult
+from ehaco_ros.core import ColonyResult, InputError
 from ehaco_ros.maps import LoadedMap
 
 PNG_NEEDS_MATPLOTLIB = "--png needs matplotlib (pip install matplotlib)"
@@ -72,7 +72,9 @@ def _png_frame(m: LoadedMap) -> tuple[bool, tuple, Callable[[np.ndarray], tuple]
     return metric, extent, xy
 
 
-def _pheromone_shown(m: LoadedMap, result: PlanResult, colors) -> tuple[np.ma.MaskedArray, object]:
+def _pheromone_shown(
+    m: LoadedMap, result: ColonyResult, colors
+) -> tuple[np.ma.MaskedArray, object]:
     """The pheromone on free cells (masked elsewhere) and its colour norm."""
     tau = np.asarray(result.pheromone, dtype=np.float64)
     if tau.shape != m.free.shape:  # (0, 0): the plan stopped before the colony began
@@ -151,7 +153,7 @@ def _png_layers(fig, ax, m: LoadedMap, metric: bool, extent: tuple, shown, norm)
 def write_png(
     path: str | Path,
     m: LoadedMap,
-    result: PlanResult,
+    result: ColonyResult,
     start: tuple[int, int],
     goal: tuple[int, int],
 ) -> None:
@@ -166,7 +168,7 @@ def write_png(
         The PNG file to write.
     m : LoadedMap
         The map planned on.
-    result : PlanResult
+    result : ColonyResult
         The plan: its path (row, col) cells, pheromone, cost (cells) and stop reason.
     start, goal : tuple of int
         (row, col) cells.

@@ -59,8 +59,8 @@ from ehaco_ros.scheduling.planning import Snapshot, map_problem
 from ehaco_ros.scheduling.requests import (
     TOPIC_SOURCES,
     Outputs,
-    Report,
     Request,
+    RequestReport,
     Ticket,
     error_detail,
     rejection,
@@ -73,7 +73,7 @@ __all__ = [
     "SERVICE_QUEUE",
     "TOPIC_SOURCES",
     "Outputs",
-    "Report",
+    "RequestReport",
     "Request",
     "Scheduler",
     "Ticket",
@@ -139,7 +139,9 @@ class Scheduler(SchedulerBase):
                 return
             self._active = False
             if self._goal is not None and self._pending and not self._goal_taken:
-                dropped = Report(Outcome.CANCELLED, "the planner was deactivated", self._goal)
+                dropped = RequestReport(
+                    Outcome.CANCELLED, "the planner was deactivated", self._goal
+                )
                 self._publish_outcome(dropped)
             self._goal, self._pending, self._replan = None, False, None
             self._goal_gen += 1
@@ -339,11 +341,11 @@ class Scheduler(SchedulerBase):
             rid = f"goal#{self._goal_seq}"
             if not self._active:
                 request = Request("goal_pose", rid, goal, None, None)
-                dropped = Report(Outcome.INACTIVE, "the planner is not active", request)
+                dropped = RequestReport(Outcome.INACTIVE, "the planner is not active", request)
                 self._publish_outcome(dropped)
             else:
                 if self._goal is not None and not self._goal_taken:
-                    dropped = Report(
+                    dropped = RequestReport(
                         Outcome.CANCELLED,
                         "preempted by a new goal before its plan started",
                         self._goal,
@@ -371,7 +373,7 @@ class Scheduler(SchedulerBase):
             self._service_seq += 1
             return f"make_plan#{self._service_seq}"
 
-    def submit(self, request: Request, on_done: Callable[[Report], None]) -> Ticket:
+    def submit(self, request: Request, on_done: Callable[[RequestReport], None]) -> Ticket:
         """Queue a service request (e.g. make_plan) for the make_plan worker; never blocks.
 
         `on_done(report)` is called exactly once (see `Ticket`): at once when the planner is
@@ -384,7 +386,7 @@ class Scheduler(SchedulerBase):
         request : Request
             The goal, optional start and tolerance (metres).
         on_done : callable
-            Called with the request's `Report`; must not block.
+            Called with the request's `RequestReport`; must not block.
 
         Returns
         -------
@@ -396,11 +398,11 @@ class Scheduler(SchedulerBase):
         refusal = None
         with self._cond:
             if self._stopping:
-                refusal = Report(Outcome.CANCELLED, "the node is shutting down", request)
+                refusal = RequestReport(Outcome.CANCELLED, "the node is shutting down", request)
             elif not self._active:
-                refusal = Report(Outcome.INACTIVE, "the planner is not active", request)
+                refusal = RequestReport(Outcome.INACTIVE, "the planner is not active", request)
             elif len(self._queue) >= SERVICE_QUEUE:
-                refusal = Report(
+                refusal = RequestReport(
                     Outcome.BUSY,
                     f"{len(self._queue)} requests already wait for the planner "
                     f"(at most {SERVICE_QUEUE}); try again later",
@@ -491,7 +493,7 @@ class Scheduler(SchedulerBase):
         Outcome.INVALID_PARAMETERS,
     )
 
-    def _schedule_replan(self, report: Report | None, gen: int) -> None:
+    def _schedule_replan(self, report: RequestReport | None, gen: int) -> None:
         """After a plan of the current goal (caller holds the lock): schedule its next
         re-plan at planner_frequency, counted from this plan's start."""
         hz = self._settings.planner_frequency
@@ -506,7 +508,7 @@ class Scheduler(SchedulerBase):
         k = self._replan[1] if self._replan is not None and self._replan[0] == gen else 0
         self._replan = (gen, k, report.request.received + 1.0 / hz)
 
-    def _run_goal(self, ticket: Ticket, snap: Snapshot, gen: int) -> Report:
+    def _run_goal(self, ticket: Ticket, snap: Snapshot, gen: int) -> RequestReport:
         request, settings = ticket.request, snap.settings
         best = [math.inf, -math.inf]  # best published cost, time of the last publish
 
@@ -520,7 +522,7 @@ class Scheduler(SchedulerBase):
         # with worse ones before the final one, ~50 ms each on a large map.
         intermediate = settings.publish_intermediate and request.source != "replan"
 
-        def improved(report: Report, path_cells: np.ndarray, cost: float) -> None:
+        def improved(report: RequestReport, path_cells: np.ndarray, cost: float) -> None:
             if not intermediate or cost >= best[0] - 1e-9:
                 return
             now = time.monotonic()
@@ -576,14 +578,14 @@ class Scheduler(SchedulerBase):
             try:
                 report = self._run_service(ticket)
             except Exception as e:  # a bug: still one answer
-                report = Report(Outcome.UNKNOWN, f"{type(e).__name__}: {e}", ticket.request)
+                report = RequestReport(Outcome.UNKNOWN, f"{type(e).__name__}: {e}", ticket.request)
             finally:
                 with self._lock:
                     self._service_ticket = None
             if report is not None:
                 self._answer(ticket, report)
 
-    def _run_service(self, ticket: Ticket) -> Report | None:
+    def _run_service(self, ticket: Ticket) -> RequestReport | None:
         """Plan a service request; restart it when the map changes under it. None when
         the scheduler stops (`stop` answers it)."""
         request, report = ticket.request, None
@@ -595,7 +597,7 @@ class Scheduler(SchedulerBase):
                 if ticket.done:
                     return None
                 if not self._active:
-                    return Report(Outcome.INACTIVE, "the planner is not active", request)
+                    return RequestReport(Outcome.INACTIVE, "the planner is not active", request)
                 snap = self._snapshot()
                 self._service_token = ticket.token = cancel
             report = self._plan_request(ticket, snap, cancel, None)

@@ -49,7 +49,7 @@ from ehaco_ros.core import field as geodesic
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions, Pipeline, PlanningError
 
-# The modules whose numba dispatchers `Report` counts.
+# The modules whose numba dispatchers `WarmupReport` counts.
 KERNEL_MODULES = (jit, moves, rng, geodesic, walk, merge, settle, variants, smoothing)
 FORMS = ("chunked", "walker threads")
 
@@ -69,7 +69,7 @@ class Selection:
         return Selection(params.algorithm, params.heuristic, params.cost_weight > 0, smoothing)
 
     def steps(self) -> tuple[str, ...]:
-        """The warm-up's steps in order, as `Report.steps` names them."""
+        """The warm-up's steps in order, as `WarmupReport.steps` names them."""
         last = "smoothing" if self.smoothing else "path cost"
         return ("map", "goal tolerance", "plan", *self.forms[1:], last)
 

@@ -14,7 +14,7 @@ from ehaco_ros import warmup
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Pipeline
-from ehaco_ros.scheduler import SERVICE_QUEUE, Report, Request, Scheduler, Ticket
+from ehaco_ros.scheduler import SERVICE_QUEUE, Request, RequestReport, Scheduler, Ticket
 from ehaco_ros.settings import PARAMETERS, Settings
 
 WAIT = 60.0  # safety net only
@@ -52,7 +52,7 @@ class Recorder:
     def __init__(self) -> None:
         self.lock = threading.Lock()
         self.paths: list[tuple[float, str]] = []  # (time, rid)
-        self.outcomes: list[Report] = []
+        self.outcomes: list[RequestReport] = []
         self.pheromones: list[str] = []
         self.maps: list[str] = []
         self.lines: list[tuple[str, str]] = []
@@ -84,7 +84,7 @@ class Recorder:
         with self.lock:
             self.lines.append((level, text))
 
-    def outcome(self, rid: str, timeout: float = WAIT) -> Report:
+    def outcome(self, rid: str, timeout: float = WAIT) -> RequestReport:
         """The outcome of request `rid`, waiting for it."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -101,14 +101,14 @@ class Answers:
 
     def __init__(self) -> None:
         self.cond = threading.Condition()
-        self.reports: list[Report] = []
+        self.reports: list[RequestReport] = []
 
-    def __call__(self, report: Report) -> None:
+    def __call__(self, report: RequestReport) -> None:
         with self.cond:
             self.reports.append(report)
             self.cond.notify_all()
 
-    def of(self, rid: str, timeout: float = WAIT) -> Report:
+    def of(self, rid: str, timeout: float = WAIT) -> RequestReport:
         """The answer to `rid`, waiting for it (and checking there is only one)."""
         with self.cond:
             ok = self.cond.wait_for(
@@ -133,7 +133,7 @@ def submit(
     return s.submit(Request("make_plan", rid, goal, start, tol), answers), answers
 
 
-def plan(s: Scheduler, rid: str, goal: Pose2D, start: Pose2D | None, tol: float) -> Report:
+def plan(s: Scheduler, rid: str, goal: Pose2D, start: Pose2D | None, tol: float) -> RequestReport:
     """Submit a make_plan request and wait for its one answer."""
     _ticket, answers = submit(s, rid, goal, start, tol)
     return answers.of(rid)
@@ -423,7 +423,7 @@ def test_a_plan_stuck_past_its_budget_is_answered_timed_out(run):
     assert len(answers.reports) == 2
 
 
-def outcomes_of(out: Recorder, rid: str) -> list[Report]:
+def outcomes_of(out: Recorder, rid: str) -> list[RequestReport]:
     with out.lock:
         return [r for r in out.outcomes if r.request.rid == rid]
 
@@ -478,7 +478,7 @@ def test_a_stuck_topic_goal_superseded_meanwhile_gets_one_cancelled_outcome(run)
 def test_on_done_that_raises_is_logged_and_the_scheduler_goes_on(run):
     s, out = run(active=False)
 
-    def broken(_report: Report) -> None:
+    def broken(_report: RequestReport) -> None:
         raise RuntimeError("caller bug")
 
     s.submit(Request("make_plan", "make_plan#1", GOAL, None, 0.0), broken)
@@ -530,7 +530,7 @@ def test_pheromone_reuse_warm_starts_from_the_last_plans_field_with_its_decay(ru
         reports.append(r)
     cfg = settings(reuse_pheromone=True, pheromone_decay=0.25)
 
-    def third_from(previous: Report | None) -> np.ndarray:
+    def third_from(previous: RequestReport | None) -> np.ndarray:
         """The third plan's field from the warm start of `previous` (None: cold)."""
         init = None
         if previous is not None:

@@ -18,7 +18,7 @@ MAX_FUNCTION_LINES = 80
 # The numba kernels of the core over MAX_FUNCTION_LINES ("module:function" under PACKAGE),
 # each one compiled loop kept whole, and why
 LONG_KERNELS = {
-    "core/field/fill.py:geodesic_fill": "one bucket-queue loop over the cells; split, a call per cell",
+    "core/field/fill.py:geodesic_fill": "one bucket-queue loop; split, a call per cell",
     "core/field/band.py:geodesic_band": "one A* bucket loop; half of it is the docstring's proof",
     "core/merge.py:merge_paths": "one A* loop over the move graph; 41 of its lines are docs",
     "core/settle.py:settle_iteration": "Steps 6-8 in one call; each piece would take its 19 args",

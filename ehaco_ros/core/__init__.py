@@ -4,14 +4,14 @@ Cells are (row, col) everywhere in the core; row 0 is the first row of the array
 """
 
 from ehaco_ros.core.colony import CancelToken, nearest_free, plan, reachable, warm
-from ehaco_ros.core.params import ColonyParams, InputError, ParamError, PlanResult
+from ehaco_ros.core.params import ColonyParams, ColonyResult, InputError, ParamError
 
 __all__ = [
     "CancelToken",
     "ColonyParams",
     "InputError",
     "ParamError",
-    "PlanResult",
+    "ColonyResult",
     "nearest_free",
     "plan",
     "reachable",

@@ -1,6 +1,6 @@
 """The EH-ACO loop (Sect. 3.5, Steps 1-8) over the kernels, plus reachability helpers.
 
-`plan` is the one entry point: a free mask (or a `PreparedGrid`) in, a PlanResult out.
+`plan` is the one entry point: a free mask (or a `PreparedGrid`) in, a ColonyResult out.
 Cells are (row, col). The algorithms differ only in the `rules.Rules` handed to the
 same kernels, composed by their entry of the variant registry (core/variants.py).
 
@@ -28,7 +28,7 @@ from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES, heuristic_field
 from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
 from ehaco_ros.core.jit import FILL_BLOCK
 from ehaco_ros.core.moves import pad, reaches
-from ehaco_ros.core.params import ColonyParams, InputError, PheromoneField, PlanResult
+from ehaco_ros.core.params import ColonyParams, ColonyResult, InputError, PheromoneField
 from ehaco_ros.core.prepared import (
     PHEROMONE,
     PreparedGrid,
@@ -156,8 +156,8 @@ def _result(
     ended: _Ended,
     pheromone: PheromoneField,
     run: _Run | None,
-) -> PlanResult:
-    """The PlanResult of a plan begun at `t0` (perf_counter seconds) that ended as `ended`,
+) -> ColonyResult:
+    """The ColonyResult of a plan begun at `t0` (perf_counter seconds) that ended as `ended`,
     with the colony's run (None if it never ran) and the plan's lower bound in cells."""
     path, cost, stats = ended.path, ended.cost, ended.stats
     ok = len(path) > 0
@@ -170,7 +170,7 @@ def _result(
     it, history, it_best, first = (
         (run.it, run.history, run.it_best, run.first) if run else (0, [], [], 0 if ok else -1)
     )
-    return PlanResult(
+    return ColonyResult(
         success=ok,
         path=path if ok else np.empty((0, 2), dtype=np.int64),
         cost=float(cost) if ok else math.inf,
@@ -557,7 +557,7 @@ def plan(
     cost: np.ndarray | None = None,
     reserve: float = 0.0,
     callback_last: bool = True,
-) -> PlanResult:
+) -> ColonyResult:
     """Plan a path from `start` to `goal` on a bool free mask with the colony.
 
     Runs `params.iterations` iterations of `params.ants` ants (Steps 2-8), or fewer if
@@ -605,7 +605,7 @@ def plan(
 
     Returns
     -------
-    PlanResult
+    ColonyResult
         The best (row, col) path, its cost and length in cells, the lower bound and gap,
         the pheromone field, the statistics and the stop reason. Without a path:
         ``success=False`` ("unreachable", "time_budget", "cancelled" or "completed").
@@ -648,7 +648,7 @@ def _checked(
 
 def _at_goal(
     grid: PreparedGrid, start: Cell, params: ColonyParams, t0: float, init: np.ndarray | None
-) -> PlanResult:
+) -> ColonyResult:
     """The result of a plan whose start is its goal: the one-cell path, Step 1's pheromone."""
     tau = _initial_tau(grid, params.tau0, init)
     reason = "optimal" if params.stop_at_optimum else "completed"
@@ -680,14 +680,14 @@ def _colony(
     clock: Clock,
     init: np.ndarray | None,
     callback_last: bool,
-) -> PlanResult:
+) -> ColonyResult:
     """Steps 1-8 of `plan` for start != goal (both checked, (row, col)): the rules and the
     visibility field, the initial pheromone, the lower bound, then the colony's run."""
     s_idx, g_idx = grid.index(start), grid.index(goal)
     tau: np.ndarray | None = None
     bound = math.nan  # the plan's lower bound, once known
 
-    def no_path(reason: str) -> PlanResult:
+    def no_path(reason: str) -> ColonyResult:
         """The result of a plan that ended before its colony ran."""
         tau_out = _pheromone(grid, tau, params.tau0, 1.0, _NO_CELLS if init is None else None)
         return _result(params, t0, bound, _no_path(reason), tau_out, None)

@@ -299,7 +299,7 @@ class ColonyParams:
         iteration; on in the node and in the CLI's geodesic plans.
     seed : int or None
         Random seed; None (the default) draws a new one per plan, reported in
-        `PlanResult.params`. The result depends only on the seed, not on `threads`.
+        `ColonyResult.params`. The result depends only on the seed, not on `threads`.
     threads : int
         Walker threads per plan, in [0, 256]; 0 (the default) = every usable core.
     pdg_gamma : float
@@ -583,7 +583,7 @@ class PheromoneField:
 
 
 @dataclass(frozen=True)
-class PlanResult:
+class ColonyResult:
     """What a colony run returns (frozen). Cells are (row, col); costs are in cells.
 
     Attributes

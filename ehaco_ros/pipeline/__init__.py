@@ -5,7 +5,7 @@ map, query, options and seed give the same path from either.
 Its parts, in the order a request meets them: `masks` (the options and the geometry
 that turns occupancy into the free mask), `budget` (the memory a map and its plans
 need, checked before any array of the map exists), `planning` (`Pipeline`, the plan
-itself), `results` (`Planned`, `Route`) and `errors` (the typed errors with Nav2's
+itself), `results` (`PipelineResult`, `Route`) and `errors` (the typed errors with Nav2's
 names). Every public name is importable from here.
 
 Units: distances (robot radius, inflation radius, goal tolerance) are in the map's
@@ -51,7 +51,7 @@ from ehaco_ros.pipeline.masks import (
     tolerance_cells,
 )
 from ehaco_ros.pipeline.planning import DEFAULT_MASK_OPTIONS, Pipeline
-from ehaco_ros.pipeline.results import Planned, Route, route
+from ehaco_ros.pipeline.results import PipelineResult, Route, route
 
 __all__ = [
     "ANT_PATH_SPAN",
@@ -72,7 +72,7 @@ __all__ = [
     "MaskOptions",
     "NoValidPathCouldBeFound",
     "Pipeline",
-    "Planned",
+    "PipelineResult",
     "PlannerCancelled",
     "PlannerTimedOut",
     "PlanningError",

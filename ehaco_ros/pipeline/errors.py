@@ -9,7 +9,7 @@ from ehaco_ros.core import InputError
 from ehaco_ros.outcomes import Outcome
 
 if TYPE_CHECKING:
-    from ehaco_ros.pipeline.results import Planned
+    from ehaco_ros.pipeline.results import PipelineResult
 
 
 class PlanningError(InputError):
@@ -23,21 +23,21 @@ class PlanningError(InputError):
     ----------
     message : str
         The one-line reason.
-    planned : Planned, optional
+    planned : PipelineResult, optional
         What was computed before the failure.
 
     Attributes
     ----------
     outcome : Outcome
         The outcome code (class attribute), with Nav2's name and number.
-    planned : Planned or None
+    planned : PipelineResult or None
         What was computed before the failure (the masks, and the colony's result for
         PlannerTimedOut and NoValidPathCouldBeFound), else None.
     """
 
     outcome = Outcome.UNKNOWN
 
-    def __init__(self, message: str, planned: Planned | None = None) -> None:
+    def __init__(self, message: str, planned: PipelineResult | None = None) -> None:
         super().__init__(message)
         self.planned = planned
 

@@ -1,5 +1,5 @@
 """The planning pipeline itself: `Pipeline`, one map's masks, traversal cost and prepared
-grids, and its plans from a query to a `Planned` path or a typed error.
+grids, and its plans from a query to a `PipelineResult` path or a typed error.
 
 Steps (`Pipeline.plan_cells`): the start and goal are checked against the map bounds;
 the masks are built from the occupancy (threshold, unknown policy, inflation by the
@@ -8,7 +8,7 @@ traversal cost (the costmap's own values and Nav2's inflation formula, `traversa
 a start inside the inflation only may escape through the raw-free cells within the
 robot radius; a blocked or unreachable goal moves to the nearest reachable free cell
 within the goal tolerance; the colony runs on a `PreparedGrid` kept per mask (so
-geodesic fields are reused by re-plans); its result becomes a `Planned` value or a
+geodesic fields are reused by re-plans); its result becomes a `PipelineResult` value or a
 typed error. Units: see the package's docstring.
 """
 
@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ehaco_ros.core import ColonyParams, PlanResult, plan, smoothing
+from ehaco_ros.core import ColonyParams, ColonyResult, plan, smoothing
 from ehaco_ros.core.colony import prepare_working_arrays
 from ehaco_ros.core.grid import costmap_cost, inflate, inflation_cost
 from ehaco_ros.core.prepared import PreparedGrid
@@ -45,7 +45,7 @@ from ehaco_ros.pipeline.masks import (
     radius_cells,
     tolerance_cells,
 )
-from ehaco_ros.pipeline.results import Planned, route
+from ehaco_ros.pipeline.results import PipelineResult, route
 
 
 def _mask_key(options: MaskOptions) -> tuple:
@@ -82,7 +82,7 @@ DEFAULT_MASK_OPTIONS = MaskOptions()
 
 
 class Pipeline:
-    """Plans on one map: from a query to a `Planned` path or a typed `PlanningError`.
+    """Plans on one map: from a query to a `PipelineResult` path or a typed `PlanningError`.
 
     Thread-safe. The masks, the traversal cost and the prepared grids (legal moves,
     geodesic fields) are cached per option set, so re-plans on the same map reuse them.
@@ -199,7 +199,7 @@ class Pipeline:
         Parameters
         ----------
         key : tuple
-            Identifies both `free` and `cost` (as `masks` and `Planned.mask_key` do).
+            Identifies both `free` and `cost` (as `masks` and `PipelineResult.mask_key` do).
         free : ndarray of bool, shape (H, W)
         allow_cut : bool
             The move rule's corner cutting.
@@ -238,7 +238,7 @@ class Pipeline:
         Parameters
         ----------
         key : tuple
-            Identifies `free` and `cost` (as `Planned.mask_key`).
+            Identifies `free` and `cost` (as `PipelineResult.mask_key`).
         free : ndarray of bool, shape (H, W)
         cost : ndarray of uint8, shape (H, W), or None
         cost_weight : float
@@ -414,7 +414,7 @@ class Pipeline:
         options: MaskOptions = DEFAULT_MASK_OPTIONS,
         goal_tolerance: float = 0.0,
         **kw,
-    ) -> Planned:
+    ) -> PipelineResult:
         """`plan_cells` for world points.
 
         Parameters
@@ -428,7 +428,7 @@ class Pipeline:
 
         Returns
         -------
-        Planned
+        PipelineResult
 
         Raises
         ------
@@ -457,13 +457,13 @@ class Pipeline:
         start_label: str | None = None,
         goal_label: str | None = None,
         cancel: Callable[[], bool] | None = None,
-        callback: Callable[[Planned, int, np.ndarray | None, float], None] | None = None,
+        callback: Callable[[PipelineResult, int, np.ndarray | None, float], None] | None = None,
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None = None,
         deadline: float | None = None,
         smooth: bool = False,
         callback_last: bool = True,
-    ) -> Planned:
-        """Plan from `start` to `goal`: a `Planned` with a path, or a PlanningError.
+    ) -> PipelineResult:
+        """Plan from `start` to `goal`: a `PipelineResult` with a path, or a PlanningError.
 
         Parameters
         ----------
@@ -492,14 +492,14 @@ class Pipeline:
             bounding the whole plan, this setup included, passed to `colony.plan` as
             is. Default: `params.time_budget` from the colony's start, computed once.
         smooth : bool, optional
-            The final path's published form (`Planned.route`) is smoothed, as the
+            The final path's published form (`PipelineResult.route`) is smoothed, as the
             node's `smoothing`. Default False.
         callback_last : bool, optional
             As `colony.plan`'s (False: none for the iteration that ends the run). Default True.
 
         Returns
         -------
-        Planned
+        PipelineResult
             With `result` (the colony's) and `route` (the published (row, col) path).
 
         Raises
@@ -543,7 +543,7 @@ class Pipeline:
 
     def _goal_occupied(
         self,
-        planned: Planned,
+        planned: PipelineResult,
         g_name: str,
         goal_tolerance: float,
         options: MaskOptions,
@@ -563,7 +563,7 @@ class Pipeline:
         return occupied
 
     def _goal_candidates(
-        self, planned: Planned, goal_tolerance: float, occupied: Callable[[], GoalOccupied]
+        self, planned: PipelineResult, goal_tolerance: float, occupied: Callable[[], GoalOccupied]
     ) -> np.ndarray | None:
         """The free (row, col) cells within `goal_tolerance` (map units) of the goal,
         nearest first, (k, 2); None without a tolerance. `occupied()` is raised for a
@@ -578,15 +578,15 @@ class Pipeline:
 
     def _colony(
         self,
-        planned: Planned,
+        planned: PipelineResult,
         params: ColonyParams,
         deadline: float | None,
         smooth: bool,
         cancel: Callable[[], bool] | None,
-        callback: Callable[[Planned, int, np.ndarray | None, float], None] | None,
+        callback: Callable[[PipelineResult, int, np.ndarray | None, float], None] | None,
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None,
         callback_last: bool,
-    ) -> tuple[Callable[[Cell], PlanResult], PreparedGrid, float]:
+    ) -> tuple[Callable[[Cell], ColonyResult], PreparedGrid, float]:
         """`colony.plan` from `planned`'s start to a target cell on the mask's
         PreparedGrid, with `plan_cells`' arguments and, for a smoothed plan, the
         smoothing reserve (no intermediate path inside it); the PreparedGrid; the
@@ -608,7 +608,7 @@ class Pipeline:
                 if time.perf_counter() < last_call:
                     callback(planned, iteration, path, cost)
 
-        def colony(to: Cell) -> PlanResult:
+        def colony(to: Cell) -> ColonyResult:
             return plan(
                 prepared,
                 planned.start_cell,
@@ -626,10 +626,10 @@ class Pipeline:
 
     @staticmethod
     def _search(
-        colony: Callable[[Cell], PlanResult],
+        colony: Callable[[Cell], ColonyResult],
         prepared: PreparedGrid,
         params: ColonyParams,
-        planned: Planned,
+        planned: PipelineResult,
         candidates: np.ndarray | None,
     ) -> None:
         """Set `planned`'s result (the colony's) and target cell: the goal if free, else
@@ -658,8 +658,8 @@ class Pipeline:
         params: ColonyParams,
         smooth: bool,
         s_name: str,
-    ) -> tuple[Planned, np.ndarray]:
-        """A request's masks as a `Planned` value: the free mask (with a start escape), its
+    ) -> tuple[PipelineResult, np.ndarray]:
+        """A request's masks as a `PipelineResult` value: the free mask (with a start escape), its
         key, the traversal cost and, for a smoothed plan, the smoothing table; and the raw
         free mask. StartOccupied (named `s_name`) for a start in an obstacle. Cells are
         (row, col), both on the map."""
@@ -675,7 +675,7 @@ class Pipeline:
         cost = None
         if params.cost_weight > 0:
             key, cost = self._with_cost(key, options)
-        planned = Planned(start, goal, free, key, cost=cost)
+        planned = PipelineResult(start, goal, free, key, cost=cost)
         if smooth:
             w = params.cost_weight
             planned.smoothing_table = self.smoothing_table(key, free, cost, w)
@@ -699,12 +699,12 @@ class Pipeline:
 
     def _outcome(
         self,
-        planned: Planned,
+        planned: PipelineResult,
         params: ColonyParams,
         smooth: bool,
         deadline: float,
         occupied: Callable[[], GoalOccupied],
-    ) -> Planned:
+    ) -> PipelineResult:
         """`planned` with its colony's result as `plan_cells` returns it (its route and
         detail), or the PlanningError of a plan without a path (`occupied()` for a
         blocked goal the colony found unreachable)."""

@@ -1,4 +1,4 @@
-"""What the pipeline hands back: `Planned` (one request's masks, the colony's result and
+"""What the pipeline hands back: `PipelineResult` (one request's masks, the colony's result and
 the published path) and `Route` (a path as the node publishes it, `route`). Cells are
 (row, col) of `MapGrid.values`."""
 
@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ehaco_ros.core import PlanResult, smoothing
+from ehaco_ros.core import ColonyResult, smoothing
 from ehaco_ros.pipeline.masks import Cell
 
 
@@ -33,13 +33,17 @@ class Route:
 
 
 def route(
-    planned: Planned, cells: np.ndarray, smooth: bool, cost_weight: float, shortcut: bool = True
+    planned: PipelineResult,
+    cells: np.ndarray,
+    smooth: bool,
+    cost_weight: float,
+    shortcut: bool = True,
 ) -> Route:
     """The published form of a grid path of `planned`.
 
     Parameters
     ----------
-    planned : Planned
+    planned : PipelineResult
         The request's masks and traversal cost (`free`, `cost`).
     cells : ndarray of int, shape (n, 2)
         The grid path, (row, col) cells, start first.
@@ -72,7 +76,7 @@ def route(
 
 
 @dataclass
-class Planned:
+class PipelineResult:
     """What the pipeline computed for one request. Cells are (row, col) of
     `MapGrid.values`.
 
@@ -91,7 +95,7 @@ class Planned:
         cost_weight.
     target_cell : tuple of int or None
         The goal planned to: `goal_cell`, or the cell the goal tolerance moved it to.
-    result : PlanResult or None
+    result : ColonyResult or None
         The colony's result, once it ran.
     route : Route or None
         The final path as published (see `route`), when the plan succeeded.
@@ -115,7 +119,7 @@ class Planned:
     mask_key: tuple  # identifies `free` on this pipeline's map
     cost: np.ndarray | None = None  # uint8 (H, W) traversal cost (percent) it planned with
     target_cell: Cell | None = None  # the goal planned to (moved by the tolerance)
-    result: PlanResult | None = None
+    result: ColonyResult | None = None
     route: Route | None = None  # the final path as published (`route`)
     late: bool = False  # the budget ended before the final path could be smoothed
     detail: str = ""

@@ -298,7 +298,7 @@ def pheromone_values(pheromone: np.ndarray, free: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     pheromone : ndarray of float, shape (H, W)
-        The colony's field (`PlanResult.pheromone`).
+        The colony's field (`ColonyResult.pheromone`).
     free : ndarray of bool, shape (H, W)
         The cells to scale over; non-finite values count as blocked.
 

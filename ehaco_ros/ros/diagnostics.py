@@ -1,6 +1,6 @@
 """Planning outcomes as /diagnostics messages and log lines: one of each per outcome.
 
-A report is the record of one request (`ehaco_ros.scheduler.Report`): its outcome and
+A report is the record of one request (`ehaco_ros.scheduler.RequestReport`): its outcome and
 detail, the request (rid, source, goal), the time taken and, when the colony ran, its
 result and the published path.
 """
@@ -29,8 +29,8 @@ def outcome_array(report, name: str, stamp) -> DiagnosticArray:
 
     Parameters
     ----------
-    report : Report
-        The request's record (`ehaco_ros.scheduler.Report`).
+    report : RequestReport
+        The request's record (`ehaco_ros.scheduler.RequestReport`).
     name : str
         The status name (the node's name and ": plan").
     stamp : builtin_interfaces.msg.Time
@@ -131,8 +131,8 @@ def log_outcome(log, report) -> None:
     ----------
     log : rclpy logger
         The node's logger.
-    report : Report
-        The request's record (`ehaco_ros.scheduler.Report`).
+    report : RequestReport
+        The request's record (`ehaco_ros.scheduler.RequestReport`).
     """
     r, o, detail = report.result, report.outcome, clean(report.detail)
     if o is Outcome.NONE:

@@ -35,7 +35,7 @@ from ehaco_ros.core import InputError
 from ehaco_ros.mapgrid import Pose2D, frame_problem
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.ros import convert
-from ehaco_ros.scheduler import Report, Request, Ticket, error_detail
+from ehaco_ros.scheduler import Request, RequestReport, Ticket, error_detail
 
 ACTION_TO_POSE = "compute_path_to_pose"
 ACTION_THROUGH_POSES = "compute_path_through_poses"
@@ -57,13 +57,13 @@ INVALID_PLANNER = 1  # offset of INVALID_PLANNER
 NO_VIAPOINTS_GIVEN = 9  # offset of ComputePathThroughPoses' NO_VIAPOINTS_GIVEN
 
 
-def nav2_error(report: Report, unknown: int) -> tuple[int, str]:
+def nav2_error(report: RequestReport, unknown: int) -> tuple[int, str]:
     """Nav2's error code and message of a report, for an action whose UNKNOWN is
     `unknown` (200 or 300).
 
     Parameters
     ----------
-    report : Report
+    report : RequestReport
         The scheduler's report of one plan.
     unknown : int
         The action's UNKNOWN code (its other codes follow it).
@@ -244,31 +244,31 @@ class Nav2FrontEnd:
             self._seq += 1
             return f"{name}#{self._seq}"
 
-    async def _plan(self, name: str, handle, rid: str, goal: Pose2D, start) -> Report:
+    async def _plan(self, name: str, handle, rid: str, goal: Pose2D, start) -> RequestReport:
         """Plan one request of `handle`'s goal and return its report (PlannerCancelled
         if the goal was replaced or canceled before its request was submitted)."""
         return await self._planned(name, self._submit(name, handle, rid, goal, start))
 
     def _submit(self, name: str, handle, rid: str, goal: Pose2D, start) -> tuple:
         """Submit one request of `handle`'s goal: (its Future, its Ticket), or (its
-        Report, None) when it is not planned (not configured, preempted, canceled)."""
+        RequestReport, None) when it is not planned (not configured, preempted, canceled)."""
         node, slot = self._node, self._slots[name]
         # as the planner server, which plans on its costmap as it is: a costmap update
         # does not restart a plan in progress (the next goal plans on the new one)
         request = Request(name, rid, goal, start, None, keep_map=True)
         scheduler = node._scheduler
         if scheduler is None:
-            return Report(Outcome.INACTIVE, "the planner is not configured", request), None
+            return RequestReport(Outcome.INACTIVE, "the planner is not configured", request), None
         with slot.lock:
             if not slot.current(handle):
-                return Report(Outcome.CANCELLED, "preempted by a new goal", request), None
+                return RequestReport(Outcome.CANCELLED, "preempted by a new goal", request), None
             if _goal_key(handle) in self._canceling:
-                return Report(Outcome.CANCELLED, "the goal was canceled", request), None
+                return RequestReport(Outcome.CANCELLED, "the goal was canceled", request), None
             future, ticket = node.submit_request(scheduler, request)
             slot.ticket = ticket
         return future, ticket
 
-    async def _planned(self, name: str, submitted: tuple) -> Report:
+    async def _planned(self, name: str, submitted: tuple) -> RequestReport:
         """The report of a `_submit`ted request, once planned."""
         pending, ticket = submitted
         if ticket is None:

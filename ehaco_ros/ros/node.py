@@ -68,8 +68,8 @@ from ehaco_ros.ros import convert, diagnostics, nav2
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
 from ehaco_ros.safe_io import YAML_MAX_BYTES, check_regular, clean, short
 from ehaco_ros.scheduler import (
-    Report,
     Request,
+    RequestReport,
     Scheduler,
     Ticket,
     error_detail,
@@ -568,7 +568,7 @@ class PlannerNode(LifecycleNode):
         self.get_logger().error(clean(line))
         self._publish_outcome(report)
 
-    def _publish_outcome(self, report: Report) -> None:
+    def _publish_outcome(self, report: RequestReport) -> None:
         if self._alive():
             self._diag_pub.publish(
                 diagnostics.outcome_array(report, f"{self.get_name()}: plan", self._now())
@@ -589,7 +589,7 @@ class _Outputs:
         # writes what rclpy would; else they are built as messages and serialized by rclpy
         self._cdr = convert.path_serializer()
 
-    def path_message(self, report: Report, path: Route, pooled: bool) -> convert.PathPoses:
+    def path_message(self, report: RequestReport, path: Route, pooled: bool) -> convert.PathPoses:
         """The path as arrays (`convert.PathPoses`); a topic goal's (`pooled`) also
         serialized, here, off the scheduler's lock (`publish_path` sends the bytes). A
         make_plan answer or an action's result becomes a Path message in its callback."""
@@ -606,10 +606,10 @@ class _Outputs:
     def publish_path(self, msg: convert.PathPoses) -> None:
         self._node._plan_pub.publish(msg.data)
 
-    def publish_outcome(self, report: Report) -> None:
+    def publish_outcome(self, report: RequestReport) -> None:
         self._node._publish_outcome(report)
 
-    def log_outcome(self, report: Report) -> None:
+    def log_outcome(self, report: RequestReport) -> None:
         log = self._node.get_logger()
         diagnostics.log_outcome(log, report)
         first_use = self._node._first_use
@@ -621,7 +621,7 @@ class _Outputs:
                 f"configuration or CPU): {names}; the plan took {report.time_s:.2f} s with them"
             )
 
-    def pheromone_message(self, report: Report) -> bytes | None:
+    def pheromone_message(self, report: RequestReport) -> bytes | None:
         """The serialized pheromone map of `report`'s plan (built and serialized here, off
         the scheduler's lock), or None (nothing to send) when no one subscribes: on a
         16 M-cell map building it takes the goal worker about a second."""

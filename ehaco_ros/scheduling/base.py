@@ -23,8 +23,8 @@ from ehaco_ros.scheduling.planning import Cancelled, Snapshot, plan_into
 from ehaco_ros.scheduling.requests import (
     TOPIC_SOURCES,
     Outputs,
-    Report,
     Request,
+    RequestReport,
     Ticket,
     error_detail,
     rejection,
@@ -86,7 +86,7 @@ class SchedulerBase:
         self._threads: list[threading.Thread] = []
         self._pheromone = PheromonePacer(self._send_pheromone, self._out.log)
 
-    def _send_pheromone(self, report: Report, gen: int) -> None:
+    def _send_pheromone(self, report: RequestReport, gen: int) -> None:
         """Build `report`'s pheromone map (off the lock) and publish it if its goal is
         still the current one (the `PheromonePacer`'s send)."""
         msg = self._out.pheromone_message(report)
@@ -155,7 +155,7 @@ class SchedulerBase:
         reason : str
             The detail of the answer.
         """
-        self._answer(ticket, Report(Outcome.CANCELLED, reason, ticket.request))
+        self._answer(ticket, RequestReport(Outcome.CANCELLED, reason, ticket.request))
 
     def _take_tickets(self) -> list[Ticket]:
         """Every service request not answered yet, the queue emptied (caller holds the
@@ -168,9 +168,11 @@ class SchedulerBase:
 
     def _cancel_all(self, tickets: list[Ticket], reason: str) -> None:
         for ticket in tickets:
-            self._answer(ticket, Report(Outcome.CANCELLED, reason, ticket.request), force=True)
+            self._answer(
+                ticket, RequestReport(Outcome.CANCELLED, reason, ticket.request), force=True
+            )
 
-    def _answer(self, ticket: Ticket, report: Report, force: bool = False) -> None:
+    def _answer(self, ticket: Ticket, report: RequestReport, force: bool = False) -> None:
         """The one answer of `ticket`: publish and log its outcome, call its on_done. A
         later answer is dropped. `force`: publish while stopping too (a cleanup's
         cancellations still reach /diagnostics)."""
@@ -261,26 +263,26 @@ class SchedulerBase:
             for t, report in expired:
                 self._answer(t, report)
 
-    def _overrun(self, ticket: Ticket) -> Report:
+    def _overrun(self, ticket: Ticket) -> RequestReport:
         """The answer of `ticket` past its deadline (caller holds the lock):
         PlannerTimedOut, or PlannerCancelled for a topic goal superseded meanwhile (its
         plan did not stop when asked: it gets the outcome it would have had)."""
         if ticket is self._goal_ticket and not self._current(self._running_gen):
-            return self._cancelled(Report(Outcome.UNKNOWN, "", ticket.request))
+            return self._cancelled(RequestReport(Outcome.UNKNOWN, "", ticket.request))
         waited = time.perf_counter() - ticket.request.received
         why = f"no plan within the time budget of {ticket.budget:g} s (waited {waited:.2f} s)"
-        return Report(Outcome.TIMEOUT, why, ticket.request)
+        return RequestReport(Outcome.TIMEOUT, why, ticket.request)
 
     # --- planning ---------------------------------------------------------------------
 
     def _snapshot(self) -> Snapshot:
         return Snapshot(self._map, self._map_gen, self._start, self._settings, self._pipeline)
 
-    def _plan_request(self, ticket: Ticket, snap: Snapshot, cancel, improved) -> Report:
+    def _plan_request(self, ticket: Ticket, snap: Snapshot, cancel, improved) -> RequestReport:
         """Validate, convert, plan `ticket`'s request by its deadline. Pure apart from
         calling `improved` and reading state."""
         t0 = time.perf_counter()
-        report = Report(Outcome.UNKNOWN, "", ticket.request)
+        report = RequestReport(Outcome.UNKNOWN, "", ticket.request)
         deadline = self._plan_deadline(ticket)
         try:
             plan_into(report, snap, cancel, improved, deadline, lambda: self._last_field, self._out)
@@ -295,7 +297,7 @@ class SchedulerBase:
         report.time_s = time.perf_counter() - t0
         return report
 
-    def _cancelled(self, report: Report) -> Report:
+    def _cancelled(self, report: RequestReport) -> RequestReport:
         report.outcome = Outcome.CANCELLED
         if not self._live():
             report.detail = "the node is shutting down"
@@ -319,11 +321,11 @@ class SchedulerBase:
     def _live(self) -> bool:
         return not self._stopping and self._alive()
 
-    def _publish_outcome(self, report: Report) -> None:
+    def _publish_outcome(self, report: RequestReport) -> None:
         """Publish one outcome (caller holds the lock)."""
         if self._live():
             self._out.publish_outcome(report)
 
-    def _log_outcome(self, report: Report) -> None:
+    def _log_outcome(self, report: RequestReport) -> None:
         if self._live():
             self._out.log_outcome(report)

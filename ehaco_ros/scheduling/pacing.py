@@ -43,7 +43,7 @@ class PheromonePacer:
 
         Parameters
         ----------
-        report : Report
+        report : RequestReport
             A plan's report, with its pheromone field.
         gen : int
             The goal generation it belongs to.

@@ -1,5 +1,5 @@
 """One request's plan, without ROS: the planner's own checks (map, start, frames), then the
-planning pipeline (`ehaco_ros.pipeline`), written into the request's `Report`.
+planning pipeline (`ehaco_ros.pipeline`), written into the request's `RequestReport`.
 
 The `Scheduler` takes a `Snapshot` of what a plan reads under its lock and calls
 `plan_into` without it; everything the plan needs of the scheduler's later state is passed
@@ -19,19 +19,19 @@ from ehaco_ros.mapgrid import MapGrid, Pose2D, frame_problem
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import (
     Pipeline,
-    Planned,
+    PipelineResult,
     PlannerCancelled,
     PlanningError,
     Route,
     map_budget_problem,
 )
-from ehaco_ros.scheduling.requests import TOPIC_SOURCES, Outputs, Report, Request
+from ehaco_ros.scheduling.requests import TOPIC_SOURCES, Outputs, Request, RequestReport
 from ehaco_ros.settings import Settings
 
 # (map generation, mask key) and the pheromone of the last topic goal's plan
 LastField = tuple[tuple, np.ndarray]
 # called with the report, an improved path's cells (row, col) and its cost in cells
-Improved = Callable[[Report, np.ndarray, float], None]
+Improved = Callable[[RequestReport, np.ndarray, float], None]
 
 
 class Cancelled(Exception):
@@ -122,7 +122,7 @@ def _warm_start(
 
 
 def plan_into(
-    report: Report,
+    report: RequestReport,
     snap: Snapshot,
     cancel: CancelToken,
     improved: Improved | None,
@@ -135,7 +135,7 @@ def plan_into(
 
     Parameters
     ----------
-    report : Report
+    report : RequestReport
         The request's report (outcome UNKNOWN), filled in place.
     snap : Snapshot
         The map, start, settings and pipeline when the plan began.
@@ -164,7 +164,9 @@ def plan_into(
         report.outcome, report.detail = outcome, detail
         return
 
-    def on_iteration(planned: Planned, _it: int, path: np.ndarray | None, cost: float) -> None:
+    def on_iteration(
+        planned: PipelineResult, _it: int, path: np.ndarray | None, cost: float
+    ) -> None:
         if path is not None:
             report.planned = planned
             improved(report, path, cost)
@@ -194,7 +196,7 @@ def plan_into(
     _set_path(report, planned.route, outputs)
 
 
-def _set_path(report: Report, path: Route, outputs: Outputs) -> None:
+def _set_path(report: RequestReport, path: Route, outputs: Outputs) -> None:
     report.path_cost = path.cost
     # a service answer is sent after the worker moves on: its own storage
     pooled = report.request.source in TOPIC_SOURCES

@@ -1,4 +1,4 @@
-"""What a planning request is and what answers it, without ROS: `Request`, its `Report`,
+"""What a planning request is and what answers it, without ROS: `Request`, its `RequestReport`,
 the `Ticket` of a service request, and the `Outputs` protocol the scheduler talks out
 through (`ehaco_ros.scheduler`).
 """
@@ -11,10 +11,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from ehaco_ros.core import CancelToken, InputError, PlanResult
+from ehaco_ros.core import CancelToken, ColonyResult, InputError
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
-from ehaco_ros.pipeline import Planned, Route
+from ehaco_ros.pipeline import PipelineResult, Route
 
 TOPIC_SOURCES = ("goal_pose", "replan")  # the goal worker's; every other source is submitted
 
@@ -39,7 +39,7 @@ class Request:
 
 
 @dataclass
-class Report:
+class RequestReport:
     """The record of one request: its outcome, and what the pipeline computed."""
 
     outcome: Outcome
@@ -48,12 +48,12 @@ class Report:
     time_s: float = 0.0
     path: object | None = None  # the published path message (`Outputs.path_message`)
     path_cost: float = math.nan  # weighted cost of the published path, cells
-    planned: Planned | None = None  # what the pipeline computed (masks, result)
+    planned: PipelineResult | None = None  # what the pipeline computed (masks, result)
     map_gen: int = 0
     grid: MapGrid | None = None
 
     @property
-    def result(self) -> PlanResult | None:
+    def result(self) -> ColonyResult | None:
         """The colony's result, if the colony ran."""
         return self.planned.result if self.planned is not None else None
 
@@ -62,14 +62,14 @@ class Outputs(Protocol):
     """What the scheduler sends out. The `publish_*` calls come with the scheduler's lock
     held, so they must not call back into the scheduler."""
 
-    def path_message(self, report: Report, path: Route, pooled: bool) -> object:
+    def path_message(self, report: RequestReport, path: Route, pooled: bool) -> object:
         """Build the message of `path` for `report`'s request.
 
         Called without the lock: a message to publish is best serialized here.
 
         Parameters
         ----------
-        report : Report
+        report : RequestReport
             The request's report (its map and request).
         path : Route
             The path: world points (x, y) in metres in the map's frame, and its cost.
@@ -92,30 +92,30 @@ class Outputs(Protocol):
             A message of `path_message`.
         """
 
-    def publish_outcome(self, report: Report) -> None:
+    def publish_outcome(self, report: RequestReport) -> None:
         """Publish the one outcome of `report`.
 
         Parameters
         ----------
-        report : Report
+        report : RequestReport
             The answered request.
         """
 
-    def log_outcome(self, report: Report) -> None:
+    def log_outcome(self, report: RequestReport) -> None:
         """Write the one log line of `report`.
 
         Parameters
         ----------
-        report : Report
+        report : RequestReport
             The answered request.
         """
 
-    def pheromone_message(self, report: Report) -> object:
+    def pheromone_message(self, report: RequestReport) -> object:
         """Build the pheromone map of `report`'s plan (slow on large maps: no lock held).
 
         Parameters
         ----------
-        report : Report
+        report : RequestReport
             A topic goal's report whose colony ran.
 
         Returns
@@ -180,10 +180,10 @@ class Ticket:
     """
 
     request: Request
-    on_done: Callable[[Report], None] = field(repr=False)
+    on_done: Callable[[RequestReport], None] = field(repr=False)
     scheduler: Canceller | None = field(default=None, repr=False)
     budget: float = 0.0  # time_budget when submitted, s (0: none)
-    report: Report | None = None  # set once answered
+    report: RequestReport | None = None  # set once answered
     token: CancelToken | None = field(default=None, repr=False)  # the plan in progress
 
     @property
@@ -221,7 +221,9 @@ def error_detail(e: Exception) -> str:
     return str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
 
 
-def rejection(source: str, outcome: Outcome, detail: str, rid: str = "") -> tuple[str, Report]:
+def rejection(
+    source: str, outcome: Outcome, detail: str, rid: str = ""
+) -> tuple[str, RequestReport]:
     """The error line and the outcome of a message that cannot be used.
 
     Parameters
@@ -236,9 +238,9 @@ def rejection(source: str, outcome: Outcome, detail: str, rid: str = "") -> tupl
 
     Returns
     -------
-    tuple of (str, Report)
+    tuple of (str, RequestReport)
         The log line "<rid> rejected: <outcome>: <detail>" and the report of the outcome.
     """
     rid = rid or source
-    report = Report(outcome, detail, Request(source, rid, None, None, None))
+    report = RequestReport(outcome, detail, Request(source, rid, None, None, None))
     return f"{rid} rejected: {outcome.label}: {detail}", report

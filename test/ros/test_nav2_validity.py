@@ -13,7 +13,7 @@ from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import MaskOptions, Pipeline
 from ehaco_ros.ros.nav2 import nav2_error
-from ehaco_ros.scheduler import Report, Request, Scheduler
+from ehaco_ros.scheduler import Request, RequestReport, Scheduler
 from test.test_scheduler import Answers, Recorder, pose, settings
 from test.test_scheduler import grid as wall_grid
 
@@ -95,7 +95,7 @@ def test_nav2_codes():
         Outcome.INVALID_GOAL: (200, 300),
     }
     for outcome, codes in cases.items():
-        report = Report(outcome, "why", req)
+        report = RequestReport(outcome, "why", req)
         got = (nav2_error(report, 200)[0], nav2_error(report, 300)[0])
         assert got == codes, outcome
         msg = nav2_error(report, 200)[1]

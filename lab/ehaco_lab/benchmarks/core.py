@@ -411,7 +411,7 @@ def phase_timers() -> Iterator[dict]:
 
 def one_plan(free: np.ndarray, q: Query, params: object) -> tuple[dict, object]:
     """One plan on the bool mask (so its time includes preparing the grid and, geodesic,
-    the field), with the phase timers; returns (figures, PlanResult)."""
+    the field), with the phase timers; returns (figures, ColonyResult)."""
     from ehaco_ros.core import plan
 
     with phase_timers() as acc:

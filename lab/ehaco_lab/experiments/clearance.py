@@ -29,7 +29,7 @@ Metrics (functions below, reusable by the ROS tests; lengths in metres unless st
   planning mask: the 8-connected grid optimum, which an any-angle smoothed path may
   undercut, so ratios below 1 occur), min and mean clearance, the share of samples with
   clearance >= `TARGET_CLEARANCE_M`, the min clearance over the wide samples (the target
-  metric), plan time (`PlanResult.time_s`) and that time over the weight-0 plan's time
+  metric), plan time (`ColonyResult.time_s`) and that time over the weight-0 plan's time
   of the same pair and seed.
 
 The target (the project's costmap target, for weight 2, the node's default): min clearance

@@ -3,7 +3,7 @@ statistics, JSON output and the machine description.
 
 Conventions: cells are (row, col) as in the core; costs are path lengths in cells (1 per
 straight, sqrt(2) per diagonal move); times are wall-clock seconds measured by the core
-(`PlanResult.time_s`, which includes each algorithm's preprocessing). scipy is imported
+(`ColonyResult.time_s`, which includes each algorithm's preprocessing). scipy is imported
 lazily, only here, for the Dijkstra oracle.
 """
 
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ehaco_ros.core import ColonyParams, PlanResult, plan
+from ehaco_ros.core import ColonyParams, ColonyResult, plan
 from ehaco_ros.core.grid import path_problem
 from ehaco_ros.core.variants import paper_algorithms
 
@@ -165,7 +165,7 @@ class Run:
     """One timed colony run. `iter_times[i]` is the wall time (s) from the call to the end of
     iteration i; `history[i]` the best cost after iteration i."""
 
-    result: PlanResult
+    result: ColonyResult
     iter_times: np.ndarray
     wall_s: float
 

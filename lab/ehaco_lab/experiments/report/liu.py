@@ -68,7 +68,7 @@ def section(d: dict[str, Any], page: Page) -> str:
     if not ib:
         s.append(
             "x2 is not reported: it needs each iteration's own best path, and the core "
-            "reports only the best-so-far (`PlanResult.history`); with an elitist "
+            "reports only the best-so-far (`ColonyResult.history`); with an elitist "
             "best-so-far x2 = x1 by construction. Here x3 is the iteration of the "
             "last improvement and l2 the final best-so-far. x1 is averaged over the "
             "runs that reach the optimum. Liu's rows use Liu's own settings "
