@@ -31,7 +31,6 @@ Lifecycle (as Nav2's servers; `autostart` true runs configure and activate at st
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import math
 import signal
@@ -46,15 +45,9 @@ from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import (
-    ExternalShutdownException,
-    MultiThreadedExecutor,
-    ShutdownException,
-)
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
@@ -63,9 +56,12 @@ from ehaco_ros.core import InputError
 from ehaco_ros.core.colony import available_cores
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.outcomes import Outcome
-from ehaco_ros.pipeline import Route, max_cells
+from ehaco_ros.pipeline import max_cells
 from ehaco_ros.ros import convert, diagnostics, nav2
+from ehaco_ros.ros.outputs import NodeOutputs
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
+from ehaco_ros.ros.qos import LATCHED, SERVICE_QOS
+from ehaco_ros.ros.spin import spin_until_stopped, stop_on_signals
 from ehaco_ros.safe_io import YAML_MAX_BYTES, check_regular, clean, short
 from ehaco_ros.scheduler import (
     Request,
@@ -78,26 +74,8 @@ from ehaco_ros.scheduler import (
 )
 
 NODE_NAME = "ehaco_planner"
-EXECUTOR_THREADS = 4  # make_plan calls wait as coroutines, holding no thread
-MAKE_PLAN_QUEUE = 100  # make_plan requests DDS keeps until an executor thread takes them
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
-
-LATCHED = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
-# A deep request queue: the default service QoS keeps 10 requests, and a burst of more
-# calls than that arriving between two executor wake-ups would lose the oldest, whose
-# callers would wait forever; the scheduler answers those beyond its own queue at once.
-SERVICE_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=MAKE_PLAN_QUEUE,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
 
 
 class PlannerNode(LifecycleNode):
@@ -160,7 +138,7 @@ class PlannerNode(LifecycleNode):
             self._pheromone_pub = self.create_lifecycle_publisher(
                 OccupancyGrid, "pheromone_map", LATCHED
             )
-            self._scheduler = Scheduler(settings, _Outputs(self), self._alive)
+            self._scheduler = Scheduler(settings, NodeOutputs(self), self._alive)
             self._create_endpoints()
             # the first status already names what will compile
             selection = warmup.Selection.of(settings.colony, settings.smoothing)
@@ -579,146 +557,15 @@ class PlannerNode(LifecycleNode):
         super().destroy_node()
 
 
-class _Outputs:
-    """The scheduler's outputs (`ehaco_ros.scheduler.Outputs`) as this node's messages."""
-
-    def __init__(self, node: PlannerNode) -> None:
-        self._node = node
-        self._goal_poses: list = []  # the goal worker's PoseStamped pool (convert.path_msg)
-        # the `plan` topic's paths are serialized from arrays (convert.path_cdr) where that
-        # writes what rclpy would; else they are built as messages and serialized by rclpy
-        self._cdr = convert.path_serializer()
-
-    def path_message(self, report: RequestReport, path: Route, pooled: bool) -> convert.PathPoses:
-        """The path as arrays (`convert.PathPoses`); a topic goal's (`pooled`) also
-        serialized, here, off the scheduler's lock (`publish_path` sends the bytes). A
-        make_plan answer or an action's result becomes a Path message in its callback."""
-        scheduler = self._node._scheduler
-        # Nav2's use_final_approach_orientation: the last pose faces along the last segment
-        approach = scheduler is not None and scheduler.settings.use_final_approach_orientation
-        q = None if approach else report.request.goal.orientation
-        grid, stamp = report.grid, self._node._now()
-        out = convert.path_poses(grid, path.points, q, stamp, serialized=pooled and self._cdr)
-        if pooled and not self._cdr:
-            out = dataclasses.replace(out, data=serialize_message(out.msg(self._goal_poses)))
-        return out
-
-    def publish_path(self, msg: convert.PathPoses) -> None:
-        self._node._plan_pub.publish(msg.data)
-
-    def publish_outcome(self, report: RequestReport) -> None:
-        self._node._publish_outcome(report)
-
-    def log_outcome(self, report: RequestReport) -> None:
-        log = self._node.get_logger()
-        diagnostics.log_outcome(log, report)
-        first_use = self._node._first_use
-        compiled = first_use.check() if first_use is not None else {}
-        if compiled:
-            names = ", ".join(f"{n} ({k})" for n, k in compiled.items())
-            log.info(
-                f"{report.request.rid} compiled on first use (not in numba's cache for this "
-                f"configuration or CPU): {names}; the plan took {report.time_s:.2f} s with them"
-            )
-
-    def pheromone_message(self, report: RequestReport) -> bytes | None:
-        """The serialized pheromone map of `report`'s plan (built and serialized here, off
-        the scheduler's lock), or None (nothing to send) when no one subscribes: on a
-        16 M-cell map building it takes the goal worker about a second."""
-        pub = self._node._pheromone_pub
-        if pub is None or pub.get_subscription_count() == 0:
-            return None
-        r, now = report.result, self._node._now()
-        return serialize_message(
-            convert.pheromone_msg(report.grid, r.pheromone, report.planned.free, now)
-        )
-
-    def publish_pheromone(self, msg: bytes | None) -> None:
-        if msg is not None:
-            self._node._pheromone_pub.publish(msg)
-
-    def map_installed(self, grid: MapGrid, source: str) -> None:
-        node = self._node
-        node.get_logger().info(
-            f"map from {source}: {grid.width}x{grid.height} cells, "
-            f"{grid.resolution:g} m/cell, origin ({grid.origin_x:g}, {grid.origin_y:g}, "
-            f"yaw {grid.origin_yaw:g}), frame '{grid.frame_id}'"
-        )
-        if source == "map_yaml":
-            if node._map_pub is None:
-                node._map_pub = node.create_lifecycle_publisher(OccupancyGrid, "map", LATCHED)
-                if node._scheduler is not None and node._scheduler.active:
-                    node._map_pub.on_activate(None)  # created after activate enabled the rest
-            node._map_yaml_grid = grid
-            node._map_pub.publish(convert.grid_to_msg(grid, node._now()))
-
-    def log(self, level: str, text: str) -> None:
-        getattr(self._node.get_logger(), level)(clean(text))
-
-
-def _stop_on_signals() -> threading.Event:
-    """An event set by the first SIGINT or SIGTERM; later ones are ignored.
-
-    `ros2 launch` sends SIGINT to the whole process group on Ctrl-C and then one of its
-    own, and rclpy's handler raises KeyboardInterrupt at each one, wherever the main
-    thread is; so the node stops on the first and ignores the rest (SIG_IGN also
-    survives CPython's reset of its handlers at exit).
-    """
-    stop = threading.Event()
-
-    def handler(_sig, _frame) -> None:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
-        stop.set()
-
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, handler)
-    return stop
-
-
-def _spin(node: PlannerNode, stop: threading.Event) -> None:
-    """Spin on an executor thread until `stop` is set or the context shuts down.
-
-    The main thread only waits for `stop` (a Python signal handler runs there, between
-    bytecodes, so it polls every 0.1 s without ROS); the executor spins without a
-    timeout. With a timeout it would wake every period, and each wake-up resumes every
-    waiting make_plan coroutine once (rclpy resumes pending tasks before each wait), so
-    waiting calls would cost CPU however idle the node; woken by events only, they cost
-    nothing between them."""
-    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
-    executor.add_node(node)
-
-    failed: list[BaseException] = []  # what ended the spin, re-raised here
-
-    def spin() -> None:
-        try:
-            executor.spin()
-        except (ExternalShutdownException, ShutdownException):
-            pass
-        except BaseException as e:  # a callback's exception: main() reports it
-            failed.append(e)
-
-    t = threading.Thread(target=spin, name="ehaco-executor", daemon=True)
-    t.start()
-    try:
-        while t.is_alive() and rclpy.ok() and not stop.wait(0.1):
-            pass
-    finally:
-        executor.shutdown()
-        t.join(5.0)
-    if failed:
-        raise failed[0]
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`): init,
     spin, shutdown. SIGINT and SIGTERM stop it cleanly, however many arrive: exit 0."""
-    stop = _stop_on_signals()
+    stop = stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = PlannerNode()
-        _spin(node, stop)
+        spin_until_stopped(node, stop)
     except Exception as e:
         print(f"{NODE_NAME}: {type(e).__name__}: {e}", file=sys.stderr)
         return 1

@@ -1,0 +1,98 @@
+"""The scheduler's outputs (`ehaco_ros.scheduler.Outputs`) as the planner node's
+messages: paths, the pheromone map, outcomes on /diagnostics and in the log, the
+map_yaml map's echo."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING
+
+from nav_msgs.msg import OccupancyGrid
+from rclpy.serialization import serialize_message
+
+from ehaco_ros.mapgrid import MapGrid
+from ehaco_ros.pipeline import Route
+from ehaco_ros.ros import convert, diagnostics
+from ehaco_ros.ros.qos import LATCHED
+from ehaco_ros.safe_io import clean
+from ehaco_ros.scheduler import RequestReport
+
+if TYPE_CHECKING:
+    from ehaco_ros.ros.node import PlannerNode
+
+
+class NodeOutputs:
+    """The scheduler's outputs (`ehaco_ros.scheduler.Outputs`) as this node's messages."""
+
+    def __init__(self, node: PlannerNode) -> None:
+        self._node = node
+        self._goal_poses: list = []  # the goal worker's PoseStamped pool (convert.path_msg)
+        # the `plan` topic's paths are serialized from arrays (convert.path_cdr) where that
+        # writes what rclpy would; else they are built as messages and serialized by rclpy
+        self._cdr = convert.path_serializer()
+
+    def path_message(self, report: RequestReport, path: Route, pooled: bool) -> convert.PathPoses:
+        """The path as arrays (`convert.PathPoses`); a topic goal's (`pooled`) also
+        serialized, here, off the scheduler's lock (`publish_path` sends the bytes). A
+        make_plan answer or an action's result becomes a Path message in its callback."""
+        scheduler = self._node._scheduler
+        # Nav2's use_final_approach_orientation: the last pose faces along the last segment
+        approach = scheduler is not None and scheduler.settings.use_final_approach_orientation
+        q = None if approach else report.request.goal.orientation
+        grid, stamp = report.grid, self._node._now()
+        out = convert.path_poses(grid, path.points, q, stamp, serialized=pooled and self._cdr)
+        if pooled and not self._cdr:
+            out = dataclasses.replace(out, data=serialize_message(out.msg(self._goal_poses)))
+        return out
+
+    def publish_path(self, msg: convert.PathPoses) -> None:
+        self._node._plan_pub.publish(msg.data)
+
+    def publish_outcome(self, report: RequestReport) -> None:
+        self._node._publish_outcome(report)
+
+    def log_outcome(self, report: RequestReport) -> None:
+        log = self._node.get_logger()
+        diagnostics.log_outcome(log, report)
+        first_use = self._node._first_use
+        compiled = first_use.check() if first_use is not None else {}
+        if compiled:
+            names = ", ".join(f"{n} ({k})" for n, k in compiled.items())
+            log.info(
+                f"{report.request.rid} compiled on first use (not in numba's cache for this "
+                f"configuration or CPU): {names}; the plan took {report.time_s:.2f} s with them"
+            )
+
+    def pheromone_message(self, report: RequestReport) -> bytes | None:
+        """The serialized pheromone map of `report`'s plan (built and serialized here, off
+        the scheduler's lock), or None (nothing to send) when no one subscribes: on a
+        16 M-cell map building it takes the goal worker about a second."""
+        pub = self._node._pheromone_pub
+        if pub is None or pub.get_subscription_count() == 0:
+            return None
+        r, now = report.result, self._node._now()
+        return serialize_message(
+            convert.pheromone_msg(report.grid, r.pheromone, report.planned.free, now)
+        )
+
+    def publish_pheromone(self, msg: bytes | None) -> None:
+        if msg is not None:
+            self._node._pheromone_pub.publish(msg)
+
+    def map_installed(self, grid: MapGrid, source: str) -> None:
+        node = self._node
+        node.get_logger().info(
+            f"map from {source}: {grid.width}x{grid.height} cells, "
+            f"{grid.resolution:g} m/cell, origin ({grid.origin_x:g}, {grid.origin_y:g}, "
+            f"yaw {grid.origin_yaw:g}), frame '{grid.frame_id}'"
+        )
+        if source == "map_yaml":
+            if node._map_pub is None:
+                node._map_pub = node.create_lifecycle_publisher(OccupancyGrid, "map", LATCHED)
+                if node._scheduler is not None and node._scheduler.active:
+                    node._map_pub.on_activate(None)  # created after activate enabled the rest
+            node._map_yaml_grid = grid
+            node._map_pub.publish(convert.grid_to_msg(grid, node._now()))
+
+    def log(self, level: str, text: str) -> None:
+        getattr(self._node.get_logger(), level)(clean(text))
