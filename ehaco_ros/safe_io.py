@@ -39,7 +39,19 @@ _repr.maxlist = _repr.maxtuple = _repr.maxdict = _repr.maxset = 6
 
 def short(value: object, limit: int = 60) -> str:
     """`value` as a one-line repr of at most about `limit` characters, truncated while
-    it is built (reprlib), so a huge or self-similar value costs nothing to show."""
+    it is built (reprlib), so a huge or self-similar value costs nothing to show.
+
+    Parameters
+    ----------
+    value : object
+    limit : int, optional
+        Characters.
+
+    Returns
+    -------
+    str
+        Control characters escaped (`clean`), "..." where cut.
+    """
     r = _repr.repr(value)
     r = clean(r)
     return r if len(r) <= limit else r[: limit - 3] + "..."
@@ -47,7 +59,18 @@ def short(value: object, limit: int = 60) -> str:
 
 def clean(text: str, limit: int = 2000) -> str:
     """`text` with control and other non-printable characters escaped (\\n, \\x1b, ...)
-    and cut to `limit` characters: safe in one log line."""
+    and cut to `limit` characters: safe in one log line.
+
+    Parameters
+    ----------
+    text : str
+    limit : int, optional
+        Characters kept before the escapes ("..." marks a cut).
+
+    Returns
+    -------
+    str
+    """
     if len(text) > limit:
         text = text[:limit] + "..."
     if text.isprintable():
@@ -57,7 +80,19 @@ def clean(text: str, limit: int = 2000) -> str:
 
 def frame_id_problem(frame_id: str, what: str) -> str | None:
     """Why `frame_id` cannot be a frame id (None: it can): at most `FRAME_MAX_CHARS`
-    characters, all printable (ROS frame ids are names, never text with controls)."""
+    characters, all printable (ROS frame ids are names, never text with controls).
+
+    Parameters
+    ----------
+    frame_id : str
+    what : str
+        Names the message in the reason (e.g. "goal", "map").
+
+    Returns
+    -------
+    str or None
+        One line.
+    """
     if len(frame_id) > FRAME_MAX_CHARS:
         return f"{what} frame_id has {len(frame_id)} characters, at most {FRAME_MAX_CHARS}"
     if not frame_id.isprintable():
@@ -70,6 +105,19 @@ def open_regular(path: str | Path, what: str, max_bytes: int) -> BinaryIO:
 
     The file is opened with O_NONBLOCK and checked on its descriptor: a FIFO nobody
     writes, a device (/dev/zero) or a directory is refused at once, without reading.
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        Names the file in the error (e.g. "map_yaml").
+    max_bytes : int
+        The largest size accepted, in bytes.
+
+    Returns
+    -------
+    BinaryIO
+        For the caller to close.
 
     Raises
     ------
@@ -104,7 +152,22 @@ def _check_mode(st: os.stat_result, where: str, max_bytes: int | None) -> None:
 
 
 def read_regular(path: str | Path, what: str, max_bytes: int) -> bytes:
-    """The bytes of a regular file of at most `max_bytes` (`open_regular`)."""
+    """The bytes of a regular file of at most `max_bytes` (`open_regular`).
+
+    Parameters
+    ----------
+    path, what, max_bytes
+        As `open_regular`.
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    InputError
+        As `open_regular`; a read error; a file that grew past `max_bytes`.
+    """
     with open_regular(path, what, max_bytes) as f:
         try:
             data = f.read(max_bytes + 1)
@@ -117,7 +180,20 @@ def read_regular(path: str | Path, what: str, max_bytes: int) -> bytes:
 
 
 def check_regular(path: str | Path, what: str, max_bytes: int | None = None) -> None:
-    """`open_regular`'s checks without opening: a `stat`, so it cannot block on a FIFO."""
+    """`open_regular`'s checks without opening: a `stat`, so it cannot block on a FIFO.
+
+    Parameters
+    ----------
+    path, what
+        As `open_regular`.
+    max_bytes : int, optional
+        As `open_regular` (default: any size).
+
+    Raises
+    ------
+    InputError
+        As `open_regular`.
+    """
     where = f"{what} {clean(str(path), 200)}"
     try:
         st = os.stat(path)
@@ -129,7 +205,17 @@ def check_regular(path: str | Path, what: str, max_bytes: int | None = None) -> 
 
 
 def read_text(path: str | Path, what: str, max_bytes: int) -> str:
-    """`read_regular`, decoded as UTF-8 (else a one-line InputError)."""
+    """`read_regular`, decoded as UTF-8 (else a one-line InputError).
+
+    Parameters
+    ----------
+    path, what, max_bytes
+        As `open_regular`.
+
+    Returns
+    -------
+    str
+    """
     data = read_regular(path, what, max_bytes)
     try:
         return data.decode("utf-8")
@@ -162,6 +248,17 @@ class _LimitedLoader(yaml.SafeLoader):
 
 def load_yaml(text: str, where: str) -> object:
     """Parse one YAML document safely (see `_LimitedLoader`).
+
+    Parameters
+    ----------
+    text : str
+    where : str
+        Names the source in the error (e.g. a path).
+
+    Returns
+    -------
+    object
+        The document: a mapping, a sequence, a scalar, or None if empty.
 
     Raises
     ------

@@ -66,14 +66,38 @@ class Selection:
 
     @staticmethod
     def of(params: ColonyParams, smoothing: bool = True) -> Selection:
+        """The selection of a node with `params` and `smoothing`.
+
+        Parameters
+        ----------
+        params : ColonyParams
+            Its algorithm, heuristic and cost_weight matter.
+        smoothing : bool, optional
+            Whether the node smooths its final paths.
+
+        Returns
+        -------
+        Selection
+        """
         return Selection(params.algorithm, params.heuristic, params.cost_weight > 0, smoothing)
 
     def steps(self) -> tuple[str, ...]:
-        """The warm-up's steps in order, as `WarmupReport.steps` names them."""
+        """The warm-up's steps in order, as `WarmupReport.steps` names them.
+
+        Returns
+        -------
+        tuple of str
+        """
         last = "smoothing" if self.smoothing else "path cost"
         return ("map", "goal tolerance", "plan", *self.forms[1:], last)
 
     def describe(self) -> str:
+        """The configuration in words, for the log and the readiness status.
+
+        Returns
+        -------
+        str
+        """
         cost = "a traversal cost" if self.weighted else "no traversal cost"
         smooth = "smoothing" if self.smoothing else "no smoothing"
         return f"algorithm {self.algorithm}, heuristic {self.heuristic}, {cost}, {smooth}"
@@ -92,10 +116,16 @@ class WarmupReport:
 
     @property
     def seconds(self) -> float:
+        """The steps' total, in seconds."""
         return sum(t for _, t in self.steps)
 
     def summary(self) -> str:
-        """One line for the log."""
+        """One line for the log.
+
+        Returns
+        -------
+        str
+        """
         parts = ", ".join(f"{name} {t:.2f} s" for name, t in self.steps)
         n_c, n_l = sum(self.compiled.values()), sum(self.loaded.values())
         return (
@@ -165,7 +195,13 @@ class FirstUse:
         self._seen = _stats()
 
     def check(self) -> dict[str, int]:
-        """Specialisations compiled per kernel name since the last call (or creation)."""
+        """Specialisations compiled per kernel name since the last call (or creation).
+
+        Returns
+        -------
+        dict of str to int
+            Empty when nothing compiled.
+        """
         with self._lock:
             now = _stats()
             new = {
@@ -295,7 +331,18 @@ def fill_cache(params: ColonyParams, smoothing_on: bool = True) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """The `warmup` executable: fill numba's cache for the node's configuration (its
     defaults, or a parameters file's), so that the node's next start loads its kernels
-    instead of compiling them. Exit status 0, or 2 with one line for a bad file."""
+    instead of compiling them. Exit status 0, or 2 with one line for a bad file.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: sys.argv[1:]).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     import argparse
     import sys
 

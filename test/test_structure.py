@@ -1,7 +1,7 @@
 """The installed package's shape, read from its source with `ast`: no import cycle between
 its modules, no module over 800 lines, no function over 80 lines but the numba kernels
 of the core listed in `LONG_KERNELS` (each with why it stays whole), and numpydoc
-Parameters on every public function with arguments of the shell's modules.
+Parameters (and Returns) on every public function of every module.
 """
 
 from __future__ import annotations
@@ -27,40 +27,6 @@ LONG_KERNELS = {
     "core/walk.py:walk": "one ant's step loop; split, a call per step",
     "core/walk.py:walk_ants": "the loop over a batch of ants; split, a call per ant",
 }
-# the modules whose public functions all carry numpydoc Parameters (and Returns)
-NUMPYDOC = (
-    "cli.py",
-    "mapgrid.py",
-    "maps.py",
-    "outcomes.py",
-    "png.py",
-    "scheduler.py",
-    "settings.py",
-    "core/__init__.py",
-    "core/baselines.py",
-    "core/colony.py",
-    "core/field",
-    "core/grid.py",
-    "core/jit.py",
-    "core/merge.py",
-    "core/moves.py",
-    "core/params.py",
-    "core/prepared.py",
-    "core/registry.py",
-    "core/rng.py",
-    "core/rules.py",
-    "core/settle.py",
-    "core/smoothing.py",
-    "core/stops.py",
-    "core/variants.py",
-    "core/walk.py",
-    "core/walkers.py",
-    "mapfiles",
-    "pipeline",
-    "scheduling",
-    "ros/diagnostics.py",
-    "ros/nav2.py",
-)
 
 
 def _modules(root: Path = PACKAGE) -> dict[str, Path]:
@@ -217,14 +183,6 @@ def test_the_length_check_excuses_only_listed_long_kernels(tmp_path):
     assert long_functions(tmp_path, {})[0].keys() >= {"core/m.py:k"}
 
 
-def _numpydoc_files() -> list[Path]:
-    files = []
-    for entry in NUMPYDOC:
-        p = PACKAGE / entry
-        files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
-    return files
-
-
 def numpydoc_problems(source: str) -> list[str]:
     """What the public functions of `source` lack: a docstring, a Parameters section
     naming every argument, a Returns section when they return a value (not for
@@ -253,7 +211,7 @@ def numpydoc_problems(source: str) -> list[str]:
     return missing
 
 
-@pytest.mark.parametrize("path", _numpydoc_files(), ids=lambda p: str(p.relative_to(PACKAGE)))
+@pytest.mark.parametrize("path", _modules().values(), ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_public_functions_have_numpydoc(path):
     assert not numpydoc_problems(path.read_text())
 

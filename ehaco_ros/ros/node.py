@@ -2,8 +2,9 @@
 
 A thin shell over the ROS-free scheduler (`ehaco_ros.scheduler`), which owns the
 requests, the workers, preemption and the time budget. The node wires messages
-(`ehaco_ros.ros.convert`), parameters (`ehaco_ros.settings`), the lifecycle and
-/diagnostics. Interface (names relative, so they can be remapped; see docs/NODE.md):
+(`ehaco_ros.ros.convert`; the scheduler's outputs in `ehaco_ros.ros.outputs`),
+parameters (`ehaco_ros.settings`), the lifecycle and /diagnostics. Interface (names
+relative, so they can be remapped; see docs/NODE.md):
 
 * subscribes `map` (OccupancyGrid, reliable + transient local, depth 1),
   `goal_pose` (PoseStamped), `initialpose` and `robot_pose_topic` (default
@@ -126,7 +127,19 @@ class PlannerNode(LifecycleNode):
     # --- lifecycle ----------------------------------------------------------------
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Endpoints, map_yaml, and the kernels compiling on the warm-up thread."""
+        """Endpoints, map_yaml, and the kernels compiling on the warm-up thread.
+
+        Parameters
+        ----------
+        state : rclpy.lifecycle.LifecycleState
+            The state the transition leaves.
+
+        Returns
+        -------
+        rclpy.lifecycle.TransitionCallbackReturn
+            SUCCESS; FAILURE for invalid parameters or a step that failed half-way (what
+            it created is released): one InvalidParameters outcome, still unconfigured.
+        """
         try:
             settings = Settings.from_values(self._current_values())
         except InputError as e:  # ParamError too: one line, and the node stays unconfigured
@@ -156,6 +169,17 @@ class PlannerNode(LifecycleNode):
         return super().on_configure(state)
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Publish the map_yaml map, if any, and start planning.
+
+        Parameters
+        ----------
+        state : LifecycleState
+
+        Returns
+        -------
+        TransitionCallbackReturn
+            rclpy's (SUCCESS once the lifecycle publishers are enabled).
+        """
         ret = super().on_activate(state)  # the lifecycle publishers publish from here on
         if self._map_yaml_grid is not None:
             self._map_pub.publish(convert.grid_to_msg(self._map_yaml_grid, self._now()))
@@ -164,15 +188,49 @@ class PlannerNode(LifecycleNode):
         return ret
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Cancel the plan in progress and stop publishing; goals get PlannerInactive.
+
+        Parameters
+        ----------
+        state : LifecycleState
+
+        Returns
+        -------
+        TransitionCallbackReturn
+            rclpy's.
+        """
         self._scheduler.deactivate()  # first: no plan publishes from here on
         self.get_logger().info("deactivated: goals get PlannerInactive until activated")
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Free the endpoints, the map and its caches (waiting make_plan calls are
+        answered PlannerCancelled).
+
+        Parameters
+        ----------
+        state : LifecycleState
+
+        Returns
+        -------
+        TransitionCallbackReturn
+            rclpy's.
+        """
         self._release("the planner was cleaned up")
         return super().on_cleanup(state)
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """As `on_cleanup`, from any state.
+
+        Parameters
+        ----------
+        state : LifecycleState
+
+        Returns
+        -------
+        TransitionCallbackReturn
+            rclpy's.
+        """
         self._release()
         return super().on_shutdown(state)
 
@@ -371,6 +429,16 @@ class PlannerNode(LifecycleNode):
         parameter, and set_parameters_atomically) come through here, and so do refusals
         by the descriptors (range, type, read-only), which never reach the on-set
         callback.
+
+        Parameters
+        ----------
+        parameter_list : list of rclpy.parameter.Parameter
+            The changes, applied all or none.
+
+        Returns
+        -------
+        rcl_interfaces.msg.SetParametersResult
+            rclpy's: successful, or the reason of the refusal.
         """
         names = ", ".join(f"{p.name}={short(p.value, 80)}" for p in parameter_list)
         ready = getattr(self, "_diag_pub", None) is not None  # not during construction
@@ -520,7 +588,20 @@ class PlannerNode(LifecycleNode):
         rclpy's Future takes a lock in set_result, and its done callback, run as a task
         of the executor, triggers the executor's guard condition: that wakes the wait
         set, and the waiting coroutine resumes (without a done callback nothing would
-        wake it until some other event)."""
+        wake it until some other event).
+
+        Parameters
+        ----------
+        scheduler : Scheduler
+            The node's (configured).
+        request : Request
+
+        Returns
+        -------
+        future : rclpy.task.Future
+            Completed with the request's RequestReport.
+        ticket : Ticket
+        """
         future = Future(executor=self.executor)
         future.add_done_callback(lambda _f: None)
         return future, scheduler.submit(request, future.set_result)
@@ -553,13 +634,26 @@ class PlannerNode(LifecycleNode):
             )
 
     def destroy_node(self) -> None:
+        """Release what configure created (as `on_shutdown`), then rclpy's destroy_node."""
         self._release()
         super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`): init,
-    spin, shutdown. SIGINT and SIGTERM stop it cleanly, however many arrive: exit 0."""
+    spin, shutdown. SIGINT and SIGTERM stop it cleanly, however many arrive: exit 0.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line for rclpy.init (default: sys.argv).
+
+    Returns
+    -------
+    int
+        0, or 1 with one line on stderr when the node could not start or a callback
+        raised out of the executor.
+    """
     stop = stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None

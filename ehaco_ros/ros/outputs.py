@@ -34,7 +34,23 @@ class NodeOutputs:
     def path_message(self, report: RequestReport, path: Route, pooled: bool) -> convert.PathPoses:
         """The path as arrays (`convert.PathPoses`); a topic goal's (`pooled`) also
         serialized, here, off the scheduler's lock (`publish_path` sends the bytes). A
-        make_plan answer or an action's result becomes a Path message in its callback."""
+        make_plan answer or an action's result becomes a Path message in its callback.
+
+        Parameters
+        ----------
+        report : RequestReport
+            The request's report: its map, and the goal whose orientation the last pose
+            takes (unless use_final_approach_orientation).
+        path : Route
+            (row, col) cell coordinates (`Route.points`).
+        pooled : bool
+            A topic goal's path: serialized here (`PathPoses.data`).
+
+        Returns
+        -------
+        convert.PathPoses
+            (x, y) metres in the map's frame, stamped now.
+        """
         scheduler = self._node._scheduler
         # Nav2's use_final_approach_orientation: the last pose faces along the last segment
         approach = scheduler is not None and scheduler.settings.use_final_approach_orientation
@@ -46,12 +62,33 @@ class NodeOutputs:
         return out
 
     def publish_path(self, msg: convert.PathPoses) -> None:
+        """Send a topic goal's serialized path on `plan`.
+
+        Parameters
+        ----------
+        msg : convert.PathPoses
+            Of `path_message` with `pooled` (its `data`).
+        """
         self._node._plan_pub.publish(msg.data)
 
     def publish_outcome(self, report: RequestReport) -> None:
+        """The outcome's status on /diagnostics.
+
+        Parameters
+        ----------
+        report : RequestReport
+            The answered request.
+        """
         self._node._publish_outcome(report)
 
     def log_outcome(self, report: RequestReport) -> None:
+        """The outcome's log line, and one naming the kernels its plan compiled, if any.
+
+        Parameters
+        ----------
+        report : RequestReport
+            The answered request.
+        """
         log = self._node.get_logger()
         diagnostics.log_outcome(log, report)
         first_use = self._node._first_use
@@ -66,7 +103,18 @@ class NodeOutputs:
     def pheromone_message(self, report: RequestReport) -> bytes | None:
         """The serialized pheromone map of `report`'s plan (built and serialized here, off
         the scheduler's lock), or None (nothing to send) when no one subscribes: on a
-        16 M-cell map building it takes the goal worker about a second."""
+        16 M-cell map building it takes the goal worker about a second.
+
+        Parameters
+        ----------
+        report : RequestReport
+            As `Outputs.pheromone_message`.
+
+        Returns
+        -------
+        bytes or None
+            A serialized nav_msgs/OccupancyGrid, 0..100 (`convert.pheromone_values`).
+        """
         pub = self._node._pheromone_pub
         if pub is None or pub.get_subscription_count() == 0:
             return None
@@ -76,10 +124,26 @@ class NodeOutputs:
         )
 
     def publish_pheromone(self, msg: bytes | None) -> None:
+        """Send the pheromone map on `pheromone_map`.
+
+        Parameters
+        ----------
+        msg : bytes or None
+            Of `pheromone_message`; None sends nothing.
+        """
         if msg is not None:
             self._node._pheromone_pub.publish(msg)
 
     def map_installed(self, grid: MapGrid, source: str) -> None:
+        """Log the new map; a map_yaml map is also published on `map` (latched).
+
+        Parameters
+        ----------
+        grid : MapGrid
+            The map planned on from now.
+        source : str
+            "map" (the topic) or "map_yaml" (the parameter's file).
+        """
         node = self._node
         node.get_logger().info(
             f"map from {source}: {grid.width}x{grid.height} cells, "
@@ -95,4 +159,12 @@ class NodeOutputs:
             node._map_pub.publish(convert.grid_to_msg(grid, node._now()))
 
     def log(self, level: str, text: str) -> None:
+        """One line in the node's log, control characters escaped (`safe_io.clean`).
+
+        Parameters
+        ----------
+        level : str
+            A logger method's name ("info", "error", ...).
+        text : str
+        """
         getattr(self._node.get_logger(), level)(clean(text))

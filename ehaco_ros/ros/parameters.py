@@ -12,7 +12,17 @@ __all__ = ["PARAMETERS", "SPECS", "Settings", "Spec", "descriptor", "planner_yam
 
 def descriptor(s: Spec) -> ParameterDescriptor:
     """The ROS descriptor of a parameter: its description with the allowed values, and
-    its range (closed: an open end is refused by the node's on-set check) or choices."""
+    its range (closed: an open end is refused by the node's on-set check) or choices.
+
+    Parameters
+    ----------
+    s : Spec
+        A row of the parameter table.
+
+    Returns
+    -------
+    rcl_interfaces.msg.ParameterDescriptor
+    """
     allowed = s.range_text()
     text = f"{s.description}, {allowed}" if allowed and (s.lo_open or s.hi_open) else s.description
     d = ParameterDescriptor(name=s.name, description=text, read_only=s.read_only)

@@ -24,6 +24,11 @@ def stop_on_signals() -> threading.Event:
     own, and rclpy's handler raises KeyboardInterrupt at each one, wherever the main
     thread is; so the node stops on the first and ignores the rest (SIG_IGN also
     survives CPython's reset of its handlers at exit).
+
+    Returns
+    -------
+    threading.Event
+        Set by the first of them.
     """
     stop = threading.Event()
 
@@ -45,7 +50,20 @@ def spin_until_stopped(node: Node, stop: threading.Event) -> None:
     timeout. With a timeout it would wake every period, and each wake-up resumes every
     waiting make_plan coroutine once (rclpy resumes pending tasks before each wait), so
     waiting calls would cost CPU however idle the node; woken by events only, they cost
-    nothing between them."""
+    nothing between them.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        Spun by a MultiThreadedExecutor of EXECUTOR_THREADS threads.
+    stop : threading.Event
+        Ends the spin when set (`stop_on_signals`).
+
+    Raises
+    ------
+    BaseException
+        What a callback raised out of the executor, once the executor is shut down.
+    """
     executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
     executor.add_node(node)
 

@@ -126,10 +126,17 @@ class PathPoses:
     def msg(self, pool: list[PoseStamped] | None = None) -> Path:
         """The nav_msgs/Path.
 
-        Without `pool` its poses are new messages (`new_poses`). `pool`: PoseStamped
-        messages to fill instead (it grows to the longest path), for a caller that sends
-        each path before it builds the next; the returned message then shares them, so it
-        changes with the next path built from the pool.
+        Parameters
+        ----------
+        pool : list of PoseStamped, optional
+            Messages to fill instead of new ones (`new_poses`); it grows to the longest
+            path. For a caller that sends each path before it builds the next: the
+            message returned shares them, so it changes with the next path built from it.
+
+        Returns
+        -------
+        nav_msgs.msg.Path
+            The header, and k poses at (x, y) metres in the map frame, z 0.
         """
         msg = Path()
         msg.header.frame_id = self.frame_id
@@ -158,14 +165,27 @@ class PathPoses:
 
 
 def new_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
-    """New PoseStamped messages sharing `header`, at `xy` (k, 2) metres, z 0, facing
-    `quat` (k, 4) (x, y, z, w).
+    """New PoseStamped messages sharing `header`, one per row of `xy` and `quat`.
 
     The generated constructors take ~13 us a pose (each builds its Header, Pose, Point and
     Quaternion through keyword checks and setters; a large map's path has thousands of
     poses); this writes the fields the constructors write, in their slots, at ~2.5 us.
     `fast_poses` checks once that both give the same messages; where they do not (another
     rosidl), the constructors are used.
+
+    Parameters
+    ----------
+    header : std_msgs.msg.Header
+        Shared by every pose.
+    xy : ndarray of float64, shape (k, 2)
+        (x, y) metres in the header's frame; z is 0.
+    quat : ndarray of float64, shape (k, 4)
+        Orientations (x, y, z, w).
+
+    Returns
+    -------
+    list of PoseStamped
+        k messages.
     """
     if not fast_poses():
         return constructed_poses(header, xy, quat)
@@ -199,7 +219,17 @@ _CHECK_FIELDS = PoseStamped()._check_fields  # what the constructors set
 
 
 def constructed_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[PoseStamped]:
-    """`new_poses` through the generated constructors (its fallback and its reference)."""
+    """`new_poses` through the generated constructors (its fallback and its reference).
+
+    Parameters
+    ----------
+    header, xy, quat
+        As `new_poses`.
+
+    Returns
+    -------
+    list of PoseStamped
+    """
     out = []
     for (x, y), (qx, qy, qz, qw) in zip(xy.tolist(), quat.tolist(), strict=True):
         ps = PoseStamped(header=header)
@@ -213,7 +243,13 @@ def constructed_poses(header: Header, xy: np.ndarray, quat: np.ndarray) -> list[
 def fast_poses() -> bool:
     """Whether `new_poses`' direct writes give what the generated constructors give: the
     messages' slots are the fields' names with a leading underscore (the constructors
-    assert as much), and rclpy converts them to the same message."""
+    assert as much), and rclpy converts them to the same message.
+
+    Returns
+    -------
+    bool
+        Checked on the first call, then cached.
+    """
     from rclpy.serialization import deserialize_message, serialize_message
 
     try:
@@ -265,7 +301,16 @@ def _pad(n: int, align: int) -> int:
 
 
 def pose_count(path: Path | PathPoses) -> int:
-    """The number of poses of a Path or a PathPoses."""
+    """The number of poses of a Path or a PathPoses.
+
+    Parameters
+    ----------
+    path : nav_msgs.msg.Path or PathPoses
+
+    Returns
+    -------
+    int
+    """
     return len(path.xy) if isinstance(path, PathPoses) else len(path.poses)
 
 
@@ -320,7 +365,12 @@ def path_serializer() -> bool:
     many bytes, which rclpy reads back as that Path (a few paths, frame ids of every
     length mod 8; rclpy leaves alignment padding unset, so the bytes themselves may
     differ there). A node that finds it does not serialises its Path messages with
-    rclpy instead."""
+    rclpy instead.
+
+    Returns
+    -------
+    bool
+    """
     from builtin_interfaces.msg import Time
     from rclpy.serialization import deserialize_message, serialize_message
 
