@@ -76,7 +76,6 @@ from ehaco_ros.scheduler import (
 
 NODE_NAME = "ehaco_planner"
 
-SUCCESS = TransitionCallbackReturn.SUCCESS
 
 
 class PlannerNode(LifecycleNode):

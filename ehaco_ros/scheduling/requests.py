@@ -72,7 +72,7 @@ class Outputs(Protocol):
         report : RequestReport
             The request's report (its map and request).
         path : Route
-            The path: world points (x, y) in metres in the map's frame, and its cost.
+            The path: (row, col) cell coordinates of `report.grid` (`Route.points`) and its cost.
         pooled : bool
             The goal worker publishes each message before it builds the next, so messages with
             `pooled` may share storage; a service answer's may not.

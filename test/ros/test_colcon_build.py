@@ -87,9 +87,14 @@ def test_colcon_build_installs_the_executable_and_resource_marker(workspace):
 
 
 def test_colcon_build_fills_numbas_cache_beside_the_installed_files(workspace):
-    core = _site_packages(workspace / "install") / "ehaco_ros" / "core" / "__pycache__"
-    index = {p.name.split(".")[0] for p in core.glob("*.nbi")}
-    assert {"walk", "settle", "field", "moves"} <= index, sorted(index)
+    core = _site_packages(workspace / "install") / "ehaco_ros" / "core"
+    # module file names beside their __pycache__: walk.walk_ants-123.py311.nbi -> "walk",
+    # field/__pycache__/band.geodesic_band-... -> "field/band"
+    index = {
+        str(p.parent.parent.relative_to(core) / p.name.split(".")[0]).removeprefix("./")
+        for p in core.glob("**/__pycache__/*.nbi")
+    }
+    assert {"walk", "settle", "field/band", "field/fill", "moves"} <= index, sorted(index)
     logs = "".join(p.read_text() for p in (workspace / "log").rglob("*.log"))
     assert "numba kernels for algorithm ehaco" in logs
 
