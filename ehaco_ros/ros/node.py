@@ -77,7 +77,6 @@ from ehaco_ros.scheduler import (
 NODE_NAME = "ehaco_planner"
 
 
-
 class PlannerNode(LifecycleNode):
     """The planner node. Construct after rclpy.init(); spin with a MultiThreadedExecutor.
 
