@@ -140,14 +140,43 @@ def install(stages: Stages) -> None:
     stages._undo.append((field, "geodesic_band", band))
 
 
+def plan_pair(pipe, grid, s, pair) -> tuple[float, object]:
+    """One make_plan as the node's worker runs it: `pipe.plan_world` from pair[0] to
+    pair[1] ((row, col) cells of `grid`, the map) at the settings `s`, with a
+    CancelToken and the time budget's deadline; (seconds, the Planned or None if it
+    raised a PlanningError, printed)."""
+    from ehaco_ros.core import CancelToken
+    from ehaco_ros.core.stops import budget_deadline
+    from ehaco_ros.pipeline import PlanningError
+
+    (sr, sc), (gr, gc) = pair
+    start = grid.cells_to_world(np.array([[sr, sc]]))[0]
+    goal = grid.cells_to_world(np.array([[gr, gc]]))[0]
+    t0 = time.perf_counter()
+    planned = None
+    try:
+        planned = pipe.plan_world(
+            (float(start[0]), float(start[1])),
+            (float(goal[0]), float(goal[1])),
+            s.colony,
+            s.mask_options(),
+            s.goal_tolerance,
+            cancel=CancelToken(),
+            deadline=budget_deadline(s.colony.time_budget, t0),
+            smooth=s.smoothing,
+            callback_last=False,
+        )
+    except PlanningError as e:
+        print(f"  {pair}: {type(e).__name__}: {e}")
+    return time.perf_counter() - t0, planned
+
+
 def run_seed(seed: int, n: int, args, folder: Path, stages: Stages) -> list[float]:
     """Plan the pairs of `seed` twice (timed, then under tracemalloc); the plans' seconds."""
     from ehaco_lab.benchmarks.core import generate_obstacle_map
     from ehaco_lab.benchmarks.obstacles import settings, write_map
     from ehaco_lab.testing import dds
-    from ehaco_ros.core import CancelToken
-    from ehaco_ros.core.stops import budget_deadline
-    from ehaco_ros.pipeline import Pipeline, PlanningError
+    from ehaco_ros.pipeline import Pipeline
 
     free, _attempts = generate_obstacle_map(args.size, seed, 0.2)
     yaml_path = write_map(free, args.resolution, folder, f"obstacles_{seed}")
@@ -165,26 +194,7 @@ def run_seed(seed: int, n: int, args, folder: Path, stages: Stages) -> list[floa
     )
 
     def one(pair) -> float:
-        (sr, sc), (gr, gc) = pair
-        start = grid.cells_to_world(np.array([[sr, sc]]))[0]
-        goal = grid.cells_to_world(np.array([[gr, gc]]))[0]
-        t0 = time.perf_counter()
-        budget = s.colony.time_budget
-        try:
-            pipe.plan_world(
-                (float(start[0]), float(start[1])),
-                (float(goal[0]), float(goal[1])),
-                s.colony,
-                s.mask_options(),
-                s.goal_tolerance,
-                cancel=CancelToken(),
-                deadline=budget_deadline(budget, t0),
-                smooth=s.smoothing,
-                callback_last=False,
-            )
-        except PlanningError as e:
-            print(f"  {pair}: {type(e).__name__}: {e}")
-        return time.perf_counter() - t0
+        return plan_pair(pipe, grid, s, pair)[0]
 
     one(pairs[0])  # the map's first plan (its arrays written ahead or not): not counted
     stages.end_plan(False)
