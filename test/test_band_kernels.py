@@ -43,7 +43,7 @@ def _exact(g, source: int) -> np.ndarray:
 def _landmarks(pg: PreparedGrid, g, k: int, seed: int) -> np.ndarray:
     cells = np.flatnonzero(pg.free_p)
     picks = np.random.default_rng(seed).choice(cells, size=k)
-    lm = np.stack([_exact(g, int(c)) for c in picks]) if k else np.zeros((0, pg.cells))
+    lm = np.stack([_exact(g, int(c)) for c in picks], axis=1)
     lm[~np.isfinite(lm)] = 0.0
     return lm.astype(np.float32)
 
@@ -61,7 +61,7 @@ def test_without_landmarks_the_variant_gives_the_bands_field_bit_for_bit(problem
     )
     assert done
     dist = np.full(n, np.inf)
-    lm = np.zeros((0, n), np.float32)
+    lm = np.zeros((n, 0), np.float32)
     r = band_variant(dist, out, g, s, t, 0.0, 4.0, lm, np.zeros(0))
     assert (r[0], r[1], r[2]) == (limit, exhausted, closed)
     assert r[3] >= closed and r[4] >= r[3]  # every pop was pushed; a close is a pop
@@ -79,7 +79,7 @@ def test_with_landmarks_the_field_is_exact_at_the_start_admissible_and_consisten
     lm = _landmarks(pg, g, k, seed)
     out = np.empty(n, np.float32)
     dist = np.full(n, np.inf)
-    r = band_variant(dist, out, g, s, t, 0.0, 4.0, lm, lm[:, t].astype(np.float64))
+    r = band_variant(dist, out, g, s, t, 0.0, 4.0, lm, lm[t].astype(np.float64))
     assert np.isinf(dist).all()
     if math.isfinite(exact[t]):
         assert out[t] == np.float32(exact[t])
@@ -101,12 +101,12 @@ def test_the_exact_heuristic_closes_no_more_than_the_octile_one():
     n = pg.cells
     out = np.empty(n, np.float32)
     octile = band_variant(
-        np.full(n, np.inf), out, g, s, t, 0.0, 4.0, np.zeros((0, n), np.float32), np.zeros(0)
+        np.full(n, np.inf), out, g, s, t, 0.0, 4.0, np.zeros((n, 0), np.float32), np.zeros(0)
     )
-    lm = _exact(g, t)[None, :]
+    lm = _exact(g, t)[:, None]
     lm[~np.isfinite(lm)] = 0.0
     lm = lm.astype(np.float32)
-    best = band_variant(np.full(n, np.inf), out, g, s, t, 0.0, 4.0, lm, lm[:, t].astype(np.float64))
+    best = band_variant(np.full(n, np.inf), out, g, s, t, 0.0, 4.0, lm, lm[t].astype(np.float64))
     assert best[2] < octile[2]
 
 

@@ -37,8 +37,8 @@ def _octile(dr: int, dc: int) -> float:
 def _bound(h: float, lm: np.ndarray, lt: np.ndarray, v: int) -> float:
     """max(h, |d(l, v) - d(l, target)|) over the landmarks l: the ALT bound (a triangle
     inequality each way), admissible and consistent as every such difference is."""
-    for k in range(lm.shape[0]):
-        a = abs(np.float64(lm[k, v]) - lt[k]) - LANDMARK_SLACK
+    for k in range(lm.shape[1]):
+        a = abs(np.float64(lm[v, k]) - lt[k]) - LANDMARK_SLACK
         if a > h:
             h = a
     return h
@@ -68,7 +68,8 @@ def band_variant(
     """`geodesic_band`'s search and field (the same invariants and the same values on
     the cells it closes) with h = max(octile, the landmark bounds of `lm`), its ring
     one (buckets, capacity) int32 array; `dist` must be +inf on every cell and is left
-    so. `lm` (k, n) float32 holds d(l, c) per landmark l (0 where l does not reach c),
+    so. `lm` (n, k) float32 holds d(l, c) per landmark l (0 where l does not reach c;
+    a cell's k values side by side, one cache line per relaxation),
     `lt` (k,) float64 d(l, target). The output pass computes the bound per cell
     (max(L - h(c), octile(c, source))), a scalar loop that reads the landmarks.
 
@@ -174,8 +175,11 @@ def _write_field(
     out: np.ndarray, grid: Grid, source: int, target: int, limit: float, lm, lt
 ) -> None:
     """The band's bound max(L - h(c), octile(c, source)) (lowered by a relative 1e-9, as
-    `geodesic_band`) on every free cell, +inf on blocked ones (all, if exhausted); row
-    by row over column tables, as `geodesic_band` writes it (the landmarks per cell)."""
+    `geodesic_band`) on every free cell, +inf on blocked ones (all, if exhausted): row
+    by row over column tables, as `geodesic_band` writes it with h = octile, then
+    with the landmarks only where they can change it: h >= octile, so L - h wins over
+    octile(c, source) only where octile(c, target) + octile(c, source) < L, an interval
+    of each row (a convex function's sublevel set)."""
     wp = grid.wp
     free = grid.free
     if limit == np.inf:
@@ -188,27 +192,56 @@ def _write_field(
     shrink = 1.0 - 1e-9
     diag = SQRT2 - 1.0
     inf32 = np.float32(np.inf)
-    plain = lm.shape[0] == 0  # the loop without landmarks vectorises
     for r in range(out.shape[0] // wp):
         base = r * wp
         at = float(abs(r - tr))
         ag = float(abs(r - sr))
         row = out[base : base + wp]
         row_free = free[base : base + wp]
-        if plain:
-            for c in range(wp):
-                bt = col_t[c]
-                bs = col_s[c]
-                h = max(at, bt) + diag * min(at, bt)
-                lb = max(limit - h, max(ag, bs) + diag * min(ag, bs))
-                row[c] = np.float32(lb * shrink) if row_free[c] != 0 else inf32
-            continue
         for c in range(wp):
             bt = col_t[c]
             bs = col_s[c]
-            h = _bound(max(at, bt) + diag * min(at, bt), lm, lt, base + c)
+            h = max(at, bt) + diag * min(at, bt)
             lb = max(limit - h, max(ag, bs) + diag * min(ag, bs))
             row[c] = np.float32(lb * shrink) if row_free[c] != 0 else inf32
+        if lm.shape[1] == 0:
+            continue
+        c0, c1 = _ellipse_row(r - tr, r - sr, tc, sc, wp, limit)
+        for c in range(c0, c1 + 1):
+            if row_free[c] != 0:
+                h = _bound(_octile(r - tr, c - tc), lm, lt, base + c)
+                lb = max(limit - h, _octile(r - sr, c - sc))
+                row[c] = np.float32(lb * shrink)
+
+
+@nb.njit(**JIT)
+def _ellipse_row(dt: int, ds: int, tc: int, sc: int, wp: int, limit: float) -> tuple:
+    """The columns c of a row (dt, ds rows from the target and source) with
+    octile(dt, c - tc) + octile(ds, c - sc) < limit: (c0, c1), empty if c0 > c1."""
+    best, cbest = np.inf, 0
+    for c in (tc - abs(dt), tc, tc + abs(dt), sc - abs(ds), sc, sc + abs(ds)):
+        c = min(max(c, 0), wp - 1)
+        f = _octile(dt, c - tc) + _octile(ds, c - sc)
+        if f < best:
+            best, cbest = f, c
+    if best >= limit:
+        return 1, 0
+    lo, hi = 0, cbest  # the first column inside, in [lo, hi]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if _octile(dt, mid - tc) + _octile(ds, mid - sc) < limit:
+            hi = mid
+        else:
+            lo = mid + 1
+    c0 = lo
+    lo, hi = cbest, wp - 1  # the last column inside
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if _octile(dt, mid - tc) + _octile(ds, mid - sc) < limit:
+            lo = mid
+        else:
+            hi = mid - 1
+    return c0, lo
 
 
 @nb.njit(**JIT)

@@ -16,17 +16,22 @@ the best of `--repeats` runs timed; its scratch is +inf on entry (as a plan find
   of the start is done (a cell closed in an unfinished bucket may still improve);
 * `band, float32 scratch`: the same kernel on a float32 scratch (the state per cell
   halved); printed with how far its values on the closed cells are from `band`'s;
-* `lab kernel`: `band_kernels.band_variant` without landmarks: the same search over a
-  2-D int32 ring (the queue's entries halved, one array), with a scalar output pass;
+* `lab kernel`: `band_kernels.band_variant` without landmarks: the same search and
+  output pass over a 2-D int32 ring (the queue's entries halved, in one array);
 * `ALT k`: the lab kernel with k landmark fields (exact fields from cells at the
   map's corners and edge middles, computed per map and not timed: printed apart,
-  with their memory), h = max(octile, |d(l, c) - d(l, start)|);
+  with their memory; a cell's k values side by side), h = max(octile,
+  |d(l, c) - d(l, start)|); its output pass reads them only where they can raise the
+  bound (within the octile ellipse of the limit);
 * `exact h`: the lab kernel with the exact field from the start as its one landmark:
   the tightest admissible heuristic there is, so the fewest cells any heuristic
   closes at this margin (the field from the start costs a full fill, not timed);
 * `pyastar2d`: `astar_path` on obstacles.py's weights (1 + 2 x cost / 100, +inf where
   blocked), with its flatten; its pops counted by `band_kernels.astar_pops` (its loop
-  re-written), whose path cost must equal the one of pyastar2d's path (checked).
+  re-written), whose path cost must equal the one of pyastar2d's path (checked);
+  `pyastar2d, one move` the same call to a neighbour of the start: its cost per call
+  (the flatten's copy of the weights, its own per-cell arrays); `band's output pass`
+  the band's pass over the map alone (`band_kernels._write_field`, the same loop).
 
 Printed per option: cells closed (distinct; pops and pushes of the queue where counted)
 per pair, ns per closed cell (the kernel's whole call: its output pass over the map
@@ -100,7 +105,7 @@ class Map:
         self.landmark_s: dict[int, float] = {}
 
     def landmarks(self, k: int) -> np.ndarray:
-        """(k, n) float32 exact fields from free cells nearest the corners, then the edge
+        """(n, k) float32 exact fields from free cells nearest the corners, then the edge
         middles (0 where a landmark does not reach); computed once per k."""
         from ehaco_ros.core.field import geodesic_fill
 
@@ -110,7 +115,7 @@ class Map:
             spots = [(0, 0), (h, w), (0, w), (h, 0), (0, w // 2), (h, w // 2), (h // 2, 0)]
             spots += [(h // 2, w)]
             cells = np.argwhere(self.prepared.free)
-            lm = np.empty((k, self.prepared.cells), dtype=np.float32)
+            lm = np.empty((self.prepared.cells, k), dtype=np.float32)
             d = np.empty(self.prepared.cells)
             for i, (r, c) in enumerate(spots[:k]):
                 rr, cc = cells[np.argmin(np.abs(cells[:, 0] - r) + np.abs(cells[:, 1] - c))]
@@ -118,19 +123,19 @@ class Map:
                     d, self.grid, self.prepared.index((int(rr), int(cc))), _never(), -1, 1.0, 0.0
                 )
                 d[~np.isfinite(d)] = 0.0
-                lm[i] = d
+                lm[:, i] = d
             self._landmarks[k] = lm
             self.landmark_s[k] = time.perf_counter() - t0
         return self._landmarks[k]
 
     def exact_from(self, start) -> np.ndarray:
-        """(1, n) float32: the exact field from `start` (the tightest heuristic)."""
+        """(n, 1) float32: the exact field from `start` (the tightest heuristic)."""
         from ehaco_ros.core.field import geodesic_fill
 
         d = np.empty(self.prepared.cells)
         geodesic_fill(d, self.grid, self.prepared.index(start), _never(), -1, 1.0, 0.0)
         d[~np.isfinite(d)] = 0.0
-        return d.astype(np.float32)[None, :]
+        return d.astype(np.float32)[:, None]
 
 
 def _never() -> np.ndarray:
@@ -163,7 +168,7 @@ def kernel_options(m: Map, args) -> dict:
         def prepare(pair):
             s, t = pg.index(pair[1]), pg.index(pair[0])
             lm = landmarks(pair)
-            lt = lm[:, t].astype(np.float64)
+            lt = lm[t].astype(np.float64)
 
             def run(d32, d64, out):
                 r = band_variant(d64, out, g, s, t, BAND_SLACK, BAND_MARGIN, lm, lt)
@@ -181,7 +186,7 @@ def kernel_options(m: Map, args) -> dict:
         )[1]
 
         def run(d32, d64, out):
-            _write_field(out, g, s, t, limit, empty, empty[:, 0].astype(np.float64))
+            _write_field(out, g, s, t, limit, empty, np.zeros(0))
             return -1, -1, -1, np.nan
 
         return run
@@ -218,7 +223,7 @@ def kernel_options(m: Map, args) -> dict:
 
         return prepare
 
-    empty = np.zeros((0, n), dtype=np.float32)
+    empty = np.zeros((n, 0), dtype=np.float32)
     opts = {
         "band": band(BAND_MARGIN),
         "band, stop at the start": band(0.0),
@@ -335,7 +340,7 @@ def _alt_band(m: Map, k: int):
             dist[:] = np.inf
         lm = m.landmarks(k)
         r = band_variant(
-            dist, out, grid, source, target, slack, margin, lm, lm[:, target].astype(np.float64)
+            dist, out, grid, source, target, slack, margin, lm, lm[target].astype(np.float64)
         )
         if r[2] > max_closed:
             return False, np.inf, False, -1
