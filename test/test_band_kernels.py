@@ -130,10 +130,10 @@ def test_band_profile_runs_on_a_small_map(capsys, monkeypatch):
     pytest.importorskip("pyastar2d")
     monkeypatch.setattr(F, "BOUNDED_FIELD_CELLS", 0)  # its plans take band fields too
     argv = ["--size", "150", "--seeds", "1", "--pairs", "2", "--repeats", "1"]
-    argv += ["--landmarks", "1", "--plan-options", "band, stop at the start", "ALT 1"]
+    argv += ["--landmarks", "1", "--margins", "0", "--plan-options", "band, margin 0", "ALT 1"]
     assert band_profile.main(argv) == 0
     out = capsys.readouterr().out
-    for row in ("band ", "band, stop at the start", "ALT 1", "exact h", "pyastar2d"):
+    for row in ("band ", "band, margin 0", "ALT 1", "exact h", "pyastar2d"):
         assert f"\n{row}" in out
     assert "its path cost = its replica's on 2/2" in out
     assert "whole plans with" in out

@@ -12,8 +12,9 @@ the goal towards the start, as a plan computes it) runs back to back with the ot
 the best of `--repeats` runs timed; its scratch is +inf on entry (as a plan finds it):
 
 * `band`: `field.geodesic_band` at the node's BAND_SLACK and BAND_MARGIN;
-* `band, stop at the start`: the same kernel with margin 0: it stops once the bucket
-  of the start is done (a cell closed in an unfinished bucket may still improve);
+* `band, margin M` for each of `--margins`: the same kernel with BAND_MARGIN = M;
+  margin 0 is the search stopping at the start: once the bucket of the start is done
+  (a cell closed in an unfinished bucket may still improve);
 * `band, float32 scratch`: the same kernel on a float32 scratch (the state per cell
   halved); printed with how far its values on the closed cells are from `band`'s;
 * `lab kernel`: `band_kernels.band_variant` without landmarks: the same search and
@@ -46,6 +47,7 @@ Nothing is asserted; the machine's load average is printed before and after.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import statistics
@@ -65,12 +67,13 @@ def parse_args(argv):
     ap.add_argument("--pairs", type=int, default=30, help="pairs in all")
     ap.add_argument("--min-dist", type=float, default=3.0, help="start-goal distance, m")
     ap.add_argument("--repeats", type=int, default=2, help="runs per option and pair (best)")
-    ap.add_argument("--landmarks", type=int, nargs="*", default=[2, 8], help="ALT rows")
+    ap.add_argument("--landmarks", type=int, nargs="*", default=[2, 4, 8], help="ALT rows")
+    ap.add_argument("--margins", type=float, nargs="*", default=[0, 8], help="margin rows")
     ap.add_argument("--no-plans", action="store_true", help="skip the whole plans")
     ap.add_argument(
         "--plan-options",
         nargs="*",
-        default=["band, stop at the start", "ALT 8"],
+        default=["band, margin 0", "band, margin 8", "ALT 8"],
         help="options of the kernel table also run as whole plans",
     )
     return ap.parse_args(argv)
@@ -226,7 +229,7 @@ def kernel_options(m: Map, args) -> dict:
     empty = np.zeros((n, 0), dtype=np.float32)
     opts = {
         "band": band(BAND_MARGIN),
-        "band, stop at the start": band(0.0),
+        **{f"band, margin {mm:g}": band(mm) for mm in args.margins},
         "band, float32 scratch": band(BAND_MARGIN, True),
         "lab kernel": lab(lambda p: empty),
     }
@@ -349,44 +352,68 @@ def _alt_band(m: Map, k: int):
     return band
 
 
-def run_plans(m: Map, option: str, rows: dict) -> None:
-    """Every pair as a whole plan (plan_profile.py's way) with the band field of
-    `option` ("band": the node's); rows[option] gets (seconds, cost, iterations)."""
-    from ehaco_lab.benchmarks.plan_profile import plan_pair
+@contextlib.contextmanager
+def _option(m: Map, option: str):
+    """The field module with `option`'s band in place of the node's, for a plan."""
     from ehaco_ros.core import field
-    from ehaco_ros.pipeline import Pipeline
 
-    s = m.settings
     saved = field.geodesic_band, field.BAND_MARGIN
-    if option == "band, stop at the start":
-        field.BAND_MARGIN = 0.0
+    if option.startswith("band, margin "):
+        field.BAND_MARGIN = float(option.split()[-1])
     elif option.startswith("ALT "):
         field.geodesic_band = _alt_band(m, int(option.split()[1]))
     elif option != "band":
         raise ValueError(f"no whole-plan form for option {option!r}")
     try:
-        pipe = Pipeline(m.map)  # a fresh field cache
-        pipe.prepare(s.mask_options(), s.colony.allow_corner_cutting, True, s.colony)
-        for i, pair in enumerate([m.pairs[0], *m.pairs]):
-            sec, planned = plan_pair(pipe, m.map, s, pair)
-            if i > 0 and planned is not None:  # a map's first plan is not counted
-                rows[option].append((sec, planned.result.cost, planned.result.iterations))
+        yield
     finally:
         field.geodesic_band, field.BAND_MARGIN = saved
 
 
+def run_plans(m: Map, options: list[str], rows: dict) -> None:
+    """Every pair as a whole plan (plan_profile.py's way) with the band field of each
+    option ("band": the node's), one pipeline (and field cache) per option, the
+    options in an order rotated per pair; rows[option] gets (seconds, cost,
+    iterations, cost / the node's band's cost)."""
+    from ehaco_lab.benchmarks.plan_profile import plan_pair
+    from ehaco_ros.pipeline import Pipeline
+
+    s = m.settings
+    pipes = {}
+    for option in options:
+        with _option(m, option):
+            pipes[option] = Pipeline(m.map)
+            pipes[option].prepare(s.mask_options(), s.colony.allow_corner_cutting, True, s.colony)
+    for i, pair in enumerate([m.pairs[0], *m.pairs]):
+        got = {}
+        k = i % len(options)
+        for option in options[k:] + options[:k]:
+            with _option(m, option):
+                got[option] = plan_pair(pipes[option], m.map, s, pair)
+        if i == 0 or any(p is None for _sec, p in got.values()):
+            continue  # a map's first plan is not counted (plan_profile.py)
+        base = got["band"][1].result.cost
+        for option, (sec, planned) in got.items():
+            res = planned.result
+            rows[option].append((sec, res.cost, res.iterations, res.cost / base))
+
+
 def plan_table(rows: dict) -> None:
+    base = statistics.mean(r[0] for r in rows["band"])
     print(
-        f"{'whole plans with':<26} {'plans':>5} {'avg ms':>7} {'median':>7} {'cost avg':>9} "
-        f"{'iterations':>10}"
+        f"{'whole plans with':<26} {'plans':>5} {'avg ms':>7} {'median':>7} {'x band':>6} "
+        f"{'cost avg':>9} {'dearer':>6} {'iterations':>10}"
     )
     for name, rs in rows.items():
         sec = [r[0] for r in rs]
+        dearer = sum(r[3] > 1.0 + 1e-9 for r in rs)
         print(
             f"{name:<26} {len(rs):>5} {statistics.mean(sec) * 1e3:>7.1f} "
-            f"{statistics.median(sec) * 1e3:>7.1f} {statistics.mean(r[1] for r in rs):>9.2f} "
+            f"{statistics.median(sec) * 1e3:>7.1f} {statistics.mean(sec) / base:>6.2f} "
+            f"{statistics.mean(r[1] for r in rs):>9.2f} {dearer:>6} "
             f"{statistics.mean(r[2] for r in rs):>10.1f}"
         )
+    print("(cost: the colony's, cells of length; dearer: paths dearer than the node's band's)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -412,7 +439,8 @@ def main(argv: list[str] | None = None) -> int:
             )
             if not args.no_plans:
                 for option in ["band", *args.plan_options]:
-                    run_plans(m, option, plans)
+                    plans.setdefault(option, [])  # the table's order
+                run_plans(m, ["band", *args.plan_options], plans)
     kernel_table(kernels, cells)
     if plans:
         plan_table(plans)
