@@ -90,6 +90,7 @@ def band_variant(
     tbl = _cost_table(hw)
     tr = target // wp
     tc = target % wp
+    inv_wp = 1.0 / wp
     ring = np.empty((nr, 4096), dtype=np.int32)
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
@@ -123,8 +124,14 @@ def band_variant(
                 shut = bigger
             shut[done] = u
             done += 1
-            ru = u // wp
+            ru = int(u * inv_wp)  # u // wp without a division, as geodesic_band
             cu_ = u - ru * wp
+            if cu_ < 0:
+                ru -= 1
+                cu_ += wp
+            elif cu_ >= wp:
+                ru += 1
+                cu_ -= wp
             bits = lmask[u]
             cu = np.int64(cost[u]) if weighted else 0
             for k in range(8):

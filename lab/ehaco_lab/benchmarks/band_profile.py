@@ -257,22 +257,28 @@ def astar_count(m: Map, pair) -> tuple[int, int, bool]:
     return pops, distinct, abs(theirs - cost) <= 1e-3 * max(1.0, cost)
 
 
-def run_kernels(m: Map, args, rows: dict) -> None:
+def run_kernels(m: Map, args, rows: dict) -> list[float]:
     """Each option on each pair, back to back, the options in an order rotated per
     pair and repeat (the first after another's pass over the map finds colder caches);
     best of --repeats. rows[name] gets (seconds, closed, pops, pushes, same value at the
-    start as `band`, the float32 scratch's largest deviation)."""
+    start as `band`, the float32 scratch's largest deviation). Returns the optimum /
+    the octile distance per pair."""
+    from ehaco_ros.core.moves import heuristic
+
     opts = kernel_options(m, args)
     names = list(opts)
     n = m.prepared.cells
     d64 = np.full(n, np.inf)
     d32 = np.full(n, np.inf, dtype=np.float32)
     out, ref = np.empty(n, dtype=np.float32), np.empty(n, dtype=np.float32)
+    ratios: list[float] = []
     for prepare in opts.values():  # compile / load, and each landmark set once
         prepare(m.pairs[0])(d32, d64, out)
     for i, pair in enumerate(m.pairs):
         runs = {name: opts[name](pair) for name in names}
         base = runs["band"](d32, d64, ref)[3]
+        (sr, sc), (gr, gc) = pair
+        ratios.append(base / heuristic(sr, sc, gr, gc, True))
         best: dict[str, float] = defaultdict(lambda: np.inf)
         got: dict[str, tuple] = {}
         dev = 0.0
@@ -291,6 +297,7 @@ def run_kernels(m: Map, args, rows: dict) -> None:
             d = dev if name == "band, float32 scratch" else 0.0
             same = at_start if name == "pyastar2d" else at_start == base
             rows[name].append((best[name], closed, pops, pushes, same, d))
+    return ratios
 
 
 def _deviation(ref: np.ndarray, out: np.ndarray, m: Map, pair) -> float:
@@ -422,13 +429,14 @@ def main(argv: list[str] | None = None) -> int:
     kernels: dict[str, list] = defaultdict(list)
     plans: dict[str, list] = defaultdict(list)
     cells = 0
+    ratios: list[float] = []
     with tempfile.TemporaryDirectory(prefix="ehaco-band-") as folder:
         k = len(args.seeds)
         for i, seed in enumerate(args.seeds):
             n = args.pairs // k + (1 if i < args.pairs % k else 0)
             m = Map(seed, n, args, Path(folder))
             cells = m.prepared.cells
-            run_kernels(m, args, kernels)
+            ratios += run_kernels(m, args, kernels)
             lms = ", ".join(
                 f"{j}: {m.landmark_s[j]:.1f} s, {m.landmarks(j).nbytes / 1e6:.0f} MB"
                 for j in sorted(m.landmark_s)
@@ -442,6 +450,10 @@ def main(argv: list[str] | None = None) -> int:
                     plans.setdefault(option, [])  # the table's order
                 run_plans(m, ["band", *args.plan_options], plans)
     kernel_table(kernels, cells)
+    print(
+        f"optimum / octile distance of the pairs: avg {statistics.mean(ratios):.3f}, "
+        f"max {max(ratios):.3f}"
+    )
     if plans:
         plan_table(plans)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
