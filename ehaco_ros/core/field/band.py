@@ -2,6 +2,11 @@
 every cell a near-optimal path from the start can enter and a lower bound elsewhere, on
 the padded layout of core/moves.py. Distances are in cells (weighted by the traversal
 cost).
+
+Its heuristic is the octile distance, read from no array: on 4 M-cell obstacle maps
+(benchmarks/band_profile.py) landmark bounds closed 8-27 % fewer cells and cost more
+per relaxation than they saved, a float32 scratch is not exact, and stopping once the
+start is closed (no margin) left the plans' certificate to later iterations.
 """
 
 from __future__ import annotations
