@@ -71,7 +71,7 @@ def test_without_landmarks_the_variant_gives_the_bands_field_bit_for_bit(problem
 
 @given(problems(), st.integers(1, 3), st.integers(0, 99))
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-def test_with_landmarks_the_field_is_exact_at_the_start_admissible_and_consistent(problem, k, seed):
+def test_with_landmarks_the_field_is_exact_on_the_band_admissible_and_consistent(problem, k, seed):
     pg, weight, s, t = problem
     g = pg.weighted(weight)
     n = pg.cells
@@ -82,7 +82,10 @@ def test_with_landmarks_the_field_is_exact_at_the_start_admissible_and_consisten
     r = band_variant(dist, out, g, s, t, 0.0, 4.0, lm, lm[t].astype(np.float64))
     assert np.isinf(dist).all()
     if math.isfinite(exact[t]):
-        assert out[t] == np.float32(exact[t])
+        # exact on every cell of a path costing at most the optimum + the margin
+        near = exact + _exact(g, t) <= exact[t] + 4.0 - 1e-9
+        assert near[t]
+        np.testing.assert_array_equal(out[near], exact[near].astype(np.float32))
     reach = np.isfinite(exact)
     assert np.all(out[reach].astype(np.float64) <= exact[reach] * (1 + 1e-6) + 1e-6)
     assert inconsistency(pg, out, weight) <= 1e-3
