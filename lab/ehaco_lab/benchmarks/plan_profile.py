@@ -143,7 +143,7 @@ def install(stages: Stages) -> None:
 def plan_pair(pipe, grid, s, pair) -> tuple[float, object]:
     """One make_plan as the node's worker runs it: `pipe.plan_world` from pair[0] to
     pair[1] ((row, col) cells of `grid`, the map) at the settings `s`, with a
-    CancelToken and the time budget's deadline; (seconds, the Planned or None if it
+    CancelToken and the time budget's deadline; (seconds, the PipelineResult or None if it
     raised a PlanningError, printed)."""
     from ehaco_ros.core import CancelToken
     from ehaco_ros.core.stops import budget_deadline
