@@ -46,11 +46,13 @@ from ehaco_ros.core import (
     walk,
 )
 from ehaco_ros.core import field as geodesic
+from ehaco_ros.core.field import band, fill, sweep
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline import MaskOptions, Pipeline, PlanningError
 
-# The modules whose numba dispatchers `WarmupReport` counts.
-KERNEL_MODULES = (jit, moves, rng, geodesic, walk, merge, settle, variants, smoothing)
+# The modules whose numba dispatchers `WarmupReport` counts: every module of the core
+# that defines kernels (the field's private helpers included).
+KERNEL_MODULES = (jit, moves, rng, fill, band, sweep, walk, merge, settle, variants, smoothing)
 FORMS = ("chunked", "walker threads")
 
 

@@ -205,3 +205,26 @@ def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
     (tmp_path / "colony.py").write_text("# edited")
     os.utime(tmp_path / "colony.py", (clock.time() + 100, clock.time() + 100))
     assert drop_stale_cache(tmp_path) == 0 and fresh.exists()
+
+
+def test_the_report_counts_the_kernels_of_every_core_module():
+    import importlib
+    import pkgutil
+
+    import ehaco_ros.core
+    from ehaco_ros.warmup import KERNEL_MODULES
+
+    def defines_kernels(mod) -> bool:
+        return any(
+            getattr(getattr(f, "py_func", None), "__module__", None) == mod.__name__
+            for f in vars(mod).values()
+            if hasattr(f, "signatures")
+        )
+
+    found = {
+        info.name
+        for info in pkgutil.walk_packages(ehaco_ros.core.__path__, "ehaco_ros.core.")
+        if defines_kernels(importlib.import_module(info.name))
+    }
+    assert {"ehaco_ros.core.walk", "ehaco_ros.core.field.fill"} <= found
+    assert found <= {m.__name__ for m in KERNEL_MODULES}, found
