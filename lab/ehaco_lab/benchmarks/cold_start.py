@@ -19,10 +19,17 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
   `map_yaml` set to a 60 x 60 map (--size) and its default parameters, on a private
   ROS_DOMAIN_ID (ROS_DOMAIN_ID if set) restricted to localhost. A client in this
   process sends one make_plan call (explicit start) as soon as the service is
-  discovered; it is answered once the node is ready. Printed per run, from starting
-  the process: service discovered, the `ready:` line, the first make_plan Success (a
-  non-empty path); and what the node's warm-up log line says it compiled. Targets:
-  first Success <= 25 s cold (a cache miss), <= 3 s warm.
+  discovered (polled every 2 ms; rclpy's `wait_for_service` sleeps 0.25 s between
+  looks); it is answered once the node is ready. Printed per run, from starting the
+  process: its endpoints up (its first log line), service discovered and the lag
+  between the two, the first readiness status on /diagnostics this client got (a
+  volatile subscription: the WARN statuses come once a second), the `ready:` line,
+  the first make_plan Success (a non-empty path);
+  and what the node's warm-up log line says it compiled. Targets: first Success
+  <= 25 s cold (a cache miss), <= 3 s warm. The reference of each repeat, in the same
+  run and with the same client: a bare rclpy make_plan server (`BARE_SERVER`, a
+  fresh process that imports rclpy, creates the service and answers with one pose),
+  timed the same way; its lag is the client's DDS discovery alone.
 * `installed`: the `node` part's start and make_plan call with numba's cache where the
   install keeps it (no NUMBA_CACHE_DIR unless set, nothing prepended to PYTHONPATH):
   for a planner built by colcon (EHACO_PLANNER, install/setup.bash sourced) or set up
@@ -33,6 +40,11 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
   compiled.
 * `all`: every kernel of every configuration (`ehaco_ros.core.warm`, `field.warm` and
   `smoothing.warm`), as the warm-up part.
+* `kernels`: what a cache miss compiles: the node's warm-up (node defaults) in a fresh
+  process with an empty cache, every specialisation it compiles (numba's documented
+  event API, "numba:compile" events) with its own CPU seconds (its compile less the
+  callees compiled inside it) and its total, largest first. Not among the default
+  parts.
 
 Printed at the end: the load average and the share of the CPUs that other processes
 kept busy during the run (compare figures only between quiet runs). Nothing is
@@ -61,7 +73,7 @@ if TYPE_CHECKING:
     from ehaco_lab.testing.dds import Probe
 
 REPO = Path(__file__).resolve().parents[3]
-PARTS = ("node", "installed", "warmup", "all")
+PARTS = ("node", "installed", "warmup", "all", "kernels")
 # s from the start to the first make_plan Success
 TARGETS = {"cold": 25.0, "warm": 3.0, "installed": 3.0}
 
@@ -93,6 +105,64 @@ print(json.dumps({"wall_s": w1 - w0, "cpu_s": c1 - c0, "own_cpu_s": o1 - o0,
                   "specialisations": sum(sigs.values()),
                   "walk": sigs["walk"], "run_iterations": sigs["run_iterations"]}))
 """
+
+
+# The node's warm-up in a fresh process, every "numba:compile" event recorded with the
+# compiling thread's CPU clock (a compile runs in the thread that calls the kernel, LLVM
+# included): one JSON line, a row per specialisation (kernel, argument types, own and
+# total CPU seconds).
+_KERNELS_CHILD = """
+import json, time
+from numba.core import event
+from ehaco_ros.settings import node_colony
+from ehaco_ros.warmup import warm
+stack, rows = [], []
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        stack.append((time.thread_time(), []))
+    def on_end(self, ev):
+        t0, inner = stack.pop()
+        total = time.thread_time() - t0
+        if stack:
+            stack[-1][1].append(total)
+        f = getattr(ev.data["dispatcher"], "py_func", None)
+        name = f"{f.__module__}.{f.__qualname__}" if f else str(ev.data["dispatcher"])
+        rows.append({"kernel": name, "args": str(ev.data["args"]),
+                     "own_s": total - sum(inner), "total_s": total})
+with event.install_listener("numba:compile", Compiles()):
+    report = warm(node_colony(), True)
+print(json.dumps({"summary": report.summary(), "rows": rows}))
+"""
+
+# A trivial make_plan server, the reference of the `node` part: as fast a start as rclpy
+# allows, then one pose per answer.
+BARE_SERVER = """
+import time
+t0 = time.monotonic()
+import rclpy
+from nav_msgs.srv import GetPlan
+from geometry_msgs.msg import PoseStamped
+rclpy.init()
+node = rclpy.create_node("bare_make_plan")
+def answer(req, res):
+    res.plan.poses = [PoseStamped()]
+    return res
+node.create_service(GetPlan, "make_plan", answer)
+print(f"bare server up {time.monotonic() - t0:.3f}", flush=True)
+try:
+    rclpy.spin(node)
+except BaseException:  # the SIGINT that stops it
+    pass
+"""
+
+
+def wait_service(client, deadline: float) -> bool:
+    """Poll `client.service_is_ready()` every 2 ms until `deadline` (time.monotonic)."""
+    while not client.service_is_ready():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.002)
+    return True
 
 
 def child_env(cache: str) -> dict[str, str]:
@@ -193,7 +263,7 @@ def node_run(
             time.sleep(0.25)
 
     try:
-        if not probe.make_plan.wait_for_service(timeout):
+        if not wait_service(probe.make_plan, t0 + timeout):
             raise RuntimeError(f"no make_plan service within {timeout} s:\n{proc.output()}")
         marks["service"] = time.monotonic() - t0
         reader = threading.Thread(target=read_parameters, daemon=True)
@@ -213,13 +283,87 @@ def node_run(
         proc.stop()
     cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     marks["cpu_s"] = cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime
-    # the next run must not find this planner's service still in the graph
-    gone = time.monotonic() + 10
-    while probe.make_plan.service_is_ready() and time.monotonic() < gone:
-        time.sleep(0.05)
+    status = next((o for o in list(probe.readiness) if o.t >= t0), None)
+    if status is not None:  # the first readiness status this client got
+        marks["status"] = (status.t - t0, {0: "OK", 1: "WARN"}.get(status.level, status.level))
+    wait_gone(probe)
     if "success" not in marks:
         raise RuntimeError(f"no make_plan Success within {timeout} s:\n{proc.output()}")
     return marks
+
+
+def wait_gone(probe: Probe) -> None:
+    """Until the last server's make_plan is out of the client's graph (10 s at most), so
+    that the next run does not find it."""
+    gone = time.monotonic() + 10
+    while probe.make_plan.service_is_ready() and time.monotonic() < gone:
+        time.sleep(0.05)
+
+
+def bare_run(probe: Probe, env: dict[str, str], timeout: float) -> dict:
+    """The reference: `BARE_SERVER` in a fresh process with `env`, timed as `node_run`
+    times the planner (endpoints up, service discovered, the first answer)."""
+    from nav_msgs.srv import GetPlan
+
+    from ehaco_lab.testing.dds import PlannerProcess, pose
+
+    marks: dict = {}
+    t0 = time.monotonic()
+    proc = PlannerProcess([sys.executable, "-c", BARE_SERVER], env=env)
+
+    def watch() -> None:
+        try:
+            proc.wait_line("bare server up", timeout)
+            marks["up"] = time.monotonic() - t0
+        except AssertionError:
+            pass
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        if not wait_service(probe.make_plan, t0 + timeout):
+            raise RuntimeError(f"no bare make_plan service within {timeout} s:\n{proc.output()}")
+        marks["service"] = time.monotonic() - t0
+        fut = probe.make_plan.call_async(GetPlan.Request(start=pose(0, 0), goal=pose(1, 1)))
+        while not fut.done() and time.monotonic() < t0 + timeout:
+            time.sleep(0.002)
+        if fut.done():
+            marks["success"] = time.monotonic() - t0
+        watcher.join(timeout)
+    finally:
+        proc.stop()
+    wait_gone(probe)
+    return marks
+
+
+def print_kernels(width: int = 150) -> None:
+    """The `kernels` part: every specialisation a cache miss of the node's warm-up
+    compiles, own seconds first (see _KERNELS_CHILD)."""
+    cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+    try:
+        out = subprocess.run(
+            [sys.executable, "-c", _KERNELS_CHILD],
+            env=child_env(cache),
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=tempfile.gettempdir(),
+        )
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    rows = sorted(got["rows"], key=lambda r: -r["own_s"])
+    ours = [r for r in rows if r["kernel"].startswith("ehaco_ros.")]
+    print(f"\nthe node's warm-up with an empty cache, fresh process: {got['summary']}")
+    print(
+        f"  {len(rows)} compiles: {len(ours)} of the package's kernels "
+        f"({sum(r['own_s'] for r in ours):.2f} s own), {len(rows) - len(ours)} of numba's "
+        f"own overloads ({sum(r['own_s'] for r in rows) - sum(r['own_s'] for r in ours):.2f}"
+        " s); CPU s own, CPU s total (callees compiled inside included), kernel, argument types"
+    )
+    for r in rows:
+        name = r["kernel"].removeprefix("ehaco_ros.core.")
+        print(f"  {r['own_s']:6.2f} {r['total_s']:6.2f}  {name} {r['args']}"[:width])
 
 
 def print_warmup(part: str, rows: list[tuple[str, dict]]) -> None:
@@ -258,6 +402,7 @@ def run_node_part(repeats: int, size: int, timeout: float, installed: bool = Fal
     try:
         map_yaml, start, goal = write_map(folder, size)
         for _ in range(repeats):
+            rows.append(("bare", bare_run(probe, env, timeout)))  # the same run's reference
             if installed:  # the install's own cache, filled by its build or setup
                 rows.append(("installed", node_run(probe, "", map_yaml, start, goal, timeout, env)))
                 continue
@@ -278,6 +423,14 @@ def run_node_part(repeats: int, size: int, timeout: float, installed: bool = Fal
     )
     nan = float("nan")
     for kind, m in rows:
+        lag = m["service"] - m.get("up", nan)
+        if kind == "bare":
+            print(
+                f"  bare rclpy server (reference): endpoints up {m.get('up', nan):5.2f} s, "
+                f"service discovered {m['service']:5.2f} s (lag {lag:5.2f} s), first answer "
+                f"{m.get('success', nan):5.2f} s"
+            )
+            continue
         line = m.get("kernels_line", "")
         said = line[line.find("ready in") :] if "ready in" in line else "(no warm-up line)"
         lat = m["param_s"]
@@ -287,12 +440,23 @@ def run_node_part(repeats: int, size: int, timeout: float, installed: bool = Fal
             if lat
             else "no parameter read before ready"
         )
+        seen = "no readiness status seen"
+        if "status" in m:
+            seen = f"first readiness status seen {m['status'][0]:5.2f} s ({m['status'][1]})"
         print(
             f"  {kind}: endpoints up {m.get('up', nan):5.2f} s, service "
-            f"discovered {m['service']:5.2f} s, ready {m.get('ready', nan):5.2f} s, first "
-            f"Success {m['success']:5.2f} s; planner CPU {m['cpu_s']:5.2f} s; {reads}\n"
+            f"discovered {m['service']:5.2f} s (lag {lag:5.2f} s), {seen}, ready "
+            f"{m.get('ready', nan):5.2f} s, first Success {m['success']:5.2f} s; planner CPU "
+            f"{m['cpu_s']:5.2f} s; {reads}\n"
             f"        node: {said}"
         )
+    for kind in ("bare", "installed") if installed else ("bare", "cold", "warm"):
+        lags = [m["service"] - m["up"] for k, m in rows if k == kind and "up" in m]
+        if lags:
+            print(
+                f"  {kind}: lag from endpoints up to service discovered, median "
+                f"{statistics.median(lags):.2f} s, max {max(lags):.2f} s"
+            )
     for kind in ("installed",) if installed else ("cold", "warm"):
         med = statistics.median(m["success"] for k, m in rows if k == kind)
         verdict = "PASS" if med <= TARGETS[kind] else "MISS"
@@ -307,7 +471,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument(
-        "--parts", nargs="+", choices=PARTS, default=[p for p in PARTS if p != "installed"]
+        "--parts",
+        nargs="+",
+        choices=PARTS,
+        default=[p for p in PARTS if p not in ("installed", "kernels")],
     )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
@@ -338,6 +505,8 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             shutil.rmtree(warm_dir, ignore_errors=True)
         print_warmup(part, rows)
+    if "kernels" in args.parts:
+        print_kernels()
     ticks1, own1 = cpu_ticks(), own_cpu_s()
     other = "n/a"
     if ticks0 and ticks1 and ticks1[1] > ticks0[1]:
