@@ -307,13 +307,35 @@ def test_sweeps_give_up_after_one_pass_each_way_that_reached_too_few_cells():
     kg, g = grid.weighted(0.0), grid.index((0, 0))
     rows, stop = grid.shape[0] + 2, np.zeros(1, np.uint8)
     swept = np.empty(grid.cells)
-    free = int(np.count_nonzero(kg.free))
-    done, settled, n = geodesic_sweep(swept, kg, g, stop, 10**9, free)
+    movable = int(np.count_nonzero(kg.lmask))
+    done, settled, n = geodesic_sweep(swept, kg, g, stop, 10**9, 1.0, 10**9)
     assert done and not settled and n <= 2 * rows, "given up after two passes"
     reached = int(np.count_nonzero(np.isfinite(swept)))
-    assert 0 < reached < free
-    done, settled, _ = geodesic_sweep(swept, kg, g, stop, 10**9, reached)
+    assert 0 < reached < movable
+    done, settled, _ = geodesic_sweep(swept, kg, g, stop, 10**9, (reached - 0.5) / movable, 10**9)
     assert done and settled, "as many cells as it reaches: it sweeps on and settles"
+
+
+def test_sweeps_give_up_within_their_first_passes_once_enough_rows_tell():
+    grid = PreparedGrid(winding_map())
+    kg, g = grid.weighted(0.0), grid.index((0, 0))
+    stop = np.zeros(1, np.uint8)
+    swept = np.empty(grid.cells)
+    # each row of the first room column reaches 3 of its 37 cells with a legal move
+    done, settled, n = geodesic_sweep(swept, kg, g, stop, 10**9, 0.5, 5)
+    assert done and not settled and n == 4, "the source's row and 4 more: 5 rows"
+    # a goal in a pocket whose rows reach little, on an open map: the first rows mislead
+    free = np.ones((60, 60), dtype=bool)
+    free[54, :6] = free[54:, 5] = False
+    free[54, 2] = True
+    grid = PreparedGrid(free)
+    kg, g = grid.weighted(0.0), grid.index((59, 0))
+    ref, swept = np.empty(grid.cells), np.empty(grid.cells)
+    geodesic_fill(ref, kg, g, stop, -1, 1.0, 0.0)
+    done, settled, n = geodesic_sweep(swept, kg, g, stop, 10**9, 0.5, 3)
+    assert done and not settled and n == 2, "3 rows of the pocket: 5 of 60 cells each"
+    done, settled, _ = geodesic_sweep(swept, kg, g, stop, 10**9, 0.5, 20)
+    assert done and settled and np.array_equal(swept, ref), "20 rows: 77 % reached"
 
 
 def test_a_winding_map_whose_band_gives_up_is_filled_exact(sweeps_everywhere):

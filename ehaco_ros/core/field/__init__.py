@@ -64,10 +64,15 @@ BAND_MAX_CLOSED_SHARE = 0.1
 # Row sweeps after which `geodesic_sweep` gives up and the field is filled exactly
 # (`geodesic_fill`), as many as this many passes over the grid's rows
 SWEEP_MAX_PASSES = 6
-# ... or sooner, when its first pass each way reached fewer than this share of the free
-# cells (a maze, rooms): the fill then costs less than the sweeps still to come
-# (benchmarks/field.py).
+# ... or sooner, when its first pass each way reached less than this share of the cells
+# with a legal move (a maze, rooms): the fill then costs less than the sweeps still to
+# come (benchmarks/field.py). The sweeps test it while those passes run, too, on the rows
+# swept so far, once they are SWEEP_MIN_ROWS_SHARE of the grid's rows: the first rows
+# may hold only the goal's room (on benchmarks/field.py's open-plan map a test from 16
+# rows on gives up, from 64 on lets the sweeps settle); from 500 rows on, the sweeps give
+# up on the maze and the rooms in 0.025 s instead of 0.14 s (CPU, the whole two passes).
 SWEEP_MIN_REACHED_SHARE = 0.5
+SWEEP_MIN_ROWS_SHARE = 0.125
 
 
 _warm = threading.Event()
@@ -97,7 +102,7 @@ def warm() -> float:
         g = grid._replace(hw=hw)
         geodesic_fill(np.empty(n), g, 6, stop, -1, 1.0, 0.0)
         geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n, False)
-        geodesic_sweep(np.empty(n), g, 6, stop, n)
+        geodesic_sweep(np.empty(n), g, 6, stop, n, SWEEP_MIN_REACHED_SHARE, 1)
     heuristic_field(n, wp, 6, True)
     _warm.set()
     return time.perf_counter() - t0
@@ -299,9 +304,14 @@ def _band_or_sweep(
     )
     if closed < 0:  # gave up
         rows = n // grid.wp
-        reached = int(SWEEP_MIN_REACHED_SHARE * np.count_nonzero(grid.free))
         complete, settled, _swept = geodesic_sweep(
-            dist, grid, goal, flag, SWEEP_MAX_PASSES * rows, reached
+            dist,
+            grid,
+            goal,
+            flag,
+            SWEEP_MAX_PASSES * rows,
+            SWEEP_MIN_REACHED_SHARE,
+            int(SWEEP_MIN_ROWS_SHARE * rows),
         )
         if complete and not settled:  # a maze, rooms: the exact fill, whatever it closes
             complete, _ = geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)

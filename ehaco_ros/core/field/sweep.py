@@ -16,10 +16,15 @@ Rows read and write contiguous memory, so a sweep of a 16 M-cell map costs about
 sixth of what the bucket search does per cell; open and warehouse-like maps settle in
 2-4 passes. A map whose paths wind (a maze) needs many: after `max_rows` row sweeps
 without converging the search gives up (converged False, `dist` holds upper bounds).
-It gives up as well if the first pass each way reached fewer than `min_reached`
-cells: a map whose rooms or corridors most paths leave and re-enter rows through
-(benchmarks/field.py: after those two passes, a maze reached 5 % and a map of rooms
-19 % of their free cells, maps that settle in 3-4 passes 98.8-100 %).
+It gives up as well if the first pass each way reached less than `min_share` of the
+cells with a legal move: a map whose rooms or corridors most paths leave and re-enter
+rows through (benchmarks/field.py: after those two passes, a maze reached 5 % and a
+map of rooms 19 % of their free cells, maps that settle in 3-4 passes 98.8-100 %). It
+need not wait for the end of the second pass: once the rows swept so far are
+`min_rows` or more, it gives up as soon as the cells reached are less than
+`min_share` of the cells with a legal move in those rows (a maze's first rows tell
+what its others will; a map's first rows may hold only the source's room, which is
+why the test waits for `min_rows`).
 """
 
 from __future__ import annotations
@@ -33,14 +38,49 @@ from ehaco_ros.core.moves import STEP, Grid
 
 
 @nb.njit(**JIT)
+def _along_row(dist: np.ndarray, grid: Grid, tbl: np.ndarray, base: int) -> tuple:
+    """The cells of the row that starts at padded index `base` relaxed along it:
+    east-ward (each from its west neighbour, move 2), then west-ward (from its east
+    neighbour, move 3). Returns (whether a cell was lowered, how many were reached for
+    the first time), as `_sweep_row`."""
+    lmask = grid.lmask
+    cost = grid.cost
+    wp = grid.wp
+    weighted = grid.hw != 0.0
+    lowered = False
+    reached = 0
+    for k in (2, 3):
+        step = 1 if k == 2 else -1  # east-ward: from the west, c = 1 .. wp - 2
+        v = base + (1 if k == 2 else wp - 2)
+        prev = dist[v - step]  # the border: blocked, +inf
+        for _ in range(wp - 2):
+            dv = dist[v]
+            if (lmask[v] >> k) & 1:
+                nd = prev + (
+                    tbl[k * 199 + np.int64(cost[v - step]) + np.int64(cost[v])] if weighted else 1.0
+                )
+                if nd < dv:
+                    if dv == np.inf:
+                        reached += 1
+                    dist[v] = nd
+                    dv = nd
+                    lowered = True
+            prev = dv
+            v += step
+    return lowered, reached
+
+
+@nb.njit(**JIT)
 def _sweep_row(
     dist: np.ndarray, grid: Grid, tbl: np.ndarray, r: int, down: bool, force: bool
-) -> bool:
+) -> tuple:
     """One row of `geodesic_sweep`: each cell of row r relaxed from the three cells of the
     row it is swept from (r - 1 going down, r + 1 going up); then, if a cell was lowered
-    (or with `force`), along the row east-ward and west-ward. Returns whether a cell of
-    the row was lowered. Move costs are `_cost_table`'s (STEP[k] unweighted), the values
-    the bucket searches add, so that the sums are theirs."""
+    (or with `force`), along the row east-ward and west-ward. Returns (whether a cell of
+    the row was lowered, how many cells of it were reached for the first time: +inf
+    before, the cells of the row with a legal move). Move costs are `_cost_table`'s
+    (STEP[k] unweighted), the values the bucket searches add, so that the sums are
+    theirs."""
     lmask = grid.lmask
     cost = grid.cost
     wp = grid.wp
@@ -55,11 +95,14 @@ def _sweep_row(
     # inlined, made numba count references in the loop, 10 x slower.)
     lowered = False
     inf = np.inf
+    reached = 0
+    movable = 0
     for c in range(1, wp - 1):
         v = base + c
         bits = lmask[v]
         if bits == 0:
             continue
+        movable += 1
         u = v + off
         cv = np.int64(cost[v]) if weighted else 0
         if weighted:
@@ -79,39 +122,16 @@ def _sweep_row(
             b = dist[u - 1] + STEP[kb] if (bits >> kb) & 1 else inf
             e = dist[u + 1] + STEP[kc] if (bits >> kc) & 1 else inf
         m = min(a, b, e)
-        if m < dist[v]:
+        dv = dist[v]
+        if m < dv:
+            if dv == inf:
+                reached += 1
             dist[v] = m
             lowered = True
     if not (lowered or force):
-        return False
-    # along the row: east-ward (from the west neighbour, move 2), then west-ward (move 3)
-    prev = dist[base]  # the border: blocked, +inf
-    for c in range(1, wp - 1):
-        v = base + c
-        dv = dist[v]
-        if (lmask[v] >> 2) & 1:
-            nd = prev + (
-                tbl[2 * 199 + np.int64(cost[v - 1]) + np.int64(cost[v])] if weighted else 1.0
-            )
-            if nd < dv:
-                dist[v] = nd
-                dv = nd
-                lowered = True
-        prev = dv
-    prev = dist[base + wp - 1]
-    for c in range(wp - 2, 0, -1):
-        v = base + c
-        dv = dist[v]
-        if (lmask[v] >> 3) & 1:
-            nd = prev + (
-                tbl[3 * 199 + np.int64(cost[v + 1]) + np.int64(cost[v])] if weighted else 1.0
-            )
-            if nd < dv:
-                dist[v] = nd
-                dv = nd
-                lowered = True
-        prev = dv
-    return lowered
+        return False, 0, movable
+    along, more = _along_row(dist, grid, tbl, base)
+    return lowered or along, reached + more, movable
 
 
 @nb.njit(**JIT)
@@ -121,7 +141,8 @@ def geodesic_sweep(
     source: int,
     stop: np.ndarray,
     max_rows: int,
-    min_reached: int = 0,
+    min_share: float = 0.0,
+    min_rows: int = 0,
 ) -> tuple:
     """`geodesic_fill`'s exact field (the same float64 values) into `dist`, by sweeping
     the rows down and up in turn until a pass lowers no cell; (completed, converged,
@@ -139,8 +160,14 @@ def geodesic_sweep(
         The stop flag (non-zero = stop).
     max_rows : int
         The most row sweeps before the search gives up.
-    min_reached : int, optional
-        The fewest cells the first pass each way must reach (default 0: no such test).
+    min_share : float, optional
+        The least share of the cells with a legal move that the first pass each way
+        must reach (default 0: no such test), of all of them once the two passes are
+        over, and, while they run, of those in the rows swept so far once these are
+        `min_rows` or more.
+    min_rows : int, optional
+        Rows swept before that test is made during the first two passes (default 0:
+        from the first row on).
 
     Returns
     -------
@@ -155,40 +182,78 @@ def geodesic_sweep(
         return False, False, 0
     tbl = _cost_table(grid.hw)
     dist[source] = 0.0
-    # Row sweeps are counted (tick); per row, the tick of its last change and of its last
-    # sweep down (reading row r - 1) and up (reading row r + 1). A sweep reads a row
-    # before it only if that row changed since: otherwise it would lower nothing.
-    changed_at = np.full(rows, -1, dtype=np.int64)
-    down_at = np.full(rows, -1, dtype=np.int64)
-    up_at = np.full(rows, -1, dtype=np.int64)
+    # Row sweeps are counted (the tick); per row the ticks of `_one_pass`'s `at`.
+    # counts: [0] the tick, [1] cells reached (+inf no more), [2] rows swept, [3] their
+    # cells with a legal move
+    counts = np.zeros(4, dtype=np.int64)
     sr = source // wp
-    _sweep_row(dist, grid, tbl, sr, True, True)  # along the source's row, both ways
-    changed_at[sr] = 0
-    tick = 0
+    _, counts[1], counts[3] = _sweep_row(dist, grid, tbl, sr, True, True)  # along the row
+    counts[1] += 1  # the source
+    counts[2] = 1
+    at = np.full((3, rows), -1, dtype=np.int64)
+    at[0, sr] = 0
     quiet = 0  # passes in a row that lowered no cell: two (one each way) is the fixed point
-    down = True
     passes = 0
     while quiet < 2:
-        if passes == 2 and min_reached > 0 and np.count_nonzero(dist < np.inf) < min_reached:
-            return True, False, tick
+        if passes == 2 and min_share > 0.0 and counts[1] < min_share * np.count_nonzero(lmask):
+            return True, False, counts[0]
         passes += 1
-        lowered_any = False
-        if down:
-            r, end, step, at = 1, rows - 1, 1, down_at
-        else:
-            r, end, step, at = rows - 2, 0, -1, up_at
-        while r != end:
-            if changed_at[r - step] > at[r]:
-                tick += 1
-                if (tick & 63) == 0 and stop[0] != 0:
-                    return False, False, tick
-                if tick > max_rows:
-                    return True, False, tick
-                at[r] = tick
-                if _sweep_row(dist, grid, tbl, r, down, False):
-                    changed_at[r] = tick
-                    lowered_any = True
-            r += step
-        quiet = 0 if lowered_any else quiet + 1
-        down = not down
-    return True, True, tick
+        test_rows = min_rows if passes <= 2 and min_share > 0.0 else rows + 1
+        state = _one_pass(
+            dist, grid, tbl, at, passes % 2 == 1, counts, stop, max_rows, sr, min_share, test_rows
+        )
+        if state < 0:
+            return state == -1, False, counts[0]
+        quiet = 0 if state == 1 else quiet + 1
+    return True, True, counts[0]
+
+
+@nb.njit(**JIT)
+def _one_pass(
+    dist: np.ndarray,
+    grid: Grid,
+    tbl: np.ndarray,
+    at: np.ndarray,
+    down: bool,
+    counts: np.ndarray,
+    stop: np.ndarray,
+    max_rows: int,
+    sr: int,
+    min_share: float,
+    min_rows: int,
+) -> int:
+    """One pass of `geodesic_sweep` down (or up) the rows: 1 if it lowered a cell, 0 if
+    not, -1 if it gave up (more than `max_rows` row sweeps in all, or, once `min_rows`
+    rows were swept, fewer cells reached than `min_share` of their cells with a legal
+    move), -2 if `stop[0]` was raised. `at[0]` holds per row the tick of its last change,
+    `at[1]` of its last sweep down (reading row r - 1) and `at[2]` up (reading row
+    r + 1); a sweep reads a row before it only if that row changed since: otherwise it
+    would lower nothing. `counts` as `geodesic_sweep` keeps them."""
+    rows = at.shape[1]
+    if down:
+        r, end, step, k = 1, rows - 1, 1, 1
+    else:
+        r, end, step, k = rows - 2, 0, -1, 2
+    lowered_any = False
+    while r != end:
+        if at[0, r - step] > at[k, r]:
+            counts[0] += 1
+            tick = counts[0]
+            if (tick & 63) == 0 and stop[0] != 0:
+                return -2
+            if tick > max_rows:
+                return -1
+            first = r != sr and at[1, r] < 0 and at[2, r] < 0
+            at[k, r] = tick
+            lowered, new, cells = _sweep_row(dist, grid, tbl, r, down, False)
+            counts[1] += new
+            if first:
+                counts[2] += 1
+                counts[3] += cells
+                if counts[2] >= min_rows and counts[1] < min_share * counts[3]:
+                    return -1
+            if lowered:
+                at[0, r] = tick
+                lowered_any = True
+        r += step
+    return 1 if lowered_any else 0
