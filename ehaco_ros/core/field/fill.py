@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ehaco_ros.core.jit import JIT, fill_inf, grow
+from ehaco_ros.core.jit import JIT, fill_inf
 from ehaco_ros.core.moves import SQRT2, STEP, Grid, heuristic, offsets
 
 
@@ -70,6 +70,20 @@ def _cost_table(hw: float) -> np.ndarray:
 
 
 @nb.njit(**JIT)
+def _regrow(ring: np.ndarray, cap: int, size: np.ndarray, need: int) -> tuple:
+    """`geodesic_fill`'s ring of buckets (bucket t at ring[t * cap :], size[t] entries)
+    copied into one whose buckets hold at least `need` entries each; (ring, its cap)."""
+    nr = size.shape[0]
+    new_cap = cap
+    while new_cap < need:
+        new_cap *= 2
+    out = np.empty(nr * new_cap, dtype=ring.dtype)
+    for t in range(nr):
+        out[t * new_cap : t * new_cap + size[t]] = ring[t * cap : t * cap + size[t]]
+    return out, new_cap
+
+
+@nb.njit(**JIT)
 def geodesic_fill(
     dist: np.ndarray,
     grid: Grid,
@@ -115,10 +129,17 @@ def geodesic_fill(
     ring_mask = nr - 1
     weighted = hw != 0.0
     tbl = _cost_table(hw)
-    ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
+    # The buckets lie in one array, bucket t at ring[t * cap :]: a list of arrays costs
+    # reference counting on every access (rooms and maze of benchmarks/field.py: 25 and 20 %
+    # of the fill). Before a bucket is expanded every bucket is given room for 8 entries
+    # per cell of it (a cell files at most 8 others, none in its own bucket: a move costs
+    # >= 1), so that the ring grows between buckets only. (int32: the padded index of a
+    # cell, as the band keeps it.)
+    cap = 1024
+    ring = np.empty(nr * cap, dtype=np.int32)
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
-    ring[0][0] = source
+    ring[0] = source
     size[0] = 1
     bucket = 0
     pending = 1
@@ -130,15 +151,17 @@ def geodesic_fill(
             # earlier bucket: that cell keeps its distance.)
             for t in range(nr):
                 for i in range(size[t]):
-                    v = ring[t][i]
+                    v = ring[t * cap + i]
                     if dist[v] >= bucket:
                         dist[v] = np.inf
             break
         b = bucket & ring_mask
-        i = 0
-        while i < size[b]:
-            u = ring[b][i]
-            i += 1
+        todo = size[b]
+        if 8 * todo + size.max() > cap:
+            ring, cap = _regrow(ring, cap, size, 8 * todo + size.max())
+        first = b * cap
+        for i in range(todo):
+            u = np.int64(ring[first + i])
             du = dist[u]
             if int(du) != bucket:
                 continue  # a stale entry: u improved into an earlier bucket
@@ -163,9 +186,7 @@ def geodesic_fill(
                         # lower distance when the bucket comes, a second would expand v twice
                         continue
                     t &= ring_mask
-                    if size[t] == ring[t].shape[0]:
-                        ring[t] = grow(ring[t], size[t] + 1)
-                    ring[t][size[t]] = v
+                    ring[t * cap + size[t]] = v
                     size[t] += 1
                     pending += 1
         pending -= size[b]
