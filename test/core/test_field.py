@@ -132,6 +132,31 @@ def test_the_exact_field_equals_scipy_dijkstra(problem):
     assert done and np.array_equal(f.values, old.astype(np.float32))
 
 
+def test_the_exact_field_equals_scipy_dijkstra_where_its_buckets_must_grow():
+    """A wide front (a 300 x 300 map with obstacles and costs): buckets of hundreds of
+    cells, so that the fill's ring grows between buckets (it starts with room for 1024
+    entries per bucket)."""
+    rng = np.random.default_rng(11)
+    free = rng.random((300, 300)) >= 0.2
+    cost = rng.integers(0, 100, (300, 300)).astype(np.uint8)
+    goal = (150, 150)
+    free[goal] = True
+    grid = PreparedGrid(free, False, cost)
+    kg, g = grid.weighted(2.0), grid.index(goal)
+    stop = np.zeros(1, np.uint8)
+    searched, swept = np.empty(grid.cells), np.empty(grid.cells)
+    assert geodesic_fill(searched, kg, g, stop, -1, 1.0, 0.0)[0]
+    assert geodesic_sweep(swept, kg, g, stop, 10**9)[1]
+    assert np.array_equal(searched, swept), "the swept field: the same float64 values"
+    ref = distances_from(free, goal, False, cost, 2.0)
+    ref[~free] = np.inf
+    ours = inner(grid, searched)
+    fin = np.isfinite(ref)
+    assert np.array_equal(np.isinf(ours), ~fin)
+    assert np.allclose(ours[fin], ref[fin], rtol=1e-9, atol=0)
+    assert fin.sum() > 60_000, "a wide front: most of the map reached"
+
+
 def test_geodesic_field_returns_the_fields_values():
     free = np.ones((30, 30), dtype=bool)
     free[5:25, 12] = False

@@ -49,7 +49,10 @@ calling thread in brackets, which other processes' load skews less):
    iterations, cost / optimum, and length / octile distance of the grid path and of the
    smoothed path the node publishes (`smoothing.smooth_path`), next to the length of an
    optimal path (steepest descent on scipy's distances), and how long the smoothing took
-   (the node smooths every path it publishes, in the planning thread).
+   (the node smooths every path it publishes, in the planning thread); per plan, the
+   seconds (wall and CPU) of each field kernel it called, in order (the band search: the
+   cells it closed or that it gave up; the sweeps: settled or gave up; the exact fill),
+   and the rest of the plan (the colony and its result).
 
 With `--margins`, first: band fields for (slack, margin) = (0, 0), (0, 8), (0, 16),
 (0, 32), (0.005, 16) next to the exact field, the share of cells each search closed, and
@@ -375,6 +378,48 @@ def band_share(prepared, free: np.ndarray, exact32: np.ndarray) -> float:
 # --------------------------------------------------------------------------- plans
 
 
+# the field's kernels as `field._band_or_sweep` calls them, and the label of each stage
+STAGES = (("geodesic_band", "band"), ("geodesic_sweep", "sweep"), ("geodesic_fill", "fill"))
+
+
+@contextlib.contextmanager
+def stage_times():
+    """Times of the field's kernels called inside the block, in call order, as (label,
+    wall s, CPU s of the thread that ran it, how it ended) tuples: the band search
+    (closed cells, or "gave up"), the sweeps ("settled" or "gave up"), the exact fill.
+    (The CPU seconds are what another process's load skews less.)"""
+    from ehaco_ros.core import field as F
+
+    kept = {name: getattr(F, name) for name, _ in STAGES}
+    calls: list[tuple[str, float, float, str]] = []
+
+    def wrap(name: str, label: str):
+        kernel = kept[name]
+
+        def timed_kernel(*args):
+            t, c = time.perf_counter(), time.thread_time()
+            out = kernel(*args)
+            took, cpu = time.perf_counter() - t, time.thread_time() - c
+            if label == "band":
+                ended = "gave up" if out[3] < 0 else f"closed {out[3]}"
+            elif label == "sweep":
+                ended = "settled" if out[1] else "gave up"
+            else:
+                ended = "done" if out[0] else "stopped"
+            calls.append((label, took, cpu, ended))
+            return out
+
+        return timed_kernel
+
+    for name, label in STAGES:
+        setattr(F, name, wrap(name, label))
+    try:
+        yield calls
+    finally:
+        for name, kernel in kept.items():
+            setattr(F, name, kernel)
+
+
 def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict:
     """A node-default plan with `field_fn` in place of the prepared grid's field."""
     from ehaco_ros.core import smoothing
@@ -392,15 +437,16 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
         if path is not None and not first:
             first.append(time.perf_counter())
 
-    t0 = time.perf_counter()
-    try:
-        planned = pipeline.plan_cells(
-            start, goal, params, opts, deadline=budget_deadline(BUDGET_S, t0), callback=cb
-        )
-        outcome = "Success"
-    except PlanningError as e:
-        planned, outcome = e.planned, type(e).__name__
-    took = time.perf_counter() - t0
+    with stage_times() as stages:
+        t0 = time.perf_counter()
+        try:
+            planned = pipeline.plan_cells(
+                start, goal, params, opts, deadline=budget_deadline(BUDGET_S, t0), callback=cb
+            )
+            outcome = "Success"
+        except PlanningError as e:
+            planned, outcome = e.planned, type(e).__name__
+        took = time.perf_counter() - t0
     if field_fn is not None:
         del prepared.field
     r = planned.result if planned is not None else None
@@ -414,6 +460,7 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
         length=r.length if r else math.inf,
         smooth=math.inf,
         smooth_s=math.nan,
+        stages=stages,
     )
     if r is not None and r.success:
         t = time.perf_counter()
@@ -605,6 +652,14 @@ def plan_rows(pipeline, prepared, start, goal, plans: dict, opt: float, oct_d: f
             f"{[r['outcome'] for r in rows]} ({[r['reason'] for r in rows]}, iterations "
             f"{[r['iterations'] for r in rows]})"
         )
+        for s, r in enumerate(rows, 1):
+            if r["stages"]:
+                parts = [
+                    f"{name} {sec:.3f} s ({cpu:.3f} s CPU; {ended})"
+                    for name, sec, cpu, ended in r["stages"]
+                ]
+                rest = r["took"] - sum(stage[1] for stage in r["stages"])
+                print(f"      seed {s}: {', then '.join(parts)}; the rest {rest:.3f} s")
         print(
             f"      request -> first path {[round(r['first'], 3) for r in rows]} s, "
             f"-> outcome {[round(r['took'], 3) for r in rows]} s (median {took:.3f}; "
