@@ -77,16 +77,19 @@ def inconsistency(grid: PreparedGrid, values: np.ndarray, weight: float) -> floa
     return worst
 
 
-# band_everywhere patches a module constant for the whole test, every example alike
-@settings(
-    max_examples=200,
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-)
-@given(problems())
-def test_the_band_field_is_exact_where_a_near_optimal_path_goes_and_a_lower_bound_elsewhere(
-    band_everywhere, problem
-):
+@pytest.fixture
+def bounded_fills_everywhere(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every grid fills its fields for a start as far as the band's bound: the band search
+    gives up at once, and so do the sweeps."""
+    monkeypatch.setattr(F, "BOUNDED_FIELD_CELLS", 0)
+    monkeypatch.setattr(F, "BAND_MAX_CLOSED_SHARE", 0.0)
+    monkeypatch.setattr(F, "SWEEP_MAX_PASSES", 0)
+
+
+def check_near_optimal_exact(problem) -> tuple:
+    """A field for a start (`PreparedGrid.field`) is exact on every cell of every path
+    from the start within the band's slack and margin, a lower bound elsewhere, exact at
+    the start and consistent; (the grid, the field, the exact distances, the start's)."""
     free, start, goal, cut, cost, weight = problem
     grid = PreparedGrid(free, cut, cost)
     f = grid.field(grid.index(goal), None, grid.index(start), weight)
@@ -111,6 +114,41 @@ def test_the_band_field_is_exact_where_a_near_optimal_path_goes_and_a_lower_boun
     # consistent: eq (9)'s d(i,j) + d(j,T) - d(i,T) >= 0 up to the float32 rounding
     scale = max(1.0, float(ref[np.isfinite(ref)].max(initial=1.0)))
     assert inconsistency(grid, f.values, weight) <= 1e-6 * scale
+    return grid, f, ref, d
+
+
+# the fixtures patch module constants for the whole test, every example alike
+WITH_FIXTURES = settings(
+    max_examples=200,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+
+
+@WITH_FIXTURES
+@given(problems())
+def test_the_band_field_is_exact_where_a_near_optimal_path_goes_and_a_lower_bound_elsewhere(
+    band_everywhere, problem
+):
+    check_near_optimal_exact(problem)
+
+
+@WITH_FIXTURES
+@given(problems())
+def test_a_bounded_fill_is_exact_on_every_cell_within_the_bands_bound_and_a_lower_bound_else(
+    bounded_fills_everywhere, problem
+):
+    grid, f, ref, d = check_near_optimal_exact(problem)
+    free = problem[0]
+    ours = inner(grid, f.values)
+    # exact on the whole ball around the goal that the bound encloses
+    ball = free & (ref <= (1 + F.BAND_SLACK) * d + F.BAND_MARGIN)
+    assert np.array_equal(ours[ball], ref[ball].astype(np.float32))
+    entry = next(iter(grid.fields.entries.values()))
+    if f.exact:
+        assert entry[1] == -1, "ran out of cells before the bound: a full field"
+    else:
+        assert entry[1] == F.BALL and entry[4] == np.count_nonzero(free & (ref < entry[2]))
 
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -369,3 +407,30 @@ def test_a_winding_map_whose_band_gives_up_is_filled_exact(sweeps_everywhere):
     g, s = grid.index((0, 0)), grid.index((0, 40))
     f = grid.field(g, None, s)
     assert f.exact and np.array_equal(f.values, PreparedGrid(free).field(g).values)
+
+
+def test_a_maze_whose_sweeps_do_not_settle_is_filled_as_far_as_the_bands_bound(
+    sweeps_everywhere,
+):
+    """The winding map (its sweeps give up after an eighth of its rows), a start in its
+    fourth column of rooms: the fill stops past the start's bound, the rooms further on
+    get a lower bound, and the field serves a start nearer the goal, not one further."""
+    free = winding_map()
+    grid = PreparedGrid(free)
+    g, s = grid.index((0, 0)), grid.index((15, 14))
+    f = grid.field(g, None, s)
+    exact = PreparedGrid(free).field(g).values
+    assert not f.exact and f.exact_at_start and f.values[s] == exact[s]
+    (entry,) = grid.fields.entries.values()
+    _values, kind, limit, _, closed = entry
+    assert kind == F.BALL and limit > float(exact[s]) + F.BAND_MARGIN
+    claimed = np.isfinite(exact) & (exact < limit)
+    assert np.array_equal(f.values[claimed], exact[claimed]) and closed == claimed.sum()
+    assert 0 < closed < np.isfinite(exact).sum(), "the last rooms lie beyond the bound"
+    fin = np.isfinite(exact)
+    assert np.all(f.values[fin] <= exact[fin]) and np.all(f.values[~claimed & fin] >= limit - 1e-3)
+    assert inconsistency(grid, f.values, 0.0) <= 1e-6 * float(exact[fin].max())
+    nearer = grid.field(g, None, grid.index((15, 6)))
+    assert nearer.values is f.values and grid.fields.computations == 1
+    further = grid.field(g, None, grid.index((15, 38)))
+    assert further.values is not f.values and grid.fields.computations == 2

@@ -19,7 +19,12 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ehaco_ros.core.field.band import geodesic_band
-from ehaco_ros.core.field.fill import geodesic_distances, geodesic_fill, heuristic_field
+from ehaco_ros.core.field.fill import (
+    bounded_values,
+    geodesic_distances,
+    geodesic_fill,
+    heuristic_field,
+)
 from ehaco_ros.core.field.sweep import geodesic_sweep
 from ehaco_ros.core.moves import Grid, heuristic, legal_moves_into, pad
 
@@ -73,6 +78,9 @@ SWEEP_MAX_PASSES = 6
 # up on the maze and the rooms in 0.025 s instead of 0.14 s (CPU, the whole two passes).
 SWEEP_MIN_REACHED_SHARE = 0.5
 SWEEP_MIN_ROWS_SHARE = 0.125
+# The start of a cache entry's band that is a bounded fill's ball around the goal: exact
+# on every cell that costs less than the entry's limit (after sweeps that do not settle)
+BALL = -2
 
 
 _warm = threading.Event()
@@ -100,7 +108,9 @@ def warm() -> float:
     for hw in (0.0, 0.01):
         out = np.empty(n, dtype=np.float32)
         g = grid._replace(hw=hw)
-        geodesic_fill(np.empty(n), g, 6, stop, -1, 1.0, 0.0)
+        dist = np.empty(n)
+        geodesic_fill(dist, g, 6, stop, -1, 1.0, 0.0)
+        bounded_values(dist, out, g, 6, 1.0)
         geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n, False)
         geodesic_sweep(np.empty(n), g, 6, stop, n, SWEEP_MIN_REACHED_SHARE, 1)
     heuristic_field(n, wp, 6, True)
@@ -203,16 +213,22 @@ class FieldCache:
     BAND_MAX_CLOSED_SHARE of the cells stops, and the exact field is swept instead
     (`geodesic_sweep`; the same values as `geodesic_fill`), unless the sweeps
     would not settle soon (their first pass each way reached less than
-    SWEEP_MIN_REACHED_SHARE of the free cells, or SWEEP_MAX_PASSES passes did not
-    settle): then the exact field is filled (`geodesic_fill`).
+    SWEEP_MIN_REACHED_SHARE of the cells with a legal move, also on the first
+    SWEEP_MIN_ROWS_SHARE of the rows, or SWEEP_MAX_PASSES passes did not settle): then
+    the field is filled (`geodesic_fill`) as far as the band's bound, (1 + BAND_SLACK)
+    x the start's cost + BAND_MARGIN (`bounded_values`: exact on every cell that costs
+    less, which holds every cell of such a path from the start, a lower bound
+    elsewhere; `exact` False, unless the fill ran out of cells first). A later start
+    is served by such a field if its own bound lies below the fill's limit.
     """
 
     def __init__(self, cells: int) -> None:
         if cells > BOUNDED_FIELD_CELLS:
             warm()
         self.computations = 0  # geodesic fields computed (not served from the cache)
-        # (goal, hw) -> (values, start of a band field or -1, its limit, exact everywhere,
-        # cells the band's search closed (-1 for a full field))
+        # (goal, hw) -> (values, start of a band field, -1 or BALL, its limit, exact
+        # everywhere, cells the band's search or the bounded fill closed (-1 for a full
+        # field))
         self.entries: OrderedDict[tuple[int, float], tuple] = OrderedDict()
         self._lock = threading.Lock()
 
@@ -294,9 +310,9 @@ def _band_or_sweep(
     clean: bool,
 ) -> tuple[bool, tuple, bool]:
     """(completed, cache entry, whether `dist` is left +inf on every cell) of `field`'s
-    band field, or, where the band would close too much of the grid, of the exact field:
-    swept, or filled where the sweeps would not settle soon (the entry None if not
-    completed); `clean`: `dist` is +inf on every cell now."""
+    band field, or, where the band would close too much of the grid, of the exact field
+    swept, or, where the sweeps would not settle soon, of the fill as far as the band's
+    bound (the entry None if not completed); `clean`: `dist` is +inf on every cell now."""
     n = grid.lmask.shape[0]
     most = int(BAND_MAX_CLOSED_SHARE * n)
     complete, limit, exact, closed = geodesic_band(
@@ -313,8 +329,13 @@ def _band_or_sweep(
             SWEEP_MIN_REACHED_SHARE,
             int(SWEEP_MIN_ROWS_SHARE * rows),
         )
-        if complete and not settled:  # a maze, rooms: the exact fill, whatever it closes
-            complete, _ = geodesic_fill(dist, grid, goal, flag, -1, 1.0, 0.0)
+        if complete and not settled:  # a maze, rooms: the fill, as far as the band's bound
+            complete, limit = geodesic_fill(
+                dist, grid, goal, flag, start, 1.0 + BAND_SLACK, BAND_MARGIN
+            )
+            if complete and limit < math.inf:
+                closed = bounded_values(dist, values, grid, goal, limit)
+                return True, (values, BALL, limit, False, closed), False
         return complete, (_exact_entry(dist, values) if complete else None), False
     left_clean = complete and closed >= 0
     return complete, (values, start, limit, bool(exact), int(closed)), left_clean
@@ -330,9 +351,13 @@ def _serve(entry: tuple, start: int | None, wp: int) -> Field | None:
         return None
     # start's band, costs up to (1 + slack) d(start) + margin, lies within the cached
     # one: a cell c on such a path has d(c) + octile(c, band_start) <= that cost +
-    # octile(start, band_start) (triangle inequality); allow for values' rounding
+    # octile(start, band_start) (triangle inequality), d(c) <= that cost for a bounded
+    # fill's ball; allow for values' rounding
     d = float(values[start]) * (1.0 + 1e-6)
-    reach = heuristic(start // wp, start % wp, band_start // wp, band_start % wp, True)
+    if band_start == BALL:  # exact on every cell that costs less than the limit
+        reach = 0.0
+    else:
+        reach = heuristic(start // wp, start % wp, band_start // wp, band_start % wp, True)
     if (1.0 + BAND_SLACK) * d + BAND_MARGIN + reach + 1e-3 < limit:
         return Field(values, False, True)
     return None

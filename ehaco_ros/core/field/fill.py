@@ -96,7 +96,8 @@ def geodesic_fill(
     """`geodesic_distances` into `dist` (float64, one per padded cell, written here), so
     that the caller allocates it: a numpy allocation of this size is backed by huge pages
     (numpy asks for them), a numba one is not, and with 4 kB pages the search front of a
-    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit).
+    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit) as
+    `geodesic_distances` does.
 
     Parameters
     ----------
@@ -116,7 +117,7 @@ def geodesic_fill(
     Returns
     -------
     tuple of (bool, float)
-        completed (False if stopped) and the bound (inf if none).
+        completed (False if stopped) and the limit (inf if every value is exact).
     """
     lmask = grid.lmask
     cost = grid.cost
@@ -154,7 +155,7 @@ def geodesic_fill(
                     v = ring[t * cap + i]
                     if dist[v] >= bucket:
                         dist[v] = np.inf
-            break
+            return True, float(bucket)
         b = bucket & ring_mask
         todo = size[b]
         if 8 * todo + size.max() > cap:
@@ -192,7 +193,60 @@ def geodesic_fill(
         pending -= size[b]
         size[b] = 0
         bucket += 1
-    return True, limit
+    return True, np.inf
+
+
+@nb.njit(**JIT)
+def bounded_values(dist: np.ndarray, out: np.ndarray, grid: Grid, source: int, limit: float) -> int:
+    """The field of a bounded `geodesic_fill` (stopped at `limit`): float32 into `out`,
+    `dist`'s exact value where it has one, and elsewhere on free cells the lower bound
+    max(limit, octile(c, source)), lowered by a relative 1e-9 as the band's bound is
+    (every such cell costs `limit` or more, and at least its octile distance: a move
+    costs at least its length); +inf on blocked cells. Admissible and consistent: a
+    cell with an exact value d(c) < limit next to one without has d(c) + move cost >=
+    the cost of that one >= limit, and both bounds grow by at most a move's length per
+    move. Returns the number of cells with the exact value.
+
+    Parameters
+    ----------
+    dist : ndarray of float64, shape (n,)
+        The bounded fill's distances (+inf where it has none).
+    out : ndarray of float32, shape (n,)
+        Receives the field per padded cell, in cells of length.
+    grid : Grid
+        The padded map (its free mask).
+    source : int
+        Padded flat index of the fill's source (the goal of a plan).
+    limit : float
+        The fill's limit, in cells of length.
+
+    Returns
+    -------
+    int
+        The cells with the exact value.
+    """
+    wp = grid.wp
+    free = grid.free
+    sr = source // wp
+    col = np.abs(np.arange(wp) - source % wp).astype(np.float64)
+    shrink = 1.0 - 1e-9
+    exact = 0
+    for r in range(dist.shape[0] // wp):
+        base = r * wp
+        ag = float(abs(r - sr))
+        for c in range(wp):
+            v = base + c
+            d = dist[v]
+            if d < np.inf:
+                out[v] = np.float32(d)
+                exact += 1
+            elif free[v] != 0:
+                lo = min(ag, col[c])
+                lb = max(limit, max(ag, col[c]) - lo + SQRT2 * lo)
+                out[v] = np.float32(lb * shrink)
+            else:
+                out[v] = np.float32(np.inf)
+    return exact
 
 
 @nb.njit(**JIT)
@@ -213,7 +267,10 @@ def geodesic_distances(
     With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
     stops past factor * d + margin, and every cell further away stays +inf (tentative
     distances included). Returns (dist, completed, limit): completed is False if
-    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
+    `stop[0]` was raised (checked every 65536 cells); limit is where a bounded search
+    stopped, an integer L > factor * d + margin: every cell whose cost is below L has its
+    exact value, every other one is +inf and costs L or more; limit is inf if the search
+    ran out of cells first (every value exact: +inf is unreachable).
     (`geodesic_fill` is the same search into an array the caller allocates.)
 
     Parameters
