@@ -9,7 +9,8 @@ defaults, against scipy's Dijkstra on the same weighted graph, in one run.
 
 Maps (side x side cells at 0.05 m, the node's mask and traversal cost: robot_radius
 0.1 m, Nav2's inflation 0.55 m and cost_scaling_factor 3, cost_weight 2); start (5, 5),
-goal (side - 6, side - 6), the far corner:
+goal (side - 6, side - 6), the far corner (`--start ROW COL` another start, e.g. the
+middle of the map, where a bounded field closes fewer cells):
 
 * open: free, with side^2 / 40000 random rectangles of 4..59 cells (seed 7);
 * open-plan: walls 2 cells (0.1 m) thick every 50 cells (2.5 m) both ways, a door of
@@ -534,7 +535,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     from ehaco_ros.pipeline import MaskOptions, Pipeline
     from ehaco_ros.settings import node_colony
 
-    start, goal = (5, 5), (side - 6, side - 6)
+    start, goal = tuple(args.start), (side - 6, side - 6)
     opts = MaskOptions(robot_radius=0.1)
     pipeline = Pipeline(MapGrid(BUILD[name](side), RESOLUTION, 0.0, 0.0, 0.0, "map"))
     t = time.perf_counter()
@@ -691,6 +692,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3, help="plans per field variant")
     ap.add_argument("--ref-repeats", type=int, default=1, help="scipy dijkstra calls")
     ap.add_argument("--no-coarse", action="store_true", help="skip option (c)")
+    ap.add_argument(
+        "--start", type=int, nargs=2, default=[5, 5], metavar=("ROW", "COL"), help="start cell"
+    )
     ap.add_argument(
         "--margins", action="store_true", help="also compare band margins (colonies, no budget)"
     )
