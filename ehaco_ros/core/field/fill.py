@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ehaco_ros.core.jit import JIT, fill_inf, grow
+from ehaco_ros.core.jit import JIT, fill_inf
 from ehaco_ros.core.moves import SQRT2, STEP, Grid, heuristic, offsets
 
 
@@ -70,6 +70,20 @@ def _cost_table(hw: float) -> np.ndarray:
 
 
 @nb.njit(**JIT)
+def _regrow(ring: np.ndarray, cap: int, size: np.ndarray, need: int) -> tuple:
+    """`geodesic_fill`'s ring of buckets (bucket t at ring[t * cap :], size[t] entries)
+    copied into one whose buckets hold at least `need` entries each; (ring, its cap)."""
+    nr = size.shape[0]
+    new_cap = cap
+    while new_cap < need:
+        new_cap *= 2
+    out = np.empty(nr * new_cap, dtype=ring.dtype)
+    for t in range(nr):
+        out[t * new_cap : t * new_cap + size[t]] = ring[t * cap : t * cap + size[t]]
+    return out, new_cap
+
+
+@nb.njit(**JIT)
 def geodesic_fill(
     dist: np.ndarray,
     grid: Grid,
@@ -82,7 +96,8 @@ def geodesic_fill(
     """`geodesic_distances` into `dist` (float64, one per padded cell, written here), so
     that the caller allocates it: a numpy allocation of this size is backed by huge pages
     (numpy asks for them), a numba one is not, and with 4 kB pages the search front of a
-    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit).
+    16 M-cell map misses the TLB on almost every cell. Returns (completed, limit) as
+    `geodesic_distances` does.
 
     Parameters
     ----------
@@ -102,7 +117,7 @@ def geodesic_fill(
     Returns
     -------
     tuple of (bool, float)
-        completed (False if stopped) and the bound (inf if none).
+        completed (False if stopped) and the limit (inf if every value is exact).
     """
     lmask = grid.lmask
     cost = grid.cost
@@ -115,10 +130,17 @@ def geodesic_fill(
     ring_mask = nr - 1
     weighted = hw != 0.0
     tbl = _cost_table(hw)
-    ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
+    # The buckets lie in one array, bucket t at ring[t * cap :]: a list of arrays costs
+    # reference counting on every access (rooms and maze of benchmarks/field.py: 25 and 20 %
+    # of the fill). Before a bucket is expanded every bucket is given room for 8 entries
+    # per cell of it (a cell files at most 8 others, none in its own bucket: a move costs
+    # >= 1), so that the ring grows between buckets only. (int32: the padded index of a
+    # cell, as the band keeps it.)
+    cap = 1024
+    ring = np.empty(nr * cap, dtype=np.int32)
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
-    ring[0][0] = source
+    ring[0] = source
     size[0] = 1
     bucket = 0
     pending = 1
@@ -130,15 +152,17 @@ def geodesic_fill(
             # earlier bucket: that cell keeps its distance.)
             for t in range(nr):
                 for i in range(size[t]):
-                    v = ring[t][i]
+                    v = ring[t * cap + i]
                     if dist[v] >= bucket:
                         dist[v] = np.inf
-            break
+            return True, float(bucket)
         b = bucket & ring_mask
-        i = 0
-        while i < size[b]:
-            u = ring[b][i]
-            i += 1
+        todo = size[b]
+        if 8 * todo + size.max() > cap:
+            ring, cap = _regrow(ring, cap, size, 8 * todo + size.max())
+        first = b * cap
+        for i in range(todo):
+            u = np.int64(ring[first + i])
             du = dist[u]
             if int(du) != bucket:
                 continue  # a stale entry: u improved into an earlier bucket
@@ -163,15 +187,66 @@ def geodesic_fill(
                         # lower distance when the bucket comes, a second would expand v twice
                         continue
                     t &= ring_mask
-                    if size[t] == ring[t].shape[0]:
-                        ring[t] = grow(ring[t], size[t] + 1)
-                    ring[t][size[t]] = v
+                    ring[t * cap + size[t]] = v
                     size[t] += 1
                     pending += 1
         pending -= size[b]
         size[b] = 0
         bucket += 1
-    return True, limit
+    return True, np.inf
+
+
+@nb.njit(**JIT)
+def bounded_values(dist: np.ndarray, out: np.ndarray, grid: Grid, source: int, limit: float) -> int:
+    """The field of a bounded `geodesic_fill` (stopped at `limit`): float32 into `out`,
+    `dist`'s exact value where it has one, and elsewhere on free cells the lower bound
+    max(limit, octile(c, source)), lowered by a relative 1e-9 as the band's bound is
+    (every such cell costs `limit` or more, and at least its octile distance: a move
+    costs at least its length); +inf on blocked cells. Admissible and consistent: a
+    cell with an exact value d(c) < limit next to one without has d(c) + move cost >=
+    the cost of that one >= limit, and both bounds grow by at most a move's length per
+    move. Returns the number of cells with the exact value.
+
+    Parameters
+    ----------
+    dist : ndarray of float64, shape (n,)
+        The bounded fill's distances (+inf where it has none).
+    out : ndarray of float32, shape (n,)
+        Receives the field per padded cell, in cells of length.
+    grid : Grid
+        The padded map (its free mask).
+    source : int
+        Padded flat index of the fill's source (the goal of a plan).
+    limit : float
+        The fill's limit, in cells of length.
+
+    Returns
+    -------
+    int
+        The cells with the exact value.
+    """
+    wp = grid.wp
+    free = grid.free
+    sr = source // wp
+    col = np.abs(np.arange(wp) - source % wp).astype(np.float64)
+    shrink = 1.0 - 1e-9
+    exact = 0
+    for r in range(dist.shape[0] // wp):
+        base = r * wp
+        ag = float(abs(r - sr))
+        for c in range(wp):
+            v = base + c
+            d = dist[v]
+            if d < np.inf:
+                out[v] = np.float32(d)
+                exact += 1
+            elif free[v] != 0:
+                lo = min(ag, col[c])
+                lb = max(limit, max(ag, col[c]) - lo + SQRT2 * lo)
+                out[v] = np.float32(lb * shrink)
+            else:
+                out[v] = np.float32(np.inf)
+    return exact
 
 
 @nb.njit(**JIT)
@@ -192,7 +267,10 @@ def geodesic_distances(
     With `until` >= 0 the search is bounded: once cell `until` is final at distance d, it
     stops past factor * d + margin, and every cell further away stays +inf (tentative
     distances included). Returns (dist, completed, limit): completed is False if
-    `stop[0]` was raised (checked every 65536 cells); limit is the bound (inf if none).
+    `stop[0]` was raised (checked every 65536 cells); limit is where a bounded search
+    stopped, an integer L > factor * d + margin: every cell whose cost is below L has its
+    exact value, every other one is +inf and costs L or more; limit is inf if the search
+    ran out of cells first (every value exact: +inf is unreachable).
     (`geodesic_fill` is the same search into an array the caller allocates.)
 
     Parameters
