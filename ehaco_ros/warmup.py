@@ -155,18 +155,23 @@ def _stats() -> dict[str, tuple[int, int]]:
 SHARED_KERNEL_MODULES = ("jit", "moves", "rng", "rules", "walk", "merge", "field/fill")
 
 
-def drop_stale_cache(folder: Path | None = None) -> int:
+def drop_stale_cache(folder: Path | None = None, callers: tuple[Path, ...] = ()) -> int:
     """Delete the numba cache files beside the core's sources (core/ and its stage
-    packages) that are older than the newest of SHARED_KERNEL_MODULES.
+    packages), and beside `callers`' sources, that are older than the newest of
+    SHARED_KERNEL_MODULES.
 
     An install never changes after its warm-up, so nothing goes; in a checkout an edit
     or a `git checkout` of such a module makes its callers' entries stale, and they
-    compile again. A cache under NUMBA_CACHE_DIR is not touched.
+    compile again (an entry naming a type the edit renamed would not even load). A cache
+    under NUMBA_CACHE_DIR is not touched.
 
     Parameters
     ----------
     folder : Path, optional
         The core's source folder (default: the imported ehaco_ros/core).
+    callers : tuple of Path, optional
+        Other source folders whose kernels call the core's (e.g. the lab's), searched
+        as `folder` is.
 
     Returns
     -------
@@ -177,13 +182,14 @@ def drop_stale_cache(folder: Path | None = None) -> int:
     sources = [folder / f"{m}.py" for m in SHARED_KERNEL_MODULES]
     newest = max(f.stat().st_mtime for f in sources if f.exists())
     dropped = 0
-    for f in folder.glob("**/__pycache__/*.nb[ic]"):
-        try:
-            if f.stat().st_mtime < newest:
-                f.unlink()
-                dropped += 1
-        except FileNotFoundError:  # another process dropped it first
-            pass
+    for root in (folder, *callers):
+        for f in root.glob("**/__pycache__/*.nb[ic]"):
+            try:
+                if f.stat().st_mtime < newest:
+                    f.unlink()
+                    dropped += 1
+            except FileNotFoundError:  # another process dropped it first
+                pass
     return dropped
 
 

@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "data"
 
 # numba's cache of a kernel does not see edits of the kernels it calls in other files
-drop_stale_cache()
+drop_stale_cache(callers=(Path(ehaco_lab.__file__).parent,))
 
 
 def _import_first_party() -> None:

@@ -183,6 +183,8 @@ def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
 
     cache = tmp_path / "__pycache__"
     cache.mkdir()
+    lab = tmp_path.parent / f"{tmp_path.name}-lab"  # a caller's folder outside the core
+    (lab / "benchmarks" / "__pycache__").mkdir(parents=True)
     for m in (*SHARED_KERNEL_MODULES, "colony"):
         (tmp_path / f"{m}.py").parent.mkdir(exist_ok=True)
         (tmp_path / f"{m}.py").write_text("")
@@ -191,6 +193,7 @@ def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
         cache / "settle.settle_iteration-10.py311.nbi",
         cache / "settle.x-10.py311.1.nbc",
         tmp_path / "field" / "__pycache__" / "band.geodesic_band-20.py311.nbi",  # a stage package
+        lab / "benchmarks" / "__pycache__" / "band_kernels.band_variant-30.py311.nbi",
     ]
     for f in old:
         f.write_text("")
@@ -199,12 +202,12 @@ def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
         os.utime(f, (then, then))
     fresh = cache / "walk.walk-20.py311.nbi"
     fresh.write_text("")
-    assert drop_stale_cache(tmp_path) == 3  # older than merge.py & co.: stale callers
+    assert drop_stale_cache(tmp_path, callers=(lab,)) == 4  # older than merge.py & co.
     assert not any(f.exists() for f in old) and fresh.exists()
     # a newer colony.py (no kernel another module calls) drops nothing
     (tmp_path / "colony.py").write_text("# edited")
     os.utime(tmp_path / "colony.py", (clock.time() + 100, clock.time() + 100))
-    assert drop_stale_cache(tmp_path) == 0 and fresh.exists()
+    assert drop_stale_cache(tmp_path, callers=(lab,)) == 0 and fresh.exists()
 
 
 def test_the_report_counts_the_kernels_of_every_core_module():

@@ -8,7 +8,7 @@ import numba as nb
 import numpy as np
 
 from ehaco_ros.core.jit import JIT, grow
-from ehaco_ros.core.moves import DC, DR, OPP, Grid, heuristic, move_cost, offsets
+from ehaco_ros.core.moves import DC, DR, OPP, PaddedGrid, heuristic, move_cost, offsets
 from ehaco_ros.core.rules import Colony
 
 
@@ -100,13 +100,13 @@ def add_moves(
 
 @nb.njit(**JIT)
 def add_path_moves(
-    grid: Grid, moves: np.ndarray, path: np.ndarray, n: int, touched: np.ndarray, nt: int
+    grid: PaddedGrid, moves: np.ndarray, path: np.ndarray, n: int, touched: np.ndarray, nt: int
 ) -> tuple:
     """OR the moves of path[:n] into the move-union graph; returns (touched, nt).
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map.
     moves : ndarray of uint8, shape (n,)
         The move-union graph (bit m per move m), updated.
@@ -140,7 +140,7 @@ def add_path_moves(
 
 
 @nb.njit(**JIT)
-def widen_union(grid: Grid, moves: np.ndarray, touched: np.ndarray, nt: int) -> tuple:
+def widen_union(grid: PaddedGrid, moves: np.ndarray, touched: np.ndarray, nt: int) -> tuple:
     """`Merging.NEIGHBOURHOOD`: grow the merge graph (cells touched[:nt] with their move
     bits in `moves`) to every cell within one legal move of it, with every legal move
     between two of its cells. The merged path is then the cheapest path within one cell
@@ -151,7 +151,7 @@ def widen_union(grid: Grid, moves: np.ndarray, touched: np.ndarray, nt: int) -> 
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (legal moves in grid.lmask).
     moves : ndarray of uint8, shape (n,)
         The move-union graph (bit m per move m), updated.
@@ -206,7 +206,7 @@ def _merge_h(hf: float, v: int, wp: int, gr: int, gc: int) -> float:
 
 @nb.njit(**JIT)
 def _merge_search(
-    grid: Grid,
+    grid: PaddedGrid,
     col: Colony,
     goal: int,
     merge_h: np.ndarray,
@@ -257,7 +257,7 @@ def _merge_search(
 
 @nb.njit(**JIT)
 def merge_paths(
-    grid: Grid,
+    grid: PaddedGrid,
     col: Colony,
     touched: np.ndarray,
     nt: int,
@@ -285,7 +285,7 @@ def merge_paths(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (legal moves, traversal cost, hw).
     col : Colony
         The colony: the graph in col.moves, distances in col.delta, moves back in

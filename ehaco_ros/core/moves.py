@@ -26,7 +26,7 @@ OPP = np.array([1, 0, 3, 2, 7, 6, 5, 4], dtype=np.int64)
 STEP = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2], dtype=np.float64)
 
 
-class Grid(NamedTuple):
+class PaddedGrid(NamedTuple):
     """The map as the kernels see it (padded flat layout, see the module docstring).
 
     Traversal cost: a cell's cost is a percentage p in 0..99 (the OccupancyGrid scale,
@@ -111,7 +111,7 @@ def heuristic(r: int, c: int, gr: int, gc: int, octile: bool) -> float:
 
 @nb.njit(inline="always", **JIT)
 def move_cost(k: int, u: int, v: int, cost: np.ndarray, hw: float) -> float:
-    """The cost of move k from u to v (see `Grid`): its length, weighted by the mean
+    """The cost of move k from u to v (see `PaddedGrid`): its length, weighted by the mean
     traversal cost of the two cells when hw > 0. (The same expression, in float64, as
     `path_cost` and the oracle's graph, so that their sums agree to the last bit.)
 
@@ -260,13 +260,13 @@ def cell_path_cost(path: np.ndarray, n: int, wp: int) -> float:
 
 
 @nb.njit(**JIT)
-def path_cost(grid: Grid, path: np.ndarray, n: int) -> float:
+def path_cost(grid: PaddedGrid, path: np.ndarray, n: int) -> float:
     """eq (7) with the traversal cost: the sum of `move_cost` along path[:n] (its length
     when grid.hw = 0). The L of eq (2)/(7) and of the deposits Q/L.
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     path : ndarray of int, shape (>= n,)
         Padded flat indices of consecutive cells, each one move from the previous.

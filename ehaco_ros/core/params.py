@@ -39,7 +39,7 @@ def cost_per_percent(cost_weight: float) -> float:
     [0, 1) the traversal cost p in percent (0..99): per unit length inside a cell,
     1 + `cost_per_percent(w)` x p. The smoothing integrates that along a segment
     (core/smoothing.py); a grid move runs half in each of its two cells, so the kernels'
-    move cost is STEP x (1 + `cost_per_percent(w)` / 2 x (p_u + p_v)) (`moves.Grid.hw`,
+    move cost is STEP x (1 + `cost_per_percent(w)` / 2 x (p_u + p_v)) (`moves.PaddedGrid.hw`,
     set in core/prepared.py): the same model, halved for the mean of two cells.
 
     Parameters
@@ -596,7 +596,7 @@ class ColonyResult:
     cost : float
         The path's cost in cells: its length (1 per straight, sqrt(2) per diagonal
         move) when `params.cost_weight` is 0, else the sum of the weighted move costs
-        (see moves.Grid); inf when there is no path.
+        (see moves.PaddedGrid); inf when there is no path.
     iterations : int
         Iterations run.
     history : ndarray of float64, shape (iterations,)

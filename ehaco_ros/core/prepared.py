@@ -18,7 +18,7 @@ import numpy as np
 
 from ehaco_ros.core.field import Field, FieldCache, geodesic_distances
 from ehaco_ros.core.grid import Cell
-from ehaco_ros.core.moves import Grid, bfs_steps, legal_moves_into, pad
+from ehaco_ros.core.moves import PaddedGrid, bfs_steps, legal_moves_into, pad
 from ehaco_ros.core.params import InputError, cost_per_percent
 
 PHEROMONE = "pheromone"  # a plan's float64 pheromone (given back reset, `colony._pheromone`)
@@ -127,7 +127,7 @@ class PreparedGrid:
     `allow_corner_cutting` fixes the move rule (see core/grid.py). `cost` (H, W),
     optional, is each cell's traversal cost in percent, integers 0..99 (the
     OccupancyGrid scale; c = cost / 100 in [0, 1)): a plan with cost_weight w > 0 pays
-    length x (1 + w x the mean c of a move's two cells) per move (see `moves.Grid`);
+    length x (1 + w x the mean c of a move's two cells) per move (see `moves.PaddedGrid`);
     without it, or with w = 0, a move costs its length. The arrays must
     not be changed afterwards; prepare a new grid for a new map. Thread-safe: plans on
     one prepared grid may run concurrently.
@@ -154,7 +154,7 @@ class PreparedGrid:
             cp[1:-1, 1:-1] = check_cost(cost, self.shape)
             self.cost_p = cp.ravel()
             self.cost = cp[1:-1, 1:-1]
-        self.grid = Grid(self.free_p, self.lmask, int(self.wp), np.empty(0, np.uint8), 0.0)
+        self.grid = PaddedGrid(self.free_p, self.lmask, int(self.wp), np.empty(0, np.uint8), 0.0)
         self.fields = FieldCache(self.cells)  # geodesic fields per (goal, weight)
         self._spare: tuple[tuple, object] | None = None  # one plan's working arrays
         # Per-cell arrays written ahead of the plans that take them (`keep_array`), with
@@ -292,7 +292,7 @@ class PreparedGrid:
         """
         self.keep_array(name, np.multiply(self.free_p, float(value), dtype=np.float64), holds=value)
 
-    def weighted(self, cost_weight: float) -> Grid:
+    def weighted(self, cost_weight: float) -> PaddedGrid:
         """The kernels' view of this grid for plans with `cost_weight` (the unweighted
         `grid` when the weight is 0 or there is no traversal cost).
 
@@ -303,7 +303,7 @@ class PreparedGrid:
 
         Returns
         -------
-        Grid
+        PaddedGrid
             The padded layout with the traversal cost (percent, uint8) and hw, or the
             unweighted `grid`.
         """

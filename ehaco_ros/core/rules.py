@@ -5,7 +5,7 @@ component; the kernels dispatch on the components, never on an algorithm. Kernel
 a few named structures instead of long argument lists: `Rules` (one value per rule
 component, the constants of eq 3-11 and the fields some components read), `Schedule`
 (what ends or adapts the run), `Slot` (one walker's scratch) and `Colony` (pheromone,
-deposits, best path, counters); the map is core/moves.py's `Grid`. Array columns have
+deposits, best path, counters); the map is core/moves.py's `PaddedGrid`. Array columns have
 names: REC_* (per-ant records), STAT_* (`Colony.stats`), Q_* (`run_iterations`' query),
 and statuses WALK_* and RUN_*.
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ehaco_ros.core.jit import JIT, copy_into, grow
 from ehaco_ros.core.merge import add_moves, add_path_moves, merge_paths, widen_union
-from ehaco_ros.core.moves import Grid, offsets, path_cost
+from ehaco_ros.core.moves import PaddedGrid, offsets, path_cost
 from ehaco_ros.core.rules import (
     DEPOSIT_DIFFUSE_MAX,
     DEPOSIT_PATH,
@@ -57,7 +57,7 @@ from ehaco_ros.core.walk import claim_base, note_seen, shortcut, walk_ants
 
 @nb.njit(**JIT)
 def diffuse_deposit(
-    grid: Grid,
+    grid: PaddedGrid,
     rules: Rules,
     col: Colony,
     path: np.ndarray,
@@ -77,7 +77,7 @@ def diffuse_deposit(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     rules : Rules
         The variant's rules (deposit, merging, optimisation, q).
@@ -191,7 +191,7 @@ def apply_pheromone(
 
 @nb.njit(**JIT)
 def settle_iteration(
-    grid: Grid,
+    grid: PaddedGrid,
     rules: Rules,
     col: Colony,
     slot: Slot,
@@ -232,7 +232,7 @@ def settle_iteration(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     rules : Rules
         The variant's rules (deposit, merging, optimisation, q).
@@ -398,7 +398,7 @@ def settle_iteration(
 
 @nb.njit(**JIT)
 def run_iterations(
-    grid: Grid,
+    grid: PaddedGrid,
     rules: Rules,
     hfield: np.ndarray,
     col: Colony,
@@ -423,7 +423,7 @@ def run_iterations(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     rules : Rules
         The variant's rules.

@@ -12,7 +12,7 @@ grid corner therefore needs all four cells around that corner, the same rule as
 the planner's "no corner cutting" move model, so a shortcut never squeezes
 between two diagonally touching obstacles.
 
-With a traversal cost (percent per cell, see moves.Grid) a segment costs the line
+With a traversal cost (percent per cell, see moves.PaddedGrid) a segment costs the line
 integral of 1 + cost_weight x c along it: its length inside each cell times
 1 + cost_weight x c of that cell. A grid move runs half in each of its two cells, so
 this is exactly the planner's move cost, and a shortcut is taken only if its integral

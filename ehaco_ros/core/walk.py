@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from ehaco_ros.core.jit import INT32_MAX, JIT, STOP_CHECK_STEPS, copy_into, grow
-from ehaco_ros.core.moves import SQRT2, STEP, Grid, move_cost, offsets, path_cost
+from ehaco_ros.core.moves import SQRT2, STEP, PaddedGrid, move_cost, offsets, path_cost
 from ehaco_ros.core.rng import ant_stream, next_uniform
 from ehaco_ros.core.rules import (
     CAND_DESCENT,
@@ -175,7 +175,7 @@ def note_seen(stamp: np.ndarray, seen: np.ndarray, base: np.ndarray, c: int) -> 
 
 @nb.njit(**JIT)
 def walk(
-    grid: Grid,
+    grid: PaddedGrid,
     rules: Rules,
     hfield: np.ndarray,
     tau: np.ndarray,
@@ -211,7 +211,7 @@ def walk(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     rules : Rules
         The variant's walk rules (visibility, candidates, exponents, dead ends, merging).
@@ -356,7 +356,7 @@ def walk(
 
 @nb.njit(**JIT)
 def shortcut(
-    grid: Grid, path: np.ndarray, n: int, stamp: np.ndarray, b: int, out: np.ndarray, o: int
+    grid: PaddedGrid, path: np.ndarray, n: int, stamp: np.ndarray, b: int, out: np.ndarray, o: int
 ) -> int:
     """Geometric optimisation (Step 6): from each cell jump to the farthest later path
     cell one legal move away. Never lengthens a path: a jump replaces >= 2 moves
@@ -370,7 +370,7 @@ def shortcut(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     path : ndarray of int32
         The ant's path as padded flat indices, path[:n] read.
@@ -460,7 +460,7 @@ def claim_base(slot: Slot, span: int) -> int:
 
 @nb.njit(**JIT)
 def walk_ants(
-    grid: Grid,
+    grid: PaddedGrid,
     rules: Rules,
     hfield: np.ndarray,
     tau: np.ndarray,
@@ -486,7 +486,7 @@ def walk_ants(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (free mask, legal moves, traversal cost, hw).
     rules : Rules
         The variant's walk rules (visibility, candidates, exponents, dead ends, merging).

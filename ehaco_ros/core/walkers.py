@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ehaco_ros.core import walk
-from ehaco_ros.core.moves import Grid
+from ehaco_ros.core.moves import PaddedGrid
 from ehaco_ros.core.params import ColonyParams
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.core.rules import (
@@ -75,7 +75,7 @@ class Walks:
     def __init__(
         self,
         grid: PreparedGrid,
-        kgrid: Grid,
+        kgrid: PaddedGrid,
         rules: Rules,
         hfield: np.ndarray,
         tau: np.ndarray,

@@ -4,7 +4,7 @@ scipy is a development dependency: nothing in ehaco_ros.core or ehaco_ros.ros
 imports this module. Cells are (row, col); the move model is the core's
 (8-connected, costs 1 / sqrt(2), corner cutting optional), with the core's traversal
 cost when one is given (percent 0..99 per cell, c = percent / 100): a move costs
-length x (1 + cost_weight x the mean c of its two cells), as moves.Grid.
+length x (1 + cost_weight x the mean c of its two cells), as moves.PaddedGrid.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The traversal cost (moves.Grid, core.grid.inflation_cost): every part of EH-ACO pays
+"""The traversal cost (moves.PaddedGrid, core.grid.inflation_cost): every part of EH-ACO pays
 length x (1 + cost_weight x c), and the weighted searches match scipy's Dijkstra."""
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ from ehaco_ros.core.moves import (
     DR,
     OPP,
     STEP,
-    Grid,
+    PaddedGrid,
     bfs_steps,
     cell_path_cost,
     heuristic,
@@ -81,7 +81,7 @@ from ehaco_ros.core.walk import _pow, claim_base, roulette, step_back, visibilit
 SQRT2 = math.sqrt(2.0)
 
 
-def _grid(free: np.ndarray, cost_weight: float = 0.0, cost: np.ndarray | None = None) -> Grid:
+def _grid(free: np.ndarray, cost_weight: float = 0.0, cost: np.ndarray | None = None) -> PaddedGrid:
     return PreparedGrid(free, False, cost).weighted(cost_weight)
 
 
@@ -405,7 +405,7 @@ def test_widen_union_gives_every_legal_move_within_one_move_of_the_graph(cut):
         moves, np.array(log, np.int64), np.int64(0), np.int64(9), wp, touched, np.int64(0)
     )
     before = set(touched[:nt].tolist())
-    grid = Grid(p.free_p, p.lmask, wp, np.empty(0, np.uint8), 0.0)
+    grid = PaddedGrid(p.free_p, p.lmask, wp, np.empty(0, np.uint8), 0.0)
     touched, nt = widen_union(grid, moves, touched, nt)
     legal = {(u, u + int(off[k])) for u in range(p.cells) for k in range(8) if p.lmask[u] >> k & 1}
     ring = {v for (u, v) in legal if u in before} | before

@@ -26,7 +26,7 @@ from ehaco_ros.core.field.fill import (
     heuristic_field,
 )
 from ehaco_ros.core.field.sweep import geodesic_sweep
-from ehaco_ros.core.moves import Grid, heuristic, legal_moves_into, pad
+from ehaco_ros.core.moves import PaddedGrid, heuristic, legal_moves_into, pad
 
 __all__ = [
     "ArrayStore",
@@ -104,7 +104,7 @@ def warm() -> float:
     n, wp, stop = free_p.shape[0], 5, np.zeros(1, dtype=np.uint8)
     lmask = np.empty(n, dtype=np.uint8)
     legal_moves_into(free_p, wp, False, lmask)
-    grid = Grid(free_p, lmask, wp, np.zeros(n, np.uint8), 0.0)
+    grid = PaddedGrid(free_p, lmask, wp, np.zeros(n, np.uint8), 0.0)
     for hw in (0.0, 0.01):
         out = np.empty(n, dtype=np.float32)
         g = grid._replace(hw=hw)
@@ -234,7 +234,7 @@ class FieldCache:
 
     def field(
         self,
-        grid: Grid,
+        grid: PaddedGrid,
         goal: int,
         stop: np.ndarray | None,
         start: int | None,
@@ -249,7 +249,7 @@ class FieldCache:
 
         Parameters
         ----------
-        grid : Grid
+        grid : PaddedGrid
             The kernels' view of the prepared grid (weighted or not).
         goal : int
             Padded flat index of the goal.
@@ -303,7 +303,7 @@ class FieldCache:
 def _band_or_sweep(
     dist: np.ndarray,
     values: np.ndarray,
-    grid: Grid,
+    grid: PaddedGrid,
     goal: int,
     start: int,
     flag: np.ndarray,

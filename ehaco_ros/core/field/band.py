@@ -18,7 +18,7 @@ import numpy as np
 
 from ehaco_ros.core.field.fill import _bucket_ring, _cost_table
 from ehaco_ros.core.jit import JIT, fill_inf, grow
-from ehaco_ros.core.moves import DC, DR, SQRT2, STEP, Grid, offsets
+from ehaco_ros.core.moves import DC, DR, SQRT2, STEP, PaddedGrid, offsets
 
 
 @nb.njit(inline="always", **JIT)
@@ -34,7 +34,7 @@ def _octile(dr: int, dc: int) -> float:
 def geodesic_band(
     dist: np.ndarray,
     out: np.ndarray,
-    grid: Grid,
+    grid: PaddedGrid,
     source: int,
     target: int,
     stop: np.ndarray,
@@ -84,7 +84,7 @@ def geodesic_band(
         Scratch, one per padded cell; +inf everywhere on entry if `clean`.
     out : ndarray of float32, shape (n,)
         Receives the field per padded cell, in cells of length.
-    grid : Grid
+    grid : PaddedGrid
         The padded map (legal moves, traversal cost, hw).
     source : int
         Padded flat index of the source (the goal of a plan).

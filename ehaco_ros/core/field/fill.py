@@ -11,7 +11,7 @@ import numba as nb
 import numpy as np
 
 from ehaco_ros.core.jit import JIT, fill_inf
-from ehaco_ros.core.moves import SQRT2, STEP, Grid, heuristic, offsets
+from ehaco_ros.core.moves import SQRT2, STEP, PaddedGrid, heuristic, offsets
 
 
 @nb.njit(**JIT)
@@ -86,7 +86,7 @@ def _regrow(ring: np.ndarray, cap: int, size: np.ndarray, need: int) -> tuple:
 @nb.njit(**JIT)
 def geodesic_fill(
     dist: np.ndarray,
-    grid: Grid,
+    grid: PaddedGrid,
     source: int,
     stop: np.ndarray,
     until: int,
@@ -103,7 +103,7 @@ def geodesic_fill(
     ----------
     dist : ndarray of float64, shape (n,)
         One per padded cell, written here: the cost from `source` in cells of length.
-    grid : Grid
+    grid : PaddedGrid
         The padded map (legal moves, traversal cost, hw).
     source : int
         Padded flat index of the source (the goal of a plan).
@@ -136,7 +136,7 @@ def geodesic_fill(
     # per cell of it (a cell files at most 8 others, none in its own bucket: a move costs
     # >= 1), so that the ring grows between buckets only. (int32: the padded index of a
     # cell, as the band keeps it.)
-    cap = 1024
+    cap = np.int64(1024)  # not a literal: one specialisation of _regrow
     ring = np.empty(nr * cap, dtype=np.int32)
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
@@ -197,7 +197,9 @@ def geodesic_fill(
 
 
 @nb.njit(**JIT)
-def bounded_values(dist: np.ndarray, out: np.ndarray, grid: Grid, source: int, limit: float) -> int:
+def bounded_values(
+    dist: np.ndarray, out: np.ndarray, grid: PaddedGrid, source: int, limit: float
+) -> int:
     """The field of a bounded `geodesic_fill` (stopped at `limit`): float32 into `out`,
     `dist`'s exact value where it has one, and elsewhere on free cells the lower bound
     max(limit, octile(c, source)), lowered by a relative 1e-9 as the band's bound is
@@ -213,7 +215,7 @@ def bounded_values(dist: np.ndarray, out: np.ndarray, grid: Grid, source: int, l
         The bounded fill's distances (+inf where it has none).
     out : ndarray of float32, shape (n,)
         Receives the field per padded cell, in cells of length.
-    grid : Grid
+    grid : PaddedGrid
         The padded map (its free mask).
     source : int
         Padded flat index of the fill's source (the goal of a plan).
@@ -251,7 +253,7 @@ def bounded_values(dist: np.ndarray, out: np.ndarray, grid: Grid, source: int, l
 
 @nb.njit(**JIT)
 def geodesic_distances(
-    grid: Grid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
+    grid: PaddedGrid, source: int, stop: np.ndarray, until: int, factor: float, margin: float
 ) -> tuple:
     """Exact shortest-path cost from `source` to every cell over the legal moves of
     `grid` (`move_cost`: lengths 1 and sqrt 2, weighted by the traversal cost when
@@ -275,7 +277,7 @@ def geodesic_distances(
 
     Parameters
     ----------
-    grid : Grid
+    grid : PaddedGrid
         The padded map (legal moves, traversal cost, hw).
     source : int
         Padded flat index of the source (the goal of a plan).

@@ -34,11 +34,11 @@ import numpy as np
 
 from ehaco_ros.core.field.fill import _cost_table
 from ehaco_ros.core.jit import JIT, fill_inf
-from ehaco_ros.core.moves import STEP, Grid
+from ehaco_ros.core.moves import STEP, PaddedGrid
 
 
 @nb.njit(**JIT)
-def _along_row(dist: np.ndarray, grid: Grid, tbl: np.ndarray, base: int) -> tuple:
+def _along_row(dist: np.ndarray, grid: PaddedGrid, tbl: np.ndarray, base: int) -> tuple:
     """The cells of the row that starts at padded index `base` relaxed along it:
     east-ward (each from its west neighbour, move 2), then west-ward (from its east
     neighbour, move 3). Returns (whether a cell was lowered, how many were reached for
@@ -72,7 +72,7 @@ def _along_row(dist: np.ndarray, grid: Grid, tbl: np.ndarray, base: int) -> tupl
 
 @nb.njit(**JIT)
 def _sweep_row(
-    dist: np.ndarray, grid: Grid, tbl: np.ndarray, r: int, down: bool, force: bool
+    dist: np.ndarray, grid: PaddedGrid, tbl: np.ndarray, r: int, down: bool, force: bool
 ) -> tuple:
     """One row of `geodesic_sweep`: each cell of row r relaxed from the three cells of the
     row it is swept from (r - 1 going down, r + 1 going up); then, if a cell was lowered
@@ -137,7 +137,7 @@ def _sweep_row(
 @nb.njit(**JIT)
 def geodesic_sweep(
     dist: np.ndarray,
-    grid: Grid,
+    grid: PaddedGrid,
     source: int,
     stop: np.ndarray,
     max_rows: int,
@@ -152,7 +152,7 @@ def geodesic_sweep(
     ----------
     dist : ndarray of float64, shape (n,)
         Written here: the cost from `source` per padded cell, in cells of length.
-    grid : Grid
+    grid : PaddedGrid
         The padded map (legal moves, traversal cost, hw).
     source : int
         Padded flat index of the source (the goal of a plan).
@@ -211,7 +211,7 @@ def geodesic_sweep(
 @nb.njit(**JIT)
 def _one_pass(
     dist: np.ndarray,
-    grid: Grid,
+    grid: PaddedGrid,
     tbl: np.ndarray,
     at: np.ndarray,
     down: bool,

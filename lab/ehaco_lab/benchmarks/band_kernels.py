@@ -18,7 +18,7 @@ import numba as nb
 import numpy as np
 
 from ehaco_ros.core.field.fill import _bucket_ring, _cost_table
-from ehaco_ros.core.moves import DC, DR, SQRT2, STEP, Grid, offsets
+from ehaco_ros.core.moves import DC, DR, SQRT2, STEP, PaddedGrid, offsets
 
 JIT = dict(nogil=True, cache=True)
 # landmark bounds are lowered by this much (cells) against their float32 rounding
@@ -57,7 +57,7 @@ def _grow_ring(ring: np.ndarray) -> np.ndarray:
 def band_variant(
     dist: np.ndarray,
     out: np.ndarray,
-    grid: Grid,
+    grid: PaddedGrid,
     source: int,
     target: int,
     slack: float,
@@ -179,7 +179,7 @@ def band_variant(
 
 @nb.njit(**JIT)
 def _write_field(
-    out: np.ndarray, grid: Grid, source: int, target: int, limit: float, lm, lt
+    out: np.ndarray, grid: PaddedGrid, source: int, target: int, limit: float, lm, lt
 ) -> None:
     """The band's bound max(L - h(c), octile(c, source)) (lowered by a relative 1e-9, as
     `geodesic_band`) on every free cell, +inf on blocked ones (all, if exhausted): row
