@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ehaco_ros import cli
-from ehaco_ros.core.grid import is_legal_move, path_cost
+from ehaco_ros.core.grid import cell_path_length, is_legal_move
 from ehaco_ros.core.params import GEODESIC_EPSILON
 from ehaco_ros.maps import load_map, read_map_server_yaml, read_scen
 
@@ -97,7 +97,7 @@ def test_subprocess_json_liu2017():
     free = load_map(LIU).free
     assert_valid_xy_path(free, doc["path"], (0, 0), (19, 19))
     rows_cols = np.array(doc["path"])[:, ::-1]
-    assert doc["cost"] == pytest.approx(path_cost(rows_cols))
+    assert doc["cost"] == pytest.approx(cell_path_length(rows_cols))
     assert doc["cost"] >= 30.3848 - 1e-4  # the no-corner-cutting optimum of this map
     assert doc["iterations"] == 4 and len(doc["history"]) == 4
     assert doc["history"][-1] == pytest.approx(doc["cost"])

@@ -59,7 +59,7 @@ def test_a_goal_near_unknown_space_on_willow_is_planned_as_nav2_would():
 
 
 def test_a_plan_past_its_budget_publishes_the_grid_path_resampled_unshortcut(monkeypatch):
-    from ehaco_ros.core.grid import path_cost
+    from ehaco_ros.core.grid import cell_path_length
     from ehaco_ros.pipeline import route
 
     v = np.zeros((40, 40), dtype=np.int8)
@@ -72,7 +72,7 @@ def test_a_plan_past_its_budget_publishes_the_grid_path_resampled_unshortcut(mon
     late = route(planned, cells, True, 0.0, shortcut=False)
     steps = np.hypot(*np.diff(late.points, axis=0).T)
     assert steps.max() <= 1.0 + 1e-9, "resampled at one cell, as a smoothed path"
-    assert late.length == pytest.approx(path_cost(cells)), "the grid path's own segments"
+    assert late.length == pytest.approx(cell_path_length(cells)), "the grid path's own segments"
     # a plan that ends past its budget takes that form and says so (the pipeline's clock
     # jumps 10 s at each reading after the first, which sets the deadline the colony
     # gets: the colony's clock is real)

@@ -25,7 +25,7 @@ import numpy as np
 
 from ehaco_ros.core import variants
 from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES, heuristic_field
-from ehaco_ros.core.grid import Cell, check_endpoints, inflation_cost, path_cost
+from ehaco_ros.core.grid import Cell, cell_path_length, check_endpoints, inflation_cost
 from ehaco_ros.core.jit import FILL_BLOCK
 from ehaco_ros.core.moves import pad, reaches
 from ehaco_ros.core.params import ColonyParams, ColonyResult, InputError, PheromoneField
@@ -186,7 +186,7 @@ def _result(
         time_s=time.perf_counter() - t0,
         stop_reason=ended.reason,
         params=params,
-        length=path_cost(path) if ok else math.inf,
+        length=cell_path_length(path) if ok else math.inf,
         lower_bound=lower_bound,
         gap=gap,
     )

@@ -299,7 +299,7 @@ def is_legal_move(free: np.ndarray, a: Cell, b: Cell, allow_corner_cutting: bool
     return True
 
 
-def path_cost(path: np.ndarray) -> float:
+def cell_path_length(path: np.ndarray) -> float:
     """Length of a cell path (eq 7): 1 per straight move, sqrt(2) per diagonal move.
 
     Parameters

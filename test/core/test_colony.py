@@ -8,7 +8,7 @@ import pytest
 
 from ehaco_lab.oracle import optimal_cost
 from ehaco_ros.core import ColonyParams, InputError, nearest_free, plan, reachable
-from ehaco_ros.core.grid import inflate, path_cost, path_problem
+from ehaco_ros.core.grid import cell_path_length, inflate, path_problem
 from test.conftest import classic, text_grid
 
 LIU_OPT = 12 + 13 * math.sqrt(2)  # 30.3848, Liu 2017's stated optimum (no corner cutting)
@@ -464,7 +464,7 @@ def test_chunked_iterations_give_the_same_run_as_one_at_a_time():
             assert [i for i, _, _ in seen] == list(range(chunked.iterations))
             for (_, path, cost), h in zip(seen, chunked.history, strict=True):
                 assert cost == h
-                assert path is None or path_cost(path) == pytest.approx(cost)
+                assert path is None or cell_path_length(path) == pytest.approx(cost)
 
 
 def test_a_raised_cancel_token_stops_the_run():

@@ -125,7 +125,7 @@ def test_weighted_plans_are_valid_and_cost_at_least_the_optimum(problem, weight,
         assert G.path_problem(free, r.path, start, goal) is None
         assert r.cost == pytest.approx(weighted_cost(free, cost, weight, r.path), rel=1e-12)
         assert r.cost >= ref - 1e-9
-        assert r.length == pytest.approx(G.path_cost(r.path))
+        assert r.length == pytest.approx(G.cell_path_length(r.path))
 
 
 def test_cost_weight_0_gives_the_same_run_as_no_cost():

@@ -25,7 +25,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ehaco_ros.core import ColonyParams, InputError, ParamError, plan, reachable, smoothing
-from ehaco_ros.core.grid import _inflate_offsets, disc_offsets, inflate, path_cost, path_problem
+from ehaco_ros.core.grid import (
+    _inflate_offsets,
+    cell_path_length,
+    disc_offsets,
+    inflate,
+    path_problem,
+)
 from ehaco_ros.core.params import ALGORITHMS, HEURISTICS
 from ehaco_ros.pipeline import disc_mask
 from test.fuzzing import fuzz, one_line
@@ -148,7 +154,7 @@ def test_plan_raises_only_input_errors_and_returns_only_valid_paths(free, s, g, 
     if r.success:
         why = path_problem(free, r.path, s, g, params.allow_corner_cutting)
         assert why is None, why
-        assert r.cost == pytest.approx(path_cost(r.path))
+        assert r.cost == pytest.approx(cell_path_length(r.path))
         assert np.isfinite(r.pheromone).all()
         # the node's any-angle option: the smoothed path stays in free space, same ends
         pts = smoothing.smooth_path(free, r.path)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ehaco_lab.testing.geometry import segment_clear
 from ehaco_ros.core import ColonyParams, plan, reachable
-from ehaco_ros.core.grid import path_cost, path_problem
+from ehaco_ros.core.grid import cell_path_length, path_problem
 from ehaco_ros.core.smoothing import (
     line_of_sight,
     polyline_length,
@@ -122,12 +122,12 @@ def test_smooth_path_is_shorter_and_line_of_sight(seed):
     assert r.success
     sm = smooth_path(free, r.path)
     assert tuple(sm[0]) == tuple(r.path[0]) and tuple(sm[-1]) == tuple(r.path[-1])
-    assert polyline_length(sm) <= path_cost(r.path) + 1e-9
+    assert polyline_length(sm) <= cell_path_length(r.path) + 1e-9
     cells = sm.astype(np.int64)
     for a, b in zip(cells[:-1], cells[1:], strict=True):
         assert line_of_sight(free, tuple(a), tuple(b))
     # an any-angle path on this maze is strictly shorter than the 8-connected one
-    assert polyline_length(sm) < path_cost(r.path) - 1e-6
+    assert polyline_length(sm) < cell_path_length(r.path) - 1e-6
 
 
 @settings(max_examples=60, deadline=None)
@@ -141,7 +141,7 @@ def test_smooth_random_grid_invariants(seed, density):
     assert r.success
     assert path_problem(free, r.path, (0, 0), (15, 15)) is None
     sm = smooth_path(free, r.path)
-    assert polyline_length(sm) <= path_cost(r.path) + 1e-9
+    assert polyline_length(sm) <= cell_path_length(r.path) + 1e-9
     cells = sm.astype(np.int64)
     # every vertex is a cell of the input path, in order
     idx = [int(np.flatnonzero((r.path == c).all(axis=1))[0]) for c in cells]
