@@ -5,11 +5,11 @@ import pytest
 
 from ehaco_ros.core import InputError
 from ehaco_ros.core.grid import (
+    cell_path_length,
     check_endpoints,
     free_from_occupancy,
     inflate,
     is_legal_move,
-    path_cost,
     path_problem,
 )
 from test.conftest import text_grid
@@ -56,7 +56,7 @@ def test_inflation_at_the_border_does_not_wrap():
 def test_path_cost_and_problems():
     free = np.ones((3, 3), dtype=bool)
     p = np.array([[0, 0], [1, 1], [1, 2], [2, 2]])
-    assert path_cost(p) == pytest.approx(2 + math.sqrt(2))
+    assert cell_path_length(p) == pytest.approx(2 + math.sqrt(2))
     assert path_problem(free, p, (0, 0), (2, 2)) is None
     assert "not the goal" in path_problem(free, p, (0, 0), (2, 1))
     assert "not a legal move" in path_problem(free, np.array([[0, 0], [2, 2]]), (0, 0), (2, 2))

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import ColonyParams, plan
-from ehaco_ros.core.grid import path_cost
+from ehaco_ros.core.grid import cell_path_length
 from ehaco_ros.core.prepared import PreparedGrid, distance_map
 
 
@@ -107,7 +107,7 @@ def test_geodesic_ehaco_reaches_the_optimum_on_a_trap_map(seed):
     s, g = corner_cells(free)
     opt = optimal_cost(free, s, g)
     r = plan(free, s, g, ColonyParams.geodesic(seed=seed))
-    assert r.success and path_cost(r.path) == pytest.approx(r.cost)
+    assert r.success and cell_path_length(r.path) == pytest.approx(r.cost)
     assert r.cost <= opt * 1.01 + 1e-9
 
 

@@ -11,7 +11,7 @@ from hypothesis.extra.numpy import arrays
 from ehaco_lab.oracle import optimal_cost
 from ehaco_lab.testing.geometry import grid_path_cost, grid_path_problem
 from ehaco_ros.core import ColonyParams, plan
-from ehaco_ros.core.grid import path_cost, path_problem
+from ehaco_ros.core.grid import cell_path_length, path_problem
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.core.walk import shortcut
 from test.core.hard_maps import Count
@@ -59,7 +59,10 @@ def test_paths_are_valid_and_never_beat_the_optimum(problem, seed, cut, variant,
     if r.success:
         assert path_problem(free, r.path, start, goal, cut) is None
         assert grid_path_problem(free, r.path, start, goal, cut) is None
-        assert r.cost == np.float64(path_cost(r.path)) or abs(r.cost - path_cost(r.path)) < 1e-9
+        assert (
+            r.cost == np.float64(cell_path_length(r.path))
+            or abs(r.cost - cell_path_length(r.path)) < 1e-9
+        )
         assert r.cost >= opt - 1e-9
         assert len({tuple(c) for c in r.path}) == len(r.path), "paths are simple"
 
