@@ -143,7 +143,7 @@ def _pheromone(
     cells = dirty.astype(np.int64)
     values = tau[cells] * sigma
     tau[cells] = grid.free_p[cells] * float(tau0)  # tau0 on a free cell, 0 on a blocked one
-    grid.keep_array(PHEROMONE, tau, holds=float(tau0))
+    grid.workspace.keep_array(PHEROMONE, tau, holds=float(tau0))
     return PheromoneField(
         grid.shape, free=grid.free, base=float(tau0) * sigma, cells=cells, values=values
     )
@@ -208,7 +208,7 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     prepared (the node's map worker), so that the first plan on a large map does not pay
     for them: on a 16 M-cell map they are 290 MB, a third of a second to write. A plan that
     reads the geodesic field also gets that field's arrays; the pheromone array is written
-    ahead too, tau0 on every free cell (`PreparedGrid.prepare_filled`).
+    ahead too, tau0 on every free cell (`Workspace.prepare_filled`).
 
     Parameters
     ----------
@@ -220,12 +220,12 @@ def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
     comp = variants.composition(params)
     walkers = walker_count(params, int(comp.spread))
     scratch = take_scratch(grid, walkers, int(comp.deposit), int(comp.merging))
-    grid.keep_spare(scratch.key, scratch._replace(clean=True))
-    grid.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
+    grid.workspace.keep_spare(scratch.key, scratch._replace(clean=True))
+    grid.workspace.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
     if _geodesic(params, int(comp.visibility)):
-        grid.prepare_arrays({FIELD_VALUES: np.float32})
+        grid.workspace.prepare_arrays({FIELD_VALUES: np.float32})
         # +inf everywhere, as a band search leaves it: the first band field needs no fill
-        grid.keep_array(FIELD_SCRATCH, np.full(grid.cells, np.inf), holds=math.inf)
+        grid.workspace.keep_array(FIELD_SCRATCH, np.full(grid.cells, np.inf), holds=math.inf)
 
 
 class _Run:
@@ -467,11 +467,11 @@ def _initial_tau(
     time budget."""
     h, w = grid.shape
     n = grid.free_p.shape[0]
-    tau, holds = grid.take_filled(PHEROMONE, np.float64)
+    tau, holds = grid.workspace.take_filled(PHEROMONE, np.float64)
     if holds != float(tau0):
         for a in range(0, n, _TAU_BLOCK):
             if a and stop_now is not None and stop_now():
-                grid.keep_array(PHEROMONE, tau, replace=False)  # written in part: unknown
+                grid.workspace.keep_array(PHEROMONE, tau, replace=False)  # written in part: unknown
                 return None
             b = min(n, a + _TAU_BLOCK)
             # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
@@ -727,7 +727,7 @@ def _colony(
     path = run.best_path()
     visited = run.walks.visited()
     run.walks = None
-    grid.keep_spare(run.scratch.key, run.scratch)  # the next plan on this grid reuses it
+    grid.workspace.keep_spare(run.scratch.key, run.scratch)  # the next plan on this grid reuses it
     path = path if path is not None else np.empty((0, 2), dtype=np.int64)
     ended = _Ended(path, float(run.col.best_cost[0]), reason, visited, run.col.stats)
     nd = int(run.col.n_dirty[0])  # -1 when any cell may have changed

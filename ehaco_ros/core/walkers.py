@@ -279,7 +279,7 @@ def take_scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -
     combine_max = deposit == Deposit.DIFFUSE_MAX
     merging = merging != Merging.NONE
     key = (walkers, combine_max, merging)
-    spare = grid.take_spare(key)
+    spare = grid.workspace.take_spare(key)
     if spare is not None:
         # Only what a plan leaves dirty is reset, and none of it cell by cell over the map:
         # a settled iteration leaves `delta` and `moves` zero (settle.apply_pheromone and

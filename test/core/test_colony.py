@@ -125,10 +125,10 @@ def test_prepared_working_arrays_serve_the_first_plan():
     grid = PreparedGrid(np.ones((30, 30), dtype=bool))
     params = ColonyParams(seed=1, iterations=2, threads=2)
     prepare_working_arrays(grid, params)
-    spare = grid._spare
+    spare = grid.workspace._spare
     assert spare is not None and spare[0] == (2, False, True) and spare[1].clean
     r = plan(grid, (0, 0), (29, 29), params)
-    kept = grid._spare[1]
+    kept = grid.workspace._spare[1]
     assert r.success and kept.delta is spare[1].delta, "the plan took the prepared set, kept it"
     assert not kept.clean and kept.stamps[0].any(), "used: its stamps stay, the bases go on"
     again = plan(grid, (0, 0), (29, 29), params)
@@ -491,17 +491,17 @@ def test_prepared_working_arrays_include_the_pheromone_and_a_geodesic_plans_fiel
     free = np.ones((30, 30), dtype=bool)
     plain, geo = PreparedGrid(free), PreparedGrid(free)
     prepare_working_arrays(plain, ColonyParams(seed=1, iterations=2))
-    assert set(plain._arrays) == {PHEROMONE}, "eq (8) with the Euclidean d reads no field"
+    assert set(plain.workspace._arrays) == {PHEROMONE}, "eq (8) with the Euclidean d reads no field"
     params = ColonyParams.geodesic(seed=1, iterations=2)
     prepare_working_arrays(geo, params)
-    assert set(geo._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
-    tau, holds = geo._arrays[PHEROMONE]
+    assert set(geo.workspace._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
+    tau, holds = geo.workspace._arrays[PHEROMONE]
     assert holds == params.tau0 and np.array_equal(tau, geo.free_p * params.tau0), "Step 1"
-    scratch, clean = geo._arrays[FIELD_SCRATCH]
+    scratch, clean = geo.workspace._arrays[FIELD_SCRATCH]
     assert clean == np.inf and np.all(scratch == np.inf), "as a band search leaves it"
     r = plan(geo, (0, 0), (29, 29), params)
     assert r.success and not np.shares_memory(r.pheromone, tau), "the result's own field"
-    assert geo._arrays[PHEROMONE][0] is tau, "given back for the next plan"
+    assert geo.workspace._arrays[PHEROMONE][0] is tau, "given back for the next plan"
     again = plan(PreparedGrid(free), (0, 0), (29, 29), params)
     assert np.array_equal(again.path, r.path) and np.array_equal(again.pheromone, r.pheromone)
 
@@ -544,7 +544,7 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
         fresh = plan(PreparedGrid(free, params.allow_corner_cutting), start, goal, params)
         got = plan(used, start, goal, params)
         _same_run(got, fresh)
-        spare = used._spare[1]
+        spare = used.workspace._spare[1]
         assert not spare.delta.any() and not spare.moves.any(), "a settled plan leaves zeros"
         # the slots' lists count the cells whose stamps the plan raised to its floor
         reached = np.logical_or.reduce(
@@ -555,7 +555,9 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
         base[0] = INT32_MAX - 50
     fresh = plan(PreparedGrid(free, params.allow_corner_cutting), (0, 39), (39, 0), params)
     _same_run(plan(used, (0, 39), (39, 0), params), fresh)
-    assert used._spare[1].bases[0][0] < 2**20, "the stamps restarted (the first walker walks)"
+    assert used.workspace._spare[1].bases[0][0] < 2**20, (
+        "the stamps restarted (the first walker walks)"
+    )
 
 
 def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
@@ -588,7 +590,7 @@ def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
         got = plan(used, (0, 0), (29, 29), params, initial_pheromone=init)
         assert got.pheromone_field.size == free.size
         _same_run(got, fresh)
-        kept = used._arrays.get(PHEROMONE)
+        kept = used.workspace._arrays.get(PHEROMONE)
         if warm is None and params.algorithm != "aco-pdg":
             tau, holds = kept
             assert holds == params.tau0 and np.array_equal(tau, used.free_p * params.tau0)

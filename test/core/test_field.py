@@ -240,12 +240,12 @@ def test_band_fields_leave_their_scratch_clean_for_the_next_one(band_everywhere)
         goal, start = (tuple(cells[j]) for j in rng.choice(len(cells), 2, replace=False))
         if i == 3:
             grid.field(grid.index(goal))  # the exact fill: the scratch is left dirty
-            assert grid._arrays[F.FIELD_SCRATCH][1] is None
+            assert grid.workspace._arrays[F.FIELD_SCRATCH][1] is None
             grid.fields.entries.clear()
         got = grid.field(grid.index(goal), None, grid.index(start))
         want = PreparedGrid(free).field(PreparedGrid(free).index(goal), None, grid.index(start))
         assert np.array_equal(got.values, want.values)
-        scratch, holds = grid._arrays[F.FIELD_SCRATCH]
+        scratch, holds = grid.workspace._arrays[F.FIELD_SCRATCH]
         assert holds == np.inf and np.all(scratch == np.inf)
         grid.fields.entries.clear()  # every field computed
 

@@ -132,18 +132,26 @@ def test_fields_take_the_arrays_written_ahead_and_keep_their_scratch():
     free[5:35, 25] = False
     fresh = PreparedGrid(free)
     grid = PreparedGrid(free)
-    grid.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
-    scratch, values = grid._arrays[FIELD_SCRATCH][0], grid._arrays[FIELD_VALUES][0]
+    grid.workspace.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
+    scratch, values = (
+        grid.workspace._arrays[FIELD_SCRATCH][0],
+        grid.workspace._arrays[FIELD_VALUES][0],
+    )
     for i, goal in enumerate(((0, 0), (39, 49), (20, 10))):
         a = grid.geodesic_field(grid.index(goal))
         b = fresh.geodesic_field(fresh.index(goal))
         assert np.array_equal(a, b), "the same field as into new arrays"
         assert (a is values) == (i == 0), "the first field's values: the array written ahead"
-    assert grid._arrays[FIELD_SCRATCH][0] is scratch, "the scratch serves every field"
-    assert FIELD_VALUES not in grid._arrays, "values are taken once (the cache holds them)"
+    assert grid.workspace._arrays[FIELD_SCRATCH][0] is scratch, "the scratch serves every field"
+    assert FIELD_VALUES not in grid.workspace._arrays, (
+        "values are taken once (the cache holds them)"
+    )
     # a stopped field (one stop check per 65536 cells) leaves its values array unused
     big = PreparedGrid(np.ones((600, 600), dtype=bool))
-    big.prepare_arrays({FIELD_VALUES: np.float32})
-    left = big._arrays[FIELD_VALUES][0]
+    big.workspace.prepare_arrays({FIELD_VALUES: np.float32})
+    left = big.workspace._arrays[FIELD_VALUES][0]
     assert big.geodesic_field(big.index((1, 1)), np.ones(1, dtype=np.uint8)) is None
-    assert big._arrays[FIELD_VALUES][0] is left and big.geodesic_field(big.index((1, 1))) is left
+    assert (
+        big.workspace._arrays[FIELD_VALUES][0] is left
+        and big.geodesic_field(big.index((1, 1))) is left
+    )

@@ -99,7 +99,7 @@ class Stages:
 def install(stages: Stages) -> None:
     """Wrap the stages of `Pipeline.plan_cells` and `colony.plan` (module globals and
     methods, which the callers look up at each call)."""
-    from ehaco_ros.core import colony, field, prepared, variants, walkers
+    from ehaco_ros.core import colony, field, variants, walkers, workspace
     from ehaco_ros.pipeline import planning
 
     table = (
@@ -112,7 +112,7 @@ def install(stages: Stages) -> None:
         (colony, "_initial_field", "    warm start (_initial_field)"),
         (variants, "rules_for", "    rules_for"),
         (colony, "_visibility_field", "    field (_visibility_field)"),
-        (prepared.PreparedGrid, "take_array", "      take_array (field arrays)"),
+        (workspace.Workspace, "take_array", "      take_array (field arrays)"),
         (field, "geodesic_band", "      geodesic_band kernel"),
         (field, "geodesic_sweep", "      geodesic_sweep kernel"),
         (field, "geodesic_fill", "      geodesic_fill kernel"),
