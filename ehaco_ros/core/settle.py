@@ -54,6 +54,75 @@ from ehaco_ros.core.rules import (
 )
 from ehaco_ros.core.walk import claim_base, note_seen, shortcut, walk_ants
 
+# A merged path at most this much (relative) above the certified optimum is merged again
+# within three cells of itself. On long paths (a 16 M-cell maze, costs near
+# 1e5) the float32 field cannot tell apart moves 1e-3 of a cell apart, so the ants' union
+# can miss the optimum by 1e-5 of it while the optimum runs within a few cells of their
+# paths (benchmarks/field.py's maze: certified in the first iteration instead of the
+# second).
+NEAR_OPTIMAL_RTOL = 1e-4
+
+
+@nb.njit(**JIT)
+def merge_union(
+    grid: PaddedGrid,
+    col: Colony,
+    rules: Rules,
+    moves: np.ndarray,
+    touched: np.ndarray,
+    nt: int,
+    start: int,
+    goal: int,
+    buf: np.ndarray,
+    optimal: float,
+) -> tuple:
+    """Step 6's merge: the cheapest path over the move union (`merge_paths`), widened by
+    one cell with `MERGE_NEIGHBOURHOOD`; when that path is a hair (NEAR_OPTIMAL_RTOL)
+    above the certified optimum, the cheapest path within three cells of it.
+
+    Parameters
+    ----------
+    grid : PaddedGrid
+        The padded map.
+    col : Colony
+        The run's records (the merge's heap and costs).
+    rules : Rules
+        The rule components (`merging`, `merge_h`).
+    moves : ndarray of uint8, shape (n,)
+        The move-union graph (bit m per move m), widened in place.
+    touched : ndarray of int32
+        The graph's padded flat cells, touched[:nt] filled.
+    nt : int
+        Entries of `touched` filled.
+    start, goal : int
+        Padded flat indices.
+    buf : ndarray of int32
+        Receives the merged path (padded flat indices).
+    optimal : float
+        A cost at or below which a path is proven optimal, in cells (-1: none).
+
+    Returns
+    -------
+    tuple of (int, ndarray, ndarray, int)
+        (the merged path's cells in buf, or 0; buf, touched and nt, possibly grown).
+    """
+    if rules.merging == MERGE_NEIGHBOURHOOD:
+        touched, nt = widen_union(grid, moves, touched, nt)
+    buf = grow(buf, 2 * nt + 2)
+    m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
+    if rules.merging != MERGE_NEIGHBOURHOOD or m == 0 or optimal <= 0.0:
+        return m, buf, touched, nt
+    cost = path_cost(grid, buf[:m], m)
+    if optimal < cost <= optimal * (1.0 + NEAR_OPTIMAL_RTOL):
+        # merge_paths cleared the graph: search again within three cells of its path
+        path = buf[:m].copy()
+        touched, nt = add_path_moves(grid, moves, path, m, touched, np.int64(0))
+        for _ in range(3):
+            touched, nt = widen_union(grid, moves, touched, nt)
+        buf = grow(buf, 2 * nt + 2)
+        m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
+    return m, buf, touched, nt
+
 
 @nb.njit(**JIT)
 def diffuse_deposit(
@@ -311,10 +380,9 @@ def settle_iteration(
     if record:
         if col.best_len[0] > 0:
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
-        if rules.merging == MERGE_NEIGHBOURHOOD:
-            touched, nt = widen_union(grid, moves, touched, nt)
-        buf = grow(buf, 2 * nt + 2)
-        m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
+        m, buf, touched, nt = merge_union(
+            grid, col, rules, moves, touched, nt, start, goal, buf, sched.optimal
+        )
     n_dl = np.int64(0)  # see _JIT
     for i in range(m_ants):
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:

@@ -16,7 +16,7 @@ from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_lab.testing.kernels import every_move_colony
 from ehaco_ros.core import ColonyParams, InputError, ParamError, plan
 from ehaco_ros.core import grid as G
-from ehaco_ros.core.merge import merge_paths
+from ehaco_ros.core.merge import add_path_moves, merge_paths
 from ehaco_ros.core.moves import distance_lookup, path_cost
 from ehaco_ros.core.prepared import PreparedGrid, distance_map, to_cells
 from ehaco_ros.core.smoothing import _segment_walk, line_of_sight, polyline_cost, smooth_path
@@ -257,3 +257,49 @@ def test_bad_costs_and_weights_are_one_line_errors():
     for bad in (-1.0, math.nan, math.inf, 101.0, "2"):
         with pytest.raises(ParamError, match="cost_weight"):
             ColonyParams(cost_weight=bad).validate()
+
+
+def test_a_merged_path_a_hair_above_the_optimum_is_merged_again_within_three_cells():
+    """Two equally long routes from (4, 0) to (6, 29): diagonals first then row 6, or row
+    4 then diagonals last. Rows 5-8 carry a 1 % cost, so with cost_weight 0.01 the first
+    route costs 8e-5 (relative) more than the second. Given only the first route's moves,
+    the one-cell widening cannot reach row 4; a certified optimum just below makes
+    `merge_union` search within three cells of its path and find the second route."""
+    from ehaco_lab.testing.kernels import bare_colony
+    from ehaco_ros.core.settle import NEAR_OPTIMAL_RTOL, merge_union
+    from ehaco_ros.core.variants import rules_for
+
+    free = np.ones((12, 30), dtype=bool)
+    cost = np.zeros((12, 30), dtype=np.uint8)
+    cost[5:9, 2:28] = 1
+    g = PreparedGrid(free, False, cost)
+    weight = 0.01
+    kg = g.weighted(weight)
+    start, goal = (4, 0), (6, 29)
+    first = [(4, 0), (5, 1)] + [(6, c) for c in range(2, 30)]
+    second = [(4, c) for c in range(0, 28)] + [(5, 28), (6, 29)]
+    wpath = np.array([g.index(c) for c in first], dtype=np.int32)
+    moves = np.zeros(g.cells, dtype=np.uint8)
+    touched = np.zeros(4, dtype=np.int32)
+    touched, nt = add_path_moves(kg, moves, wpath, len(wpath), touched, np.int64(0))
+    col = bare_colony(g.cells, moves)
+    params = ColonyParams.geodesic(cost_weight=weight, merge_neighbours=True)
+    rules = rules_for(params, g.free_p.astype(np.uint8), g.wp, g.index(goal))
+    rules = rules._replace(merge_h=np.empty(0, np.float32))
+    best = weighted_cost(free, cost, weight, np.array(second))
+    worse = weighted_cost(free, cost, weight, np.array(first))
+    assert best < worse <= best * (1 + NEAR_OPTIMAL_RTOL), (best, worse)
+    buf = np.empty(4, dtype=np.int32)
+    sg = (g.index(start), g.index(goal))
+    # no certified optimum: the one-cell widening only (rows 5-7, all at 1 %), which
+    # does not reach the second route
+    m, *_ = merge_union(kg, col, rules, moves, touched, nt, *sg, buf, -1.0)
+    assert m > 0
+    kept = weighted_cost(free, cost, weight, to_cells(_[0][:m], free.shape[1]))
+    assert best * (1 + 1e-6) < kept <= worse, (best, kept, worse)
+    # with the optimum known: merged again within three cells, the second route's cost
+    touched, nt = add_path_moves(kg, moves, wpath, len(wpath), touched, np.int64(0))
+    m, buf, _t, _n = merge_union(kg, col, rules, moves, touched, nt, *sg, buf, best * (1 + 1e-12))
+    path = to_cells(buf[:m], free.shape[1])
+    assert G.path_problem(free, path, start, goal) is None
+    assert weighted_cost(free, cost, weight, path) == pytest.approx(best, rel=1e-12)
