@@ -103,15 +103,16 @@ def merge_union(
 
     Returns
     -------
-    tuple of (int, ndarray, ndarray, int)
-        (the merged path's cells in buf, or 0; buf, touched and nt, possibly grown).
+    tuple of (int, ndarray, ndarray)
+        (the merged path's cells in buf, or 0; buf and touched, possibly grown: the
+        graph itself is cleared).
     """
     if rules.merging == MERGE_NEIGHBOURHOOD:
         touched, nt = widen_union(grid, moves, touched, nt)
     buf = grow(buf, 2 * nt + 2)
     m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
     if rules.merging != MERGE_NEIGHBOURHOOD or m == 0 or optimal <= 0.0:
-        return m, buf, touched, nt
+        return m, buf, touched
     cost = path_cost(grid, buf[:m], m)
     if optimal < cost <= optimal * (1.0 + NEAR_OPTIMAL_RTOL):
         # merge_paths cleared the graph: search again within three cells of its path
@@ -121,7 +122,7 @@ def merge_union(
             touched, nt = widen_union(grid, moves, touched, nt)
         buf = grow(buf, 2 * nt + 2)
         m = merge_paths(grid, col, touched, nt, start, goal, buf, rules.merge_h)
-    return m, buf, touched, nt
+    return m, buf, touched
 
 
 @nb.njit(**JIT)
@@ -380,7 +381,7 @@ def settle_iteration(
     if record:
         if col.best_len[0] > 0:
             touched, nt = add_path_moves(grid, moves, best, col.best_len[0], touched, nt)
-        m, buf, touched, nt = merge_union(
+        m, buf, touched = merge_union(
             grid, col, rules, moves, touched, nt, start, goal, buf, sched.optimal
         )
     n_dl = np.int64(0)  # see _JIT

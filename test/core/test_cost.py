@@ -299,7 +299,7 @@ def test_a_merged_path_a_hair_above_the_optimum_is_merged_again_within_three_cel
     assert best * (1 + 1e-6) < kept <= worse, (best, kept, worse)
     # with the optimum known: merged again within three cells, the second route's cost
     touched, nt = add_path_moves(kg, moves, wpath, len(wpath), touched, np.int64(0))
-    m, buf, _t, _n = merge_union(kg, col, rules, moves, touched, nt, *sg, buf, best * (1 + 1e-12))
+    m, buf, _t = merge_union(kg, col, rules, moves, touched, nt, *sg, buf, best * (1 + 1e-12))
     path = to_cells(buf[:m], free.shape[1])
     assert G.path_problem(free, path, start, goal) is None
     assert weighted_cost(free, cost, weight, path) == pytest.approx(best, rel=1e-12)
