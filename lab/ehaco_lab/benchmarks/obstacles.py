@@ -17,7 +17,9 @@ deserialisation in a Python client is part of the client's time. The client subs
 to no pheromone map (so the node builds none), as a client asking for plans would not.
 After each call, the floor: a Path of as many poses from `path_floor`, a server in its
 own process that does not plan, timed the same way; "beyond the floor" is the client's
-time less it, what planning adds to a make_plan answer in a Python client.
+time less it, what planning adds to a make_plan answer in a Python client. Of the floor,
+the client's own share is printed too: rclpy deserialising each answer's Path from its
+bytes in this process (`deserialize_message`, timed apart after the call).
 
 The reference, measured in this run on the same pairs: pyastar2d's C++ A*
 (`astar_path`, 8-connected, the call timed with its own flatten) on the node's traversal
@@ -127,6 +129,18 @@ def _shape(points, cost, resolution) -> dict:
     return {"length": length, "mean_cost": mean, "max_cost": mx}
 
 
+def _decode_time(plan) -> float:
+    """s that rclpy takes in this process to deserialise `plan` (a nav_msgs/Path) from
+    its CDR bytes: the client's own share of every make_plan answer's time."""
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    data = serialize_message(plan)
+    t0 = time.perf_counter()
+    deserialize_message(data, PathMsg)
+    return time.perf_counter() - t0
+
+
 def node_calls(probe, grid, cost, pairs, floor=None) -> list[dict]:
     """One make_plan call per pair, timed client side; one record each. With `floor` (a
     GetPlan client of `path_floor`), also the floor: a Path of as many poses from a
@@ -149,6 +163,7 @@ def node_calls(probe, grid, cost, pairs, floor=None) -> list[dict]:
         late = probe.wait(lambda t=since: [x for x in probe.outcomes if x.t >= t], what="outcome")
         o = late[0]
         rec = {"s": dt, "node_s": o.num("time_s"), "poses": len(plan.poses)}
+        rec["decode_s"] = _decode_time(plan)
         if floor is not None:
             t0 = time.perf_counter()
             probe.call(floor, GetPlan.Request(tolerance=float(len(plan.poses))))
@@ -174,7 +189,8 @@ def summary(name: str, recs: list[dict]) -> str:
         floor = [r["floor_s"] for r in recs]
         inside += (
             f" [the same Paths from a server that does not plan: avg {statistics.mean(floor):.4f}"
-            f" s, median {statistics.median(floor):.4f} s]"
+            f" s, median {statistics.median(floor):.4f} s; of it, rclpy deserialising the Path"
+            f" in this client: avg {statistics.mean(r['decode_s'] for r in recs):.4f} s]"
         )
     return (
         f"{name:<10} {len(ok):>3}/{len(recs):<3} paths; time avg {statistics.mean(t):.4f} s"
