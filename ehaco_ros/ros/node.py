@@ -62,7 +62,7 @@ from ehaco_ros.ros import convert, diagnostics, nav2
 from ehaco_ros.ros.outputs import NodeOutputs
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
 from ehaco_ros.ros.qos import LATCHED, SERVICE_QOS
-from ehaco_ros.ros.spin import spin_until_stopped, stop_on_signals
+from ehaco_ros.ros.spin import limit_malloc_arenas, spin_until_stopped, stop_on_signals
 from ehaco_ros.safe_io import YAML_MAX_BYTES, check_regular, clean, short
 from ehaco_ros.scheduler import (
     Request,
@@ -652,6 +652,7 @@ def main(args: list[str] | None = None) -> int:
         0, or 1 with one line on stderr when the node could not start or a callback
         raised out of the executor.
     """
+    limit_malloc_arenas()  # before rclpy and the node start their threads
     stop = stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None

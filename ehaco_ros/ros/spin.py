@@ -1,8 +1,10 @@
 """How the planner process runs: stopped by the first SIGINT or SIGTERM, its node spun
-on an executor thread."""
+on an executor thread, with few malloc arenas."""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import signal
 import threading
 
@@ -15,6 +17,36 @@ from rclpy.executors import (
 from rclpy.node import Node
 
 EXECUTOR_THREADS = 4  # make_plan calls wait as coroutines, holding no thread
+MALLOC_ARENAS = 2
+_M_ARENA_MAX = -8  # glibc's mallopt parameter number (malloc.h)
+
+
+def limit_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
+    """Let glibc's malloc create at most `arenas` arenas from now on.
+
+    Each plan allocates and frees a map-sized array or two (a new goal's field, the
+    kernels' buffers) on whichever thread runs it, and glibc gives each thread an arena
+    of its own, up to 8 per CPU. Freed chunks stay in those arenas: over 1000 plans on
+    the TurtleBot3 map the node's resident memory grew 27 MB before it levelled off
+    (`benchmarks/soak.py`), and 1.1 MB with two arenas. Plans and kernels hardly call
+    malloc in their loops, so sharing two arenas costs no time.
+
+    Parameters
+    ----------
+    arenas : int, optional
+        The most arenas (default MALLOC_ARENAS).
+
+    Returns
+    -------
+    bool
+        True if the C library took the limit; False where it has no `mallopt` (not
+        glibc), which leaves its allocator as it is.
+    """
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c"))
+        return bool(libc.mallopt(_M_ARENA_MAX, int(arenas)))
+    except (OSError, AttributeError, TypeError):
+        return False
 
 
 def stop_on_signals() -> threading.Event:

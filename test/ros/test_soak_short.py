@@ -4,9 +4,9 @@ The node loads config/maps/turtlebot3_world.yaml itself (map_yaml). Topic goals
 (a new start every 20 plans) and every 10th plan a make_plan call; each plan
 waits for its outcome, every path passes the shared invariants. The resident
 memory (VmRSS of the node, /proc/PID/status) is read after plan WARMUP and at
-the end; the growth is printed and bounded generously here (allocator and DDS
-caches still settle in the first hundred plans). The long form, 1000 plans
-against the 20 MB target, is benchmarks/soak.py.
+the end; the growth is printed and bounded by the long form's 20 MB target (about
++4 MB with the node's malloc arena cap). The long form, 1000 plans, is
+benchmarks/soak.py.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from ehaco_lab.testing.reliability import TB3_YAML, run_soak
 
 PLANS = int(os.environ.get("EHACO_SOAK_PLANS", "100"))
 WARMUP = 20
-GROWTH_BOUND_MB = 40.0
+GROWTH_BOUND_MB = 20.0
 
 
 @pytest.fixture(scope="module")
