@@ -190,3 +190,32 @@ def test_the_goal_tolerance_agrees_with_the_whole_map_search_on_random_maps(seed
             continue
         planned = pipe.plan_cells(start, goal, GEO, MaskOptions(), tol)
         assert planned.target_cell == want
+
+
+def test_the_pipeline_keeps_a_workspace_beside_each_prepared_grid_and_plans_in_it():
+    """The pipeline owns the working arrays: one Workspace per prepared mask, kept with
+    its PreparedGrid; `prepare` writes the first plan's arrays into it ahead, the plan
+    takes them and gives them back there, and a start-escape mask gets its own."""
+    from ehaco_ros.core.field import FIELD_VALUES
+    from ehaco_ros.core.prepared import PHEROMONE
+
+    pipe = Pipeline(pockets_map())
+    opts = MaskOptions()
+    pipe.prepare(opts, GEO.allow_corner_cutting, colony=GEO)
+    key, _raw, free = pipe.masks(opts)
+    grid, ws = pipe.prepared(key, free, GEO.allow_corner_cutting)
+    assert ws.serves(grid.free_p) and not hasattr(grid, "workspace")
+    spare, tau = ws._spare[1], ws._arrays[PHEROMONE][0]
+    values = ws._arrays[FIELD_VALUES][0]
+    assert spare.clean, "written ahead, not used yet"
+    planned = pipe.plan_cells((36, 3), (38, 38), GEO, opts)
+    assert planned.result.success
+    assert ws._spare[1].delta is spare.delta and not ws._spare[1].clean, "taken, given back"
+    assert ws._arrays[PHEROMONE][0] is tau, "the pheromone given back reset, for the next plan"
+    assert next(iter(grid.fields.entries.values()))[0] is values, "the field's values"
+    assert pipe.prepared(key, free, GEO.allow_corner_cutting) == (grid, ws), "kept together"
+    # a start inside a wall's inflation only plans on an escape mask with its own workspace
+    escape = pipe.plan_cells((21, 5), (38, 38), GEO, MaskOptions(robot_radius=1.5))
+    assert escape.result.success and "escape" in escape.mask_key
+    other = pipe._prepared[(*escape.mask_key, GEO.allow_corner_cutting)]
+    assert other[0] is not grid and other[1] is not ws and other[1].serves(other[0].free_p)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import secrets
-import threading
 import time
 from collections.abc import Callable
 from typing import NamedTuple
@@ -24,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ehaco_ros.core import variants
-from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES, heuristic_field
+from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES, Field, heuristic_field
 from ehaco_ros.core.grid import Cell, cell_path_length, check_endpoints, inflation_cost
 from ehaco_ros.core.jit import FILL_BLOCK
 from ehaco_ros.core.moves import pad, reaches
@@ -36,6 +35,7 @@ from ehaco_ros.core.prepared import (
     reachable,
     to_cells,
     to_index,
+    workspace_for,
 )
 from ehaco_ros.core.rules import (
     N_QUERY,
@@ -61,7 +61,7 @@ from ehaco_ros.core.rules import (
     Spread,
 )
 from ehaco_ros.core.settle import run_iterations, settle_iteration
-from ehaco_ros.core.stops import Callback, CancelToken, Clock, budget_deadline
+from ehaco_ros.core.stops import Callback, CancelToken, Clock, budget_deadline, watched
 from ehaco_ros.core.walkers import (
     INLINE_SECONDS,
     POLL_SECONDS,
@@ -70,6 +70,7 @@ from ehaco_ros.core.walkers import (
     take_scratch,
     walker_count,
 )
+from ehaco_ros.core.workspace import Workspace
 
 __all__ = [
     "CancelToken",
@@ -123,6 +124,7 @@ _NO_CELLS = np.empty(0, dtype=np.int32)  # no cell's pheromone changed
 
 def _pheromone(
     grid: PreparedGrid,
+    workspace: Workspace,
     tau: np.ndarray | None,
     tau0: float,
     sigma: float = 1.0,
@@ -131,8 +133,8 @@ def _pheromone(
     """The plan's final pheromone from the padded flat `tau` and its scale `sigma`
     (rules.Colony); empty if the colony never began (`tau` None). With `dirty`, the
     cells whose stored tau left its initial value (tau0 on free cells, Colony.dirty), the
-    field keeps only their values, and `tau`, those cells reset, goes back to the grid for
-    the next plan: no pass over the map. Without (any cell may have changed: a warm
+    field keeps only their values, and `tau`, those cells reset, goes back to `workspace`
+    for the next plan: no pass over the map. Without (any cell may have changed: a warm
     start, ACO-PDG's spread, a renormalisation) the field is `tau` itself, scaled in place."""
     if tau is None:
         return PheromoneField((0, 0))
@@ -143,7 +145,7 @@ def _pheromone(
     cells = dirty.astype(np.int64)
     values = tau[cells] * sigma
     tau[cells] = grid.free_p[cells] * float(tau0)  # tau0 on a free cell, 0 on a blocked one
-    grid.workspace.keep_array(PHEROMONE, tau, holds=float(tau0))
+    workspace.keep_array(PHEROMONE, tau, holds=float(tau0))
     return PheromoneField(
         grid.shape, free=grid.free, base=float(tau0) * sigma, cells=cells, values=values
     )
@@ -202,30 +204,31 @@ _STATUS_REASON = {
 }
 
 
-def prepare_working_arrays(grid: PreparedGrid, params: ColonyParams) -> None:
-    """Allocate the per-cell working arrays of a plan with `params` on `grid` now and keep
-    them as the grid's spare set, which the next such plan takes. Called where a map is
-    prepared (the node's map worker), so that the first plan on a large map does not pay
-    for them: on a 16 M-cell map they are 290 MB, a third of a second to write. A plan that
-    reads the geodesic field also gets that field's arrays; the pheromone array is written
-    ahead too, tau0 on every free cell (`Workspace.prepare_filled`).
+def prepare_working_arrays(workspace: Workspace, params: ColonyParams) -> None:
+    """Allocate the per-cell working arrays of a plan with `params` now and keep them in
+    `workspace` as its spare set, which the next such plan given that workspace takes.
+    Called where a map is prepared (the node's map worker), so that the first plan on a
+    large map does not pay for them: on a 16 M-cell map they are 290 MB, a third of a
+    second to write. A plan that reads the geodesic field also gets that field's arrays;
+    the pheromone array is written ahead too, tau0 on every free cell
+    (`Workspace.prepare_filled`).
 
     Parameters
     ----------
-    grid : PreparedGrid
-        The prepared map the plans will run on.
+    workspace : Workspace
+        The working arrays of the plans on one prepared grid (`Workspace(grid.free_p)`).
     params : ColonyParams
         The plans' parameters (their variant, threads and tau0 size the arrays).
     """
     comp = variants.composition(params)
     walkers = walker_count(params, int(comp.spread))
-    scratch = take_scratch(grid, walkers, int(comp.deposit), int(comp.merging))
-    grid.workspace.keep_spare(scratch.key, scratch._replace(clean=True))
-    grid.workspace.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
+    scratch = take_scratch(workspace, walkers, int(comp.deposit), int(comp.merging))
+    workspace.keep_spare(scratch.key, scratch._replace(clean=True))
+    workspace.prepare_filled(PHEROMONE, params.tau0)  # Step 1 done ahead (`_initial_tau`)
     if _geodesic(params, int(comp.visibility)):
-        grid.workspace.prepare_arrays({FIELD_VALUES: np.float32})
+        workspace.prepare_arrays({FIELD_VALUES: np.float32})
         # +inf everywhere, as a band search leaves it: the first band field needs no fill
-        grid.workspace.keep_array(FIELD_SCRATCH, np.full(grid.cells, np.inf), holds=math.inf)
+        workspace.keep_array(FIELD_SCRATCH, np.full(workspace.cells, np.inf), holds=math.inf)
 
 
 class _Run:
@@ -244,6 +247,7 @@ class _Run:
         token: CancelToken | None,
         chunked: bool,
         optimal: float,
+        workspace: Workspace,
     ) -> None:
         self.params, self.grid, self.start, self.goal = params, grid, start, goal
         self.rules, self.stop_now, self.hfield = rules, stop_now, hfield
@@ -251,7 +255,7 @@ class _Run:
         seed = np.uint64(params.seed & 0xFFFFFFFFFFFFFFFF)
         self.kgrid = grid.weighted(params.cost_weight)
         walkers = walker_count(params, rules.spread)
-        self.scratch = take_scratch(grid, walkers, rules.deposit, rules.merging)
+        self.scratch = take_scratch(workspace, walkers, rules.deposit, rules.merging)
         self.walks = Walks(
             grid,
             self.kgrid,
@@ -455,23 +459,24 @@ def _initial_field(grid: PreparedGrid, initial: np.ndarray | None) -> np.ndarray
 
 def _initial_tau(
     grid: PreparedGrid,
+    workspace: Workspace,
     tau0: float,
     init: np.ndarray | None,
     stop_now: Callable[[], str | None] | None = None,
 ) -> np.ndarray | None:
     """Step 1: tau0 on every free cell, or the warm-start field `init` (H, W) where it is
-    positive; None if `stop_now()` said stop first. The grid's array holds tau0 already
+    positive; None if `stop_now()` said stop first. The workspace's array holds tau0 already
     when the last plan gave it back (`_pheromone`) or the map's preparation wrote it;
     otherwise it is written in blocks of _TAU_BLOCK cells with a stop check between them:
     on a 100 M-cell map this first touch of 800 MB took 2 s, longer than the node's whole
     time budget."""
     h, w = grid.shape
     n = grid.free_p.shape[0]
-    tau, holds = grid.workspace.take_filled(PHEROMONE, np.float64)
+    tau, holds = workspace.take_filled(PHEROMONE, np.float64)
     if holds != float(tau0):
         for a in range(0, n, _TAU_BLOCK):
             if a and stop_now is not None and stop_now():
-                grid.workspace.keep_array(PHEROMONE, tau, replace=False)  # written in part: unknown
+                workspace.keep_array(PHEROMONE, tau, replace=False)  # written in part: unknown
                 return None
             b = min(n, a + _TAU_BLOCK)
             # one pass (free_p is 0 or 1): a masked assignment took 1.6 s on 100 M cells
@@ -495,21 +500,26 @@ def _visibility_field(
     params: ColonyParams,
     rules: Rules,
     grid: PreparedGrid,
+    workspace: Workspace,
     start: int,
     goal: int,
     stop_now: Callable[[], str | None] | None,
 ) -> tuple[np.ndarray | None, bool, bool]:
-    """d(., target) of eq (8)/(9) per cell (empty for the other rules), whether the goal
-    is reachable from the start (the geodesic field answers that too), and whether the
-    field's value at the start is the optimum's cost (a geodesic field exact there). The
-    field is None if `stop_now` ended its computation."""
+    """d(., target) of eq (8)/(9) per cell (empty for the other rules; a geodesic field
+    computed in `workspace`'s arrays), whether the goal is reachable from the start (the
+    geodesic field answers that too), and whether the field's value at the start is the
+    optimum's cost (a geodesic field exact there). The field is None if `stop_now` ended
+    its computation."""
     eq8_9 = rules.visibility in (VIS_EQ8, VIS_EQ9)
     if _geodesic(params, rules.visibility):
-        field = _interruptible(
-            lambda stop: grid.field(goal, stop, start, params.cost_weight),
-            stop_now,
-            grid.cells > _WATCH_CELLS,
-        )
+
+        def compute(stop: np.ndarray) -> Field | None:
+            return grid.field(goal, stop, start, params.cost_weight, workspace)
+
+        if stop_now is not None and grid.cells > _WATCH_CELLS:
+            field = watched(compute, stop_now, POLL_SECONDS)
+        else:
+            field = compute(np.zeros(1, dtype=np.uint8))
         if field is None:
             return None, False, False
         reach = bool(np.isfinite(field.values[start]))
@@ -519,29 +529,6 @@ def _visibility_field(
     else:
         field = np.empty(0, dtype=np.float64)
     return field, reaches(grid.lmask, grid.wp, start, goal), False
-
-
-def _interruptible(
-    work: Callable[[np.ndarray], object], stop_now: Callable[[], str | None] | None, watch: bool
-) -> object:
-    """work(stop) with a stop flag that a watcher thread raises when stop_now() says so
-    (polled every POLL_SECONDS); without `watch` or `stop_now`, the flag stays down."""
-    stop = np.zeros(1, dtype=np.uint8)
-    if not watch or stop_now is None:
-        return work(stop)
-    finished = threading.Event()
-
-    def watcher() -> None:
-        while not finished.wait(POLL_SECONDS):
-            if stop_now():
-                stop[0] = 1
-                return
-
-    threading.Thread(target=watcher, name="ehaco-watch", daemon=True).start()
-    try:
-        return work(stop)
-    finally:
-        finished.set()
 
 
 def plan(
@@ -557,6 +544,7 @@ def plan(
     cost: np.ndarray | None = None,
     reserve: float = 0.0,
     callback_last: bool = True,
+    workspace: Workspace | None = None,
 ) -> ColonyResult:
     """Plan a path from `start` to `goal` on a bool free mask with the colony.
 
@@ -571,9 +559,8 @@ def plan(
     Parameters
     ----------
     free : ndarray of bool, shape (H, W), or PreparedGrid
-        True = traversable, indexed (row, col), row 0 first. A `PreparedGrid` of the
-        mask keeps the per-map work and the geodesic fields between plans (its move
-        rule must be `params`'; otherwise the mask is prepared again).
+        True = traversable, indexed (row, col), row 0 first. A `PreparedGrid` keeps the
+        per-map work and the fields between plans (if its move rule is `params`').
     start, goal : tuple of int
         Free (row, col) cells.
     params : ColonyParams, optional
@@ -588,20 +575,20 @@ def plan(
         Warm-starts the pheromone field instead of `tau0`; free cells with a
         non-positive or non-finite value get `tau0`.
     deadline : float, optional
-        A `time.perf_counter()` value where every part of the plan, the geodesic field
-        included, stops, used as given (a caller whose budget began earlier passes its
-        own). Default: `params.time_budget` from this call (`stops.budget_deadline`).
+        A `time.perf_counter()` value where every part of the plan stops, used as given
+        (the caller's). Default: `params.time_budget` from this call (`budget_deadline`).
     cost : ndarray of uint8, shape (H, W), optional
-        The cells' traversal cost in integer percent 0..99, for a bool mask (a
-        `PreparedGrid` brings its own): with `params.cost_weight` > 0 a move costs
-        length x (1 + cost_weight x the mean percent / 100 of its two cells).
+        The traversal cost in percent 0..99 for a bool mask (a `PreparedGrid` has its
+        own): a move costs length x (1 + cost_weight x its two cells' mean percent / 100).
     reserve : float, optional
         Seconds: once a path exists, the iterations stop this long before the deadline,
         for the caller's work on the final path (the node's smoothing). Default 0.
     callback_last : bool, optional
-        False: no callback for an iteration that ends the run by itself (the last, an
-        "optimal" or a first-success stop): its path is the result, which a caller that
-        publishes each callback's path (the node) would publish twice. Default True.
+        False: no callback for an iteration that ends the run by itself (its path is the
+        result, which the node would publish twice). Default True.
+    workspace : Workspace, optional
+        The working arrays the caller's plans on the `PreparedGrid` `free` hand on
+        (`Workspace(free.free_p)`), taken and given back. Default None: new ones.
 
     Returns
     -------
@@ -614,16 +601,16 @@ def plan(
     ------
     ParamError, InputError
         Invalid `params`; a map that is not a non-empty 2-D grid, `start` or `goal` off
-        the map or blocked, or `cost` given with a `PreparedGrid`.
+        the map or blocked, `cost` with a `PreparedGrid`, a `workspace` of another grid.
     """
     t0 = time.perf_counter()
-    grid, start, goal, params = _checked(free, start, goal, params, cost)
+    grid, ws, start, goal, params = _checked(free, start, goal, params, cost, workspace)
     deadline = budget_deadline(params.time_budget, t0) if deadline is None else deadline
     clock = Clock(deadline, cancel, reserve, callback)
     init = _initial_field(grid, initial_pheromone)
     if start == goal:
-        return _at_goal(grid, start, params, t0, init)
-    return _colony(grid, start, goal, params, t0, clock, init, callback_last)
+        return _at_goal(grid, ws, start, params, t0, init)
+    return _colony(grid, ws, start, goal, params, t0, clock, init, callback_last)
 
 
 def _checked(
@@ -632,47 +619,65 @@ def _checked(
     goal: Cell,
     params: ColonyParams | None,
     cost: np.ndarray | None,
-) -> tuple[PreparedGrid, Cell, Cell, ColonyParams]:
-    """`plan`'s inputs checked: the PreparedGrid, the (row, col) endpoints as ints, and
-    the validated parameters with a drawn seed if they had none. ParamError, InputError
-    as `plan`."""
+    workspace: Workspace | None,
+) -> tuple[PreparedGrid, Workspace, Cell, Cell, ColonyParams]:
+    """`plan`'s inputs checked: the PreparedGrid and its Workspace, the (row, col)
+    endpoints as ints, and the validated parameters with a drawn seed if they had none.
+    ParamError, InputError as `plan`."""
     params = (params or ColonyParams()).validate()
-    grid = _grid_for(free, params.allow_corner_cutting, cost)
+    grid, ws = _grid_for(free, params.allow_corner_cutting, cost, workspace)
     start = (int(start[0]), int(start[1]))
     goal = (int(goal[0]), int(goal[1]))
     check_endpoints(grid.free, start, goal)
     if params.seed is None:
         params = params.replace(seed=secrets.randbits(63))
-    return grid, start, goal, params
+    return grid, ws, start, goal, params
 
 
 def _at_goal(
-    grid: PreparedGrid, start: Cell, params: ColonyParams, t0: float, init: np.ndarray | None
+    grid: PreparedGrid,
+    workspace: Workspace,
+    start: Cell,
+    params: ColonyParams,
+    t0: float,
+    init: np.ndarray | None,
 ) -> ColonyResult:
     """The result of a plan whose start is its goal: the one-cell path, Step 1's pheromone."""
-    tau = _initial_tau(grid, params.tau0, init)
+    tau = _initial_tau(grid, workspace, params.tau0, init)
     reason = "optimal" if params.stop_at_optimum else "completed"
     no_stats = np.zeros(N_STATS, dtype=np.int64)
     ended = _Ended(np.array([start], dtype=np.int64), 0.0, reason, 1, no_stats)
     untouched = _NO_CELLS if init is None else None
-    return _result(params, t0, 0.0, ended, _pheromone(grid, tau, params.tau0, 1.0, untouched), None)
+    tau_out = _pheromone(grid, workspace, tau, params.tau0, 1.0, untouched)
+    return _result(params, t0, 0.0, ended, tau_out, None)
 
 
 def _grid_for(
-    free: np.ndarray | PreparedGrid, allow_cut: bool, cost: np.ndarray | None
-) -> PreparedGrid:
-    """The PreparedGrid a plan runs on: `free` itself if it is one with the plan's move
-    rule, else the mask (and `cost`) prepared. InputError for a cost with a PreparedGrid."""
+    free: np.ndarray | PreparedGrid,
+    allow_cut: bool,
+    cost: np.ndarray | None,
+    workspace: Workspace | None,
+) -> tuple[PreparedGrid, Workspace]:
+    """The PreparedGrid a plan runs on and its working arrays: `free` itself if it is one
+    with the plan's move rule, with `workspace` (checked to serve it) or new arrays; else
+    the mask (and `cost`) prepared, with new arrays. InputError for a cost with a
+    PreparedGrid, a workspace of another grid or one with a bool mask."""
     if isinstance(free, PreparedGrid):
         if cost is not None:
             raise InputError("pass the traversal cost to the PreparedGrid, not to plan()")
-        same = free.allow_corner_cutting == allow_cut
-        return free if same else PreparedGrid(free.free, allow_cut, free.cost)
-    return PreparedGrid(free, allow_cut, cost)
+        workspace = workspace_for(free, workspace)
+        if free.allow_corner_cutting == allow_cut:
+            return free, workspace
+        free, cost = free.free, free.cost  # prepared again for this move rule
+    elif workspace is not None:
+        raise InputError("a workspace needs the PreparedGrid it was made for, not a bool mask")
+    grid = PreparedGrid(free, allow_cut, cost)
+    return grid, Workspace(grid.free_p)
 
 
 def _colony(
     grid: PreparedGrid,
+    workspace: Workspace,
     start: Cell,
     goal: Cell,
     params: ColonyParams,
@@ -681,15 +686,17 @@ def _colony(
     init: np.ndarray | None,
     callback_last: bool,
 ) -> ColonyResult:
-    """Steps 1-8 of `plan` for start != goal (both checked, (row, col)): the rules and the
-    visibility field, the initial pheromone, the lower bound, then the colony's run."""
+    """Steps 1-8 of `plan` for start != goal (both checked, (row, col)) with `workspace`'s
+    arrays: the rules and the visibility field, the initial pheromone, the lower bound,
+    then the colony's run."""
     s_idx, g_idx = grid.index(start), grid.index(goal)
     tau: np.ndarray | None = None
     bound = math.nan  # the plan's lower bound, once known
 
     def no_path(reason: str) -> ColonyResult:
         """The result of a plan that ended before its colony ran."""
-        tau_out = _pheromone(grid, tau, params.tau0, 1.0, _NO_CELLS if init is None else None)
+        untouched = _NO_CELLS if init is None else None
+        tau_out = _pheromone(grid, workspace, tau, params.tau0, 1.0, untouched)
         return _result(params, t0, bound, _no_path(reason), tau_out, None)
 
     why = clock.stop_now()
@@ -699,11 +706,13 @@ def _colony(
     watched = (
         clock.stop_now if (clock.cancel is not None or math.isfinite(clock.deadline)) else None
     )
-    hfield, reach, exact_at_start = _visibility_field(params, rules, grid, s_idx, g_idx, watched)
+    hfield, reach, exact_at_start = _visibility_field(
+        params, rules, grid, workspace, s_idx, g_idx, watched
+    )
     if hfield is None:  # the deadline or a cancel ended the field
         return no_path(clock.stop_now() or "time_budget")
     # Step 1 after the field: a field that the deadline ends leaves nothing to initialise
-    tau = _initial_tau(grid, params.tau0, init, clock.stop_now)
+    tau = _initial_tau(grid, workspace, params.tau0, init, clock.stop_now)
     if tau is None:
         return no_path(clock.stop_now() or "time_budget")
     if not reach:
@@ -722,17 +731,19 @@ def _colony(
     token = clock.cancel if isinstance(clock.cancel, CancelToken) else None
     chunked = clock.cancel is None or token is not None
     stop_now = clock.stop_now
-    run = _Run(params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked, optimal)
+    run = _Run(
+        params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked, optimal, workspace
+    )
     reason = run.loop(clock.first_path if clock.reserve > 0 else clock.callback, callback_last)
     path = run.best_path()
     visited = run.walks.visited()
     run.walks = None
-    grid.workspace.keep_spare(run.scratch.key, run.scratch)  # the next plan on this grid reuses it
+    workspace.keep_spare(run.scratch.key, run.scratch)  # the next plan given it reuses it
     path = path if path is not None else np.empty((0, 2), dtype=np.int64)
     ended = _Ended(path, float(run.col.best_cost[0]), reason, visited, run.col.stats)
     nd = int(run.col.n_dirty[0])  # -1 when any cell may have changed
     dirty = run.col.dirty[:nd] if nd >= 0 and init is None else None
-    tau_out = _pheromone(grid, tau, params.tau0, run.col.sigma[0], dirty)
+    tau_out = _pheromone(grid, workspace, tau, params.tau0, run.col.sigma[0], dirty)
     return _result(params, t0, bound, ended, tau_out, run)
 
 

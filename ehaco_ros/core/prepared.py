@@ -1,7 +1,8 @@
 """A free mask prepared once for planning: the kernels' padded layout, the legal-move
-masks of the move rule, the traversal cost, its cache of geodesic fields
-(`field.FieldCache`: the choice between the fill, the band and the sweep) and the
-working arrays its plans hand on (`workspace.Workspace`).
+masks of the move rule, the traversal cost and its cache of geodesic fields
+(`field.FieldCache`: the choice between the fill, the band and the sweep). The working
+arrays its plans hand on are not kept here: they live in a `workspace.Workspace` owned
+by whoever plans (the pipeline keeps one beside each prepared grid) and passed down.
 
 Cells are (row, col). The padded layout (one blocked cell around the map, flattened
 row-major) is described in core/moves.py; `to_index` and `to_cells` convert.
@@ -157,8 +158,6 @@ class PreparedGrid:
             self.cost = cp[1:-1, 1:-1]
         self.grid = PaddedGrid(self.free_p, self.lmask, int(self.wp), np.empty(0, np.uint8), 0.0)
         self.fields = FieldCache(self.cells)  # geodesic fields per (goal, weight)
-        # the working arrays that plans on this grid hand on to the next one
-        self.workspace = Workspace(self.free_p)
 
     def weighted(self, cost_weight: float) -> PaddedGrid:
         """The kernels' view of this grid for plans with `cost_weight` (the unweighted
@@ -206,6 +205,7 @@ class PreparedGrid:
         stop: np.ndarray | None = None,
         start: int | None = None,
         cost_weight: float = 0.0,
+        workspace: Workspace | None = None,
     ) -> np.ndarray | None:
         """`field(...).values` (None if the field was stopped): d(c, goal) per padded cell,
         float32, exact or, on large grids away from near-optimal paths from `start`, a
@@ -222,6 +222,8 @@ class PreparedGrid:
             (default) = the exact field.
         cost_weight : float, optional
             The move-cost weight w >= 0 (`ColonyParams.cost_weight`); default 0 (lengths).
+        workspace : Workspace or None, optional
+            Lends the field's arrays (see `field`); None (default): new ones.
 
         Returns
         -------
@@ -229,7 +231,7 @@ class PreparedGrid:
             The cost to the goal per padded cell, in cells of length; +inf where blocked or
             unreachable.
         """
-        f = self.field(goal, stop, start, cost_weight)
+        f = self.field(goal, stop, start, cost_weight, workspace)
         return None if f is None else f.values
 
     def field(
@@ -238,9 +240,11 @@ class PreparedGrid:
         stop: np.ndarray | None = None,
         start: int | None = None,
         cost_weight: float = 0.0,
+        workspace: Workspace | None = None,
     ) -> Field | None:
         """The geodesic field of `goal` (a padded index) on this grid, exact or a band
-        field for `start`, from this grid's cache (`FieldCache.field`).
+        field for `start`, from this grid's cache (`FieldCache.field`), computed in the
+        arrays `workspace` lends (its float64 scratch goes back to it for the next field).
 
         Parameters
         ----------
@@ -253,13 +257,49 @@ class PreparedGrid:
             (default) = the exact field.
         cost_weight : float, optional
             The move-cost weight w >= 0 (`ColonyParams.cost_weight`); default 0 (lengths).
+        workspace : Workspace or None, optional
+            The planner's working arrays for this grid (`Workspace.serves` it); None
+            (default): new arrays for this call (a caller that computes one field).
 
         Returns
         -------
         Field or None
             The field, or None if `stop` was raised first.
         """
-        return self.fields.field(self.weighted(cost_weight), goal, stop, start, self.workspace)
+        arrays = workspace_for(self, workspace)
+        return self.fields.field(self.weighted(cost_weight), goal, stop, start, arrays)
+
+
+def workspace_for(grid: PreparedGrid, workspace: Workspace | None) -> Workspace:
+    """The working arrays a call on `grid` uses: `workspace`, checked to serve it, or a new
+    one for a caller that passes none (it plans once).
+
+    Parameters
+    ----------
+    grid : PreparedGrid
+        The grid the call runs on.
+    workspace : Workspace or None
+        The caller's (`Workspace(grid.free_p)`, kept between its plans), or None.
+
+    Returns
+    -------
+    Workspace
+        `workspace`, or a new empty one.
+
+    Raises
+    ------
+    InputError
+        If `workspace` was made for another grid (its arrays have another grid's size and
+        free cells).
+    """
+    if workspace is None:
+        return Workspace(grid.free_p)
+    if not workspace.serves(grid.free_p):
+        raise InputError(
+            "the workspace was made for another grid: keep one Workspace(grid.free_p) per "
+            "PreparedGrid"
+        )
+    return workspace
 
 
 def distance_map(

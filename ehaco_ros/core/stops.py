@@ -8,6 +8,7 @@ one), and passed down unchanged: nothing below recomputes it.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 
@@ -32,6 +33,43 @@ def budget_deadline(time_budget: float, t0: float) -> float:
         ``t0 + time_budget`` (perf_counter seconds), or inf without a budget.
     """
     return t0 + time_budget if time_budget > 0 else math.inf
+
+
+def watched(
+    work: Callable[[np.ndarray], object], stop_now: Callable[[], str | None], poll: float
+) -> object:
+    """`work(stop)` with a stop flag that a watcher thread raises once `stop_now()` says
+    stop: a kernel that reads the flag (a large map's geodesic field) ends soon after the
+    deadline or a cancel.
+
+    Parameters
+    ----------
+    work : callable
+        ``work(stop)``, `stop` a uint8 array of shape (1,) (non-zero = stop).
+    stop_now : callable
+        Returns why to stop now (`Clock.stop_now`), or None.
+    poll : float
+        Seconds between two calls of `stop_now`.
+
+    Returns
+    -------
+    object
+        What `work` returned.
+    """
+    stop = np.zeros(1, dtype=np.uint8)
+    finished = threading.Event()
+
+    def watcher() -> None:
+        while not finished.wait(poll):
+            if stop_now():
+                stop[0] = 1
+                return
+
+    threading.Thread(target=watcher, name="ehaco-watch", daemon=True).start()
+    try:
+        return work(stop)
+    finally:
+        finished.set()
 
 
 class CancelToken:

@@ -1,6 +1,7 @@
 """The walk phase of an iteration: the ants of one iteration on the walker slots, in the
 calling thread on small maps, else on the shared pool's worker threads, and the per-cell
-working arrays a plan's walkers and settle step use (kept on the PreparedGrid).
+working arrays a plan's walkers and settle step use (taken from and given back to the
+planner's `workspace.Workspace`).
 
 Every ant's random stream depends only on (seed, iteration, ant), and the walkers'
 outputs are joined in ant order, so the result is the same for any number of threads.
@@ -34,6 +35,7 @@ from ehaco_ros.core.rules import (
     Slot,
     Spread,
 )
+from ehaco_ros.core.workspace import Workspace
 
 # Maps with fewer padded cells walk in the calling thread (a thread hand-off costs more
 # than their walks) until one iteration's walks take longer than INLINE_SECONDS.
@@ -215,8 +217,8 @@ def _concat(results: list[tuple]) -> tuple:
 
 
 class Scratch(NamedTuple):
-    """A plan's per-cell working arrays (see rules.Colony and rules.Slot), kept on
-    the PreparedGrid between plans: on a large map, faulting in these fresh pages took
+    """A plan's per-cell working arrays (see rules.Colony and rules.Slot), kept in the
+    planner's Workspace between plans: on a large map, faulting in these fresh pages took
     a quarter of a re-plan (25 ms of 1.7 M cells' 30 MB); the next plan resets none of
     them over the map (see `take_scratch`)."""
 
@@ -253,16 +255,16 @@ def walker_count(params: ColonyParams, spread: int) -> int:
     return 1 if spread != Spread.NONE else max(1, min(threads, params.ants))
 
 
-def take_scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -> Scratch:
-    """Zeroed working arrays for a plan on `grid` with `walkers` and the rule components
-    `deposit` and `merging`: the grid's spare set when it fits, else new ones (np.full,
-    not np.zeros: written once here, sequentially, the pages are not faulted in one by
-    one where a path first touches them).
+def take_scratch(workspace: Workspace, walkers: int, deposit: int, merging: int) -> Scratch:
+    """Zeroed working arrays for a plan with `walkers` and the rule components `deposit`
+    and `merging`: the workspace's spare set when it fits, else new ones (np.full, not
+    np.zeros: written once here, sequentially, the pages are not faulted in one by one
+    where a path first touches them).
 
     Parameters
     ----------
-    grid : PreparedGrid
-        The grid the plan runs on (its spare set, its cell count).
+    workspace : Workspace
+        The working arrays of the plans on the plan's grid (its spare set, its cell count).
     walkers : int
         Walker threads, one stamp array each.
     deposit : int
@@ -275,11 +277,11 @@ def take_scratch(grid: PreparedGrid, walkers: int, deposit: int, merging: int) -
     Scratch
         The arrays, one entry per padded cell (empty where the rules need none).
     """
-    n = grid.cells
+    n = workspace.cells
     combine_max = deposit == Deposit.DIFFUSE_MAX
     merging = merging != Merging.NONE
     key = (walkers, combine_max, merging)
-    spare = grid.workspace.take_spare(key)
+    spare = workspace.take_spare(key)
     if spare is not None:
         # Only what a plan leaves dirty is reset, and none of it cell by cell over the map:
         # a settled iteration leaves `delta` and `moves` zero (settle.apply_pheromone and

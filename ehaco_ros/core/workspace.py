@@ -3,6 +3,10 @@ plan's walker scratch (`take_spare`/`keep_spare`) and per-cell arrays kept by na
 (the pheromone, the field's scratch and values: `take_array`/`keep_array`), some written
 ahead where the map is prepared (`prepare_arrays`, `prepare_filled`).
 
+A workspace belongs to whoever plans, not to the map: the pipeline keeps one beside each
+`PreparedGrid` it keeps and passes it down to `colony.plan`, which hands it to the field
+and the walkers; a caller that plans once passes none and `plan` makes one for the call.
+
 Arrays have one entry per padded cell (core/moves.py's layout). Reusing them is what
 keeps a plan's cost to the cells it touches: the first write of fresh memory is what
 costs on a large map (numpy backs large arrays with huge pages, and on a 16 M-cell map
@@ -20,13 +24,13 @@ class Workspace:
     """The working arrays of the plans on one prepared grid, taken and given back.
 
     Thread-safe: a plan takes an array once; a second plan at the same time finds none
-    and makes its own (memory.planning_bytes counts both).
+    and makes its own (pipeline.budget.planning_bytes counts both).
 
     Parameters
     ----------
     free_p : ndarray of bool, shape (cells,)
-        The padded free mask (`PreparedGrid.free_p`): the arrays' length, and the cells
-        `prepare_filled` fills.
+        The padded free mask of the grid it serves (`PreparedGrid.free_p`, the same
+        object: `serves`): the arrays' length, and the cells `prepare_filled` fills.
     """
 
     def __init__(self, free_p: np.ndarray) -> None:
@@ -37,6 +41,22 @@ class Workspace:
         # the value each holds on the free cells (None: unknown)
         self._arrays: dict[str, tuple[np.ndarray, float | None]] = {}
         self._lock = threading.Lock()
+
+    def serves(self, free_p: np.ndarray) -> bool:
+        """Whether this workspace was made for the grid whose padded free mask is `free_p`
+        (the arrays it keeps hold values on that grid's free cells).
+
+        Parameters
+        ----------
+        free_p : ndarray of bool, shape (cells,)
+            A grid's padded free mask (`PreparedGrid.free_p`).
+
+        Returns
+        -------
+        bool
+            True if it is the mask this workspace was made with.
+        """
+        return free_p is self.free_p
 
     def take_spare(self, key: tuple) -> object | None:
         """The working arrays a finished plan left with `keep_spare(key, ...)`, once (None
@@ -60,7 +80,8 @@ class Workspace:
 
     def keep_spare(self, key: tuple, arrays: object) -> None:
         """Keep one plan's working arrays for the next plan on this grid (one set: a
-        second plan at the same time makes its own; memory.planning_bytes counts both).
+        second plan at the same time makes its own; pipeline.budget.planning_bytes counts
+        both).
 
         Parameters
         ----------

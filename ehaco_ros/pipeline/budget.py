@@ -14,7 +14,8 @@ from ehaco_ros.pipeline.masks import radius_cells
 # prepared grid (free mask and legal moves, 2), the traversal cost (1, and 1 padded) and
 # its distance transform's scratch (2), FIELD_CACHE_SIZE float32 geodesic fields (8) and
 # the float64 scratch of a field computation, kept between them (8); per plan in
-# progress (the first one's pheromone written ahead when the map is prepared) the pheromone
+# progress (one plan's set kept between plans in the Workspace the pipeline keeps beside
+# the prepared grid, the first one's written ahead when the map is prepared) the pheromone
 # and the deposits (16), the list of the cells deposited on (4: int32, written only as
 # far as the plan's deposits go), the move graph and merge parents (2), the pheromone
 # message and its float temporaries (17), and per walker thread an int32 tabu stamp and

@@ -8,8 +8,9 @@ traversal cost (the costmap's own values and Nav2's inflation formula, `traversa
 a start inside the inflation only may escape through the raw-free cells within the
 robot radius; a blocked or unreachable goal moves to the nearest reachable free cell
 within the goal tolerance; the colony runs on a `PreparedGrid` kept per mask (so
-geodesic fields are reused by re-plans); its result becomes a `PipelineResult` value or a
-typed error. Units: see the package's docstring.
+geodesic fields are reused by re-plans) with the `Workspace` kept beside it (the working
+arrays its plans hand on, some written ahead by `Pipeline.prepare`); its result becomes a
+`PipelineResult` value or a typed error. Units: see the package's docstring.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from ehaco_ros.core.colony import prepare_working_arrays
 from ehaco_ros.core.grid import costmap_cost, inflate, inflation_cost
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.core.stops import budget_deadline
+from ehaco_ros.core.workspace import Workspace
 from ehaco_ros.mapgrid import MapGrid
 from ehaco_ros.pipeline.errors import (
     GoalOccupied,
@@ -61,17 +63,23 @@ def _mask_key(options: MaskOptions) -> tuple:
 
 
 def _unreached(
-    prepared: PreparedGrid, params: ColonyParams, target: Cell, start: Cell, cells: np.ndarray
+    kept: tuple[PreparedGrid, Workspace],
+    params: ColonyParams,
+    target: Cell,
+    start: Cell,
+    cells: np.ndarray,
 ) -> np.ndarray:
     """Which of `cells` ((k, 2) (row, col)) lie in the region of `target`, a cell the start
     cannot reach: so the start cannot reach them either.
 
-    Read from the target's geodesic field, which the failed plan has just computed and
-    cached (a field that finds the start unreachable has covered the target's whole
-    region, so it is exact); computed here if another plan's fields pushed it out.
+    Read from the target's geodesic field on the prepared grid of `kept`, which the failed
+    plan has just computed and cached (a field that finds the start unreachable has
+    covered the target's whole region, so it is exact); computed here, in the workspace of
+    `kept`, if another plan's fields pushed it out.
     """
+    prepared, workspace = kept
     field = prepared.field(
-        prepared.index(target), start=prepared.index(start), cost_weight=params.cost_weight
+        prepared.index(target), None, prepared.index(start), params.cost_weight, workspace
     )
     idx = (cells[:, 0] + 1) * prepared.wp + (cells[:, 1] + 1)
     return np.isfinite(field.values[idx])
@@ -85,7 +93,8 @@ class Pipeline:
     """Plans on one map: from a query to a `PipelineResult` path or a typed `PlanningError`.
 
     Thread-safe. The masks, the traversal cost and the prepared grids (legal moves,
-    geodesic fields) are cached per option set, so re-plans on the same map reuse them.
+    geodesic fields), each with the `Workspace` its plans hand their working arrays on in,
+    are cached per option set, so re-plans on the same map reuse them.
     Cells are (row, col) of `MapGrid.values`; world points are (x, y) in the map's
     frame (metres), or (column, row) for a grid file.
 
@@ -100,7 +109,9 @@ class Pipeline:
         The map it plans on.
     """
 
-    _PREPARED_KEPT = 2  # prepared grids kept (the usual mask and one with a start escape)
+    # prepared grids kept, each with its workspace (the usual mask and one with a start
+    # escape)
+    _PREPARED_KEPT = 2
 
     def __init__(self, grid: MapGrid) -> None:
         self.grid = grid
@@ -109,7 +120,10 @@ class Pipeline:
         self._mask_val: tuple[np.ndarray, np.ndarray] | None = None
         self._cost_key: tuple | None = None
         self._cost_val: np.ndarray | None = None
-        self._prepared: OrderedDict[tuple, PreparedGrid] = OrderedDict()
+        # a workspace per prepared mask, not one for all: its arrays hold values on one
+        # mask's free cells (the pheromone's tau0), and plans alternating between the usual
+        # mask and a start escape would otherwise rewrite them each time
+        self._prepared: OrderedDict[tuple, tuple[PreparedGrid, Workspace]] = OrderedDict()
         self._tables: OrderedDict[tuple, np.ndarray] = OrderedDict()  # smoothing's, per mask
 
     def masks(self, options: MaskOptions) -> tuple[tuple, np.ndarray, np.ndarray]:
@@ -190,11 +204,13 @@ class Pipeline:
 
     def prepared(
         self, key: tuple, free: np.ndarray, allow_cut: bool, cost: np.ndarray | None = None
-    ) -> PreparedGrid:
-        """The prepared grid of a mask and traversal cost, kept while it is in use.
+    ) -> tuple[PreparedGrid, Workspace]:
+        """The prepared grid of a mask and traversal cost and the workspace of the plans
+        on it, kept while they are in use.
 
-        Re-plans reuse its legal moves and geodesic fields; the two most recently used
-        are kept.
+        Re-plans reuse its legal moves and geodesic fields, and the working arrays the
+        last plan gave back (or `prepare` wrote ahead); the two most recently used are
+        kept.
 
         Parameters
         ----------
@@ -208,11 +224,16 @@ class Pipeline:
 
         Returns
         -------
-        PreparedGrid
+        grid : PreparedGrid
+        workspace : Workspace
+            Serves `grid` (`Workspace.serves`).
         """
-        return self._kept(
-            self._prepared, (*key, allow_cut), lambda: PreparedGrid(free, allow_cut, cost)
-        )
+
+        def make() -> tuple[PreparedGrid, Workspace]:
+            grid = PreparedGrid(free, allow_cut, cost)
+            return grid, Workspace(grid.free_p)
+
+        return self._kept(self._prepared, (*key, allow_cut), make)
 
     def _kept(self, store: OrderedDict, key: tuple, make: Callable[[], object]):
         """store[key], made by `make()` outside the lock if missing; the _PREPARED_KEPT
@@ -267,16 +288,16 @@ class Pipeline:
         weighted : bool, optional
             Also compute the traversal cost (for plans with a cost_weight).
         colony : ColonyParams, optional
-            Also allocate the working arrays of a plan with these parameters
-            (`colony.prepare_working_arrays`).
+            Also allocate the working arrays of a plan with these parameters in the
+            prepared grid's workspace (`colony.prepare_working_arrays`).
         """
         key, _raw, free = self.masks(options)
         cost = None
         if weighted:
             key, cost = self._with_cost(key, options)
-        prepared = self.prepared(key, free, allow_cut, cost)
+        _grid, workspace = self.prepared(key, free, allow_cut, cost)
         if colony is not None:
-            prepare_working_arrays(prepared, colony)
+            prepare_working_arrays(workspace, colony)
 
     def why_blocked(self, cell: Cell, options: MaskOptions, raw: np.ndarray | None = None) -> str:
         """Why a (row, col) cell is not free, as the end of a one-line message.
@@ -519,10 +540,10 @@ class Pipeline:
         candidates = self._goal_candidates(planned, goal_tolerance, occupied)
         if cancel is not None and cancel():
             raise PlannerCancelled("cancelled before the colony started", planned)
-        colony, prepared, deadline = self._colony(
+        colony, kept, deadline = self._colony(
             planned, params, deadline, smooth, cancel, callback, initial_pheromone, callback_last
         )
-        self._search(colony, prepared, params, planned, candidates)
+        self._search(colony, kept, params, planned, candidates)
         return self._outcome(planned, params, smooth, deadline, occupied)
 
     def _endpoints(
@@ -586,14 +607,15 @@ class Pipeline:
         callback: Callable[[PipelineResult, int, np.ndarray | None, float], None] | None,
         initial_pheromone: Callable[[tuple], np.ndarray | None] | None,
         callback_last: bool,
-    ) -> tuple[Callable[[Cell], ColonyResult], PreparedGrid, float]:
+    ) -> tuple[Callable[[Cell], ColonyResult], tuple[PreparedGrid, Workspace], float]:
         """`colony.plan` from `planned`'s start to a target cell on the mask's
-        PreparedGrid, with `plan_cells`' arguments and, for a smoothed plan, the
-        smoothing reserve (no intermediate path inside it); the PreparedGrid; the
-        plan's deadline, the caller's unchanged or, without one, `params.time_budget`
-        from now on, once the per-map work is done."""
+        PreparedGrid with its Workspace, with `plan_cells`' arguments and, for a smoothed
+        plan, the smoothing reserve (no intermediate path inside it); the PreparedGrid and
+        Workspace; the plan's deadline, the caller's unchanged or, without one,
+        `params.time_budget` from now on, once the per-map work is done."""
         key = planned.mask_key
-        prepared = self.prepared(key, planned.free, params.allow_corner_cutting, planned.cost)
+        kept = self.prepared(key, planned.free, params.allow_corner_cutting, planned.cost)
+        prepared, workspace = kept
         initial = initial_pheromone(key) if initial_pheromone is not None else None
         if deadline is None:  # the caller has none (the CLI, the lab): the search's budget
             deadline = budget_deadline(params.time_budget, time.perf_counter())
@@ -620,29 +642,30 @@ class Pipeline:
                 deadline=deadline,
                 reserve=reserve,
                 callback_last=callback_last,
+                workspace=workspace,
             )
 
-        return colony, prepared, deadline
+        return colony, kept, deadline
 
     @staticmethod
     def _search(
         colony: Callable[[Cell], ColonyResult],
-        prepared: PreparedGrid,
+        kept: tuple[PreparedGrid, Workspace],
         params: ColonyParams,
         planned: PipelineResult,
         candidates: np.ndarray | None,
     ) -> None:
         """Set `planned`'s result (the colony's) and target cell: the goal if free, else
         the nearest candidate of the goal tolerance; a target that proves unreachable
-        drops with every other candidate of its region (`_unreached`) and the next is
-        planned."""
+        drops with every other candidate of its region (`_unreached`, on the prepared
+        grid and workspace `kept`) and the next is planned."""
         start, goal = planned.start_cell, planned.goal_cell
         target = goal
         if not planned.free[goal]:
             target = (int(candidates[0, 0]), int(candidates[0, 1]))
         result = colony(target)
         while result.stop_reason == "unreachable" and candidates is not None:
-            gone = _unreached(prepared, params, target, start, candidates)
+            gone = _unreached(kept, params, target, start, candidates)
             candidates = candidates[~gone]
             if len(candidates) == 0:
                 break

@@ -121,18 +121,48 @@ def test_the_neighbourhood_merge_never_hurts_and_meets_the_optimum_sooner(heuris
 def test_prepared_working_arrays_serve_the_first_plan():
     from ehaco_ros.core.colony import prepare_working_arrays
     from ehaco_ros.core.prepared import PreparedGrid
+    from ehaco_ros.core.workspace import Workspace
 
     grid = PreparedGrid(np.ones((30, 30), dtype=bool))
+    ws = Workspace(grid.free_p)
     params = ColonyParams(seed=1, iterations=2, threads=2)
-    prepare_working_arrays(grid, params)
-    spare = grid.workspace._spare
+    prepare_working_arrays(ws, params)
+    spare = ws._spare
     assert spare is not None and spare[0] == (2, False, True) and spare[1].clean
-    r = plan(grid, (0, 0), (29, 29), params)
-    kept = grid.workspace._spare[1]
+    r = plan(grid, (0, 0), (29, 29), params, workspace=ws)
+    kept = ws._spare[1]
     assert r.success and kept.delta is spare[1].delta, "the plan took the prepared set, kept it"
     assert not kept.clean and kept.stamps[0].any(), "used: its stamps stay, the bases go on"
-    again = plan(grid, (0, 0), (29, 29), params)
+    again = plan(grid, (0, 0), (29, 29), params, workspace=ws)
     assert (again.path == r.path).all() and again.cost == r.cost
+    assert ws._spare[1].delta is spare[1].delta, "the same set again"
+
+
+def test_a_plan_without_a_workspace_leaves_none_behind_and_a_wrong_one_is_refused():
+    """The working arrays belong to whoever plans: a plan given no workspace uses new
+    arrays for the call and keeps nothing on the grid; a workspace made for another grid
+    (or given with a bool mask) is a one-line InputError before any work."""
+    from ehaco_ros.core.colony import prepare_working_arrays
+    from ehaco_ros.core.prepared import PreparedGrid
+    from ehaco_ros.core.workspace import Workspace
+
+    free = np.ones((30, 30), dtype=bool)
+    grid, other = PreparedGrid(free), PreparedGrid(free)
+    params = ColonyParams.geodesic(seed=1, iterations=2)
+    r = plan(grid, (0, 0), (29, 29), params)
+    assert r.success and not hasattr(grid, "workspace")
+    ws = Workspace(other.free_p)
+    prepare_working_arrays(ws, params)
+    for mask in (grid, free):
+        with pytest.raises(InputError, match="workspace") as e:
+            plan(mask, (0, 0), (29, 29), params, workspace=ws)
+        assert "\n" not in str(e.value)
+    with pytest.raises(InputError, match="another grid"):
+        grid.field(grid.index((29, 29)), workspace=ws)
+    assert ws._spare is not None and ws._spare[1].clean, "the refused plans took nothing"
+    # a grid prepared again for another move rule plans in new arrays, not the given ones
+    cut = plan(other, (0, 0), (29, 29), params.replace(allow_corner_cutting=True), workspace=ws)
+    assert cut.success and ws._spare[1].clean
 
 
 def test_backtracking_saves_the_lost_ants():
@@ -311,20 +341,24 @@ def test_a_deadline_before_the_colony_leaves_no_pheromone():
 
 def test_the_initial_pheromone_stops_between_blocks(monkeypatch):
     from ehaco_ros.core import colony
-    from ehaco_ros.core.prepared import PreparedGrid
+    from ehaco_ros.core.prepared import PHEROMONE, PreparedGrid
+    from ehaco_ros.core.workspace import Workspace
 
     monkeypatch.setattr(colony, "_TAU_BLOCK", 64)
     grid = PreparedGrid(np.ones((30, 30), dtype=bool), False)
+    ws = Workspace(grid.free_p)
     calls = []
 
     def stop_after_three() -> str | None:
         calls.append(1)
         return "time_budget" if len(calls) >= 3 else None
 
-    assert colony._initial_tau(grid, 1.0, None, stop_after_three) is None
+    assert colony._initial_tau(grid, ws, 1.0, None, stop_after_three) is None
     assert len(calls) == 3  # one check between two blocks, none before the first
-    whole = colony._initial_tau(grid, 2.0, None, lambda: None)
-    assert np.array_equal(whole, grid.free_p * 2.0)  # the blocks make up the whole field
+    part, holds = ws._arrays[PHEROMONE]
+    assert holds is None, "kept, written in part: what it holds is not known"
+    whole = colony._initial_tau(grid, ws, 2.0, None, lambda: None)
+    assert whole is part and np.array_equal(whole, grid.free_p * 2.0), "the blocks make it up"
 
 
 def test_unreachable_goal_fails_fast():
@@ -487,21 +521,26 @@ def test_prepared_working_arrays_include_the_pheromone_and_a_geodesic_plans_fiel
     from ehaco_ros.core.colony import prepare_working_arrays
     from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES
     from ehaco_ros.core.prepared import PHEROMONE, PreparedGrid
+    from ehaco_ros.core.workspace import Workspace
 
     free = np.ones((30, 30), dtype=bool)
     plain, geo = PreparedGrid(free), PreparedGrid(free)
-    prepare_working_arrays(plain, ColonyParams(seed=1, iterations=2))
-    assert set(plain.workspace._arrays) == {PHEROMONE}, "eq (8) with the Euclidean d reads no field"
+    plain_ws, ws = Workspace(plain.free_p), Workspace(geo.free_p)
+    prepare_working_arrays(plain_ws, ColonyParams(seed=1, iterations=2))
+    assert set(plain_ws._arrays) == {PHEROMONE}, "eq (8) with the Euclidean d reads no field"
     params = ColonyParams.geodesic(seed=1, iterations=2)
-    prepare_working_arrays(geo, params)
-    assert set(geo.workspace._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
-    tau, holds = geo.workspace._arrays[PHEROMONE]
+    prepare_working_arrays(ws, params)
+    assert set(ws._arrays) == {PHEROMONE, FIELD_SCRATCH, FIELD_VALUES}
+    tau, holds = ws._arrays[PHEROMONE]
     assert holds == params.tau0 and np.array_equal(tau, geo.free_p * params.tau0), "Step 1"
-    scratch, clean = geo.workspace._arrays[FIELD_SCRATCH]
+    scratch, clean = ws._arrays[FIELD_SCRATCH]
     assert clean == np.inf and np.all(scratch == np.inf), "as a band search leaves it"
-    r = plan(geo, (0, 0), (29, 29), params)
+    values = ws._arrays[FIELD_VALUES][0]
+    r = plan(geo, (0, 0), (29, 29), params, workspace=ws)
     assert r.success and not np.shares_memory(r.pheromone, tau), "the result's own field"
-    assert geo.workspace._arrays[PHEROMONE][0] is tau, "given back for the next plan"
+    assert ws._arrays[PHEROMONE][0] is tau, "given back for the next plan"
+    assert FIELD_VALUES not in ws._arrays and geo.fields.entries, "the field took its values"
+    assert next(iter(geo.fields.entries.values()))[0] is values
     again = plan(PreparedGrid(free), (0, 0), (29, 29), params)
     assert np.array_equal(again.path, r.path) and np.array_equal(again.pheromone, r.pheromone)
 
@@ -533,6 +572,7 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
     included, also when the stamps restart (int32 overflow) inside the plan."""
     from ehaco_ros.core.jit import INT32_MAX
     from ehaco_ros.core.prepared import PreparedGrid
+    from ehaco_ros.core.workspace import Workspace
 
     rng = np.random.default_rng(2)
     free = rng.random((40, 40)) > 0.25
@@ -540,11 +580,12 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
     if not reachable(free, (0, 0))[39, 39] or not reachable(free, (0, 0))[0, 39]:
         pytest.skip("draw not connected")
     used = PreparedGrid(free, params.allow_corner_cutting)
+    ws = Workspace(used.free_p)
     for start, goal in (((0, 0), (39, 39)), ((39, 0), (0, 39)), ((0, 0), (39, 39))):
         fresh = plan(PreparedGrid(free, params.allow_corner_cutting), start, goal, params)
-        got = plan(used, start, goal, params)
+        got = plan(used, start, goal, params, workspace=ws)
         _same_run(got, fresh)
-        spare = used.workspace._spare[1]
+        spare = ws._spare[1]
         assert not spare.delta.any() and not spare.moves.any(), "a settled plan leaves zeros"
         # the slots' lists count the cells whose stamps the plan raised to its floor
         reached = np.logical_or.reduce(
@@ -554,10 +595,8 @@ def test_a_plan_on_used_working_arrays_runs_as_on_fresh_ones(params):
     for base in spare.bases:  # the next ant claims past the int32 range: a restart
         base[0] = INT32_MAX - 50
     fresh = plan(PreparedGrid(free, params.allow_corner_cutting), (0, 39), (39, 0), params)
-    _same_run(plan(used, (0, 39), (39, 0), params), fresh)
-    assert used.workspace._spare[1].bases[0][0] < 2**20, (
-        "the stamps restarted (the first walker walks)"
-    )
+    _same_run(plan(used, (0, 39), (39, 0), params, workspace=ws), fresh)
+    assert ws._spare[1].bases[0][0] < 2**20, "the stamps restarted (the first walker walks)"
 
 
 def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
@@ -567,6 +606,7 @@ def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
     algorithm, runs bit for bit as on a freshly prepared grid; the result's field is its
     own and built only when read."""
     from ehaco_ros.core.prepared import PHEROMONE, PreparedGrid
+    from ehaco_ros.core.workspace import Workspace
 
     rng = np.random.default_rng(5)
     free = rng.random((30, 30)) > 0.2
@@ -574,6 +614,7 @@ def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
     if not reachable(free, (0, 0))[29, 29]:
         pytest.skip("draw not connected")
     used = PreparedGrid(free)
+    ws = Workspace(used.free_p)
     geo = ColonyParams.geodesic(seed=2, iterations=3)
     runs = [
         (geo, None),
@@ -587,10 +628,10 @@ def test_the_pheromone_goes_back_reset_and_each_plan_runs_as_on_a_fresh_grid():
     for params, warm in runs:
         init = last.pheromone if warm else None
         fresh = plan(PreparedGrid(free), (0, 0), (29, 29), params, initial_pheromone=init)
-        got = plan(used, (0, 0), (29, 29), params, initial_pheromone=init)
+        got = plan(used, (0, 0), (29, 29), params, initial_pheromone=init, workspace=ws)
         assert got.pheromone_field.size == free.size
         _same_run(got, fresh)
-        kept = used.workspace._arrays.get(PHEROMONE)
+        kept = ws._arrays.get(PHEROMONE)
         if warm is None and params.algorithm != "aco-pdg":
             tau, holds = kept
             assert holds == params.tau0 and np.array_equal(tau, used.free_p * params.tau0)

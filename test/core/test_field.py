@@ -21,6 +21,7 @@ from ehaco_ros.core import field as F
 from ehaco_ros.core.field import Field, geodesic_distances, geodesic_fill, geodesic_sweep
 from ehaco_ros.core.moves import STEP, offsets
 from ehaco_ros.core.prepared import PreparedGrid
+from ehaco_ros.core.workspace import Workspace
 
 
 @pytest.fixture
@@ -236,16 +237,17 @@ def test_band_fields_leave_their_scratch_clean_for_the_next_one(band_everywhere)
     free = rng.random((60, 70)) > 0.3
     cells = np.argwhere(free)
     grid = PreparedGrid(free)
+    ws = Workspace(grid.free_p)
     for i in range(8):
         goal, start = (tuple(cells[j]) for j in rng.choice(len(cells), 2, replace=False))
         if i == 3:
-            grid.field(grid.index(goal))  # the exact fill: the scratch is left dirty
-            assert grid.workspace._arrays[F.FIELD_SCRATCH][1] is None
+            grid.field(grid.index(goal), workspace=ws)  # the exact fill: the scratch is left dirty
+            assert ws._arrays[F.FIELD_SCRATCH][1] is None
             grid.fields.entries.clear()
-        got = grid.field(grid.index(goal), None, grid.index(start))
+        got = grid.field(grid.index(goal), None, grid.index(start), workspace=ws)
         want = PreparedGrid(free).field(PreparedGrid(free).index(goal), None, grid.index(start))
         assert np.array_equal(got.values, want.values)
-        scratch, holds = grid.workspace._arrays[F.FIELD_SCRATCH]
+        scratch, holds = ws._arrays[F.FIELD_SCRATCH]
         assert holds == np.inf and np.all(scratch == np.inf)
         grid.fields.entries.clear()  # every field computed
 

@@ -127,31 +127,31 @@ def test_a_raised_stop_ends_the_field_while_it_is_being_initialised():
 
 def test_fields_take_the_arrays_written_ahead_and_keep_their_scratch():
     from ehaco_ros.core.field import FIELD_SCRATCH, FIELD_VALUES
+    from ehaco_ros.core.workspace import Workspace
 
     free = np.ones((40, 50), dtype=bool)
     free[5:35, 25] = False
     fresh = PreparedGrid(free)
     grid = PreparedGrid(free)
-    grid.workspace.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
-    scratch, values = (
-        grid.workspace._arrays[FIELD_SCRATCH][0],
-        grid.workspace._arrays[FIELD_VALUES][0],
-    )
+    ws = Workspace(grid.free_p)
+    ws.prepare_arrays({FIELD_SCRATCH: np.float64, FIELD_VALUES: np.float32})
+    scratch, values = ws._arrays[FIELD_SCRATCH][0], ws._arrays[FIELD_VALUES][0]
     for i, goal in enumerate(((0, 0), (39, 49), (20, 10))):
-        a = grid.geodesic_field(grid.index(goal))
+        a = grid.geodesic_field(grid.index(goal), workspace=ws)
         b = fresh.geodesic_field(fresh.index(goal))
         assert np.array_equal(a, b), "the same field as into new arrays"
         assert (a is values) == (i == 0), "the first field's values: the array written ahead"
-    assert grid.workspace._arrays[FIELD_SCRATCH][0] is scratch, "the scratch serves every field"
-    assert FIELD_VALUES not in grid.workspace._arrays, (
-        "values are taken once (the cache holds them)"
-    )
+    assert ws._arrays[FIELD_SCRATCH][0] is scratch, "the scratch serves every field"
+    assert FIELD_VALUES not in ws._arrays, "values are taken once (the cache holds them)"
     # a stopped field (one stop check per 65536 cells) leaves its values array unused
     big = PreparedGrid(np.ones((600, 600), dtype=bool))
-    big.workspace.prepare_arrays({FIELD_VALUES: np.float32})
-    left = big.workspace._arrays[FIELD_VALUES][0]
-    assert big.geodesic_field(big.index((1, 1)), np.ones(1, dtype=np.uint8)) is None
+    big_ws = Workspace(big.free_p)
+    big_ws.prepare_arrays({FIELD_VALUES: np.float32})
+    left = big_ws._arrays[FIELD_VALUES][0]
     assert (
-        big.workspace._arrays[FIELD_VALUES][0] is left
-        and big.geodesic_field(big.index((1, 1))) is left
+        big.geodesic_field(big.index((1, 1)), np.ones(1, dtype=np.uint8), None, 0.0, big_ws) is None
+    )
+    assert (
+        big_ws._arrays[FIELD_VALUES][0] is left
+        and big.geodesic_field(big.index((1, 1)), workspace=big_ws) is left
     )

@@ -135,9 +135,9 @@ class Field(NamedTuple):
 
 
 class ArrayStore(Protocol):
-    """Where a field's per-cell arrays come from and go back to (a `PreparedGrid`), with
-    what each holds (`holds`: +inf on every cell for a scratch that a band search left
-    clean, None if not known)."""
+    """Where a field's per-cell arrays come from and go back to (the planner's
+    `workspace.Workspace`), with what each holds (`holds`: +inf on every cell for a
+    scratch that a band search left clean, None if not known)."""
 
     def take_array(self, name: str, dtype: type) -> np.ndarray:
         """The array kept under `name`, once, or a new one (contents undefined).
@@ -258,7 +258,7 @@ class FieldCache:
         start : int or None
             Padded flat index of the start, for a band field on a large grid; None = exact.
         arrays : ArrayStore
-            Lends the float64 scratch and the float32 values (`PreparedGrid`).
+            Lends the float64 scratch and the float32 values (a `Workspace`).
 
         Returns
         -------

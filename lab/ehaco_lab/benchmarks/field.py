@@ -476,19 +476,20 @@ def med(rows: list[dict], key: str) -> float:
     return statistics.median(vals) if vals else math.nan
 
 
-def margins(prepared, start, goal, opt: float, seeds: int) -> None:
+def margins(prepared, workspace, start, goal, opt: float, seeds: int) -> None:
     """--margins: band fields for several (slack, margin) pairs against the exact field,
     each for `seeds` colonies of 10 iterations without a time budget (the prepared
-    grid's cache holding that field): the share of cells the search closed, its CPU
-    seconds, the first iteration's best cost and the final cost / optimum, and whether
-    the colony's ant steps equal those on the exact field (the same walks)."""
+    grid's cache holding that field; the plans and fields in the pipeline's
+    `workspace`): the share of cells the search closed, its CPU seconds, the first
+    iteration's best cost and the final cost / optimum, and whether the colony's ant
+    steps equal those on the exact field (the same walks)."""
     from ehaco_ros.core import ColonyParams, plan
     from ehaco_ros.core.field import geodesic_band
 
     g, s = prepared.index(goal), prepared.index(start)
     kg = prepared.weighted(2.0)
     prepared.fields.entries.clear()
-    exact = prepared.field(g, None, None, 2.0).values
+    exact = prepared.field(g, None, None, 2.0, workspace).values
     reachable = int(np.isfinite(exact).sum())
     variants = {"exact": (exact, 1.0, 0.0)}
     for slack, margin in ((0.0, 0.0), (0.0, 8.0), (0.0, 16.0), (0.0, 32.0), (0.005, 16.0)):
@@ -511,7 +512,7 @@ def margins(prepared, start, goal, opt: float, seeds: int) -> None:
         firsts, finals, steps = [], [], []
         for seed in range(1, seeds + 1):
             p = ColonyParams.geodesic(cost_weight=2.0, time_budget=0.0, iterations=10, seed=seed)
-            r = plan(prepared, start, goal, p)
+            r = plan(prepared, start, goal, p, workspace=workspace)
             firsts.append(round(float(r.history[0]) / opt, 4))
             finals.append(round(r.cost / opt, 4))
             steps.append(r.ant_steps)
@@ -543,7 +544,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     prep_s = time.perf_counter() - t
     key, _raw, free = pipeline.masks(opts)
     key, cost = pipeline._with_cost(key, opts)
-    prepared = pipeline.prepared(key, free, False, cost)
+    prepared, workspace = pipeline.prepared(key, free, False, cost)
     gi, si = prepared.index(goal), prepared.index(start)
     print(
         f"\n== {name} {side} x {side} ({side * side / 1e6:.0f} M cells, "
@@ -565,7 +566,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
     )
 
     if args.margins:
-        margins(prepared, start, goal, opt, args.seeds)
+        margins(prepared, workspace, start, goal, opt, args.seeds)
     if args.plans_only:
         plans = plan_rows(pipeline, prepared, start, goal, {"default": None}, opt, oct_d, args)
         return {"map": name, "ref": ref_s, **plans}
@@ -573,7 +574,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
 
     def exact_now() -> object:
         prepared.fields.entries.clear()
-        return prepared.field(gi, None, None, 2.0)
+        return prepared.field(gi, None, None, 2.0, workspace)
 
     def for_start(share: float | None) -> Callable[[], object]:
         """A plan's field for the start: the band search giving up at `share` of the
@@ -584,7 +585,7 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
             kept = F.BAND_MAX_CLOSED_SHARE
             F.BAND_MAX_CLOSED_SHARE = kept if share is None else share
             try:
-                return prepared.field(gi, None, si, 2.0)
+                return prepared.field(gi, None, si, 2.0, workspace)
             finally:
                 F.BAND_MAX_CLOSED_SHARE = kept
 
@@ -621,10 +622,10 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
         f = None
         prepared.fields.entries.clear()
 
-    def head_plan_field(self, g, stop=None, s=None, w=0.0):
+    def head_plan_field(self, g, stop=None, s=None, w=0.0, _workspace=None):
         return head_field(self, g, s, w, legacy, stop)
 
-    def coarse_plan_field(self, g, stop=None, s=None, w=0.0):
+    def coarse_plan_field(self, g, stop=None, s=None, w=0.0, _workspace=None):
         return coarse_field(self, goal, w)
 
     plans = {"HEAD bounded": head_plan_field, "default": None}
