@@ -219,3 +219,36 @@ def test_the_pipeline_keeps_a_workspace_beside_each_prepared_grid_and_plans_in_i
     assert escape.result.success and "escape" in escape.mask_key
     other = pipe._prepared[(*escape.mask_key, GEO.allow_corner_cutting)]
     assert other[0] is not grid and other[1] is not ws and other[1].serves(other[0].free_p)
+
+
+@pytest.mark.parametrize("given", [True, False])
+def test_one_deadline_reaches_the_colony_of_every_target_unchanged(monkeypatch, given):
+    """One time budget: the caller's deadline (the scheduler's), or without one the
+    pipeline's, computed once after the per-map work, is the deadline of every colony
+    run of the goal tolerance's search; nothing below recomputes it."""
+    from ehaco_ros.core import colony
+    from ehaco_ros.core.stops import budget_deadline
+    from ehaco_ros.pipeline import planning
+
+    computed, got = [], []
+
+    def counted(budget: float, t0: float) -> float:
+        computed.append(budget_deadline(budget, t0))
+        return computed[-1]
+
+    def spy(*args, **kw):
+        got.append(kw["deadline"])
+        return colony.plan(*args, **kw)
+
+    monkeypatch.setattr(planning, "budget_deadline", counted)
+    monkeypatch.setattr(colony, "budget_deadline", counted)
+    monkeypatch.setattr(planning, "plan", spy)
+    pipe = Pipeline(pockets_map())
+    params = GEO.replace(time_budget=30.0)
+    deadline = time.perf_counter() + 20.0 if given else None
+    # a goal in the pocket: its first targets are unreachable, one colony run each
+    planned = pipe.plan_cells((36, 3), (31, 31), params, MaskOptions(), 4.0, deadline=deadline)
+    assert planned.result.success and len(got) >= 2, got
+    assert len(computed) == (0 if given else 1), "computed once, by the call that has none"
+    want = deadline if given else computed[0]
+    assert got == [want] * len(got)
