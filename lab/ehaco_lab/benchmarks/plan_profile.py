@@ -105,9 +105,9 @@ def install(stages: Stages) -> None:
     table = (
         (planning.Pipeline, "plan_world", "whole plan (plan_world)"),
         (planning.Pipeline, "_planned", "  masks, cost, table lookup (_planned)"),
-        (planning.Pipeline, "prepared", "  prepared grid lookup"),
+        (planning.Pipeline, "prepared", "  prepared grid, workspace lookup"),
         (planning, "plan", "  colony.plan"),
-        (colony, "_grid_for", "    grid check (_grid_for)"),
+        (colony, "_grid_for", "    grid, workspace (_grid_for)"),
         (colony, "check_endpoints", "    check_endpoints"),
         (colony, "_initial_field", "    warm start (_initial_field)"),
         (variants, "rules_for", "    rules_for"),
