@@ -18,7 +18,13 @@ from hypothesis import strategies as st
 from ehaco_lab.oracle import distances_from, optimal_cost
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core import field as F
-from ehaco_ros.core.field import Field, geodesic_distances, geodesic_fill, geodesic_sweep
+from ehaco_ros.core.field import (
+    Field,
+    geodesic_band,
+    geodesic_distances,
+    geodesic_fill,
+    geodesic_sweep,
+)
 from ehaco_ros.core.moves import STEP, offsets
 from ehaco_ros.core.prepared import PreparedGrid
 
@@ -29,6 +35,7 @@ def band_everywhere(monkeypatch: pytest.MonkeyPatch) -> None:
     band search never gives up for the sweeps."""
     monkeypatch.setattr(F, "BOUNDED_FIELD_CELLS", 0)
     monkeypatch.setattr(F, "BAND_MAX_CLOSED_SHARE", 8.0)
+    monkeypatch.setattr(F, "BAND_MAX_RISE", math.inf)
 
 
 @pytest.fixture
@@ -434,3 +441,84 @@ def test_a_maze_whose_sweeps_do_not_settle_is_filled_as_far_as_the_bands_bound(
     assert nearer.values is f.values and grid.fields.computations == 1
     further = grid.field(g, None, grid.index((15, 38)))
     assert further.values is not f.values and grid.fields.computations == 2
+
+
+def comb_map(h: int = 400, w: int = 401) -> np.ndarray:
+    """`winding_map` larger: corridors 3 cells wide joined at alternate ends."""
+    free = np.ones((h, w), dtype=bool)
+    for k, c in enumerate(range(4, w - 1, 4)):
+        free[:, c] = False
+        free[h - 2 if k % 2 == 0 else 1, c] = True
+    return free
+
+
+def scattered_map(side: int = 600, seed: int = 7) -> np.ndarray:
+    """Free, with side^2 / 2000 random 3..14-cell rectangles; the corners kept free."""
+    rng = np.random.default_rng(seed)
+    free = np.ones((side, side), dtype=bool)
+    for _ in range(side * side // 2000):
+        r, c = rng.integers(0, side, 2)
+        h, w = rng.integers(3, 15, 2)
+        free[r : r + h, c : c + w] = False
+    free[:10, :10] = free[-10:, -10:] = True
+    return free
+
+
+def inflation_cost(free: np.ndarray) -> np.ndarray:
+    """A traversal cost that falls off with the distance from the obstacles."""
+    from scipy import ndimage
+
+    d = ndimage.distance_transform_edt(free)
+    return np.clip(99 * np.exp(-(d - 1) / 3), 0, 99).astype(np.uint8)
+
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_a_band_search_whose_paths_wind_gives_up_and_one_around_obstacles_does_not(weighted):
+    """The rise test (`geodesic_band`'s max_rise): on a comb, whose way winds down and up
+    every corridor, the bucket rises far faster than sqrt(closed) and the search gives up
+    once it has closed rise_from cells; around scattered obstacles it completes with the
+    same field as without the test, after closing more than rise_from cells."""
+    stop = np.zeros(1, np.uint8)
+    for free, start, goal, winds in (
+        (comb_map(), (0, 400), (0, 0), True),
+        (scattered_map(), (0, 0), (599, 300), False),
+    ):
+        grid = PreparedGrid(free, False, inflation_cost(free) if weighted else None)
+        kg, n = grid.weighted(2.0 if weighted else 0.0), grid.cells
+        s, g = grid.index(start), grid.index(goal)
+        free_run = np.empty(n, np.float32)
+        untested = geodesic_band(
+            np.empty(n), free_run, kg, g, s, stop, 0.0, 16.0, n, False, math.inf, 1 << 16
+        )
+        assert untested[0] and untested[3] > 1 << 16, "the test is made"
+        out = np.empty(n, np.float32)
+        tested = geodesic_band(np.empty(n), out, kg, g, s, stop, 0.0, 16.0, n, False, 0.5, 1 << 16)
+        if winds:
+            assert tested == (False, math.inf, False, -1), "given up: the paths wind"
+        else:
+            assert tested == untested and np.array_equal(out, free_run)
+
+
+def test_a_band_whose_paths_wind_gives_up_for_the_sweeps_and_the_fill(
+    monkeypatch: pytest.MonkeyPatch,
+):
+    """Through the field's choice, the band never giving up for its closed share: the comb's
+    band gives up for winding and its field is computed otherwise (swept or filled: here
+    exact, the start being the farthest cell); the scattered map keeps its band field."""
+    monkeypatch.setattr(F, "BOUNDED_FIELD_CELLS", 0)
+    monkeypatch.setattr(F, "BAND_MAX_CLOSED_SHARE", 8.0)
+    monkeypatch.setattr(F, "BAND_RISE_FROM", 1 << 16)
+    free = comb_map()
+    grid = PreparedGrid(free)
+    g, s = grid.index((0, 0)), grid.index((0, 400))
+    f = grid.field(g, None, s)
+    exact = PreparedGrid(free).field(g).values
+    assert f.exact and np.array_equal(f.values, exact)
+    (entry,) = grid.fields.entries.values()
+    assert entry[1] != s and entry[4] == -1, "not a band field: the band gave up"
+    free = scattered_map()
+    grid = PreparedGrid(free, False, inflation_cost(free))
+    s = grid.index((0, 0))
+    f = grid.field(grid.index((599, 300)), None, s, 2.0)
+    (entry,) = grid.fields.entries.values()
+    assert entry[1] == s and entry[4] > 1 << 16, "a band field, whose search made the test"

@@ -66,6 +66,17 @@ BAND_MARGIN = 16.0
 # 2-4 passes (benchmarks/field.py: the band closes 5 % of the open map, 53 % of the wall
 # map, where the sweep takes a third of the band's time).
 BAND_MAX_CLOSED_SHARE = 0.1
+# ... and sooner where the paths wind (`geodesic_band`'s max_rise): once it has closed
+# BAND_RISE_FROM cells, when its bucket has risen above the octile distance by more than
+# BAND_MAX_RISE x sqrt(cells closed). On 16 M-cell maps with start and goal in opposite
+# corners (benchmarks/field.py) the rise per sqrt(closed) was 0.14 on the open map, 0.20
+# on the wall map, 0.56 on the open-plan one and 0.73-2.1 on rooms, walls with gaps and
+# the maze, all but the open map beyond the closed share above (46-92 % of the cells);
+# on the 4 M-cell obstacle maps of benchmarks/obstacles.py (50 pairs > 3 m apart) at
+# most 0.31 once 2^18 cells were closed. The maze's band then gives up after 0.03 s
+# instead of 0.15-0.22 s.
+BAND_MAX_RISE = 0.5
+BAND_RISE_FROM = 1 << 18
 # Row sweeps after which `geodesic_sweep` gives up and the field is filled exactly
 # (`geodesic_fill`), as many as this many passes over the grid's rows
 SWEEP_MAX_PASSES = 6
@@ -111,7 +122,9 @@ def warm() -> float:
         dist = np.empty(n)
         geodesic_fill(dist, g, 6, stop, -1, 1.0, 0.0)
         bounded_values(dist, out, g, 6, 1.0)
-        geodesic_band(np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n, False)
+        geodesic_band(
+            np.empty(n), out, g, 6, 18, stop, BAND_SLACK, BAND_MARGIN, n, False, BAND_MAX_RISE, 1
+        )
         geodesic_sweep(np.empty(n), g, 6, stop, n, SWEEP_MIN_REACHED_SHARE, 1)
     heuristic_field(n, wp, 6, True)
     _warm.set()
@@ -210,7 +223,9 @@ class FieldCache:
     `exact_at_start` True. A cached band field serves a later start only if that
     start's band lies within it (a robot moving along its path); otherwise the field
     is computed again for the new start. A band search that would close more than
-    BAND_MAX_CLOSED_SHARE of the cells stops, and the exact field is swept instead
+    BAND_MAX_CLOSED_SHARE of the cells, or whose paths wind (once it has closed
+    BAND_RISE_FROM cells, its bucket rose above the octile distance by more than
+    BAND_MAX_RISE x sqrt(cells closed)), stops, and the exact field is swept instead
     (`geodesic_sweep`; the same values as `geodesic_fill`), unless the sweeps
     would not settle soon (their first pass each way reached less than
     SWEEP_MIN_REACHED_SHARE of the cells with a legal move, also on the first
@@ -316,7 +331,18 @@ def _band_or_sweep(
     n = grid.lmask.shape[0]
     most = int(BAND_MAX_CLOSED_SHARE * n)
     complete, limit, exact, closed = geodesic_band(
-        dist, values, grid, goal, start, flag, BAND_SLACK, BAND_MARGIN, most, clean
+        dist,
+        values,
+        grid,
+        goal,
+        start,
+        flag,
+        BAND_SLACK,
+        BAND_MARGIN,
+        most,
+        clean,
+        BAND_MAX_RISE,
+        BAND_RISE_FROM,
     )
     if closed < 0:  # gave up
         rows = n // grid.wp

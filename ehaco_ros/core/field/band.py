@@ -42,6 +42,8 @@ def geodesic_band(
     margin: float,
     max_closed: int,
     clean: bool,
+    max_rise: float = np.inf,
+    rise_from: int = 0,
 ) -> tuple:
     """The exact cost to `source` (the goal) on every cell that a path from `target` (the
     start) costing at most (1 + slack) x the optimum + margin can enter, and an
@@ -76,7 +78,15 @@ def geodesic_band(
     value that the search closed. Once more than `max_closed` cells are closed the search
     gives up: (False, inf, False, -1), `out` not written (a caller that can compute the
     field otherwise does it then: `geodesic_sweep` costs less than closing a large share
-    of a grid). Only a completed search leaves `dist` +inf on every cell.
+    of a grid). It gives up as well where the paths wind: once it has closed `rise_from`
+    cells or more, when its bucket has risen above the first (the octile distance
+    between source and target) by more than `max_rise` x sqrt(cells closed), checked
+    every 65536 closed cells. A search around a few obstacles widens as it rises; one
+    whose paths wind rises like the radius of a ball around the source (benchmarks/
+    field.py's maze, rooms and walls with gaps, start and goal in opposite corners: a
+    rise of 0.7-2.5 x sqrt(closed), where the search would close 69-92 % of the cells;
+    its open map 0.14 x, 4 M-cell obstacle maps at most 0.31 x once 2^18 cells are
+    closed). Only a completed search leaves `dist` +inf on every cell.
 
     Parameters
     ----------
@@ -100,6 +110,11 @@ def geodesic_band(
         The most cells the search may close before it gives up.
     clean : bool
         Whether `dist` is +inf on every cell already (no fill needed).
+    max_rise : float, optional
+        The most the bucket may rise above the first per sqrt(cells closed), in cells of
+        length; default inf (no such test).
+    rise_from : int, optional
+        Cells closed before that test is made (default 0).
 
     Returns
     -------
@@ -126,6 +141,7 @@ def geodesic_band(
     size = np.zeros(nr, dtype=np.int64)
     dist[source] = 0.0
     bucket = int(_octile(source // wp - tr, source % wp - tc))
+    first = bucket
     ring[bucket & ring_mask][0] = source
     size[bucket & ring_mask] = 1
     pending = 1
@@ -156,8 +172,11 @@ def geodesic_band(
             if done > shut.shape[0]:
                 shut = grow(shut, done)
             shut[done - 1] = u
-            if (done & 65535) == 0 and stop[0] != 0:
-                return False, np.inf, False, 0
+            if (done & 65535) == 0:
+                if stop[0] != 0:
+                    return False, np.inf, False, 0
+                if done >= rise_from and bucket - first > max_rise * math.sqrt(done):
+                    return False, np.inf, False, -1  # the paths wind
             ru = int(u * inv_wp)  # u // wp without a division (exact after the fix-up)
             cu_ = u - ru * wp
             if cu_ < 0:

@@ -342,10 +342,11 @@ def kernel_table(rows: dict, cells: int) -> None:
 def _alt_band(m: Map, k: int):
     """`geodesic_band`'s signature over the lab kernel with k landmarks (giving up, as
     `geodesic_band` does, once it has closed more than max_closed cells: here after the
-    search, whose scratch is left +inf either way)."""
+    search, whose scratch is left +inf either way; without its test of the rise, whose
+    arguments it takes and ignores)."""
     from ehaco_lab.benchmarks.band_kernels import band_variant
 
-    def band(dist, out, grid, source, target, stop, slack, margin, max_closed, clean):
+    def band(dist, out, grid, source, target, stop, slack, margin, max_closed, clean, *_rise):
         if not clean:
             dist[:] = np.inf
         lm = m.landmarks(k)

@@ -34,7 +34,9 @@ calling thread in brackets, which other processes' load skews less):
    (`field.geodesic_band`), `sweep` the same with the band giving up at once
    (`field.geodesic_sweep`, exact everywhere), `default` what a plan on a map of > 4 M
    cells computes: the band, given up for the sweeps once it has closed
-   `field.BAND_MAX_CLOSED_SHARE` of the cells; `coarse 2x` is option (c), a prototype only in
+   `field.BAND_MAX_CLOSED_SHARE` of the cells or once its paths wind (its bucket risen
+   `field.BAND_MAX_RISE` x sqrt(cells closed) above the octile distance, from
+   `field.BAND_RISE_FROM` cells closed on); `coarse 2x` is option (c), a prototype only in
    this script: an exact field on a 2 x 2 downsampled grid (a block is free if any of
    its cells is, costs the minimum of its free cells, corner cutting allowed, one move
    per block crossed) repeated over each block, admissible and consistent. Printed: the
@@ -53,7 +55,11 @@ calling thread in brackets, which other processes' load skews less):
    (the node smooths every path it publishes, in the planning thread); per plan, the
    seconds (wall and CPU) of each field kernel it called, in order (the band search: the
    cells it closed or that it gave up; the sweeps: settled or gave up; the exact fill),
-   and the rest of the plan (the colony and its result).
+   and the rest of the plan (the colony and its result) with the ants' steps (forward
+   and back, all ants) and the ants lost.
+
+With `--no-reference` (only with `--plans-only`), no scipy reference: no optimum and no
+optimal length (cost / optimum printed as nan), a few seconds per map instead of 30-60.
 
 With `--margins`, first: band fields for (slack, margin) = (0, 0), (0, 8), (0, 16),
 (0, 32), (0.005, 16) next to the exact field, the share of cells each search closed, and
@@ -462,6 +468,8 @@ def one_plan(pipeline, prepared, start, goal, seed: int, field_fn, opts) -> dict
         smooth=math.inf,
         smooth_s=math.nan,
         stages=stages,
+        steps=r.ant_steps if r else 0,
+        lost=r.lost_ants if r else 0,
     )
     if r is not None and r.success:
         t = time.perf_counter()
@@ -550,19 +558,23 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
         f"{free.mean():.1%} free after inflation); start {start}, goal {goal}; "
         f"per-map preparation {prep_s:.2f} s (on the node's map worker)"
     )
-    exact, build_s, calls = scipy_reference(free, cost, goal, args.ref_repeats)
-    ref_s = statistics.median(calls)
-    opt = float(exact[start])
     oct_d = octile(start, goal)
-    best_len = descent_length(exact, free, cost, start, goal)
-    exact32 = exact.astype(np.float32)
-    del exact
-    print(
-        f"   reference: scipy dijkstra {ref_s:.2f} s per call (median of {len(calls)}; "
-        f"graph build {build_s:.1f} s); optimum {opt:.2f} = {opt / oct_d:.3f} x the "
-        f"octile distance {oct_d:.1f}; an optimal path's length = "
-        f"{best_len / oct_d:.3f} x octile"
-    )
+    if args.no_reference:
+        ref_s = opt = math.nan
+        print("   reference: none (--no-reference)")
+    else:
+        exact, build_s, calls = scipy_reference(free, cost, goal, args.ref_repeats)
+        ref_s = statistics.median(calls)
+        opt = float(exact[start])
+        best_len = descent_length(exact, free, cost, start, goal)
+        exact32 = exact.astype(np.float32)
+        del exact
+        print(
+            f"   reference: scipy dijkstra {ref_s:.2f} s per call (median of {len(calls)}; "
+            f"graph build {build_s:.1f} s); optimum {opt:.2f} = {opt / oct_d:.3f} x the "
+            f"octile distance {oct_d:.1f}; an optimal path's length = "
+            f"{best_len / oct_d:.3f} x octile"
+        )
 
     if args.margins:
         margins(prepared, start, goal, opt, args.seeds)
@@ -577,16 +589,18 @@ def bench_map(name: str, side: int, args: argparse.Namespace) -> dict:
 
     def for_start(share: float | None) -> Callable[[], object]:
         """A plan's field for the start: the band search giving up at `share` of the
-        cells (None: the shipped BAND_MAX_CLOSED_SHARE)."""
+        cells (None: the shipped BAND_MAX_CLOSED_SHARE and rise test; otherwise no rise
+        test)."""
 
         def run() -> object:
             prepared.fields.entries.clear()
-            kept = F.BAND_MAX_CLOSED_SHARE
-            F.BAND_MAX_CLOSED_SHARE = kept if share is None else share
+            kept = F.BAND_MAX_CLOSED_SHARE, F.BAND_MAX_RISE
+            if share is not None:
+                F.BAND_MAX_CLOSED_SHARE, F.BAND_MAX_RISE = share, math.inf
             try:
                 return prepared.field(gi, None, si, 2.0)
             finally:
-                F.BAND_MAX_CLOSED_SHARE = kept
+                F.BAND_MAX_CLOSED_SHARE, F.BAND_MAX_RISE = kept
 
         return run
 
@@ -660,7 +674,10 @@ def plan_rows(pipeline, prepared, start, goal, plans: dict, opt: float, oct_d: f
                     for name, sec, cpu, ended in r["stages"]
                 ]
                 rest = r["took"] - sum(stage[1] for stage in r["stages"])
-                print(f"      seed {s}: {', then '.join(parts)}; the rest {rest:.3f} s")
+                print(
+                    f"      seed {s}: {', then '.join(parts)}; the rest {rest:.3f} s (ants' "
+                    f"steps {r['steps']}, lost {r['lost']})"
+                )
         print(
             f"      request -> first path {[round(r['first'], 3) for r in rows]} s, "
             f"-> outcome {[round(r['took'], 3) for r in rows]} s (median {took:.3f}; "
@@ -691,6 +708,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="runs per field timing")
     ap.add_argument("--seeds", type=int, default=3, help="plans per field variant")
     ap.add_argument("--ref-repeats", type=int, default=1, help="scipy dijkstra calls")
+    ap.add_argument(
+        "--no-reference", action="store_true", help="no scipy reference (with --plans-only)"
+    )
     ap.add_argument("--no-coarse", action="store_true", help="skip option (c)")
     ap.add_argument(
         "--start", type=int, nargs=2, default=[5, 5], metavar=("ROW", "COL"), help="start cell"
@@ -699,6 +719,8 @@ def main(argv: list[str] | None = None) -> int:
         "--margins", action="store_true", help="also compare band margins (colonies, no budget)"
     )
     args = ap.parse_args(argv)
+    if args.no_reference and not args.plans_only:
+        ap.error("--no-reference needs --plans-only (the fields are checked against scipy)")
 
     import numba
     import scipy
