@@ -44,7 +44,12 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
   process with an empty cache, every specialisation it compiles (numba's documented
   event API, "numba:compile" events) with its own CPU seconds (its compile less the
   callees compiled inside it) and its total, largest first. Not among the default
-  parts.
+  parts. With `--against ROOT` (a folder holding another version's `ehaco_ros`
+  package, e.g. `git worktree add` or `git archive` of another commit), the same
+  child runs for this checkout and for ROOT in turns, `--repeats` times each, back to
+  back, and the mean own CPU seconds per kernel of both are printed side by side (an
+  A/B of a compile-time change: the whole process's CPU varies by several seconds
+  between runs on a shared machine, a kernel's own seconds far less).
 
 Printed at the end: the load average and the share of the CPUs that other processes
 kept busy during the run (compare figures only between quiet runs). Nothing is
@@ -129,9 +134,11 @@ class Compiles(event.Listener):
         name = f"{f.__module__}.{f.__qualname__}" if f else str(ev.data["dispatcher"])
         rows.append({"kernel": name, "args": str(ev.data["args"]),
                      "own_s": total - sum(inner), "total_s": total})
+c0 = time.process_time()
 with event.install_listener("numba:compile", Compiles()):
     report = warm(node_colony(), True)
-print(json.dumps({"summary": report.summary(), "rows": rows}))
+cpu = time.process_time() - c0
+print(json.dumps({"summary": report.summary(), "rows": rows, "cpu_s": cpu}))
 """
 
 # A trivial make_plan server, the reference of the `node` part: as fast a start as rclpy
@@ -336,14 +343,16 @@ def bare_run(probe: Probe, env: dict[str, str], timeout: float) -> dict:
     return marks
 
 
-def print_kernels(width: int = 150) -> None:
-    """The `kernels` part: every specialisation a cache miss of the node's warm-up
-    compiles, own seconds first (see _KERNELS_CHILD)."""
+def kernels_run(root: Path = REPO) -> dict:
+    """`_KERNELS_CHILD` in a fresh process with an empty cache, importing `ehaco_ros`
+    from `root`: its JSON (the warm-up's summary, a row per compile, its CPU seconds)."""
     cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+    env = child_env(cache)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env["PYTHONPATH"]) if p)
     try:
         out = subprocess.run(
             [sys.executable, "-c", _KERNELS_CHILD],
-            env=child_env(cache),
+            env=env,
             capture_output=True,
             text=True,
             check=True,
@@ -351,7 +360,45 @@ def print_kernels(width: int = 150) -> None:
         )
     finally:
         shutil.rmtree(cache, ignore_errors=True)
-    got = json.loads(out.stdout.strip().splitlines()[-1])
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def print_compare(other: Path, repeats: int, top: int = 30) -> None:
+    """The `kernels` part with `--against`: this checkout (A) and `other` (B) in turns,
+    back to back; the mean own CPU seconds per kernel (every specialisation of a kernel
+    summed) of A and B, and B - A, largest first."""
+    runs: dict[str, list[dict]] = {"A": [], "B": []}
+    print(f"\ncompile A/B, the node's warm-up with an empty cache: A = {REPO}, B = {other}")
+    for i in range(repeats):
+        for key, root in (("A", REPO), ("B", other)):
+            got = kernels_run(root)
+            runs[key].append(got)
+            n = sum(1 for r in got["rows"] if r["kernel"].startswith("ehaco_ros."))
+            print(
+                f"  run {i + 1} {key}: warm-up CPU {got['cpu_s']:6.2f} s, {n} of the "
+                f"package's specialisations; load average {os.getloadavg()[0]:.2f}"
+            )
+    mean: dict[str, dict[str, float]] = {"A": {}, "B": {}}
+    for key, got_runs in runs.items():
+        for got in got_runs:
+            for r in got["rows"]:
+                name = r["kernel"].removeprefix("ehaco_ros.core.")
+                mean[key][name] = mean[key].get(name, 0.0) + r["own_s"] / repeats
+    names = sorted(set(mean["A"]) | set(mean["B"]), key=lambda k: -mean["A"].get(k, 0.0))
+    total = {k: sum(v.values()) for k, v in mean.items()}
+    print(
+        f"  own CPU s per kernel, mean of {repeats}: all compiles A {total['A']:.2f}, "
+        f"B {total['B']:.2f}, B - A {total['B'] - total['A']:+.2f}"
+    )
+    for name in names[:top]:
+        a, b = mean["A"].get(name, 0.0), mean["B"].get(name, 0.0)
+        print(f"  {a:6.2f} {b:6.2f} {b - a:+6.2f}  {name}")
+
+
+def print_kernels(width: int = 150) -> None:
+    """The `kernels` part: every specialisation a cache miss of the node's warm-up
+    compiles, own seconds first (see _KERNELS_CHILD)."""
+    got = kernels_run()
     rows = sorted(got["rows"], key=lambda r: -r["own_s"])
     ours = [r for r in rows if r["kernel"].startswith("ehaco_ros.")]
     print(f"\nthe node's warm-up with an empty cache, fresh process: {got['summary']}")
@@ -478,6 +525,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
+    ap.add_argument(
+        "--against",
+        type=Path,
+        help="`kernels` part: compare with the ehaco_ros package under this folder (A/B)",
+    )
     args = ap.parse_args(argv)
     ticks0, own0 = cpu_ticks(), own_cpu_s()
     print(
@@ -506,7 +558,10 @@ def main(argv: list[str] | None = None) -> int:
             shutil.rmtree(warm_dir, ignore_errors=True)
         print_warmup(part, rows)
     if "kernels" in args.parts:
-        print_kernels()
+        if args.against is not None:
+            print_compare(args.against.resolve(), args.repeats)
+        else:
+            print_kernels()
     ticks1, own1 = cpu_ticks(), own_cpu_s()
     other = "n/a"
     if ticks0 and ticks1 and ticks1[1] > ticks0[1]:
