@@ -43,13 +43,14 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
 * `kernels`: what a cache miss compiles: the node's warm-up (node defaults) in a fresh
   process with an empty cache, every specialisation it compiles (numba's documented
   event API, "numba:compile" events) with its own CPU seconds (its compile less the
-  callees compiled inside it) and its total, largest first. Not among the default
-  parts. With `--against ROOT` (a folder holding another version's `ehaco_ros`
-  package, e.g. `git worktree add` or `git archive` of another commit), the same
-  child runs for this checkout and for ROOT in turns, `--repeats` times each, back to
-  back, and the mean own CPU seconds per kernel of both are printed side by side (an
-  A/B of a compile-time change: the whole process's CPU varies by several seconds
-  between runs on a shared machine, a kernel's own seconds far less).
+  callees compiled inside it), the part of its own seconds spent in LLVM (numba's
+  "numba:llvm_lock" events: lowering, optimising the module with every callee linked
+  in, machine code) and its total, largest first. Not among the default parts. With
+  `--against ROOT` (a folder holding another version's `ehaco_ros` package, e.g. from
+  `git archive` of another commit), the same child runs for this checkout (A) and for
+  ROOT (B) in turns, `--repeats` times each, and the mean own CPU seconds per kernel of
+  both are printed side by side: an A/B of a compile-time change, back to back in the
+  same machine state.
 
 Printed at the end: the load average and the share of the CPUs that other processes
 kept busy during the run (compare figures only between quiet runs). Nothing is
@@ -121,22 +122,30 @@ import json, time
 from numba.core import event
 from ehaco_ros.settings import node_colony
 from ehaco_ros.warmup import warm
-stack, rows = [], []
+stack, rows, held = [], [], []
 class Compiles(event.Listener):
     def on_start(self, ev):
-        stack.append((time.thread_time(), []))
+        stack.append([time.thread_time(), [], 0.0])
     def on_end(self, ev):
-        t0, inner = stack.pop()
+        t0, inner, llvm = stack.pop()
         total = time.thread_time() - t0
         if stack:
             stack[-1][1].append(total)
         f = getattr(ev.data["dispatcher"], "py_func", None)
         name = f"{f.__module__}.{f.__qualname__}" if f else str(ev.data["dispatcher"])
         rows.append({"kernel": name, "args": str(ev.data["args"]),
-                     "own_s": total - sum(inner), "total_s": total})
+                     "own_s": total - sum(inner), "total_s": total, "llvm_s": llvm})
+class Llvm(event.Listener):  # LLVM's share: the outermost hold of numba's LLVM lock
+    def on_start(self, ev):
+        held.append(time.thread_time())
+    def on_end(self, ev):
+        t0 = held.pop()
+        if stack and not held:
+            stack[-1][2] += time.thread_time() - t0
 c0 = time.process_time()
 with event.install_listener("numba:compile", Compiles()):
-    report = warm(node_colony(), True)
+    with event.install_listener("numba:llvm_lock", Llvm()):
+        report = warm(node_colony(), True)
 cpu = time.process_time() - c0
 print(json.dumps({"summary": report.summary(), "rows": rows, "cpu_s": cpu}))
 """
@@ -406,11 +415,13 @@ def print_kernels(width: int = 150) -> None:
         f"  {len(rows)} compiles: {len(ours)} of the package's kernels "
         f"({sum(r['own_s'] for r in ours):.2f} s own), {len(rows) - len(ours)} of numba's "
         f"own overloads ({sum(r['own_s'] for r in rows) - sum(r['own_s'] for r in ours):.2f}"
-        " s); CPU s own, CPU s total (callees compiled inside included), kernel, argument types"
+        f" s), {sum(r['llvm_s'] for r in rows):.2f} s of all in LLVM; CPU s own, of it in "
+        "LLVM, CPU s total (callees compiled inside included), kernel, argument types"
     )
     for r in rows:
         name = r["kernel"].removeprefix("ehaco_ros.core.")
-        print(f"  {r['own_s']:6.2f} {r['total_s']:6.2f}  {name} {r['args']}"[:width])
+        own = f"{r['own_s']:6.2f} {r['llvm_s']:6.2f} {r['total_s']:6.2f}"
+        print(f"  {own}  {name} {r['args']}"[:width])
 
 
 def print_warmup(part: str, rows: list[tuple[str, dict]]) -> None:
