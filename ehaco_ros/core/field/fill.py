@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ehaco_ros.core.jit import JIT, fill_inf
+from ehaco_ros.core.jit import JIT, copy_into, fill_inf
 from ehaco_ros.core.moves import SQRT2, STEP, PaddedGrid, heuristic, offsets
 
 
@@ -79,7 +79,8 @@ def _regrow(ring: np.ndarray, cap: int, size: np.ndarray, need: int) -> tuple:
         new_cap *= 2
     out = np.empty(nr * new_cap, dtype=ring.dtype)
     for t in range(nr):
-        out[t * new_cap : t * new_cap + size[t]] = ring[t * cap : t * cap + size[t]]
+        # a loop, not a slice assignment: that compiles numba's shape-mismatch message
+        copy_into(out, t * new_cap, ring, t * cap, size[t])
     return out, new_cap
 
 
