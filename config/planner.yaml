@@ -97,7 +97,7 @@
     allow_corner_cutting: false
     # per-ant step budget, forward + backward moves (0 = 2 x free cells) [0 .. 2.14748e+09]
     max_steps: 0
-    # after the first arrivals, cap ant walks at this x their mean (0 = off) [0 .. 1e+06]
+    # after the first arrivals, cap ant walks at this x their mean; with the geodesic heuristic from the first iteration, at this x the optimum's cost in cells (0 = off) [0 .. 1e+06]
     step_budget_factor: 4.0
     # wall-clock seconds per plan; the best path so far is final when it ends (0 = none) [0 .. 3600]
     time_budget: 2.0

@@ -275,6 +275,13 @@ class _Run:
         # bounds every walk; max_steps can only lower that.
         natural = 2 * grid.free_count
         hard = min(params.max_steps, natural) if params.max_steps > 0 else natural
+        first = hard
+        if optimal > 0 and params.step_budget_factor > 0 and _geodesic(params, rules.visibility):
+            # The adaptive budget's cap from the first iteration on, where ants follow the
+            # exact field: every move costs at least one cell, so an optimal path has at
+            # most `optimal` moves, and a walk of step_budget_factor x that is exhausting a
+            # pocket its own trail closed, not finding the goal.
+            first = min(hard, max(64, int(params.step_budget_factor * optimal)))
         self.col = Colony(
             tau=tau,
             sigma=np.ones(1, dtype=np.float64),
@@ -286,7 +293,7 @@ class _Run:
             best_len=np.zeros(1, dtype=np.int64),
             stats=np.zeros(N_STATS, dtype=np.int64),
             iteration_best=np.full(1, np.inf, dtype=np.float64),
-            steps=np.array([hard, hard], dtype=np.int64),
+            steps=np.array([first, hard], dtype=np.int64),
             first=np.full(1, -1, dtype=np.int64),
             dirty=self.scratch.dirty,
             # ACO-PDG's spread writes pheromone outside the deposits' list

@@ -287,7 +287,9 @@ class ColonyParams:
         free cells.
     step_budget_factor : float
         After the first arrivals, cap ant walks at this many times the mean walk of
-        the arrived ants, in [0, 1e6]; 0 = off. Default 4.
+        the arrived ants; with the geodesic heuristic's certified optimum, from the
+        first iteration at this many times the optimum's cost in cells, until an
+        iteration ends with no ant arrived. In [0, 1e6]; 0 = off. Default 4.
     time_budget : float
         Wall-clock seconds per plan, in [0, 3600]; the best path so far is final when
         it ends. 0 (the default) = no budget.
@@ -357,7 +359,8 @@ class ColonyParams:
     )
     step_budget_factor: float = param(
         4.0,
-        "after the first arrivals, cap ant walks at this x their mean (0 = off)",
+        "after the first arrivals, cap ant walks at this x their mean; with the geodesic "
+        "heuristic from the first iteration, at this x the optimum's cost in cells (0 = off)",
         lo=0.0,
         hi=1e6,
     )

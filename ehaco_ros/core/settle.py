@@ -458,6 +458,10 @@ def settle_iteration(
         # a large dead-end region); it is counted as lost.
         mean_ok = stats[STAT_SUCCESS_STEPS] / stats[STAT_SUCCESSES]
         col.steps[0] = min(col.steps[1], max(64, int(sched.step_factor * mean_ok)))
+    elif stats[STAT_SUCCESSES] == 0:
+        # No ant has arrived yet: a first budget set from the optimum (colony._Run) was
+        # too tight for this map, so the next iteration walks to the hard limit.
+        col.steps[0] = col.steps[1]
     if col.best_cost[0] <= sched.optimal:
         return RUN_OPTIMAL, best, buf, dlist, touched
     if sched.stop_at_first and col.first[0] >= 0:

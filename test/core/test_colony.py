@@ -173,6 +173,29 @@ def test_backtracking_saves_the_lost_ants():
     assert off.lost_ants > 0
 
 
+@pytest.mark.parametrize("heuristic", ["geodesic", "euclidean"])
+def test_with_the_geodesic_field_the_step_budget_holds_from_the_first_iteration(heuristic):
+    # A 99-move optimum; a factor so small that the first budget is its floor, 64 steps.
+    free = np.ones((10, 100), dtype=bool)
+    params = ColonyParams(
+        seed=3,
+        ants=5,
+        iterations=4,
+        heuristic=heuristic,
+        stop_at_optimum=True,
+        step_budget_factor=1e-6,
+    )
+    r = plan(free, (0, 0), (0, 99), params)
+    assert r.success
+    if heuristic == "geodesic":
+        # every first walk ends at 64 steps; no ant arrived, so the next walks get the
+        # hard limit (2 x free cells) and arrive
+        assert r.first_success_iteration == 1, r
+        assert r.lost_ants >= params.ants
+    else:  # no certified optimum to scale a first budget: the hard limit from the start
+        assert r.first_success_iteration == 0, r
+
+
 def test_enhanced_visibility_visits_fewer_cells():
     rng = np.random.default_rng(0)
     free = rng.random((50, 50)) > 0.2
