@@ -7,7 +7,6 @@ install prefix, found through the ament resource index.
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -17,51 +16,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehaco_lab.testing.dds import REPO, Probe, map_queries, pose, start_planner
+from ehaco_lab.testing.colcon import build_workspace, colcon
+from ehaco_lab.testing.dds import Probe, map_queries, pose, start_planner
 from ehaco_lab.testing.geometry import MsgMap, node_masks, segment_clear
-
-# top-level entries of the repository that are not package source
-_SKIP_TOP = {".venv", ".git", "build", "install", "log", "out", "results", "data"}
-_SKIP_ANY = {"__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis"}
-
-
-def _ignore(folder: str, names: list[str]) -> set[str]:
-    skip = {n for n in names if n in _SKIP_ANY or n.endswith((".egg-info", ".nbi", ".nbc"))}
-    if Path(folder) == REPO:
-        skip |= _SKIP_TOP & set(names)
-    return skip
-
-
-def _colcon() -> list[str]:
-    colcon = Path(sys.executable).parent / "colcon"
-    return [str(colcon) if colcon.exists() else "colcon"]
 
 
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory) -> Path:
     ws = tmp_path_factory.mktemp("colcon_ws")
-    shutil.copytree(REPO, ws / "src" / "ehaco_ros", ignore=_ignore)
-    cmd = [
-        *_colcon(),
-        "--log-base",
-        str(ws / "log"),
-        "build",
-        "--base-paths",
-        str(ws / "src"),
-        "--build-base",
-        str(ws / "build"),
-        "--install-base",
-        str(ws / "install"),
-        "--merge-install",
-        "--event-handlers",
-        "console_direct-",
-    ]
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    t = time.monotonic()
-    r = subprocess.run(cmd, cwd=ws, env=env, capture_output=True, text=True, timeout=900)
+    r, seconds = build_workspace(ws)
     assert r.returncode == 0, f"colcon build failed:\n{r.stdout}\n{r.stderr}"
-    (ws / "build.out").write_text(r.stdout + r.stderr)
-    (ws / "build.seconds").write_text(f"{time.monotonic() - t:.1f}\n")
+    (ws / "build.seconds").write_text(f"{seconds:.1f}\n")
     return ws
 
 
@@ -107,7 +72,7 @@ def test_colcon_builds_only_the_planner_and_installs_no_lab_code(workspace):
     assert (src / "ehaco_ros" / "lab" / "pyproject.toml").is_file()  # it was there to find
     assert (src / "ehaco_ros" / "lab" / "COLCON_IGNORE").is_file()
     listed = subprocess.run(
-        [*_colcon(), "list", "--names-only", "--base-paths", str(src)],
+        [*colcon(), "list", "--names-only", "--base-paths", str(src)],
         cwd=workspace,
         capture_output=True,
         text=True,

@@ -52,6 +52,12 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
   both are printed side by side: an A/B of a compile-time change, back to back in the
   same machine state.
 
+* `build`: `colcon build --merge-install` of this checkout's package into a new
+  temporary workspace (`ehaco_lab.testing.colcon`), `--repeats` times each with
+  EHACO_WARMUP_ON_INSTALL=0 (the build alone) and with the install step's warm-up into
+  an empty cache (what the README's steps run): wall seconds of each. Not among the
+  default parts.
+
 Printed at the end: the load average and the share of the CPUs that other processes
 kept busy during the run (compare figures only between quiet runs). Nothing is
 asserted.
@@ -79,7 +85,7 @@ if TYPE_CHECKING:
     from ehaco_lab.testing.dds import Probe
 
 REPO = Path(__file__).resolve().parents[3]
-PARTS = ("node", "installed", "warmup", "all", "kernels")
+PARTS = ("node", "installed", "warmup", "all", "kernels", "build")
 # s from the start to the first make_plan Success
 TARGETS = {"cold": 25.0, "warm": 3.0, "installed": 3.0}
 
@@ -525,6 +531,33 @@ def run_node_part(repeats: int, size: int, timeout: float, installed: bool = Fal
         )
 
 
+def run_build_part(repeats: int) -> None:
+    """`colcon build` of the package, without and with the install step's warm-up."""
+    from ehaco_lab.testing.colcon import build_workspace
+
+    print("\ncolcon build --merge-install of the package into a new temporary workspace")
+    base = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    for label, env in (
+        (
+            "without the warm-up (EHACO_WARMUP_ON_INSTALL=0)",
+            {**base, "EHACO_WARMUP_ON_INSTALL": "0"},
+        ),
+        ("with the install step's warm-up, empty cache", base),
+    ):
+        times = []
+        for _ in range(repeats):
+            ws = Path(tempfile.mkdtemp(prefix="ehaco-colcon-"))
+            try:
+                r, seconds = build_workspace(ws, env)
+                times.append(
+                    f"{seconds:.1f} s" if r.returncode == 0 else f"failed ({r.returncode})"
+                )
+            finally:
+                shutil.rmtree(ws, ignore_errors=True)
+        load = os.getloadavg()[0]
+        print(f"  {label}: {' / '.join(times)} (load average {load:.2f})")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=2)
@@ -532,7 +565,7 @@ def main(argv: list[str] | None = None) -> int:
         "--parts",
         nargs="+",
         choices=PARTS,
-        default=[p for p in PARTS if p not in ("installed", "kernels")],
+        default=[p for p in PARTS if p not in ("installed", "kernels", "build")],
     )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
@@ -568,6 +601,8 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             shutil.rmtree(warm_dir, ignore_errors=True)
         print_warmup(part, rows)
+    if "build" in args.parts:
+        run_build_part(args.repeats)
     if "kernels" in args.parts:
         if args.against is not None:
             print_compare(args.against.resolve(), args.repeats)
