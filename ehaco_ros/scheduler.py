@@ -285,6 +285,7 @@ class Scheduler(SchedulerBase):
                     return
                 (make_grid, source), self._map_inbox = self._map_inbox, None
                 settings = self._settings
+                self._map_busy = True
             try:
                 grid = make_grid()
                 del make_grid  # the message it converted
@@ -297,8 +298,12 @@ class Scheduler(SchedulerBase):
                 )
             except Exception as e:
                 self.reject(source, Outcome.INVALID_MAP, error_detail(e))
-                continue
-            self.install_map(grid, source, pipeline)
+            else:
+                self.install_map(grid, source, pipeline)
+            finally:
+                with self._cond:
+                    self._map_busy = False
+                    self._cond.notify_all()  # make_plan calls waiting for a first map
 
     def clear(self) -> None:
         """Forget the map, its caches, the start and the goal (cancelling their plans)."""
@@ -585,13 +590,29 @@ class Scheduler(SchedulerBase):
             if report is not None:
                 self._answer(ticket, report)
 
+    def _wait_first_map(self, ticket: Ticket) -> None:
+        """Wait (caller holds the lock) while the map worker converts and prepares the
+        first map, as Nav2's planner server waits for its costmap: a make_plan call sent
+        just after the node's start plans on the map it was given (map_yaml, or one just
+        received) instead of answering NoMap. The wait ends with the map's install or its
+        refusal, the request's answer (its deadline, a cancel, a deactivation) or a stop."""
+        while (
+            self._map is None
+            and (self._map_busy or self._map_inbox is not None)
+            and self._active
+            and not ticket.done
+            and not self._stopping
+        ):
+            self._cond.wait()
+
     def _run_service(self, ticket: Ticket) -> RequestReport | None:
         """Plan a service request; restart it when the map changes under it. None when
         the scheduler stops (`stop` answers it)."""
         request, report = ticket.request, None
         for _ in range(MAP_RESTARTS):
             cancel = CancelToken()
-            with self._lock:
+            with self._cond:
+                self._wait_first_map(ticket)
                 if self._stopping:
                     return None
                 if ticket.done:

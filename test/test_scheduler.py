@@ -315,6 +315,31 @@ def test_clear_forgets_the_map_and_the_start(run):
     assert rep.outcome is Outcome.NONE, rep.detail
 
 
+@pytest.mark.parametrize("refused", [False, True])
+def test_a_make_plan_sent_while_the_first_map_is_prepared_waits_for_it(run, refused):
+    s, out = run()
+    s.clear()
+    s.set_start(START)
+    entered, release = threading.Event(), threading.Event()
+
+    def slow_map() -> MapGrid:
+        entered.set()
+        assert release.wait(WAIT)
+        if refused:
+            raise ValueError("not a map")
+        return grid()
+
+    s.submit_map(slow_map, "map_yaml")
+    assert entered.wait(WAIT)
+    _ticket, answers = submit(s, "make_plan#1", GOAL, None, 0.0)
+    time.sleep(0.3)  # it would be answered NoMap at once if it did not wait
+    assert answers.reports == []
+    release.set()
+    rep = answers.of("make_plan#1")
+    # planned on the map it waited for; a refused map leaves none: NoMap then
+    assert rep.outcome is (Outcome.NO_MAP if refused else Outcome.NONE), rep.detail
+
+
 def test_a_map_that_cannot_be_converted_gets_invalid_map_and_the_old_map_stays(run):
     s, out = run()
 

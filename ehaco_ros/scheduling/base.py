@@ -64,6 +64,7 @@ class SchedulerBase:
         self._map_gen = 0
         self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
         self._map_inbox: tuple[Callable[[], MapGrid], str] | None = None
+        self._map_busy = False  # the map worker is converting and preparing a map
         self._start: Pose2D | None = None
         self._goal: Request | None = None
         self._goal_gen = 0  # bumped by every new goal, map and deactivation
