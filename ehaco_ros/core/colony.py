@@ -710,11 +710,11 @@ def _colony(
     if why:  # the budget ended (or the caller cancelled) before the colony could start
         return no_path(why)
     rules = variants.rules_for(params, grid.free_p, grid.wp, g_idx)
-    watched = (
+    field_stop = (
         clock.stop_now if (clock.cancel is not None or math.isfinite(clock.deadline)) else None
     )
     hfield, reach, exact_at_start = _visibility_field(
-        params, rules, grid, workspace, s_idx, g_idx, watched
+        params, rules, grid, workspace, s_idx, g_idx, field_stop
     )
     if hfield is None:  # the deadline or a cancel ended the field
         return no_path(clock.stop_now() or "time_budget")
