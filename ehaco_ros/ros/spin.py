@@ -29,7 +29,7 @@ def limit_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
     of its own, up to 8 per CPU. Freed chunks stay in those arenas: over 1000 plans on
     the TurtleBot3 map the node's resident memory grew 27 MB before it levelled off
     (`benchmarks/soak.py`), and 1.1 MB with two arenas. Plans and kernels hardly call
-    malloc in their loops, so sharing two arenas costs no time.
+    malloc in their loops, so two arenas are enough (the soak ran no slower with them).
 
     Parameters
     ----------
