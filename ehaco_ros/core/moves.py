@@ -362,7 +362,8 @@ def bfs_steps(free: np.ndarray, wp: int, source: int, allow_cut: bool) -> np.nda
         each), -1 where unreachable; all -1 if `source` is blocked.
     """
     n = free.shape[0]
-    dist = np.full(n, -1, dtype=np.int64)
+    dist = np.empty(n, dtype=np.int64)
+    dist[:] = -1
     queue = np.empty(n, dtype=np.int64)
     if free[source] == 0:
         return dist

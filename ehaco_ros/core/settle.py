@@ -531,7 +531,8 @@ def run_iterations(
     hist = np.empty(n_iter, dtype=np.float64)
     itb = np.empty(n_iter, dtype=np.float64)
     imp_paths = np.empty(0, dtype=np.int32)
-    imp_off = np.zeros(n_iter + 1, dtype=np.int64)
+    imp_off = np.empty(n_iter + 1, dtype=np.int64)
+    imp_off[:] = 0
     imp_it = np.empty(n_iter, dtype=np.int64)
     n_imp = 0
     buf, dlist, touched = bufs

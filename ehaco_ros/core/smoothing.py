@@ -227,7 +227,8 @@ def _smooth_indices(
         return keep[:0]
     weighted = w100 > 0.0
     fast = sat.shape[0] > 1
-    pre = np.zeros(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
+    pre = np.empty(n if weighted else 0, dtype=np.float64)  # cost of path[:i + 1]
+    pre[:] = 0.0
     if weighted:
         for i in range(n - 1):
             pre[i + 1] = pre[i] + _segment_of(cost, w100, path, i, i + 1)[0]

@@ -523,9 +523,13 @@ def walk_ants(
     m = a1 - a0
     record = rules.merging != MERGE_NONE
     raw_too = rules.deposit_paths == DEPOSIT_RAW_AND_OPTIMISED
-    recs = np.zeros((m, N_REC), dtype=np.int64)
-    costs = np.full(m, np.inf, dtype=np.float64)
-    raw_costs = np.full(m, np.inf, dtype=np.float64)
+    # np.empty and a fill: np.zeros and np.full are kernels of their own to compile
+    recs = np.empty((m, N_REC), dtype=np.int64)
+    recs[:] = 0
+    costs = np.empty(m, dtype=np.float64)
+    costs[:] = np.inf
+    raw_costs = np.empty(m, dtype=np.float64)
+    raw_costs[:] = np.inf
     path = np.empty(min(span, 1024), dtype=np.int32)
     paths = np.empty(min(span, 1024), dtype=np.int32)
     n_paths = 0

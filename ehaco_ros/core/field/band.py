@@ -138,7 +138,8 @@ def geodesic_band(
     tc = target % wp
     inv_wp = 1.0 / wp
     ring = [np.empty(1024, dtype=np.int64) for _ in range(nr)]
-    size = np.zeros(nr, dtype=np.int64)
+    size = np.empty(nr, dtype=np.int64)
+    size[:] = 0
     dist[source] = 0.0
     bucket = int(_octile(source // wp - tr, source % wp - tc))
     first = bucket

@@ -139,7 +139,8 @@ def geodesic_fill(
     # cell, as the band keeps it.)
     cap = np.int64(1024)  # not a literal: one specialisation of _regrow
     ring = np.empty(nr * cap, dtype=np.int32)
-    size = np.zeros(nr, dtype=np.int64)
+    size = np.empty(nr, dtype=np.int64)
+    size[:] = 0
     dist[source] = 0.0
     ring[0] = source
     size[0] = 1
@@ -159,8 +160,11 @@ def geodesic_fill(
             return True, float(bucket)
         b = bucket & ring_mask
         todo = size[b]
-        if 8 * todo + size.max() > cap:
-            ring, cap = _regrow(ring, cap, size, 8 * todo + size.max())
+        fullest = np.int64(0)  # a loop, not size.max(): that compiles three more kernels
+        for t in range(nr):
+            fullest = max(fullest, size[t])
+        if 8 * todo + fullest > cap:
+            ring, cap = _regrow(ring, cap, size, 8 * todo + fullest)
         first = b * cap
         for i in range(todo):
             u = np.int64(ring[first + i])
