@@ -710,3 +710,32 @@ def test_the_plan_gets_the_schedulers_deadline_unchanged(run, monkeypatch):
     assert answers.of("make_plan#1").outcome is Outcome.NONE
     received = ticket.request.received
     assert seen == [max(received, s._ready_at) + 3.0] == [s._plan_deadline(ticket)]
+
+
+def test_a_request_plans_with_the_time_budget_it_was_submitted_with(run, monkeypatch):
+    """time_budget changed while a make_plan request waits: its plan is given the budget
+    it came with, as its deadline is, so a PlannerTimedOut names the budget it had."""
+    seen, entered, release = [], threading.Event(), threading.Event()
+    real = Pipeline.plan_world
+
+    def spy(self, start, goal, params, *args, **kw):
+        seen.append((params.time_budget, kw["deadline"]))
+        if len(seen) == 1:  # the first request holds the service worker meanwhile
+            entered.set()
+            release.wait(WAIT)
+        return real(self, start, goal, params, *args, **kw)
+
+    monkeypatch.setattr(Pipeline, "plan_world", spy)
+    s, _out = run(time_budget=30.0)
+    answers = Answers()
+    submit(s, "make_plan#1", GOAL, None, 0.0, answers)
+    assert entered.wait(WAIT)
+    ticket, _ = submit(s, "make_plan#2", GOAL, None, 0.0, answers)
+    s.update_settings(settings(time_budget=20.0))
+    release.set()
+    assert answers.of("make_plan#2").outcome is Outcome.NONE
+    assert seen[1] == (30.0, s._plan_deadline(ticket))
+    # the contrast: a request submitted after the change has the new budget
+    ticket3, _ = submit(s, "make_plan#3", GOAL, None, 0.0, answers)
+    assert answers.of("make_plan#3").outcome is Outcome.NONE
+    assert seen[2] == (20.0, s._plan_deadline(ticket3))

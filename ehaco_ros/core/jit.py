@@ -4,8 +4,11 @@ kernels share (a growing buffer, a copy loop, a blocked fill with stop checks).
 A constant passed to a kernel, or a variable's first value in a loop, types as a
 Literal and compiles one more specialisation of the callee; such arguments are cast
 (np.int64(0), np.bool_(True)). An array assigned to a slice compiles numba's
-shape-mismatch message (see copy_into). So every kernel compiles once per argument
-types (benchmarks/cold_start.py counts the specialisations of a configuration).
+shape-mismatch message (see copy_into). np.zeros and np.full compile as numba kernels
+of their own (np.empty and a fill) for each calling kernel, ndarray.max() as three;
+np.empty and a scalar assigned to a slice (lowered in place) compile np.empty alone.
+So every kernel compiles once per argument types (benchmarks/cold_start.py counts the
+specialisations of a configuration).
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
+from dataclasses import replace
 
 from ehaco_ros.core import CancelToken, InputError, ParamError
 from ehaco_ros.core.params import PheromoneField
@@ -285,6 +286,12 @@ class SchedulerBase:
         t0 = time.perf_counter()
         report = RequestReport(Outcome.UNKNOWN, "", ticket.request)
         deadline = self._plan_deadline(ticket)
+        colony = snap.settings.colony
+        if colony.time_budget != ticket.budget:
+            # time_budget changed since the request was submitted: its deadline counts the
+            # budget it came with, and so do the plan and its PlannerTimedOut message
+            settings = replace(snap.settings, colony=colony.replace(time_budget=ticket.budget))
+            snap = replace(snap, settings=settings)
         try:
             plan_into(report, snap, cancel, improved, deadline, lambda: self._last_field, self._out)
         except Cancelled:
