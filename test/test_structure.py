@@ -41,10 +41,12 @@ def _modules(root: Path = PACKAGE) -> dict[str, Path]:
     return out
 
 
-def _top_level_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
+def _top_level_imports(
+    tree: ast.Module, type_hints: bool = False
+) -> list[ast.Import | ast.ImportFrom]:
     """The imports run when the module is imported: module level, inside top-level
     if/try blocks, not inside functions or classes (a lazy import cannot close a cycle
-    at import time) nor under ``if TYPE_CHECKING``."""
+    at import time) nor, unless `type_hints`, under ``if TYPE_CHECKING``."""
     found: list[ast.Import | ast.ImportFrom] = []
     stack = list(tree.body)
     while stack:
@@ -52,7 +54,7 @@ def _top_level_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             found.append(node)
         elif isinstance(node, ast.If):
-            if "TYPE_CHECKING" not in ast.unparse(node.test):
+            if type_hints or "TYPE_CHECKING" not in ast.unparse(node.test):
                 stack += node.body + node.orelse
         elif isinstance(node, ast.Try):
             stack += node.body + node.orelse + node.finalbody
@@ -61,14 +63,15 @@ def _top_level_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
     return found
 
 
-def import_graph(root: Path = PACKAGE) -> dict[str, set[str]]:
-    """Module -> the package's modules it imports at import time. ``from pkg import
-    name`` counts as importing pkg.name when that is a module, else pkg."""
+def import_graph(root: Path = PACKAGE, type_hints: bool = False) -> dict[str, set[str]]:
+    """Module -> the package's modules it imports at import time (with `type_hints`,
+    also those it imports for type checking only). ``from pkg import name`` counts as
+    importing pkg.name when that is a module, else pkg."""
     mods = _modules(root)
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for name, path in mods.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in _top_level_imports(ast.parse(path.read_text())):
+        for node in _top_level_imports(ast.parse(path.read_text()), type_hints):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             else:
@@ -109,9 +112,12 @@ def _arguments(fn: ast.FunctionDef) -> list[str]:
     return [n for n in names if n not in ("self", "cls")]
 
 
-def test_no_import_cycle():
+@pytest.mark.parametrize("type_hints", [False, True], ids=["at import", "with type hints"])
+def test_no_import_cycle(type_hints):
+    """No cycle at import time, nor one that imports for type checking would close (a
+    module that names another's class in its hints depends on it as much)."""
     try:
-        order = list(TopologicalSorter(import_graph()).static_order())
+        order = list(TopologicalSorter(import_graph(type_hints=type_hints)).static_order())
     except CycleError as e:
         pytest.fail(f"import cycle: {' -> '.join(e.args[1])}")
     assert "ehaco_ros.scheduler" in order and "ehaco_ros.scheduling.base" in order
@@ -124,6 +130,11 @@ def test_the_cycle_check_sees_a_cycle(tmp_path):
     (pkg / "a.py").write_text("from pkg import b\n")
     (pkg / "b.py").write_text("def f():\n    from pkg import a\n")  # lazy: no cycle
     assert import_graph(pkg) == {"pkg": set(), "pkg.a": {"pkg.b"}, "pkg.b": set()}
+    (pkg / "b.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import pkg.a\n"
+    )
+    assert import_graph(pkg)["pkg.b"] == set()
+    assert import_graph(pkg, type_hints=True)["pkg.b"] == {"pkg.a"}
     (pkg / "b.py").write_text("from .a import x\n")
     with pytest.raises(CycleError):
         list(TopologicalSorter(import_graph(pkg)).static_order())

@@ -5,7 +5,7 @@ map_yaml map's echo."""
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 from nav_msgs.msg import OccupancyGrid
 from rclpy.serialization import serialize_message
@@ -15,16 +15,52 @@ from ehaco_ros.pipeline import Route
 from ehaco_ros.ros import convert, diagnostics
 from ehaco_ros.ros.qos import LATCHED
 from ehaco_ros.safe_io import clean
-from ehaco_ros.scheduler import RequestReport
+from ehaco_ros.scheduler import RequestReport, Scheduler
+from ehaco_ros.warmup import FirstUse
 
-if TYPE_CHECKING:
-    from ehaco_ros.ros.node import PlannerNode
+
+class PlannerNodeParts(Protocol):
+    """What the outputs use of the planner node (`ehaco_ros.ros.node.PlannerNode`): its
+    publishers (None while unconfigured), scheduler, first-use compile check, clock and
+    logger. Declared here so that the node imports the outputs and not the reverse."""
+
+    _plan_pub: Any
+    _pheromone_pub: Any
+    _map_pub: Any
+    _map_yaml_grid: MapGrid | None
+    _scheduler: Scheduler | None
+    _first_use: FirstUse | None
+
+    def _now(self) -> Any: ...
+
+    def _publish_outcome(self, report: RequestReport) -> None: ...
+
+    def get_logger(self) -> Any:
+        """The node's rclpy logger.
+
+        Returns
+        -------
+        rclpy.impl.rcutils_logger.RcutilsLogger
+        """
+
+    def create_lifecycle_publisher(self, *args: Any, **kwargs: Any) -> Any:
+        """`rclpy.lifecycle.LifecycleNode.create_lifecycle_publisher`.
+
+        Parameters
+        ----------
+        *args, **kwargs
+            The message type, topic and QoS.
+
+        Returns
+        -------
+        rclpy.lifecycle.LifecyclePublisher
+        """
 
 
 class NodeOutputs:
     """The scheduler's outputs (`ehaco_ros.scheduler.Outputs`) as this node's messages."""
 
-    def __init__(self, node: PlannerNode) -> None:
+    def __init__(self, node: PlannerNodeParts) -> None:
         self._node = node
         self._goal_poses: list = []  # the goal worker's PoseStamped pool (convert.path_msg)
         # the `plan` topic's paths are serialized from arrays (convert.path_cdr) where that
