@@ -50,7 +50,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ehaco_ros.core import CancelToken
 from ehaco_ros.mapgrid import MapGrid, Pose2D
 from ehaco_ros.outcomes import Outcome
 from ehaco_ros.pipeline import Pipeline, route
@@ -101,16 +100,20 @@ class Scheduler(SchedulerBase):
 
     # --- life -------------------------------------------------------------------------
 
-    def start(self, warm_up: Callable[[], None] | None = None) -> None:
+    def start(self, warm_up: Callable[[], Callable[[], None] | None] | None = None) -> None:
         """Start the workers, and `warm_up` on its own thread.
 
         Plans begin once `warm_up` returns (or raises: a failed warm-up is logged, and plans
         compile what they need on first use); requests that arrive meanwhile wait for it.
+        A callable that `warm_up` returns is the warm-up's deferred part (the chunk
+        driver's compile after a cache miss): it runs next on the same thread, while plans
+        run without chunks of iterations (`CancelToken(chunked=False)`).
 
         Parameters
         ----------
         warm_up : callable, optional
-            Called once with no arguments, e.g. compiling the kernels (None: nothing to warm).
+            Called once with no arguments, e.g. compiling the kernels (None: nothing to
+            warm); returns None or the deferred part.
         """
         for name, target in (
             ("ehaco-goal", self._goal_loop),
@@ -517,7 +520,7 @@ class Scheduler(SchedulerBase):
         request, settings = ticket.request, snap.settings
         best = [math.inf, -math.inf]  # best published cost, time of the last publish
 
-        cancel = CancelToken()
+        cancel = self._token()
         with self._lock:
             self._goal_token = ticket.token = cancel
             if not self._current(gen):
@@ -610,7 +613,7 @@ class Scheduler(SchedulerBase):
         the scheduler stops (`stop` answers it)."""
         request, report = ticket.request, None
         for _ in range(MAP_RESTARTS):
-            cancel = CancelToken()
+            cancel = self._token()
             with self._cond:
                 self._wait_first_map(ticket)
                 if self._stopping:

@@ -11,11 +11,14 @@ heuristic, no traversal cost) compiles on first use, as numba does for any kerne
 What one configuration compiles (`Selection`): the map's kernels (legal moves, the
 traversal cost when cost_weight > 0), reachability (a blocked goal moves within the
 goal tolerance), the plan (its d field and its algorithm's rules and kernels) in both
-iteration forms, and the smoothing kernels with `smoothing`. The chunked form
-(`settle.run_iterations`, small maps) runs with a CancelToken, which the kernels read;
-the other form, in which `walk_ants` and `settle_iteration` are called from Python (the
-walker threads of large maps call them with the same argument types), runs with a
-plain callable cancel. No module state is changed: warming may run beside a plan.
+iteration forms, and the smoothing kernels with `smoothing`. The plan first runs with a
+plain callable cancel, so that `walk_ants` and `settle_iteration` are called from Python
+(the walker threads of large maps call them with the same argument types); the chunk
+driver (`settle.run_iterations`, several iterations per call on small maps, which reads
+a CancelToken) compiles last. A caller may defer that last step (`warm(...,
+defer_chunks=True)`, the node): plans can run before it, with tokens that ask for no
+chunks (`CancelToken(chunked=False)`), at the same result. No module state is changed:
+warming may run beside a plan.
 
 ROS-free, like `pipeline`; a tiny map stands in for the real one, since numba compiles
 for argument types, not sizes.
@@ -53,7 +56,7 @@ from ehaco_ros.pipeline import MaskOptions, Pipeline, PlanningError
 # The modules whose numba dispatchers `WarmupReport` counts: every module of the core
 # that defines kernels (the field's private helpers included).
 KERNEL_MODULES = (jit, moves, rng, fill, band, sweep, walk, merge, settle, variants, smoothing)
-FORMS = ("chunked", "walker threads")
+CHUNK_DRIVER = "chunk driver"  # the last step, which `warm(..., defer_chunks=True)` may defer
 
 
 @dataclass(frozen=True)
@@ -64,7 +67,6 @@ class Selection:
     heuristic: str
     weighted: bool  # a traversal cost (cost_weight > 0): the cost kernels and weighted moves
     smoothing: bool  # the node's any-angle smoothing of the final path
-    forms: tuple[str, ...] = FORMS
 
     @staticmethod
     def of(params: ColonyParams, smoothing: bool = True) -> Selection:
@@ -91,7 +93,7 @@ class Selection:
         tuple of str
         """
         last = "smoothing" if self.smoothing else "path cost"
-        return ("map", "goal tolerance", "plan", *self.forms[1:], last)
+        return ("map", "goal tolerance", "plan", last, CHUNK_DRIVER)
 
     def describe(self) -> str:
         """The configuration in words, for the log and the readiness status.
@@ -115,6 +117,8 @@ class WarmupReport:
     steps: list[tuple[str, float]] = field(default_factory=list)
     compiled: dict[str, int] = field(default_factory=dict)
     loaded: dict[str, int] = field(default_factory=dict)
+    # the deferred chunk driver's step (`warm(..., defer_chunks=True)`): run it once
+    rest: Callable[[], None] | None = None
 
     @property
     def seconds(self) -> float:
@@ -130,10 +134,16 @@ class WarmupReport:
         """
         parts = ", ".join(f"{name} {t:.2f} s" for name, t in self.steps)
         n_c, n_l = sum(self.compiled.values()), sum(self.loaded.values())
+        later = (
+            f"; the {CHUNK_DRIVER} of small maps comes next (loaded, or compiled in "
+            "2-3 s), their iterations run one by one until it is ready"
+            if self.rest is not None
+            else ""
+        )
         return (
             f"numba kernels for {self.selection.describe()} ready in {self.seconds:.2f} s "
             f"({parts}): {n_c} specialisations compiled here, {n_l} loaded from numba's "
-            f"cache; other configurations compile on first use"
+            f"cache; other configurations compile on first use{later}"
         )
 
 
@@ -258,25 +268,30 @@ def _steps(params: ColonyParams, smoothing_on: bool) -> list[tuple[str, Callable
     def goal_tolerance() -> None:
         reachable(pipeline.masks(_OPTIONS)[2], _START, allow_cut)
 
-    steps = [
+    return [
         ("map", lambda: pipeline.prepare(_OPTIONS, allow_cut, sel.weighted)),
         ("goal tolerance", goal_tolerance),
-        ("plan", lambda: plan(CancelToken())),  # chunked: the kernels read the token
+        ("plan", lambda: plan(lambda: False)),  # walk and settle called from Python
+        ("smoothing", smooth) if sel.smoothing else ("path cost", path_cost),
+        (CHUNK_DRIVER, lambda: plan(CancelToken())),  # the kernels read the token
     ]
-    if "walker threads" in sel.forms:  # walk and settle called from Python
-        steps.append(("walker threads", lambda: plan(lambda: False)))
-    steps.append(("smoothing", smooth) if sel.smoothing else ("path cost", path_cost))
-    return steps
 
 
 def warm(
     params: ColonyParams,
     smoothing_on: bool = True,
     progress: Callable[[str], None] | None = None,
+    defer_chunks: bool = False,
 ) -> WarmupReport:
     """Compile (or load from numba's cache) the kernels of plans with `params` and
     `smoothing_on` on a tiny map, as the node runs them (`Pipeline.plan_cells`, then the
     final path's smoothing and cost). Changes no module state.
+
+    With `defer_chunks` the chunk driver's step, the last, is left to
+    `WarmupReport.rest`: after a cache miss it compiles there (2-3 s) while plans run
+    without chunks; with the cache filled it loads there in milliseconds. (A process
+    that stops before its deferred step ends leaves the chunk driver out of the cache;
+    the next start compiles it again, deferred too.)
 
     Parameters
     ----------
@@ -286,6 +301,8 @@ def warm(
         Whether the node smooths its final paths.
     progress : callable, optional
         Called with each step's name (`Selection.steps`) before the step runs.
+    defer_chunks : bool, optional
+        Leave the chunk driver's step to `WarmupReport.rest`.
 
     Returns
     -------
@@ -294,8 +311,29 @@ def warm(
     """
     report = WarmupReport(Selection.of(params, smoothing_on))
     drop_stale_cache()
+    steps = _steps(params, smoothing_on)
+    _run_steps(report, steps[:-1], progress)
+    if defer_chunks:
+
+        def rest() -> None:
+            report.rest = None
+            _run_steps(report, steps[-1:], None)
+
+        report.rest = rest
+    else:
+        _run_steps(report, steps[-1:], progress)
+    return report
+
+
+def _run_steps(
+    report: WarmupReport,
+    steps: list[tuple[str, Callable[[], None]]],
+    progress: Callable[[str], None] | None,
+) -> None:
+    """Run `steps` in order, adding their seconds and the specialisations they compiled
+    and loaded to `report`."""
     before = _stats()
-    for name, work in _steps(params, smoothing_on):
+    for name, work in steps:
         if progress is not None:
             progress(name)
         t = time.perf_counter()
@@ -304,10 +342,9 @@ def warm(
     for name, (miss, hit) in _stats().items():
         m0, h0 = before.get(name, (0, 0))
         if miss > m0:
-            report.compiled[name] = miss - m0
+            report.compiled[name] = report.compiled.get(name, 0) + miss - m0
         if hit > h0:
-            report.loaded[name] = hit - h0
-    return report
+            report.loaded[name] = report.loaded.get(name, 0) + hit - h0
 
 
 def fill_cache(params: ColonyParams, smoothing_on: bool = True) -> list[str]:

@@ -739,3 +739,32 @@ def test_a_request_plans_with_the_time_budget_it_was_submitted_with(run, monkeyp
     ticket3, _ = submit(s, "make_plan#3", GOAL, None, 0.0, answers)
     assert answers.of("make_plan#3").outcome is Outcome.NONE
     assert seen[2] == (20.0, s._plan_deadline(ticket3))
+
+
+def test_plans_while_the_warm_ups_deferred_part_runs_ask_for_no_chunks(run, monkeypatch):
+    """A warm-up that returns its deferred part (the chunk driver's compile after a cache
+    miss) is ready before it: plans meanwhile get tokens without chunks of iterations,
+    so none waits for that compile; plans after it get chunks again."""
+    seen = []
+    real = Pipeline.plan_world
+
+    def spy(self, *args, **kw):
+        seen.append(kw["cancel"].chunked)
+        return real(self, *args, **kw)
+
+    monkeypatch.setattr(Pipeline, "plan_world", spy)
+    started, release = threading.Event(), threading.Event()
+
+    def rest() -> None:
+        started.set()
+        release.wait(WAIT)
+
+    s, _out = run(warm_up=lambda: rest)
+    assert started.wait(WAIT) and s.ready
+    assert plan(s, "make_plan#1", GOAL, None, 0.0).outcome is Outcome.NONE
+    release.set()
+    deadline = time.monotonic() + WAIT
+    while not s._chunks_ready and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert plan(s, "make_plan#2", GOAL, None, 0.0).outcome is Outcome.NONE
+    assert seen == [False, True]

@@ -34,8 +34,10 @@ NODE_KERNELS = (
     "_polyline_cost",
 )
 
-# argv: the configuration, smoothing. After the warm-up, a plan on another map of the
-# same configuration, through the pipeline as the node plans: what it compiled.
+# argv: the configuration, smoothing. The warm-up as the node runs it (the chunk driver
+# deferred after a cache miss), a plan on another map of the same configuration without
+# chunks before the deferred part and one with chunks after it, through the pipeline as
+# the node plans: what each compiled.
 _CHILD = """
 import json, sys
 import numpy as np
@@ -45,26 +47,35 @@ from ehaco_ros.pipeline import MaskOptions, Pipeline, PlanningError
 from ehaco_ros.warmup import KERNEL_MODULES, _stats, warm
 kw, smooth = (json.loads(a) for a in sys.argv[1:3])
 params = ColonyParams(**kw).validate()
-first = warm(params, smooth)
-again = warm(params, smooth)
-before = _stats()
 values = np.zeros((40, 30), dtype=np.int8)
 values[20, 0:25] = 100
 pipe = Pipeline(MapGrid(values, 0.05, 0.0, 0.0, 0.0, "map"))
 opts = MaskOptions(robot_radius=0.1, inflation_radius=0.3)
-try:
-    pipe.plan_cells((2, 2), (37, 2), params.replace(seed=3), opts, cancel=CancelToken())
-except PlanningError:  # no path is fine: the kernels ran
-    pass
-after = _stats()
-plan_compiled = {n: m - before.get(n, (0, 0))[0] for n, (m, _) in after.items()
-                 if m > before.get(n, (0, 0))[0]}
+def plan_compiled(token):
+    before = _stats()
+    try:
+        r = pipe.plan_cells((2, 2), (37, 2), params.replace(seed=3), opts, cancel=token)
+    except PlanningError as e:  # no path is fine: the kernels ran
+        r = e.planned
+    after = _stats()
+    return r.result.cost, {n: m - before.get(n, (0, 0))[0] for n, (m, _) in after.items()
+                           if m > before.get(n, (0, 0))[0]}
+first = warm(params, smooth, defer_chunks=True)
+deferred = first.rest is not None
+before_rest, summary_before_rest = dict(first.compiled), first.summary()
+cost_unchunked, unchunked = plan_compiled(CancelToken(chunked=False))
+if deferred:
+    first.rest()
+again = warm(params, smooth)
+cost_chunked, chunked = plan_compiled(CancelToken())
 sigs = {n: len(f.signatures) for m in KERNEL_MODULES for n, f in vars(m).items()
         if hasattr(f, "signatures") and f.signatures}
 print(json.dumps({"compiled": first.compiled, "loaded": first.loaded,
+                  "deferred": deferred, "before_rest": before_rest,
                   "steps": [s for s, _ in first.steps], "again": again.compiled,
-                  "plan_compiled": plan_compiled, "signatures": sigs,
-                  "summary": first.summary()}))
+                  "unchunked_compiled": unchunked, "plan_compiled": chunked,
+                  "costs": [cost_unchunked, cost_chunked], "signatures": sigs,
+                  "summary": first.summary(), "summary_before_rest": summary_before_rest}))
 """
 
 
@@ -88,12 +99,11 @@ def result(proc: subprocess.Popen) -> dict:
 def test_selection_names_the_configured_path():
     node = Selection.of(node_colony(), smoothing=True)
     assert (node.algorithm, node.heuristic, node.weighted) == ("ehaco", "geodesic", True)
-    assert node.forms == ("chunked", "walker threads")
-    assert node.steps() == ("map", "goal tolerance", "plan", "walker threads", "smoothing")
+    assert node.steps() == ("map", "goal tolerance", "plan", "smoothing", "chunk driver")
     assert node.describe() == ("algorithm ehaco, heuristic geodesic, a traversal cost, smoothing")
     plain = Selection.of(ColonyParams(algorithm="aco"), smoothing=False)
     assert (plain.algorithm, plain.heuristic, plain.weighted) == ("aco", "euclidean", False)
-    assert plain.steps()[-1] == "path cost"
+    assert plain.steps()[-2:] == ("path cost", "chunk driver")
 
 
 def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_path):
@@ -122,17 +132,26 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
     # a plan of the warmed configuration on another map compiles nothing either
     assert node["plan_compiled"] == {}, node["plan_compiled"]
     assert "0 loaded from numba's cache" in node["summary"]
+    # the cache miss deferred the chunk driver: the plan before it ran without chunks,
+    # compiled nothing and found what the chunked plan after it found
+    assert node["deferred"] and "comes next" in node["summary_before_rest"]
+    assert "comes next" not in node["summary"]
+    assert "run_iterations" not in node["before_rest"], node["before_rest"]
+    assert node["unchunked_compiled"] == {}, node["unchunked_compiled"]
+    assert node["costs"][0] == node["costs"][1]
 
     plain = got["euclidean"]["compiled"]
     assert plain.get("heuristic_field") == 1 and plain.get("reaches") == 1, plain
     for kernel in ("geodesic_fill", "distance_lookup", "_smooth_indices", "_segment_walk"):
         assert kernel not in plain, (kernel, plain)
-    assert got["euclidean"]["steps"][-1] == "path cost"
+    assert got["euclidean"]["steps"][-2:] == ["path cost", "chunk driver"]
     assert got["euclidean"]["plan_compiled"] == {}, got["euclidean"]["plan_compiled"]
 
     # a later start with the cache filled loads the kernels and compiles none
     warm_start = result(warm_in_fresh_process(tmp_path / "node", NODE, True))
     assert warm_start["compiled"] == {}
+    # its deferred chunk driver loads too (the first start's deferred step cached it)
+    assert warm_start["deferred"] and "run_iterations" in warm_start["loaded"]
     assert {"run_iterations", "walk_ants", "settle_iteration"} <= set(warm_start["loaded"])
 
 

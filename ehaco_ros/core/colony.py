@@ -734,9 +734,10 @@ def _colony(
     optimal = bound * (1.0 + OPTIMAL_RTOL) if params.stop_at_optimum and certifies else -1.0
     if grid.weighted(params.cost_weight).hw > 0 and geodesic:
         rules = rules._replace(merge_h=hfield)  # the weighted geodesic field (see merge_paths)
-    # Iterations run in chunks unless `cancel` is a callable the kernels cannot read.
+    # Iterations run in chunks unless `cancel` is a callable the kernels cannot read, or a
+    # token that asks for no chunks.
     token = clock.cancel if isinstance(clock.cancel, CancelToken) else None
-    chunked = clock.cancel is None or token is not None
+    chunked = clock.cancel is None or (token is not None and token.chunked)
     stop_now = clock.stop_now
     run = _Run(
         params, grid, s_idx, g_idx, tau, rules, hfield, stop_now, token, chunked, optimal, workspace

@@ -78,10 +78,19 @@ class CancelToken:
     Calling it tells whether it was raised, so it is a `cancel` callable too, but unlike
     an arbitrary callable the kernels read its flag directly: a raised token stops a
     walk within 1024 steps and a chunk of iterations before its next iteration.
+
+    Parameters
+    ----------
+    chunked : bool, optional
+        Whether a small map's plan may run several iterations in one kernel call (the
+        chunk driver, `settle.run_iterations`). False runs them one by one from Python,
+        with the same result: a caller whose chunk driver still compiles (the node just
+        after a cache miss) plans meanwhile instead of waiting for that compile.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, chunked: bool = True) -> None:
         self.flag = np.zeros(1, dtype=np.uint8)
+        self.chunked = chunked
 
     def cancel(self) -> None:
         """Raise the flag: the plan ends with `stop_reason` "cancelled"."""

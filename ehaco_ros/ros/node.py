@@ -37,6 +37,8 @@ import math
 import signal
 import sys
 import threading
+import time
+from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -259,10 +261,11 @@ class PlannerNode(LifecycleNode):
         self._plan_pub = self._pheromone_pub = self._map_pub = None
         self._map_yaml_grid = None
 
-    def _warm_up(self, settings: Settings) -> None:
+    def _warm_up(self, settings: Settings) -> Callable[[], None] | None:
         """Compile the kernels of the configured path (or load them from numba's cache).
         The first start after an install compiles them (benchmarks/cold_start.py);
-        other configurations compile on first use."""
+        other configurations compile on first use. The chunk driver of small maps is
+        compiled (or loaded) after ready: the deferred part returned."""
         selection = warmup.Selection.of(settings.colony, settings.smoothing)
         self.get_logger().info(
             f"loading the numba kernels for {selection.describe()} (compiled on the first "
@@ -272,8 +275,10 @@ class PlannerNode(LifecycleNode):
         def step(name: str) -> None:
             self._warm_step = f"{name} ({selection.describe()})"
 
-        summary = warmup.warm(settings.colony, settings.smoothing, step).summary()
-        self._first_use = warmup.FirstUse()
+        report = warmup.warm(settings.colony, settings.smoothing, step, defer_chunks=True)
+        summary, deferred = report.summary(), report.rest
+        if deferred is None:
+            self._first_use = warmup.FirstUse()
         # What is alive now (modules, numba's kernels: ~10^5 objects) lives as long as
         # the process: frozen, the collector's full passes skip it, which otherwise
         # scan it all (tens of ms) at times set by the allocations of a plan's outputs.
@@ -283,6 +288,23 @@ class PlannerNode(LifecycleNode):
             self.get_logger().info(summary)
             self.get_logger().info(self._ready_line())
             self._publish_readiness(summary)
+        if deferred is None:
+            return None
+
+        def rest() -> None:
+            t = time.perf_counter()
+            deferred()
+            # compiles from now on are first uses; until now they were the warm-up's (and
+            # plans meanwhile log none)
+            self._first_use = warmup.FirstUse()
+            if self._alive():
+                self.get_logger().info(
+                    f"numba kernels: the {warmup.CHUNK_DRIVER} of small maps ready "
+                    f"{time.perf_counter() - t:.2f} s after ready; their plans run "
+                    "several iterations per kernel call from now on"
+                )
+
+        return rest
 
     def _publish_readiness(self, ready: str = "") -> None:
         """The readiness status on /diagnostics: WARN with the warm-up's step until the

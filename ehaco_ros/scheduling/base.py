@@ -61,6 +61,7 @@ class SchedulerBase:
         self._active = False
         self._ready = False
         self._ready_at = 0.0  # time.perf_counter() when the warm-up ended
+        self._chunks_ready = True  # False while the warm-up's deferred part runs
         self._map: MapGrid | None = None
         self._map_gen = 0
         self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
@@ -98,17 +99,32 @@ class SchedulerBase:
 
     # --- readiness ------------------------------------------------------------------
 
-    def _warm_up(self, warm_up: Callable[[], None] | None) -> None:
+    def _warm_up(self, warm_up: Callable[[], Callable[[], None] | None] | None) -> None:
+        rest = None
         try:
             if warm_up is not None:
-                warm_up()
+                rest = warm_up()
         except Exception as e:  # a bug: plans still compile what they need on first use
             if self._live():
                 self._out.log("error", f"kernel warm-up failed: {type(e).__name__}: {e}")
         with self._cond:
             self._ready_at = time.perf_counter()
             self._ready = True
+            self._chunks_ready = rest is None
             self._cond.notify_all()
+        if rest is None:
+            return
+        try:  # the warm-up's deferred part, after ready: plans run meanwhile
+            rest()
+        except Exception as e:
+            if self._live():
+                self._out.log("error", f"kernel warm-up failed: {type(e).__name__}: {e}")
+        self._chunks_ready = True
+
+    def _token(self) -> CancelToken:
+        """A new plan's cancel token: without chunks of iterations while the warm-up's
+        deferred part (the chunk driver's compile) runs, so that no plan waits for it."""
+        return CancelToken(chunked=self._chunks_ready)
 
     @property
     def ready(self) -> bool:

@@ -109,6 +109,14 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         probe.node.create_subscription(DiagnosticArray, "/diagnostics", late.append, qos)
         probe.wait(lambda: [m for m in late if m.status[0].name.endswith(": readiness")])
         assert [m.status[0].level for m in late] == [DiagnosticStatus.OK], late
+        # the chunk driver of small maps came after ready (its compile counts as the
+        # warm-up's, not as a plan's first use), and a plan after it is planned with it
+        assert "the chunk driver of small maps comes next" in lines[said], lines[said]
+        planner.wait_line("the chunk driver of small maps ready", READY_TIMEOUT)
+        t_after = probe.publish_goal(*GOAL, 0.5)
+        o = probe.wait_outcome(t_after, READY_TIMEOUT, source="goal_pose")
+        assert o.outcome == "Success", o.message
+        assert "compiled on first use" not in planner.output(), planner.output()
     finally:
         probe.close()
         rc = planner.stop()
