@@ -37,7 +37,6 @@ import math
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable
 
 import rclpy
@@ -292,15 +291,14 @@ class PlannerNode(LifecycleNode):
             return None
 
         def rest() -> None:
-            t = time.perf_counter()
-            deferred()
+            deferred()  # adds its step, with its seconds, to the report
             # compiles from now on are first uses; until now they were the warm-up's (and
             # plans meanwhile log none)
             self._first_use = warmup.FirstUse()
             if self._alive():
                 self.get_logger().info(
                     f"numba kernels: the {warmup.CHUNK_DRIVER} of small maps ready "
-                    f"{time.perf_counter() - t:.2f} s after ready; their plans run "
+                    f"{report.steps[-1][1]:.2f} s after ready; their plans run "
                     "several iterations per kernel call from now on"
                 )
 

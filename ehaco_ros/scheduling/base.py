@@ -100,26 +100,25 @@ class SchedulerBase:
     # --- readiness ------------------------------------------------------------------
 
     def _warm_up(self, warm_up: Callable[[], Callable[[], None] | None] | None) -> None:
-        rest = None
-        try:
-            if warm_up is not None:
-                rest = warm_up()
-        except Exception as e:  # a bug: plans still compile what they need on first use
-            if self._live():
-                self._out.log("error", f"kernel warm-up failed: {type(e).__name__}: {e}")
+        rest = self._warm_step(warm_up) if warm_up is not None else None
         with self._cond:
             self._ready_at = time.perf_counter()
             self._ready = True
             self._chunks_ready = rest is None
             self._cond.notify_all()
-        if rest is None:
-            return
-        try:  # the warm-up's deferred part, after ready: plans run meanwhile
-            rest()
+        if rest is not None:  # the warm-up's deferred part, after ready: plans run meanwhile
+            self._warm_step(rest)
+            self._chunks_ready = True
+
+    def _warm_step(self, step: Callable[[], object]) -> object:
+        """`step()`'s result, or None with one error line if it raises (a bug: plans still
+        compile what they need on first use)."""
+        try:
+            return step()
         except Exception as e:
             if self._live():
                 self._out.log("error", f"kernel warm-up failed: {type(e).__name__}: {e}")
-        self._chunks_ready = True
+            return None
 
     def _token(self) -> CancelToken:
         """A new plan's cancel token: without chunks of iterations while the warm-up's
