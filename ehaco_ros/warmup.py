@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,6 +57,8 @@ from ehaco_ros.pipeline import MaskOptions, Pipeline, PlanningError
 # that defines kernels (the field's private helpers included).
 KERNEL_MODULES = (jit, moves, rng, fill, band, sweep, walk, merge, settle, variants, smoothing)
 CHUNK_DRIVER = "chunk driver"  # the last step, which `warm(..., defer_chunks=True)` may defer
+# the kernels that step compiles (its callees are the plan step's already)
+CHUNK_KERNELS = (settle.run_iterations.__name__,)
 
 
 @dataclass(frozen=True)
@@ -206,14 +208,20 @@ def drop_stale_cache(folder: Path | None = None, callers: tuple[Path, ...] = ())
 class FirstUse:
     """The kernel specialisations compiled since the last `check`: after the warm-up,
     a cache miss (another configuration, another CPU) compiles on first use, in a plan;
-    the node logs what `check` finds after each plan. Thread-safe."""
+    the node logs what `check` finds after each plan. Thread-safe.
 
-    def __init__(self) -> None:
+    `pending` names kernels that a deferred warm-up step (`WarmupReport.rest`) is still
+    compiling or loading: their compiles are the warm-up's, not a plan's, and `check`
+    leaves them out until `release`."""
+
+    def __init__(self, pending: Collection[str] = ()) -> None:
         self._lock = threading.Lock()
         self._seen = _stats()
+        self._pending = frozenset(pending)
 
     def check(self) -> dict[str, int]:
-        """Specialisations compiled per kernel name since the last call (or creation).
+        """Specialisations compiled per kernel name since the last call (or creation),
+        the pending kernels' left out.
 
         Returns
         -------
@@ -225,10 +233,23 @@ class FirstUse:
             new = {
                 name: miss - self._seen.get(name, (0, 0))[0]
                 for name, (miss, _) in now.items()
-                if miss > self._seen.get(name, (0, 0))[0]
+                if miss > self._seen.get(name, (0, 0))[0] and name not in self._pending
             }
-            self._seen = now
+            # a pending kernel keeps its baseline: `release` moves it
+            self._seen = {
+                n: self._seen.get(n, (0, 0)) if n in self._pending else v for n, v in now.items()
+            }
         return new
+
+    def release(self) -> None:
+        """End the pending kernels' wait (the deferred step ended): what they compiled
+        until now was the warm-up's; from now on their compiles are first uses too."""
+        with self._lock:
+            now = _stats()
+            for name in self._pending:
+                if name in now:
+                    self._seen[name] = now[name]
+            self._pending = frozenset()
 
 
 # The warm-up's map: 10 x 10 cells of 0.1 m with a wall, and mask options under which its

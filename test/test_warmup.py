@@ -195,6 +195,32 @@ def test_first_use_reports_what_compiled_since_its_last_check(tmp_path):
     assert [json.loads(line) for line in out.stdout.splitlines()] == [{}, {"grow": 1}, {}]
 
 
+def test_first_use_leaves_the_deferred_steps_kernels_out_until_released(tmp_path):
+    """While the deferred step runs, its kernel's compile is the warm-up's and is not
+    reported; another kernel's compile in that window is a plan's first use and is;
+    after `release` a new specialisation of the deferred kernel is a first use too."""
+    child = (
+        "import json, numpy as np\n"
+        "from ehaco_ros.warmup import FirstUse\n"
+        "from ehaco_ros.core.jit import fill_inf, grow\n"
+        "fu = FirstUse(pending=('grow',))\n"
+        "grow(np.empty(2, dtype=np.int16), 5)\n"  # the deferred step's compile
+        "fill_inf(np.empty(2, dtype=np.float32), np.zeros(2, dtype=np.uint8))\n"  # a plan's
+        "print(json.dumps(fu.check()))\n"
+        "fu.release()\n"
+        "print(json.dumps(fu.check()))\n"
+        "grow(np.empty(2, dtype=np.int8), 5)\n"
+        "print(json.dumps(fu.check()))\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(REPO)}
+    out = subprocess.run(
+        [sys.executable, "-c", child], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    lines = [json.loads(line) for line in out.stdout.splitlines()]
+    assert lines == [{"fill_inf": 1}, {}, {"grow": 1}]
+
+
 def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
     import time as clock
 

@@ -276,8 +276,9 @@ class PlannerNode(LifecycleNode):
 
         report = warmup.warm(settings.colony, settings.smoothing, step, defer_chunks=True)
         summary, deferred = report.summary(), report.rest
-        if deferred is None:
-            self._first_use = warmup.FirstUse()
+        # compiles from now on are first uses, but for the deferred step's own
+        pending = warmup.CHUNK_KERNELS if deferred is not None else ()
+        self._first_use = first_use = warmup.FirstUse(pending)
         # What is alive now (modules, numba's kernels: ~10^5 objects) lives as long as
         # the process: frozen, the collector's full passes skip it, which otherwise
         # scan it all (tens of ms) at times set by the allocations of a plan's outputs.
@@ -292,9 +293,7 @@ class PlannerNode(LifecycleNode):
 
         def rest() -> None:
             deferred()  # adds its step, with its seconds, to the report
-            # compiles from now on are first uses; until now they were the warm-up's (and
-            # plans meanwhile log none)
-            self._first_use = warmup.FirstUse()
+            first_use.release()
             if self._alive():
                 self.get_logger().info(
                     f"numba kernels: the {warmup.CHUNK_DRIVER} of small maps ready "
