@@ -175,6 +175,17 @@ def test_the_warmup_executable_fills_the_cache_for_a_params_file(tmp_path):
     assert bad.stderr.startswith("warmup: ") and len(bad.stderr.splitlines()) == 1, bad.stderr
 
 
+def _checks_of(child: str, cache: Path) -> list[dict]:
+    """Run `child` (which prints one JSON `FirstUse.check()` per line) in a fresh process
+    with an empty numba cache; its lines, parsed."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(REPO)}
+    out = subprocess.run(
+        [sys.executable, "-c", child], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    return [json.loads(line) for line in out.stdout.splitlines()]
+
+
 def test_first_use_reports_what_compiled_since_its_last_check(tmp_path):
     child = (
         "import json, numpy as np\n"
@@ -187,12 +198,7 @@ def test_first_use_reports_what_compiled_since_its_last_check(tmp_path):
         "grow(np.empty(2, dtype=np.int16), 9)\n"
         "print(json.dumps(fu.check()))\n"
     )
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", child], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    assert [json.loads(line) for line in out.stdout.splitlines()] == [{}, {"grow": 1}, {}]
+    assert _checks_of(child, tmp_path) == [{}, {"grow": 1}, {}]
 
 
 def test_first_use_leaves_the_deferred_steps_kernels_out_until_released(tmp_path):
@@ -212,13 +218,7 @@ def test_first_use_leaves_the_deferred_steps_kernels_out_until_released(tmp_path
         "grow(np.empty(2, dtype=np.int8), 5)\n"
         "print(json.dumps(fu.check()))\n"
     )
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", child], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    lines = [json.loads(line) for line in out.stdout.splitlines()]
-    assert lines == [{"fill_inf": 1}, {}, {"grow": 1}]
+    assert _checks_of(child, tmp_path) == [{"fill_inf": 1}, {}, {"grow": 1}]
 
 
 def test_cache_entries_older_than_a_shared_kernel_module_are_dropped(tmp_path):
