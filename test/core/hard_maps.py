@@ -1,19 +1,18 @@
-"""Hypothesis strategies for maps on which a planner can go wrong, and a counter of the
-examples a property actually checked.
+"""Maps on which a planner can go wrong, problems on them drawn from a seeded stream,
+and a counter of the examples a property actually checked.
 
 hypothesis' `arrays(...)` with its default fill draws a few cells independently and
 gives every other cell one value, so its maps are nearly open or nearly blocked. These
 draw dense random obstacle fields, rooms joined by doors, maze corridors, and traversal
-cost fields with real variation (smooth hills, noise, walls' inflation); `problems` then
+cost fields with real variation (smooth hills, noise, walls' inflation); `_problem` then
 picks a start and a goal in the same connected region (scipy's labelling, not the
-planner's), at least a few cells apart, or rejects the draw with `assume`.
+planner's), at least a few cells apart, or rejects the draw. The properties that count
+their examples run on `check_seeded`'s fixed cases (`Seeded` says why not hypothesis').
 """
 
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import assume
-from hypothesis import strategies as st
 from scipy import ndimage
 
 from ehaco_lab.testing.geometry import reachable_from
@@ -97,38 +96,87 @@ def cost_field(rng: np.random.Generator, free: np.ndarray, kind: str) -> np.ndar
     return np.clip(np.round(99 * np.exp(-0.7 * (d - 1))), 0, 99).astype(np.uint8)
 
 
-@st.composite
-def maps(draw, min_side: int = 6, max_side: int = 24) -> np.ndarray:
-    """A hard free mask (True = free)."""
-    kind = draw(st.sampled_from(KINDS))
-    h = draw(st.integers(min_side, max_side))
-    w = draw(st.integers(min_side, max_side))
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+class Reject(Exception):
+    """A draw that holds no valid problem: `check_seeded` draws again."""
+
+
+class Seeded:
+    """The draws of the maps and problems, from one numpy stream: the same examples
+    every run, whatever else is imported. (Derandomised hypothesis examples are not:
+    its draws also pick constants mined from every imported module of the project, so
+    an unrelated edit changes them, and with them the counts a property requires.)"""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def integer(self, lo: int, hi: int) -> int:
+        return int(self.rng.integers(lo, hi, endpoint=True))
+
+    def real(self, lo: float, hi: float) -> float:
+        return float(self.rng.uniform(lo, hi))
+
+    def choice(self, options):
+        return options[int(self.rng.integers(len(options)))]
+
+    def flip(self) -> bool:
+        return bool(self.rng.integers(2))
+
+    def reject(self) -> None:
+        raise Reject
+
+
+def _map(pick: Seeded, min_side: int, max_side: int) -> np.ndarray:
+    kind = pick.choice(KINDS)
+    h = pick.integer(min_side, max_side)
+    w = pick.integer(min_side, max_side)
+    rng = np.random.default_rng(pick.integer(0, 2**32 - 1))
     if kind == "dense":
-        return dense(rng, h, w, draw(st.floats(0.2, 0.45)))
+        return dense(rng, h, w, pick.real(0.2, 0.45))
     if kind == "rooms":
-        return rooms(rng, h, w, draw(st.integers(3, 7)))
+        return rooms(rng, h, w, pick.integer(3, 7))
     return corridors(rng, h, w)
 
 
-@st.composite
-def problems(draw, cut: bool = False, with_cost: bool = True, min_sep: int = 4, max_side: int = 24):
+def _problem(pick: Seeded, cut: bool, with_cost: bool, min_sep: int, max_side: int):
     """(free, start, goal, cost): start and goal free, connected under the move rule (`cut`
     = corner cutting), at least `min_sep` cells apart (Chebyshev); cost None or a varied
-    field (with `with_cost`). Draws that have no such pair are rejected (`assume`)."""
-    free = draw(maps(max_side=max_side))
+    field (with `with_cost`). A draw with no such pair raises Reject."""
+    free = _map(pick, 6, max_side)
     cells = np.argwhere(free)
-    assume(len(cells) >= 2)
-    start = tuple(int(v) for v in cells[draw(st.integers(0, len(cells) - 1))])
+    if len(cells) < 2:
+        pick.reject()
+    start = tuple(int(v) for v in cells[pick.integer(0, len(cells) - 1)])
     region = np.argwhere(reachable_from(free, start, cut))
     far = region[np.abs(region - start).max(axis=1) >= min_sep]
-    assume(len(far) > 0)
-    goal = tuple(int(v) for v in far[draw(st.integers(0, len(far) - 1))])
+    if len(far) == 0:
+        pick.reject()
+    goal = tuple(int(v) for v in far[pick.integer(0, len(far) - 1)])
     cost = None
-    if with_cost and draw(st.booleans()):
-        rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-        cost = cost_field(rng, free, draw(st.sampled_from(["hills", "noise", "walls"])))
+    if with_cost and pick.flip():
+        rng = np.random.default_rng(pick.integer(0, 2**32 - 1))
+        cost = cost_field(rng, free, pick.choice(["hills", "noise", "walls"]))
     return free, start, goal, cost
+
+
+def check_seeded(check, n: int, seed: int, cut: bool | None = False, min_sep: int = 4) -> None:
+    """Call `check(pick, cut, problem)` on `n` problems (`_problem`) drawn from one numpy
+    stream seeded with `seed` (`Seeded`: fixed examples, for properties
+    that count them); `check` draws its other values from `pick`. `cut` None draws the
+    move rule per case. A failure names its case."""
+    pick = Seeded(np.random.default_rng(seed))
+    done = 0
+    while done < n:
+        c = pick.flip() if cut is None else cut
+        try:
+            problem = _problem(pick, c, True, min_sep, 24)
+        except Reject:
+            continue
+        try:
+            check(pick, c, problem)
+        except AssertionError as e:
+            e.add_note(f"case {done} of check_seeded(n={n}, seed={seed})")
+            raise
+        done += 1
 
 
 class Count:

@@ -18,7 +18,7 @@ from ehaco_ros.core import field as F
 from ehaco_ros.core import prepared as P
 from ehaco_ros.core.colony import OPTIMAL_RTOL, lower_bound
 from ehaco_ros.core.grid import inflation_cost
-from test.core.hard_maps import Count, problems
+from test.core.hard_maps import Count, check_seeded
 
 SETTINGS = settings(
     max_examples=80,
@@ -126,34 +126,20 @@ def test_the_stop_never_fires_on_a_path_that_is_not_optimal_on_hard_maps():
     Dijkstra; the margin is float rounding (1e-9), not the code's OPTIMAL_RTOL."""
     count = Count()
 
-    @settings(
-        max_examples=500,
-        derandomize=True,  # the same examples every run: the counts below are fixed
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
-    @given(
-        problems(),
-        st.integers(0, 2**31),
-        st.sampled_from([0.0, 2.0, 7.5]),
-        st.sampled_from(FIELD_FORMS),
-        st.sampled_from([0.2, 1.0]),
-        st.booleans(),
-    )
-    def check(problem, seed, weight, form, beta, merging):
+    def check(pick, _cut, problem):
         free, start, goal, cost = problem
         # a weak colony (one ant, a flat heuristic, no merging) finds paths above the
         # optimum first, which a too wide tolerance would certify
         params = ColonyParams.geodesic(
-            seed=seed,
+            seed=pick.integer(0, 2**31),
             ants=1,
             iterations=8,
-            beta=beta,
-            merging=merging,
-            cost_weight=weight,
+            beta=pick.choice([0.2, 1.0]),
+            merging=pick.flip(),
+            cost_weight=(weight := pick.choice([0.0, 2.0, 7.5])),
             stop_at_optimum=True,
         )
-        with field_form(form):
+        with field_form(pick.choice(FIELD_FORMS)):
             r = plan(free, start, goal, params, cost=cost)
         opt = optimal_cost(free, start, goal, False, cost, weight)
         assert math.isfinite(opt) and r.success
@@ -170,8 +156,7 @@ def test_the_stop_never_fires_on_a_path_that_is_not_optimal_on_hard_maps():
                 count.add("within 1 % above the optimum")
         count.add()
 
-    check()
-    count.require("checked", 450)
+    check_seeded(check, 500, seed=1)  # fixed examples: the counts below are fixed
     count.require("stopped", 100)
     count.require("a path above the optimum first", 50)
     count.require("within 1 % above the optimum", 5)

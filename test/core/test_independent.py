@@ -20,7 +20,7 @@ from ehaco_lab.testing.geometry import (
 )
 from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core.smoothing import line_of_sight, polyline_cost, smooth_path
-from test.core.hard_maps import Count, problems
+from test.core.hard_maps import Count, check_seeded
 
 SETTINGS = dict(
     deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
@@ -93,11 +93,12 @@ def test_smoothing_never_raises_the_independent_cost_and_stays_in_free_cells():
     cost also from the independent geometry)."""
     count = Count()
 
-    @settings(max_examples=250, derandomize=True, **SETTINGS)  # fixed examples, fixed counts
-    @given(problems(min_sep=5), st.sampled_from([0.0, 1.0, 2.0, 10.0]), st.integers(0, 99))
-    def check(problem, weight, seed):
+    def check(pick, _cut, problem):
         free, start, goal, cost = problem
-        params = ColonyParams.geodesic(seed=seed, ants=4, iterations=4, cost_weight=weight)
+        weight = pick.choice([0.0, 1.0, 2.0, 10.0])
+        params = ColonyParams.geodesic(
+            seed=pick.integer(0, 99), ants=4, iterations=4, cost_weight=weight
+        )
         r = plan(free, start, goal, params, cost=cost)
         assert r.success
         assert grid_path_problem(free, r.path, start, goal) is None
@@ -123,7 +124,6 @@ def test_smoothing_never_raises_the_independent_cost_and_stays_in_free_cells():
         if len(pts) < len(r.path) and smoothed < grid_cost - 1e-6:
             count.add("shortened")
 
-    check()
-    count.require("checked", 200)
+    check_seeded(check, 250, seed=1, min_sep=5)  # fixed examples: the counts below are fixed
     count.require("weighted", 50)
     count.require("shortened", 100)

@@ -14,8 +14,7 @@ from ehaco_ros.core import ColonyParams, plan
 from ehaco_ros.core.grid import cell_path_length, path_problem
 from ehaco_ros.core.prepared import PreparedGrid
 from ehaco_ros.core.walk import shortcut
-from test.core.hard_maps import Count
-from test.core.hard_maps import problems as hard_problems
+from test.core.hard_maps import Count, check_seeded
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -73,19 +72,9 @@ def test_paths_on_hard_maps_are_valid_and_never_beat_the_optimum():
     scipy's optimum."""
     count = Count()
 
-    @settings(
-        max_examples=200,
-        derandomize=True,  # the same examples every run: the counts below are fixed
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
-    @given(
-        st.booleans().flatmap(lambda cut: st.tuples(st.just(cut), hard_problems(cut=cut))),
-        st.integers(0, 2**31),
-        st.sampled_from(["ehaco", "traditional"]),
-    )
-    def check(case, seed, variant):
-        cut, (free, start, goal, _cost) = case
+    def check(pick, cut, problem):
+        free, start, goal, _cost = problem
+        seed, variant = pick.integer(0, 2**31), pick.choice(["ehaco", "traditional"])
         kw = dict(seed=seed, ants=3, iterations=4, allow_corner_cutting=cut)
         params = ColonyParams.traditional(**kw) if variant == "traditional" else ColonyParams(**kw)
         r = plan(free, start, goal, params)
@@ -100,7 +89,7 @@ def test_paths_on_hard_maps_are_valid_and_never_beat_the_optimum():
             count.add()
             count.add("above the optimum" if r.cost > opt + 1e-9 else "optimal")
 
-    check()
+    check_seeded(check, 200, seed=1, cut=None)  # fixed examples: the counts below are fixed
     count.require("checked", 150)
     count.require("above the optimum", 20)
     count.require("optimal", 20)
