@@ -9,16 +9,16 @@ everything. Everything another configuration would need (another algorithm or
 heuristic, no traversal cost) compiles on first use, as numba does for any kernel.
 
 What one configuration compiles (`Selection`): the map's kernels (legal moves, the
-traversal cost when cost_weight > 0), reachability (a blocked goal moves within the
-goal tolerance), the plan (its d field and its algorithm's rules and kernels) in both
-iteration forms, and the smoothing kernels with `smoothing`. The plan first runs with a
-plain callable cancel, so that `walk_ants` and `settle_iteration` are called from Python
-(the walker threads of large maps call them with the same argument types); the chunk
-driver (`settle.run_iterations`, several iterations per call on small maps, which reads
-a CancelToken) compiles last. A caller may defer that last step (`warm(...,
-defer_chunks=True)`, the node): plans can run before it, with tokens that ask for no
-chunks (`CancelToken(chunked=False)`), at the same result. No module state is changed:
-warming may run beside a plan.
+traversal cost when cost_weight > 0), the plan (its d field and its algorithm's rules
+and kernels) in both iteration forms, and the smoothing kernels with `smoothing`. (The
+goal tolerance needs no kernel of its own: numpy over the tolerance's window, and the
+plan's field.) The plan first runs with a plain callable cancel, so that `walk_ants` and
+`settle_iteration` are called from Python (the walker threads of large maps call them
+with the same argument types); the chunk driver (`settle.run_iterations`, several
+iterations per call on small maps, which reads a CancelToken) compiles last. A caller
+may defer that last step (`warm(..., defer_chunks=True)`, the node): plans can run
+before it, with tokens that ask for no chunks (`CancelToken(chunked=False)`), at the
+same result. No module state is changed: warming may run beside a plan.
 
 ROS-free, like `pipeline`; a tiny map stands in for the real one, since numba compiles
 for argument types, not sizes.
@@ -41,7 +41,6 @@ from ehaco_ros.core import (
     jit,
     merge,
     moves,
-    reachable,
     rng,
     settle,
     smoothing,
@@ -95,7 +94,7 @@ class Selection:
         tuple of str
         """
         last = "smoothing" if self.smoothing else "path cost"
-        return ("map", "goal tolerance", "plan", last, CHUNK_DRIVER)
+        return ("map", "plan", last, CHUNK_DRIVER)
 
     def describe(self) -> str:
         """The configuration in words, for the log and the readiness status.
@@ -286,12 +285,8 @@ def _steps(params: ColonyParams, smoothing_on: bool) -> list[tuple[str, Callable
         points = np.array([_START, _GOAL], dtype=np.float64)
         smoothing.polyline_cost(points, planned.cost, p.cost_weight)
 
-    def goal_tolerance() -> None:
-        reachable(pipeline.masks(_OPTIONS)[2], _START, allow_cut)
-
     return [
         ("map", lambda: pipeline.prepare(_OPTIONS, allow_cut, sel.weighted)),
-        ("goal tolerance", goal_tolerance),
         ("plan", lambda: plan(lambda: False)),  # walk and settle called from Python
         ("smoothing", smooth) if sel.smoothing else ("path cost", path_cost),
         (CHUNK_DRIVER, lambda: plan(CancelToken())),  # the kernels read the token

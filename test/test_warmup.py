@@ -20,12 +20,11 @@ from ehaco_ros.warmup import Selection
 
 REPO = Path(__file__).resolve().parents[1]
 NODE = {k: v for k, v in NODE_COLONY_DEFAULTS.items() if k != "seed"}
-# the node's default path: map (legal moves, traversal cost), goal tolerance, geodesic
-# field, both iteration forms, smoothing and the smoothed path's cost
+# the node's default path: map (legal moves, traversal cost), geodesic field, both
+# iteration forms, smoothing and the smoothed path's cost
 NODE_KERNELS = (
     "legal_moves_into",
     "distance_lookup",
-    "bfs_steps",
     "geodesic_fill",
     "run_iterations",
     "walk_ants",
@@ -37,7 +36,8 @@ NODE_KERNELS = (
 # argv: the configuration, smoothing. The warm-up as the node runs it (the chunk driver
 # deferred after a cache miss), a plan on another map of the same configuration without
 # chunks before the deferred part and one with chunks after it, through the pipeline as
-# the node plans: what each compiled.
+# the node plans, then plans to a blocked goal and to a goal in an enclosed pocket, both
+# with a goal tolerance: what each compiled.
 _CHILD = """
 import json, sys
 import numpy as np
@@ -49,12 +49,15 @@ kw, smooth = (json.loads(a) for a in sys.argv[1:3])
 params = ColonyParams(**kw).validate()
 values = np.zeros((40, 30), dtype=np.int8)
 values[20, 0:25] = 100
+values[30:36, 10:16] = 100
+values[32:34, 12:14] = 0  # a pocket no path enters
 pipe = Pipeline(MapGrid(values, 0.05, 0.0, 0.0, 0.0, "map"))
 opts = MaskOptions(robot_radius=0.1, inflation_radius=0.3)
-def plan_compiled(token):
+def plan_compiled(token, goal=(37, 2), tolerance=0.0):
     before = _stats()
     try:
-        r = pipe.plan_cells((2, 2), (37, 2), params.replace(seed=3), opts, cancel=token)
+        r = pipe.plan_cells((2, 2), goal, params.replace(seed=3), opts, tolerance,
+                            cancel=token, smooth=True)
     except PlanningError as e:  # no path is fine: the kernels ran
         r = e.planned
     after = _stats()
@@ -68,12 +71,15 @@ if deferred:
     first.rest()
 again = warm(params, smooth)
 cost_chunked, chunked = plan_compiled(CancelToken())
+tolerance = {str(goal): plan_compiled(CancelToken(), goal, 0.5)[1]
+             for goal in ((20, 5), (33, 12))}
 sigs = {n: len(f.signatures) for m in KERNEL_MODULES for n, f in vars(m).items()
         if hasattr(f, "signatures") and f.signatures}
 print(json.dumps({"compiled": first.compiled, "loaded": first.loaded,
                   "deferred": deferred, "before_rest": before_rest,
                   "steps": [s for s, _ in first.steps], "again": again.compiled,
                   "unchunked_compiled": unchunked, "plan_compiled": chunked,
+                  "tolerance_compiled": tolerance,
                   "costs": [cost_unchunked, cost_chunked], "signatures": sigs,
                   "summary": first.summary(), "summary_before_rest": summary_before_rest}))
 """
@@ -99,7 +105,7 @@ def result(proc: subprocess.Popen) -> dict:
 def test_selection_names_the_configured_path():
     node = Selection.of(node_colony(), smoothing=True)
     assert (node.algorithm, node.heuristic, node.weighted) == ("ehaco", "geodesic", True)
-    assert node.steps() == ("map", "goal tolerance", "plan", "smoothing", "chunk driver")
+    assert node.steps() == ("map", "plan", "smoothing", "chunk driver")
     assert node.describe() == ("algorithm ehaco, heuristic geodesic, a traversal cost, smoothing")
     plain = Selection.of(ColonyParams(algorithm="aco"), smoothing=False)
     assert (plain.algorithm, plain.heuristic, plain.weighted) == ("aco", "euclidean", False)
@@ -131,6 +137,8 @@ def test_a_cold_warm_up_compiles_the_configured_path_once_and_nothing_else(tmp_p
     assert node["again"] == {}  # a second warm-up compiles nothing
     # a plan of the warmed configuration on another map compiles nothing either
     assert node["plan_compiled"] == {}, node["plan_compiled"]
+    # and no goal tolerance does, into an obstacle or into an unreachable pocket
+    assert node["tolerance_compiled"] == {"(20, 5)": {}, "(33, 12)": {}}, node
     assert "0 loaded from numba's cache" in node["summary"]
     # the cache miss deferred the chunk driver: the plan before it ran without chunks,
     # compiled nothing and found what the chunked plan after it found
