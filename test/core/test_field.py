@@ -524,3 +524,31 @@ def test_a_band_whose_paths_wind_gives_up_for_the_sweeps_and_the_fill(
     f = grid.field(grid.index((599, 300)), None, s, 2.0)
     (entry,) = grid.fields.entries.values()
     assert entry[1] == s and entry[4] > 1 << 16, "a band field, whose search made the test"
+
+
+def test_a_band_closing_more_than_a_tenth_of_a_small_grid_completes(
+    monkeypatch: pytest.MonkeyPatch,
+):
+    """The give-up share counts as of BAND_SHARE_MIN_CELLS cells at least: on the
+    scattered map (362 k padded cells) the weighted band closes about a quarter of the
+    cells and completes; counted of its own cells, it gives up at a tenth and the field
+    is swept, with the same value at the start."""
+    monkeypatch.setattr(F, "BOUNDED_FIELD_CELLS", 0)
+    free = scattered_map()
+    cost = inflation_cost(free)
+
+    def field_for_start(min_cells: int) -> tuple:
+        monkeypatch.setattr(F, "BAND_SHARE_MIN_CELLS", min_cells)
+        grid = PreparedGrid(free, False, cost)
+        s = grid.index((0, 0))
+        f = grid.field(grid.index((599, 300)), None, s, 2.0)
+        (entry,) = grid.fields.entries.values()
+        return f, entry, s, grid.lmask.shape[0]
+
+    f, entry, s, n = field_for_start(F.BAND_SHARE_MIN_CELLS)
+    assert n < F.BAND_SHARE_MIN_CELLS
+    assert entry[1] == s and entry[4] > F.BAND_MAX_CLOSED_SHARE * n, "a band, past a tenth"
+    assert not f.exact and f.exact_at_start
+    swept, entry, _, _ = field_for_start(0)
+    assert swept.exact and entry[4] == -1, "gave up at a tenth: swept"
+    assert swept.values[s] == f.values[s]

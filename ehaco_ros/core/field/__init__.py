@@ -66,6 +66,14 @@ BAND_MARGIN = 16.0
 # 2-4 passes (benchmarks/field.py: the band closes 5 % of the open map, 53 % of the wall
 # map, where the sweep takes a third of the band's time).
 BAND_MAX_CLOSED_SHARE = 0.1
+# ... a share counted as of at least this many cells: on a smaller grid (a 2000 x 2000
+# map) the band gives up after 1 M cells (about 0.1 s of band search), not 10 % of its
+# own, since a sweep of its whole grid costs more than that. On benchmarks/obstacles.py's
+# 4 M-cell maps (20 % obstacles, Nav2's costmap parameters) 6 of 100 bands closed 10-22 %
+# of the cells; giving up at 10 % and sweeping took 135-285 ms a plan (their sweeps need
+# 4-5 passes), completing the band 41-157 ms (benchmarks/plan_profile.py's pairs, in
+# turns). 16 M-cell grids keep 10 % of their own cells.
+BAND_SHARE_MIN_CELLS = 10_000_000
 # ... and sooner where the paths wind (`geodesic_band`'s max_rise): once it has closed
 # BAND_RISE_FROM cells, when its bucket has risen above the octile distance by more than
 # BAND_MAX_RISE x sqrt(cells closed). On 16 M-cell maps with start and goal in opposite
@@ -223,7 +231,8 @@ class FieldCache:
     `exact_at_start` True. A cached band field serves a later start only if that
     start's band lies within it (a robot moving along its path); otherwise the field
     is computed again for the new start. A band search that would close more than
-    BAND_MAX_CLOSED_SHARE of the cells, or whose paths wind (once it has closed
+    BAND_MAX_CLOSED_SHARE of the cells (of BAND_SHARE_MIN_CELLS on a smaller grid), or
+    whose paths wind (once it has closed
     BAND_RISE_FROM cells, its bucket rose above the octile distance by more than
     BAND_MAX_RISE x sqrt(cells closed)), stops, and the exact field is swept instead
     (`geodesic_sweep`; the same values as `geodesic_fill`), unless the sweeps
@@ -329,7 +338,7 @@ def _band_or_sweep(
     swept, or, where the sweeps would not settle soon, of the fill as far as the band's
     bound (the entry None if not completed); `clean`: `dist` is +inf on every cell now."""
     n = grid.lmask.shape[0]
-    most = int(BAND_MAX_CLOSED_SHARE * n)
+    most = int(BAND_MAX_CLOSED_SHARE * max(n, BAND_SHARE_MIN_CELLS))
     complete, limit, exact, closed = geodesic_band(
         dist,
         values,

@@ -49,6 +49,13 @@ def parse_args(argv):
     ap.add_argument("--min-dist", type=float, default=3.0, help="start-goal distance, m")
     ap.add_argument("--colony-seed", type=int, default=1, help="the planner's seed")
     ap.add_argument("--no-alloc", action="store_true", help="skip the tracemalloc pass")
+    ap.add_argument(
+        "--band-share-min-cells",
+        type=int,
+        default=None,
+        help="field.BAND_SHARE_MIN_CELLS for this run (0: the band gives up at a tenth "
+        "of any grid's own cells, the rule before it); default: the shipped value",
+    )
     return ap.parse_args(argv)
 
 
@@ -246,7 +253,14 @@ def report(stages: Stages, times: list[float], cells: int, alloc: bool) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    print(f"plan_profile: load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs")
+    from ehaco_ros.core import field
+
+    if args.band_share_min_cells is not None:
+        field.BAND_SHARE_MIN_CELLS = args.band_share_min_cells
+    print(
+        f"plan_profile: load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs; "
+        f"band give-up share counted of at least {field.BAND_SHARE_MIN_CELLS:,} cells"
+    )
     stages = Stages()
     install(stages)
     folder = Path(tempfile.mkdtemp(prefix="ehaco-profile-"))
