@@ -533,16 +533,15 @@ def run_node_part(repeats: int, size: int, timeout: float, installed: bool = Fal
 
 def run_build_part(repeats: int) -> None:
     """`colcon build` of the package, without and with the install step's warm-up."""
-    from ehaco_lab.testing.colcon import build_workspace
+    from ehaco_lab.testing.colcon import build_env, build_workspace
 
     print("\ncolcon build --merge-install of the package into a new temporary workspace")
-    base = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     for label, env in (
         (
             "without the warm-up (EHACO_WARMUP_ON_INSTALL=0)",
-            {**base, "EHACO_WARMUP_ON_INSTALL": "0"},
+            build_env(EHACO_WARMUP_ON_INSTALL="0"),
         ),
-        ("with the install step's warm-up, empty cache", base),
+        ("with the install step's warm-up, empty cache", build_env()),
     ):
         times = []
         for _ in range(repeats):

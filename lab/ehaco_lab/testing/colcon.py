@@ -30,6 +30,12 @@ def colcon() -> list[str]:
     return [str(exe) if exe.exists() else "colcon"]
 
 
+def build_env(**extra: str) -> dict[str, str]:
+    """This environment without NUMBA_CACHE_DIR (so that the install step fills the cache
+    beside the installed files), with `extra` set: `build_workspace`'s default."""
+    return {**{k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}, **extra}
+
+
 def build_workspace(ws: Path, env: dict[str, str] | None = None, timeout: float = 900.0):
     """Copy the package's source into `ws`/src/ehaco_ros and run `colcon build
     --merge-install` there, with `env` (default: this environment without
@@ -53,7 +59,7 @@ def build_workspace(ws: Path, env: dict[str, str] | None = None, timeout: float 
         "console_direct-",
     ]
     if env is None:
-        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        env = build_env()
     t = time.monotonic()
     r = subprocess.run(cmd, cwd=ws, env=env, capture_output=True, text=True, timeout=timeout)
     seconds = time.monotonic() - t
