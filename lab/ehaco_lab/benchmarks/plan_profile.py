@@ -65,7 +65,9 @@ class Stages:
     def __init__(self) -> None:
         self.seconds: dict[str, list[float]] = defaultdict(list)
         self.peak: dict[str, int] = defaultdict(int)
-        self.closed: list[int] = []
+        self.closed: list[int] = []  # per band search: cells closed, -1 where it gave up
+        self.plan_closed: list[list[int]] = []  # per kept plan: its band searches' counts
+        self._plan_closed: list[int] = []
         self.order: list[str] = []
         self._now: dict[str, float] = defaultdict(float)
         self._alloc = False
@@ -96,7 +98,9 @@ class Stages:
         if keep:
             for label in self.order:
                 self.seconds[label].append(self._now.get(label, 0.0))
+            self.plan_closed.append(self._plan_closed)
         self._now.clear()
+        self._plan_closed = []
 
     def undo(self) -> None:
         for owner, name, fn in reversed(self._undo):
@@ -141,6 +145,7 @@ def install(stages: Stages) -> None:
     def counting(*a, **kw):
         out = band(*a, **kw)
         stages.closed.append(int(out[3]))
+        stages._plan_closed.append(int(out[3]))
         return out
 
     field.geodesic_band = counting
@@ -249,6 +254,31 @@ def report(stages: Stages, times: list[float], cells: int, alloc: bool) -> None:
             f"the map), {band / closed * 1e9:.0f} ns per closed cell, the kernel's map "
             "passes included"
         )
+        print(_band_outcomes(stages.plan_closed, times, cells))
+
+
+def _band_outcomes(plan_closed: list[list[int]], times: list[float], cells: int) -> str:
+    """One line: the plans whose band gave up (then swept or filled) and those whose band
+    completed past BAND_MAX_CLOSED_SHARE of the map, with their plans' times."""
+    from ehaco_ros.core import field
+
+    share = field.BAND_MAX_CLOSED_SHARE
+
+    def span(ms: list[float]) -> str:
+        return f"{min(ms):.0f}-{max(ms):.0f} ms a plan" if ms else "none"
+
+    gave = [t * 1e3 for c, t in zip(plan_closed, times, strict=True) if -1 in c]
+    past = [
+        (max(c) / cells, t * 1e3)
+        for c, t in zip(plan_closed, times, strict=True)
+        if c and -1 not in c and max(c) > share * cells
+    ]
+    line = f"bands: gave up in {len(gave)} of {len(times)} plans ({span(gave)})"
+    line += f", completed past {share:.0%} of the map in {len(past)}"
+    if past:
+        lo, hi = min(p for p, _ in past), max(p for p, _ in past)
+        line += f" ({lo:.1%}-{hi:.1%} closed; {span([t for _, t in past])})"
+    return line
 
 
 def main(argv: list[str] | None = None) -> int:
