@@ -68,11 +68,12 @@ BAND_MARGIN = 16.0
 BAND_MAX_CLOSED_SHARE = 0.1
 # ... a share counted as of at least this many cells: on a smaller grid (a 2000 x 2000
 # map) the band gives up after 1 M cells (about 0.1 s of band search), not 10 % of its
-# own, since a sweep of its whole grid costs more than that. On benchmarks/obstacles.py's
+# own: there a sweep of the whole grid often costs more than that. On obstacles.py's
 # 4 M-cell maps (20 % obstacles, Nav2's costmap parameters; benchmarks/plan_profile.py
 # --pairs 100) 8 of 100 bands gave up at 10 % (156-319 ms a plan); counted so, 6 of them
 # complete at 10.5-22 % of the cells (46-184 ms a plan) and 2 still give up, for winding.
-# 16 M-cell grids keep 10 % of their own cells.
+# A band that would close half such a grid (field.py's wall at --side 2000) now gives up
+# later: medians 0.156 -> 0.196 s a plan. 16 M-cell grids keep 10 % of their own cells.
 BAND_SHARE_MIN_CELLS = 10_000_000
 # ... and sooner where the paths wind (`geodesic_band`'s max_rise): once it has closed
 # BAND_RISE_FROM cells, when its bucket has risen above the octile distance by more than

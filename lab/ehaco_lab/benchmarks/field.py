@@ -4,8 +4,9 @@ defaults, against scipy's Dijkstra on the same weighted graph, in one run.
 
     .venv/bin/python benchmarks/field.py                  # 4000 x 4000: open, open-plan, wall
     .venv/bin/python benchmarks/field.py --maps open --seeds 1 --repeats 1
-    .venv/bin/python benchmarks/field.py --side 2000      # 4 M cells (the full exact field)
+    .venv/bin/python benchmarks/field.py --side 2000      # 4 M cells (padded: a band field too)
     .venv/bin/python benchmarks/field.py --margins        # + the band margins' colonies
+    .venv/bin/python benchmarks/field.py --no-rise-test   # other band give-up rules
 
 Maps (side x side cells at 0.05 m, the node's mask and traversal cost: robot_radius
 0.1 m, Nav2's inflation 0.55 m and cost_scaling_factor 3, cost_weight 2); start (5, 5),
@@ -699,6 +700,42 @@ def plan_rows(pipeline, prepared, start, goal, plans: dict, opt: float, oct_d: f
     return row
 
 
+def add_band_rule_options(ap: argparse.ArgumentParser) -> None:
+    """--band-share-min-cells and --no-rise-test: plan with other band give-up rules."""
+    ap.add_argument(
+        "--band-share-min-cells",
+        type=int,
+        default=None,
+        help="field.BAND_SHARE_MIN_CELLS for this run (0: the band gives up at a tenth "
+        "of any grid's own cells, the rule before it); default: the shipped value",
+    )
+    ap.add_argument(
+        "--no-rise-test",
+        action="store_true",
+        help="the band never gives up for winding (field.BAND_MAX_RISE = inf)",
+    )
+
+
+def apply_band_rule_options(args: argparse.Namespace) -> str:
+    """Set the band give-up rules of `add_band_rule_options` for this process; one line
+    naming the rules in force."""
+    from ehaco_ros.core import field
+
+    if args.band_share_min_cells is not None:
+        field.BAND_SHARE_MIN_CELLS = args.band_share_min_cells
+    if args.no_rise_test:
+        field.BAND_MAX_RISE = math.inf
+    rise = (
+        "off"
+        if math.isinf(field.BAND_MAX_RISE)
+        else f"{field.BAND_MAX_RISE:g} x sqrt(closed) from {field.BAND_RISE_FROM:,} closed"
+    )
+    return (
+        f"band gives up past {field.BAND_MAX_CLOSED_SHARE:.0%} of at least "
+        f"{field.BAND_SHARE_MIN_CELLS:,} cells; rise test {rise}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--side", type=int, default=4000)
@@ -719,6 +756,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--margins", action="store_true", help="also compare band margins (colonies, no budget)"
     )
+    add_band_rule_options(ap)
     args = ap.parse_args(argv)
     if args.no_reference and not args.plans_only:
         ap.error("--no-reference needs --plans-only (the fields are checked against scipy)")
@@ -741,6 +779,7 @@ def main(argv: list[str] | None = None) -> int:
     shown = argv if argv is not None else sys.argv[1:]
     print("command: python benchmarks/field.py " + " ".join(shown))
     print("load average at start: " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
+    print(apply_band_rule_options(args))
     warm()
     summary = [bench_map(name, args.side, args) for name in args.maps]
     print(

@@ -49,13 +49,9 @@ def parse_args(argv):
     ap.add_argument("--min-dist", type=float, default=3.0, help="start-goal distance, m")
     ap.add_argument("--colony-seed", type=int, default=1, help="the planner's seed")
     ap.add_argument("--no-alloc", action="store_true", help="skip the tracemalloc pass")
-    ap.add_argument(
-        "--band-share-min-cells",
-        type=int,
-        default=None,
-        help="field.BAND_SHARE_MIN_CELLS for this run (0: the band gives up at a tenth "
-        "of any grid's own cells, the rule before it); default: the shipped value",
-    )
+    from ehaco_lab.benchmarks.field import add_band_rule_options
+
+    add_band_rule_options(ap)
     return ap.parse_args(argv)
 
 
@@ -283,14 +279,10 @@ def _band_outcomes(plan_closed: list[list[int]], times: list[float], cells: int)
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    from ehaco_ros.core import field
+    from ehaco_lab.benchmarks.field import apply_band_rule_options
 
-    if args.band_share_min_cells is not None:
-        field.BAND_SHARE_MIN_CELLS = args.band_share_min_cells
-    print(
-        f"plan_profile: load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs; "
-        f"band give-up share counted of at least {field.BAND_SHARE_MIN_CELLS:,} cells"
-    )
+    rules = apply_band_rule_options(args)
+    print(f"plan_profile: load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} CPUs; {rules}")
     stages = Stages()
     install(stages)
     folder = Path(tempfile.mkdtemp(prefix="ehaco-profile-"))
