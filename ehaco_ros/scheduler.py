@@ -106,8 +106,9 @@ class Scheduler(SchedulerBase):
         Plans begin once `warm_up` returns (or raises: a failed warm-up is logged, and plans
         compile what they need on first use); requests that arrive meanwhile wait for it.
         A callable that `warm_up` returns is the warm-up's deferred part (the chunk
-        driver's compile after a cache miss): it runs next on the same thread, while plans
-        run without chunks of iterations (`CancelToken(chunked=False)`).
+        driver, loaded from numba's cache or, after a miss, compiled): it runs next on the
+        same thread, while plans run without chunks of iterations
+        (`CancelToken(chunked=False)`).
 
         Parameters
         ----------

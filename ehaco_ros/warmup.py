@@ -234,10 +234,7 @@ class FirstUse:
                 for name, (miss, _) in now.items()
                 if miss > self._seen.get(name, (0, 0))[0] and name not in self._pending
             }
-            # a pending kernel keeps its baseline: `release` moves it
-            self._seen = {
-                n: self._seen.get(n, (0, 0)) if n in self._pending else v for n, v in now.items()
-            }
+            self._seen = now
         return new
 
     def release(self) -> None:
