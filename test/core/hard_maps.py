@@ -96,10 +96,6 @@ def cost_field(rng: np.random.Generator, free: np.ndarray, kind: str) -> np.ndar
     return np.clip(np.round(99 * np.exp(-0.7 * (d - 1))), 0, 99).astype(np.uint8)
 
 
-class Reject(Exception):
-    """A draw that holds no valid problem: `check_seeded` draws again."""
-
-
 class Seeded:
     """The draws of the maps and problems, from one numpy stream: the same examples
     every run, whatever else is imported. (Derandomised hypothesis examples are not:
@@ -121,14 +117,12 @@ class Seeded:
     def flip(self) -> bool:
         return bool(self.rng.integers(2))
 
-    def reject(self) -> None:
-        raise Reject
 
-
-def _map(pick: Seeded, min_side: int, max_side: int) -> np.ndarray:
+def _map(pick: Seeded) -> np.ndarray:
+    """A hard free mask (True = free), 6 to 24 cells a side."""
     kind = pick.choice(KINDS)
-    h = pick.integer(min_side, max_side)
-    w = pick.integer(min_side, max_side)
+    h = pick.integer(6, 24)
+    w = pick.integer(6, 24)
     rng = np.random.default_rng(pick.integer(0, 2**32 - 1))
     if kind == "dense":
         return dense(rng, h, w, pick.real(0.2, 0.45))
@@ -137,22 +131,22 @@ def _map(pick: Seeded, min_side: int, max_side: int) -> np.ndarray:
     return corridors(rng, h, w)
 
 
-def _problem(pick: Seeded, cut: bool, with_cost: bool, min_sep: int, max_side: int):
+def _problem(pick: Seeded, cut: bool, min_sep: int):
     """(free, start, goal, cost): start and goal free, connected under the move rule (`cut`
     = corner cutting), at least `min_sep` cells apart (Chebyshev); cost None or a varied
-    field (with `with_cost`). A draw with no such pair raises Reject."""
-    free = _map(pick, 6, max_side)
+    field. None for a draw with no such pair."""
+    free = _map(pick)
     cells = np.argwhere(free)
     if len(cells) < 2:
-        pick.reject()
+        return None
     start = tuple(int(v) for v in cells[pick.integer(0, len(cells) - 1)])
     region = np.argwhere(reachable_from(free, start, cut))
     far = region[np.abs(region - start).max(axis=1) >= min_sep]
     if len(far) == 0:
-        pick.reject()
+        return None
     goal = tuple(int(v) for v in far[pick.integer(0, len(far) - 1)])
     cost = None
-    if with_cost and pick.flip():
+    if pick.flip():
         rng = np.random.default_rng(pick.integer(0, 2**32 - 1))
         cost = cost_field(rng, free, pick.choice(["hills", "noise", "walls"]))
     return free, start, goal, cost
@@ -160,16 +154,15 @@ def _problem(pick: Seeded, cut: bool, with_cost: bool, min_sep: int, max_side: i
 
 def check_seeded(check, n: int, seed: int, cut: bool | None = False, min_sep: int = 4) -> None:
     """Call `check(pick, cut, problem)` on `n` problems (`_problem`) drawn from one numpy
-    stream seeded with `seed` (`Seeded`: fixed examples, for properties
-    that count them); `check` draws its other values from `pick`. `cut` None draws the
-    move rule per case. A failure names its case."""
+    stream seeded with `seed` (`Seeded`: fixed examples, for properties that count them);
+    `check` draws its other values from `pick`. `cut` None draws the move rule per case.
+    A failure names its case."""
     pick = Seeded(np.random.default_rng(seed))
     done = 0
     while done < n:
         c = pick.flip() if cut is None else cut
-        try:
-            problem = _problem(pick, c, True, min_sep, 24)
-        except Reject:
+        problem = _problem(pick, c, min_sep)
+        if problem is None:  # no valid pair on this map: draw again
             continue
         try:
             check(pick, c, problem)
