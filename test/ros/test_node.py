@@ -520,21 +520,27 @@ def test_pheromone_reuse_warm_starts_the_next_plan(probe):
         probe.set_ok(seed=-1, reuse_pheromone=False, time_budget=5.0)
 
 
-def test_yawed_map_origin(probe):
+def test_yawed_map_origin(planner, probe):
     fast(probe)
     yawed = GridMap(base_values(), origin=(1.0, 2.0, math.pi / 2))
+    mark = len(planner.lines)
     t = probe.publish_map(yawed.msg())
     start, goal = yawed.world(*START_CELL), yawed.world(*GOAL_CELL)
     try:
+        # the goal must meet the yawed map: wait for its install, not a fixed time
+        planner.wait_line("map from map", 30, start=mark)
         probe.publish_start(*start)
         time.sleep(0.3)
         o, path, _ = goal_plan(probe, goal=goal, yaw=2.5)
         assert o.t > t
         check_path(path, yawed, start, goal, 2.5, radius_m=RADIUS)
-        # the pheromone map carries the yawed origin
-        ph = probe.wait(lambda: [s.msg for s in probe.pheromone if s.t >= t], what="pheromone")
+        # the plan's pheromone map (published after its outcome; one from a plan on the
+        # previous map may still arrive after the yawed map was sent) carries the yawed origin
+        ph = probe.wait(lambda: [s.msg for s in probe.pheromone if s.t >= o.t], what="pheromone")
         assert yaw_of(ph[-1].info.origin.orientation) == pytest.approx(math.pi / 2)
     finally:
+        mark = len(planner.lines)
         probe.publish_map(BASE.msg())
+        planner.wait_line("map from map", 30, start=mark)
         probe.publish_start(*START)
         time.sleep(0.3)
