@@ -6,6 +6,8 @@ are generated and CHANGELOG.md is a history, so they are not checked here."""
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -82,6 +84,25 @@ def test_readme_quick_start_is_the_two_commands():
     assert quick_start_commands(README.read_text(encoding="utf-8")) == QUICK_START
 
 
+def readme_package_size(text: str) -> tuple[int, int] | None:
+    """(physical, code) lines of the package as README.md's "Not met" item quotes them."""
+    m = re.search(r"a\s+package\s+of\s+9,000\s+lines\s+\(([\d,]+);\s+([\d,]+)\s+of\s+code", text)
+    return None if m is None else (int(m[1].replace(",", "")), int(m[2].replace(",", "")))
+
+
+def test_readme_quotes_the_package_size_that_package_size_counts():
+    out = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "package_size.py"), "--top", "0"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    m = re.search(r"lines: ([\d,]+) physical \w+ \(([\d,]+) of them code\)", out)
+    assert m is not None, out
+    counted = (int(m[1].replace(",", "")), int(m[2].replace(",", "")))
+    assert readme_package_size(README.read_text(encoding="utf-8")) == counted
+
+
 def test_user_docs_are_checked():
     names = {p.relative_to(REPO).as_posix() for p in user_docs()}
     assert {"README.md", "docs/NODE.md", "docs/RELIABILITY.md", "benchmarks/README.md"} <= names
@@ -113,3 +134,5 @@ def test_checks_catch_bad_text():
     assert quick_start_commands("## Quick start\n\nno block\n") == []
     good = "## Quick start\n\n```bash\nbash scripts/demo.sh  # a\nbash scripts/test.sh\n```\n"
     assert quick_start_commands(good) == QUICK_START
+    assert readme_package_size("a package of 9,000 lines (17,097; 8,672 of code") == (17097, 8672)
+    assert readme_package_size("a package of 9,000 lines") is None

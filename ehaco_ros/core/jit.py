@@ -20,7 +20,12 @@ STOP_CHECK_STEPS = 1024  # a walk polls the stop flag once per this many steps
 FILL_BLOCK = 1 << 22  # cells of a large per-plan array first written between stop checks
 INT32_MAX = 2**31 - 1
 
-JIT = dict(nogil=True, cache=True)
+# no_cfunc_wrapper: nothing calls a kernel through a C function pointer (numba's cfunc
+# interface), and each kernel's C wrapper is compile time: 1.2-1.7 s of a cache miss's
+# warm-up (benchmarks/cold_start.py --parts kernels). numba's njit accepts the option
+# (a CPU target option) but its user docs do not list it; were it dropped, the import
+# would fail, not the plans.
+JIT = dict(nogil=True, cache=True, no_cfunc_wrapper=True)
 
 
 @nb.njit(**JIT)

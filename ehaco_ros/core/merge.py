@@ -126,7 +126,7 @@ def add_path_moves(
     """
     off = offsets(grid.wp)
     log = np.empty(max(n - 1, 0), dtype=np.int64)
-    k = np.int64(0)  # see _JIT: a literal 0 would compile add_moves once more
+    k = np.int64(0)  # see core.jit: a literal 0 would compile add_moves once more
     for i in range(n - 1):
         a = path[i]
         d = path[i + 1] - a

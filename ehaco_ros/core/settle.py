@@ -346,7 +346,7 @@ def settle_iteration(
     record = rules.merging != MERGE_NONE
     stats[STAT_ARRIVALS] = 0
     col.iteration_best[0] = np.inf
-    nt = np.int64(0)  # see _JIT
+    nt = np.int64(0)  # see core.jit
     for i in range(m_ants):
         stats[STAT_STEPS] += recs[i, REC_STEPS]
         outcome = recs[i, REC_OUTCOME]
@@ -384,7 +384,7 @@ def settle_iteration(
         m, buf, touched = merge_union(
             grid, col, rules, moves, touched, nt, start, goal, buf, sched.optimal
         )
-    n_dl = np.int64(0)  # see _JIT
+    n_dl = np.int64(0)  # see core.jit
     for i in range(m_ants):
         if recs[i, REC_OUTCOME] != WALK_ARRIVED:
             continue

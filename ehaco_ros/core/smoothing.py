@@ -28,15 +28,15 @@ import math
 import numba as nb
 import numpy as np
 
+from ehaco_ros.core.jit import JIT
 from ehaco_ros.core.params import cost_per_percent
 
-_JIT = dict(nogil=True, cache=True)
 # Paths longer than this (cells) take `_smooth_indices`' test of clear boxes: on shorter
 # ones, building its table costs more than walking the segments.
 FAST_PATH_CELLS = 256
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _los(free: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:
     """Exact supercover test between the centres of (r0, c0) and (r1, c1).
 
@@ -80,7 +80,7 @@ def _los(free: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> bool:
     return True
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _segment_cost(
     cost: np.ndarray, w100: float, r0: float, c0: float, r1: float, c1: float
 ) -> float:
@@ -89,7 +89,7 @@ def _segment_cost(
     return _segment_walk(cost, w100, r0, c0, r1, c1)[0]
 
 
-@nb.njit(inline="always", **_JIT)
+@nb.njit(inline="always", **JIT)
 def _first_crossing(x0: float, dx: float) -> tuple:
     """Along x0 + t dx, the parameter t of the first cell boundary (at k + 0.5) crossed
     and the step in t between boundaries; (inf, inf) without motion on this axis."""
@@ -100,7 +100,7 @@ def _first_crossing(x0: float, dx: float) -> tuple:
     return (math.ceil(x0 - 0.5) - 0.5 - x0) / dx, -1.0 / dx
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _segment_walk(
     cost: np.ndarray, w100: float, r0: float, c0: float, r1: float, c1: float
 ) -> tuple:
@@ -136,7 +136,7 @@ def _segment_walk(
     return total, top
 
 
-@nb.njit(inline="always", **_JIT)
+@nb.njit(inline="always", **JIT)
 def _segment_of(cost: np.ndarray, w100: float, path: np.ndarray, i: int, j: int) -> tuple:
     """`_segment_walk` from cell path[i] to cell path[j], their coordinates as float64
     (exact): the segment kernels then compile once, for these and for `_polyline_cost`'s
@@ -174,7 +174,7 @@ def _clear_blocks(
     return out.cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32)
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _box_clear(sat: np.ndarray, r0: int, c0: int, ra: int, ca: int, rb: int, cb: int) -> bool:
     """Whether every cell of the box spanned by (ra, ca) and (rb, cb) lies in a block that
     `_clear_blocks` (origin (r0, c0)) counts as clear: free and, weighted, without cost."""
@@ -186,7 +186,7 @@ def _box_clear(sat: np.ndarray, r0: int, c0: int, ra: int, ca: int, rb: int, cb:
     return sat[i1, j1] - sat[i0, j1] - sat[i1, j0] + sat[i0, j0] == 0
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _smooth_indices(
     free: np.ndarray,
     path: np.ndarray,
@@ -422,7 +422,7 @@ def polyline_cost(points: np.ndarray, cost: np.ndarray | None, cost_weight: floa
     return float(_polyline_cost(c, w100, np.ascontiguousarray(p)))
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _polyline_cost(cost: np.ndarray, w100: float, p: np.ndarray) -> float:
     total = 0.0
     for i in range(p.shape[0] - 1):

@@ -534,7 +534,7 @@ def walk_ants(
     paths = np.empty(min(span, 1024), dtype=np.int32)
     n_paths = 0
     log = np.empty(1024 if record else 0, dtype=np.int64)
-    n_log = np.int64(0)  # see _JIT
+    n_log = np.int64(0)  # see core.jit
     for i in range(m):
         a = a0 + i
         b = claim_base(slot, span)
