@@ -46,7 +46,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -104,12 +104,20 @@ class PlannerNode(LifecycleNode):
         # Not a lifecycle publisher: a refused parameter or request gets its outcome in
         # every state, and PlannerInactive is an outcome.
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        # The readiness status (docs/NODE.md): latched, so a late subscriber with
-        # transient-local durability still gets the last one (OK once ready).
-        self._ready_pub = self.create_publisher(DiagnosticArray, "/diagnostics", LATCHED)
         self._ready_lock = threading.Lock()
         self._ready_timer = None  # 1 Hz WARN status while the kernels load
         self._warm_step = ""
+        # The readiness status (docs/NODE.md): latched, so a late subscriber with
+        # transient-local durability still gets the last one (OK once ready); a volatile
+        # one that matches while the kernels load gets the WARN status at once.
+        self._ready_pub = self.create_publisher(
+            DiagnosticArray,
+            "/diagnostics",
+            LATCHED,
+            event_callbacks=PublisherEventCallbacks(
+                matched=self._on_readiness_matched, use_default_callbacks=False
+            ),
+        )
         self._first_use: warmup.FirstUse | None = None  # compiles after the warm-up
         self._configure_error: Exception | None = None
         if self.get_parameter("autostart").value:
@@ -318,11 +326,27 @@ class PlannerNode(LifecycleNode):
                 return
             if ready:
                 self._warm_step = ""
-                message, ok = f"ready: {ready}", True
-            else:
-                message, ok = f"loading the numba kernels: {self._warm_step}", False
-            name = f"{self.get_name()}: readiness"
-            self._ready_pub.publish(diagnostics.readiness_array(name, ok, message, self._now()))
+            self._send_readiness(ready)
+
+    def _on_readiness_matched(self, status: object) -> None:
+        """A new /diagnostics subscriber while the kernels load gets the WARN status now,
+        not at the timer's next tick: a volatile one would otherwise wait up to 1 s. The
+        timer alone cancels itself (see _publish_readiness)."""
+        if getattr(status, "total_count_change", 0) <= 0:  # no new match (an unmatch)
+            return
+        with self._ready_lock:
+            if self._warm_step:
+                self._send_readiness()
+
+    def _send_readiness(self, ready: str = "") -> None:
+        """Publish the readiness status: OK with `ready` (the warm-up's summary) if
+        given, else WARN with the warm-up's step. The caller holds _ready_lock."""
+        if ready:
+            message, ok = f"ready: {ready}", True
+        else:
+            message, ok = f"loading the numba kernels: {self._warm_step}", False
+        name = f"{self.get_name()}: readiness"
+        self._ready_pub.publish(diagnostics.readiness_array(name, ok, message, self._now()))
 
     def _ready_line(self) -> str:
         pose_topic = str(self.get_parameter("robot_pose_topic").value)

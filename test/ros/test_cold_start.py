@@ -10,6 +10,7 @@ discovery has matched the planner's endpoints, long before its `ready:` line.
 from __future__ import annotations
 
 import os
+import time
 
 import numpy as np
 import yaml
@@ -29,6 +30,11 @@ from ehaco_lab.testing.dds import (
 )
 
 H, W = 30, 40
+# A volatile subscriber that matches while the kernels load gets the WARN status within
+# this: at the 1 Hz timer's tick alone, each of MATCH_SUBSCRIBERS would be half likely to
+# (all five: 3 %), and a later subscriber starts right after a tick.
+MATCH_WITHIN_S = 0.5
+MATCH_SUBSCRIBERS = 5
 
 
 def values() -> np.ndarray:
@@ -57,6 +63,24 @@ def write_map_yaml(folder) -> str:
     return str(folder / "cold.yaml")
 
 
+def seconds_to_readiness(probe: Probe) -> float:
+    """Seconds from a new volatile /diagnostics subscription of `probe`'s node to its
+    first readiness status (the subscription is destroyed after)."""
+    got: list[float] = []
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        if any(st.name.endswith(": readiness") for st in msg.status):
+            got.append(time.monotonic())
+
+    t0 = time.monotonic()
+    sub = probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    try:
+        probe.wait(lambda: got, 5.0, "a readiness status")
+    finally:
+        probe.node.destroy_subscription(sub)
+    return got[0] - t0
+
+
 def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path):
     cache = tmp_path / "numba-cache"
     cache.mkdir()
@@ -75,12 +99,16 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         assert "ready:" not in planner.output(), "needs a cold start: the node was ready"
         # the executor serves while the kernels compile
         assert probe.get("ants") == {"ants": 10}
-        # the readiness status says what is loading (published once a second)
+        # the readiness status says what is loading (once a second, and on each match)
         warn = probe.wait(lambda: [o for o in probe.readiness if o.level == 1], READY_TIMEOUT)
         assert "ready:" not in planner.output(), "needs a cold start: the node became ready"
         assert warn[0].values == {"ready": "false"}, warn[0]
         assert warn[0].message.startswith("loading the numba kernels: "), warn[0].message
         assert "algorithm ehaco, heuristic geodesic" in warn[0].message, warn[0].message
+        # a volatile subscriber gets the WARN status when it matches, not at the next tick
+        for _ in range(MATCH_SUBSCRIBERS):
+            assert seconds_to_readiness(probe) < MATCH_WITHIN_S, planner.output()
+        assert "ready:" not in planner.output(), "needs a cold start: the node became ready"
 
         ready = planner.wait_line("ready:", READY_TIMEOUT)
         o = probe.wait_outcome(t_goal, READY_TIMEOUT, source="goal_pose")
