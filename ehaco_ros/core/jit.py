@@ -21,10 +21,10 @@ FILL_BLOCK = 1 << 22  # cells of a large per-plan array first written between st
 INT32_MAX = 2**31 - 1
 
 # no_cfunc_wrapper: nothing calls a kernel through a C function pointer (numba's cfunc
-# interface), and each kernel's C wrapper is compile time: 1.2-1.7 s of a cache miss's
-# warm-up (benchmarks/cold_start.py --parts kernels). numba's njit accepts the option
-# (a CPU target option) but its user docs do not list it; were it dropped, the import
-# would fail, not the plans.
+# interface), and each kernel's C wrapper is compile time: about 1 s of CPU (5 %) of a
+# cache miss's warm-up (benchmarks/cold_start.py --parts kernels --against). numba's
+# njit accepts the option (a CPU target option) but its user docs do not list it; were
+# it dropped, the first compile (the warm-up) would fail, naming it, before any plan.
 JIT = dict(nogil=True, cache=True, no_cfunc_wrapper=True)
 
 
