@@ -46,9 +46,14 @@ from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.event_handler import (
+    PublisherEventCallbacks,
+    SubscriptionEventCallbacks,
+    UnsupportedEventTypeError,
+)
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -107,17 +112,7 @@ class PlannerNode(LifecycleNode):
         self._ready_lock = threading.Lock()
         self._ready_timer = None  # 1 Hz WARN status while the kernels load
         self._warm_step = ""
-        # The readiness status (docs/NODE.md): latched, so a late subscriber with
-        # transient-local durability still gets the last one (OK once ready); a volatile
-        # one that matches while the kernels load gets the WARN status at once.
-        self._ready_pub = self.create_publisher(
-            DiagnosticArray,
-            "/diagnostics",
-            LATCHED,
-            event_callbacks=PublisherEventCallbacks(
-                matched=self._on_readiness_matched, use_default_callbacks=False
-            ),
-        )
+        self._ready_pub = self._create_readiness_publisher()
         self._first_use: warmup.FirstUse | None = None  # compiles after the warm-up
         self._configure_error: Exception | None = None
         if self.get_parameter("autostart").value:
@@ -327,6 +322,25 @@ class PlannerNode(LifecycleNode):
             if ready:
                 self._warm_step = ""
             self._send_readiness(ready)
+
+    def _create_readiness_publisher(self) -> Publisher:
+        """The readiness status's publisher (docs/NODE.md): latched, so a late subscriber
+        with transient-local durability still gets the last status (OK once ready); and,
+        where the RMW has the publisher matched event, a volatile subscriber that matches
+        while the kernels load gets the WARN status at once."""
+        matched = PublisherEventCallbacks(
+            matched=self._on_readiness_matched, use_default_callbacks=False
+        )
+        try:
+            return self.create_publisher(
+                DiagnosticArray, "/diagnostics", LATCHED, event_callbacks=matched
+            )
+        except UnsupportedEventTypeError:  # an RMW without it: the 1 Hz status alone
+            self.get_logger().info(
+                "the RMW has no publisher matched event: the readiness status goes out "
+                "once a second only"
+            )
+            return self.create_publisher(DiagnosticArray, "/diagnostics", LATCHED)
 
     def _on_readiness_matched(self, status: object) -> None:
         """A new /diagnostics subscriber while the kernels load gets the WARN status now,

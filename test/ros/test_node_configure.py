@@ -1,11 +1,18 @@
-"""A configure that fails half-way releases what it created: in-process, no executor."""
+"""In-process, no executor: a configure that fails half-way releases what it created, and
+the readiness publisher is made with or without the RMW's publisher matched event."""
 
 from __future__ import annotations
 
 from lifecycle_msgs.msg import State
+from rclpy.event_handler import (
+    PublisherEventCallbacks,
+    QoSPublisherEventType,
+    UnsupportedEventTypeError,
+)
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 
+from ehaco_ros.ros import node as node_module
 from ehaco_ros.ros.node import PlannerNode
 
 
@@ -42,5 +49,40 @@ def test_a_configure_that_fails_half_way_releases_what_it_created(monkeypatch):
         assert _counts(node) == (subs, services, pubs)
         topics = sorted(s.topic_name for s in node.subscriptions)
         assert topics == ["/amcl_pose", "/goal_pose", "/initialpose", "/map"], topics
+    finally:
+        node.destroy_node()
+
+
+def _matched_handlers(node: PlannerNode) -> list:
+    return [
+        h
+        for h in node._ready_pub.event_handlers
+        if h.event_type == QoSPublisherEventType.RCL_PUBLISHER_MATCHED
+    ]
+
+
+def test_the_readiness_publisher_sends_on_match_where_the_rmw_has_the_event():
+    node = PlannerNode(parameter_overrides=[Parameter("autostart", value=False)])
+    try:
+        handlers = _matched_handlers(node)
+        assert [h.callback for h in handlers] == [node._on_readiness_matched]
+    finally:
+        node.destroy_node()
+
+
+def test_an_rmw_without_the_matched_event_still_gets_the_readiness_publisher(monkeypatch):
+    class NoMatchedEvent(PublisherEventCallbacks):
+        def create_event_handlers(self, callback_group, publisher, topic_name):
+            raise UnsupportedEventTypeError("no publisher matched event")
+
+    monkeypatch.setattr(node_module, "PublisherEventCallbacks", NoMatchedEvent)
+    node = PlannerNode(parameter_overrides=[Parameter("autostart", value=False)])
+    try:
+        assert node._ready_pub.topic_name == "/diagnostics"
+        assert _matched_handlers(node) == []
+        # the node still configures, and its readiness status still goes out on the timer
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        assert node._ready_timer is not None
+        assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
     finally:
         node.destroy_node()
