@@ -112,6 +112,7 @@ class PlannerNode(LifecycleNode):
         self._ready_lock = threading.Lock()
         self._ready_timer = None  # 1 Hz WARN status while the kernels load
         self._warm_step = ""
+        self._ready_summary = ""  # the warm-up's summary once ready (the OK status's)
         self._ready_pub = self._create_readiness_publisher()
         self._first_use: warmup.FirstUse | None = None  # compiles after the warm-up
         self._configure_error: Exception | None = None
@@ -240,6 +241,8 @@ class PlannerNode(LifecycleNode):
         """Stop the scheduler (make_plan calls waiting are answered PlannerCancelled with
         `why`) and free the map, its caches and the endpoints."""
         scheduler, self._scheduler = self._scheduler, None
+        with self._ready_lock:
+            self._ready_summary = ""  # configure again to be ready again
         if self._ready_timer is not None:
             self.destroy_timer(self._ready_timer)
             self._ready_timer = None
@@ -320,14 +323,14 @@ class PlannerNode(LifecycleNode):
                     self._ready_timer.cancel()
                 return
             if ready:
-                self._warm_step = ""
+                self._warm_step, self._ready_summary = "", ready
             self._send_readiness(ready)
 
     def _create_readiness_publisher(self) -> Publisher:
         """The readiness status's publisher (docs/NODE.md): latched, so a late subscriber
         with transient-local durability still gets the last status (OK once ready); and,
-        where the RMW has the publisher matched event, a volatile subscriber that matches
-        while the kernels load gets the WARN status at once."""
+        where the RMW has the publisher matched event, a volatile subscriber gets the
+        current status when it matches."""
         matched = PublisherEventCallbacks(
             matched=self._on_readiness_matched, use_default_callbacks=False
         )
@@ -343,14 +346,19 @@ class PlannerNode(LifecycleNode):
             return self.create_publisher(DiagnosticArray, "/diagnostics", LATCHED)
 
     def _on_readiness_matched(self, status: object) -> None:
-        """A new /diagnostics subscriber while the kernels load gets the WARN status now,
-        not at the timer's next tick: a volatile one would otherwise wait up to 1 s. The
-        timer alone cancels itself (see _publish_readiness)."""
+        """A new /diagnostics subscriber of a configured node gets the current readiness
+        status now: WARN while the kernels load (a volatile one would wait up to 1 s for
+        the timer's tick), OK once ready (it would get none: the OK status is sent once).
+        The timer alone cancels itself (see _publish_readiness)."""
         if getattr(status, "total_count_change", 0) <= 0:  # no new match (an unmatch)
             return
         with self._ready_lock:
+            if self._scheduler is None:  # unconfigured: no status to give
+                return
             if self._warm_step:
                 self._send_readiness()
+            elif self._ready_summary:
+                self._send_readiness(self._ready_summary)
 
     def _send_readiness(self, ready: str = "") -> None:
         """Publish the readiness status: OK with `ready` (the warm-up's summary) if

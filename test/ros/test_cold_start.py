@@ -63,14 +63,15 @@ def write_map_yaml(folder) -> str:
     return str(folder / "cold.yaml")
 
 
-def seconds_to_readiness(probe: Probe) -> float:
-    """Seconds from a new volatile /diagnostics subscription of `probe`'s node to its
-    first readiness status (the subscription is destroyed after)."""
-    got: list[float] = []
+def first_readiness(probe: Probe) -> tuple[float, bytes]:
+    """(seconds from a new volatile /diagnostics subscription of `probe`'s node to its
+    first readiness status, that status's level); the subscription is destroyed after."""
+    got: list[tuple[float, bytes]] = []
 
     def on_diag(msg: DiagnosticArray) -> None:
-        if any(st.name.endswith(": readiness") for st in msg.status):
-            got.append(time.monotonic())
+        for st in msg.status:
+            if st.name.endswith(": readiness"):
+                got.append((time.monotonic(), st.level))
 
     t0 = time.monotonic()
     sub = probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
@@ -78,7 +79,7 @@ def seconds_to_readiness(probe: Probe) -> float:
         probe.wait(lambda: got, 5.0, "a readiness status")
     finally:
         probe.node.destroy_subscription(sub)
-    return got[0] - t0
+    return got[0][0] - t0, got[0][1]
 
 
 def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path):
@@ -107,7 +108,8 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         assert "algorithm ehaco, heuristic geodesic" in warn[0].message, warn[0].message
         # a volatile subscriber gets the WARN status when it matches, not at the next tick
         for _ in range(MATCH_SUBSCRIBERS):
-            assert seconds_to_readiness(probe) < MATCH_WITHIN_S, planner.output()
+            seconds, level = first_readiness(probe)
+            assert level == DiagnosticStatus.WARN and seconds < MATCH_WITHIN_S, planner.output()
         assert "ready:" not in planner.output(), "needs a cold start: the node became ready"
 
         ready = planner.wait_line("ready:", READY_TIMEOUT)
@@ -131,12 +133,15 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         ok = probe.wait(lambda: [o for o in probe.readiness if o.level == 0], READY_TIMEOUT)
         assert ok[0].values == {"ready": "true"} and ok[0].message.startswith("ready: ")
         assert probe.readiness[-1].level == 0, probe.readiness[-1]
-        # a subscriber that comes later with transient-local durability gets the OK status
+        # a subscriber that comes later gets the OK status: with transient-local
+        # durability the latched one (and the one sent on its match), volatile the one
+        # sent on its match (no other follows: the OK status is sent once)
         late = []
         qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         probe.node.create_subscription(DiagnosticArray, "/diagnostics", late.append, qos)
         probe.wait(lambda: [m for m in late if m.status[0].name.endswith(": readiness")])
-        assert [m.status[0].level for m in late] == [DiagnosticStatus.OK], late
+        assert {m.status[0].level for m in late} == {DiagnosticStatus.OK}, late
+        assert first_readiness(probe)[1] == DiagnosticStatus.OK
         # the chunk driver of small maps came after ready (its compile counts as the
         # warm-up's, not as a plan's first use), and a plan after it is planned with it
         assert "the chunk driver of small maps comes next" in lines[said], lines[said]

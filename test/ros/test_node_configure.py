@@ -3,6 +3,8 @@ the readiness publisher is made with or without the RMW's publisher matched even
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from lifecycle_msgs.msg import State
 from rclpy.event_handler import (
     PublisherEventCallbacks,
@@ -85,4 +87,28 @@ def test_an_rmw_without_the_matched_event_still_gets_the_readiness_publisher(mon
         assert node._ready_timer is not None
         assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
     finally:
+        node.destroy_node()
+
+
+def test_a_new_subscriber_gets_the_current_readiness_status_while_configured(monkeypatch):
+    node = PlannerNode(parameter_overrides=[Parameter("autostart", value=False)])
+    sent: list[str] = []
+    monkeypatch.setattr(node, "_send_readiness", lambda ready="": sent.append(ready))
+    matched, unmatched = (
+        SimpleNamespace(total_count_change=1),
+        SimpleNamespace(total_count_change=0),
+    )
+    try:
+        node._on_readiness_matched(matched)  # unconfigured: nothing to say
+        assert sent == []
+        node._scheduler = object()  # configured, the kernels loading: WARN ("")
+        node._warm_step = "plan (algorithm ehaco)"
+        node._on_readiness_matched(matched)
+        node._on_readiness_matched(unmatched)  # a subscriber that left: nothing
+        assert sent == [""]
+        node._warm_step, node._ready_summary = "", "ready in 0.5 s"  # ready: OK again
+        node._on_readiness_matched(matched)
+        assert sent == ["", "ready in 0.5 s"]
+    finally:
+        node._scheduler = None
         node.destroy_node()
