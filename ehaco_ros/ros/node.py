@@ -38,6 +38,7 @@ import signal
 import sys
 import threading
 from collections.abc import Callable
+from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -345,12 +346,13 @@ class PlannerNode(LifecycleNode):
             )
             return self.create_publisher(DiagnosticArray, "/diagnostics", LATCHED)
 
-    def _on_readiness_matched(self, status: object) -> None:
-        """A new /diagnostics subscriber of a configured node gets the current readiness
-        status now: WARN while the kernels load (a volatile one would wait up to 1 s for
-        the timer's tick), OK once ready (it would get none: the OK status is sent once).
-        The timer alone cancels itself (see _publish_readiness)."""
-        if getattr(status, "total_count_change", 0) <= 0:  # no new match (an unmatch)
+    def _on_readiness_matched(self, status: Any) -> None:
+        """A new /diagnostics subscriber (`status`: rclpy's rmw_matched_status_t) of a
+        configured node gets the current readiness status now: WARN while the kernels
+        load (a volatile one would wait up to 1 s for the timer's tick), OK once ready (it
+        would get none: the OK status is sent once). The timer alone cancels itself (see
+        _publish_readiness)."""
+        if status.total_count_change <= 0:  # no new match (an unmatch)
             return
         with self._ready_lock:
             if self._scheduler is None:  # unconfigured: no status to give

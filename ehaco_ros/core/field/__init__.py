@@ -233,10 +233,10 @@ class FieldCache:
     start's band lies within it (a robot moving along its path); otherwise the field
     is computed again for the new start. A band search that would close more than
     BAND_MAX_CLOSED_SHARE of the cells (of BAND_SHARE_MIN_CELLS on a smaller grid), or
-    whose paths wind (once it has closed
-    BAND_RISE_FROM cells, its bucket rose above the octile distance by more than
-    BAND_MAX_RISE x sqrt(cells closed)), stops, and the exact field is swept instead
-    (`geodesic_sweep`; the same values as `geodesic_fill`), unless the sweeps
+    whose paths wind (once it has closed BAND_RISE_FROM cells, its bucket rose above
+    the octile distance by more than BAND_MAX_RISE x sqrt(cells closed)), stops, and
+    the exact field is swept instead (`geodesic_sweep`; the same values as
+    `geodesic_fill`), unless the sweeps
     would not settle soon (their first pass each way reached less than
     SWEEP_MIN_REACHED_SHARE of the cells with a legal move, also on the first
     SWEEP_MIN_ROWS_SHARE of the rows, or SWEEP_MAX_PASSES passes did not settle): then
