@@ -69,7 +69,12 @@ from ehaco_ros.ros import convert, diagnostics, nav2
 from ehaco_ros.ros.outputs import NodeOutputs
 from ehaco_ros.ros.parameters import PARAMETERS, SPECS, Settings, descriptor
 from ehaco_ros.ros.qos import LATCHED, SERVICE_QOS
-from ehaco_ros.ros.spin import limit_malloc_arenas, spin_until_stopped, stop_on_signals
+from ehaco_ros.ros.spin import (
+    end_process,
+    limit_malloc_arenas,
+    spin_until_stopped,
+    stop_on_signals,
+)
 from ehaco_ros.safe_io import YAML_MAX_BYTES, check_regular, clean, short
 from ehaco_ros.scheduler import (
     Request,
@@ -706,7 +711,8 @@ class PlannerNode(LifecycleNode):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of the `planner` executable (`ros2 run ehaco_ros planner`): init,
-    spin, shutdown. SIGINT and SIGTERM stop it cleanly, however many arrive: exit 0.
+    spin, shutdown. SIGINT and SIGTERM stop it cleanly, however many arrive: exit 0,
+    at once, also while a kernel compiles (`end_process`).
 
     Parameters
     ----------
@@ -722,20 +728,20 @@ def main(args: list[str] | None = None) -> int:
     limit_malloc_arenas()  # before rclpy and the node start their threads
     stop = stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    node, code = None, 0
     try:
         node = PlannerNode()
         spin_until_stopped(node, stop)
     except Exception as e:
         print(f"{NODE_NAME}: {type(e).__name__}: {e}", file=sys.stderr)
-        return 1
+        code = 1
     finally:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return end_process(code)  # a compile still running: the process ends here
 
 
 if __name__ == "__main__":

@@ -1,11 +1,14 @@
 """How the planner process runs: stopped by the first SIGINT or SIGTERM, its node spun
-on an executor thread, with few malloc arenas."""
+on an executor thread, with few malloc arenas, and ended at once if a thread is still
+at work (a numba compile) when it stops."""
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import os
 import signal
+import sys
 import threading
 
 import rclpy
@@ -119,3 +122,38 @@ def spin_until_stopped(node: Node, stop: threading.Event) -> None:
         t.join(5.0)
     if failed:
         raise failed[0]
+
+
+def end_process(code: int) -> int:
+    """Return `code` if no other Python thread is alive; else end the process with it
+    here, without the interpreter's finalisation.
+
+    A thread that outlives the node is one that could not be stopped: a numba compile
+    (the warm-up's deferred step, a first use) runs in LLVM's C++ code, which no flag
+    interrupts. Finalising the interpreter under it, then running the C++ library's
+    static destructors, pulls LLVM's state from under that thread: a node stopped in
+    the seconds after ready with an empty numba cache (the chunk driver compiling) often
+    died of SIGSEGV or of an LLVM assertion's SIGABRT (`benchmarks/cold_start.py
+    --parts stop`). By the time this is called the node is destroyed and rclpy is shut
+    down, so only the standard streams need flushing; the compile's cache entry is not
+    written, and the next start compiles it again.
+
+    Parameters
+    ----------
+    code : int
+        The exit status.
+
+    Returns
+    -------
+    int
+        `code`, when no other thread is alive (the process then exits as usual).
+    """
+    me = threading.current_thread()
+    if not any(t is not me and t.is_alive() for t in threading.enumerate()):
+        return code
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed, or a broken pipe: nothing more to say
+            pass
+    os._exit(code)

@@ -1,6 +1,7 @@
 """A first start with an empty numba cache: requests sent while the kernels compile are
 planned once the node is ready, the node serves meanwhile, and its readiness status on
-/diagnostics says WARN (what is loading) until it is ready, then OK.
+/diagnostics says WARN (what is loading) until it is ready, then OK. A stop while a
+kernel still compiles ends the process at once, with exit status 0.
 
 The planner runs with NUMBA_CACHE_DIR set to a new empty directory, so it compiles its
 kernels (many seconds); the goal, the start and a make_plan call go out as soon as
@@ -13,6 +14,7 @@ import os
 import time
 
 import numpy as np
+import pytest
 import yaml
 from checks import check_path
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -35,6 +37,11 @@ H, W = 30, 40
 # (all five: 3 %), and a later subscriber starts right after a tick.
 MATCH_WITHIN_S = 0.5
 MATCH_SUBSCRIBERS = 5
+# SIGINT this long after the ready line reaches the node while its deferred step
+# compiles the chunk driver (2-3 s after a cache miss)
+STOP_AFTER_READY_S = 1.0
+STOPS = 2  # cold starts stopped so (each compiles for about 20 s)
+CHUNK_READY = "the chunk driver of small maps ready"
 
 
 def values() -> np.ndarray:
@@ -145,7 +152,7 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         # the chunk driver of small maps came after ready (its compile counts as the
         # warm-up's, not as a plan's first use), and a plan after it is planned with it
         assert "the chunk driver of small maps comes next" in lines[said], lines[said]
-        planner.wait_line("the chunk driver of small maps ready", READY_TIMEOUT)
+        planner.wait_line(CHUNK_READY, READY_TIMEOUT)
         t_after = probe.publish_goal(*GOAL, 0.5)
         o = probe.wait_outcome(t_after, READY_TIMEOUT, source="goal_pose")
         assert o.outcome == "Success", o.message
@@ -154,3 +161,25 @@ def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path
         probe.close()
         rc = planner.stop()
     assert rc == 0, planner.output()
+
+
+@pytest.mark.parametrize("attempt", range(STOPS))
+def test_a_stop_while_a_kernel_compiles_ends_the_node_at_once_with_status_0(tmp_path, attempt):
+    # Finalising the interpreter under a compile in LLVM killed the node with SIGSEGV or
+    # SIGABRT in half such stops or more (benchmarks/cold_start.py --parts stop; 2 of 4
+    # runs of this test failed so): hence STOPS of them.
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    planner = PlannerProcess(planner_command(), {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
+    try:
+        planner.wait_line("ready:", READY_TIMEOUT)
+        time.sleep(STOP_AFTER_READY_S)
+        assert CHUNK_READY not in planner.output(), "needs a compile in progress at the stop"
+    finally:
+        t0 = time.monotonic()
+        rc = planner.stop()
+        seconds = time.monotonic() - t0
+    assert rc == 0, planner.output()[-3000:]
+    assert CHUNK_READY not in planner.output(), "the stop waited for the compile"
+    assert seconds < 5.0, seconds  # a safety net: the stop takes a fraction of a second
+

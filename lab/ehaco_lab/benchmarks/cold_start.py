@@ -52,6 +52,14 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
   both are printed side by side: an A/B of a compile-time change, back to back in the
   same machine state.
 
+* `stop`: a stop while a kernel compiles. The node (`NODE_MAIN`, importing `ehaco_ros`
+  from this checkout) starts with an empty cache, and SIGINT reaches it `--stop-after`
+  seconds after its `ready:` line, while the warm-up's deferred step compiles the chunk
+  driver (2-3 s; a run whose chunk driver was ready first is marked so). Printed per
+  run: its exit status and how long the stop took; then how many exited 0. With
+  `--against ROOT`, the same runs for ROOT (B) in turns with this checkout (A). Not
+  among the default parts.
+
 * `build`: `colcon build --merge-install` of this checkout's package into a new
   temporary workspace (`ehaco_lab.testing.colcon`), `--repeats` times each with
   EHACO_WARMUP_ON_INSTALL=0 (the build alone) and with the install step's warm-up into
@@ -85,7 +93,7 @@ if TYPE_CHECKING:
     from ehaco_lab.testing.dds import Probe
 
 REPO = Path(__file__).resolve().parents[3]
-PARTS = ("node", "installed", "warmup", "all", "kernels", "build")
+PARTS = ("node", "installed", "warmup", "all", "kernels", "build", "stop")
 # s from the start to the first make_plan Success
 TARGETS = {"cold": 25.0, "warm": 3.0, "installed": 3.0}
 
@@ -531,6 +539,59 @@ def run_node_part(repeats: int, size: int, timeout: float, installed: bool = Fal
         )
 
 
+# the planner's entry point, run with the `ehaco_ros` that PYTHONPATH puts first
+NODE_MAIN = "import sys; from ehaco_ros.ros.node import main; sys.exit(main())"
+CHUNK_READY = "the chunk driver of small maps ready"
+
+
+def stop_run(root: Path, after: float, timeout: float) -> dict:
+    """One start of the node from `root` with an empty cache, SIGINT `after` s after its
+    `ready:` line: its exit status, the stop's seconds, whether the chunk driver was
+    still compiling when the signal went, and the node's last line."""
+    from ehaco_lab.testing.dds import PlannerProcess
+
+    cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
+    env = child_env(cache)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env["PYTHONPATH"]) if p)
+    # -P: no current folder on sys.path, whose ehaco_ros would come before `root`'s
+    node = PlannerProcess([sys.executable, "-P", "-c", NODE_MAIN], env)
+    try:
+        node.wait_line("ready:", timeout)
+        time.sleep(after)
+        compiling = CHUNK_READY not in node.output()
+        t0 = time.perf_counter()
+        rc = node.stop()
+        seconds = time.perf_counter() - t0
+    finally:
+        node.stop()
+        shutil.rmtree(cache, ignore_errors=True)
+    lines = node.output().strip().splitlines()
+    return {"rc": rc, "s": seconds, "compiling": compiling, "last": lines[-1] if lines else ""}
+
+
+def run_stop_part(repeats: int, after: float, timeout: float, other: Path | None) -> None:
+    """The `stop` part: `repeats` stops of this checkout's node (A), and of `other`'s (B)
+    in turns with it if given."""
+    from ehaco_lab.testing.dds import isolate_dds
+
+    isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
+    roots = {"A": REPO} if other is None else {"A": REPO, "B": other.resolve()}
+    names = ", ".join(f"{k} = {v}" for k, v in roots.items())
+    print(f"\nSIGINT {after:g} s after ready, empty cache: {names}")
+    runs: dict[str, list[dict]] = {k: [] for k in roots}
+    for i in range(repeats):
+        for key, root in roots.items():
+            r = stop_run(root, after, timeout)
+            runs[key].append(r)
+            when = "the chunk driver compiling" if r["compiling"] else "the chunk driver ready"
+            last = "" if r["rc"] == 0 else f"; last line: {r['last'][:160]}"
+            print(f"  run {i + 1} {key}: exit {r['rc']}, stop {r['s']:.2f} s ({when}){last}")
+    for key, got in runs.items():
+        ok = sum(1 for r in got if r["rc"] == 0)
+        during = sum(1 for r in got if r["compiling"])
+        print(f"  {key}: {ok} of {len(got)} exited 0 ({during} stopped while compiling)")
+
+
 def run_build_part(repeats: int) -> None:
     """`colcon build` of the package, without and with the install step's warm-up."""
     from ehaco_lab.testing.colcon import build_env, build_workspace
@@ -564,14 +625,17 @@ def main(argv: list[str] | None = None) -> int:
         "--parts",
         nargs="+",
         choices=PARTS,
-        default=[p for p in PARTS if p not in ("installed", "kernels", "build")],
+        default=[p for p in PARTS if p not in ("installed", "kernels", "build", "stop")],
     )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
     ap.add_argument(
         "--against",
         type=Path,
-        help="`kernels` part: compare with the ehaco_ros package under this folder (A/B)",
+        help="`kernels`, `stop` parts: compare with the ehaco_ros package under this folder",
+    )
+    ap.add_argument(
+        "--stop-after", type=float, default=1.0, help="`stop` part: s from ready to SIGINT"
     )
     args = ap.parse_args(argv)
     ticks0, own0 = cpu_ticks(), own_cpu_s()
@@ -602,6 +666,8 @@ def main(argv: list[str] | None = None) -> int:
         print_warmup(part, rows)
     if "build" in args.parts:
         run_build_part(args.repeats)
+    if "stop" in args.parts:
+        run_stop_part(args.repeats, args.stop_after, args.timeout, args.against)
     if "kernels" in args.parts:
         if args.against is not None:
             print_compare(args.against.resolve(), args.repeats)
