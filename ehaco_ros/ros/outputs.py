@@ -18,6 +18,9 @@ from ehaco_ros.safe_io import clean
 from ehaco_ros.scheduler import RequestReport, Scheduler
 from ehaco_ros.warmup import FirstUse
 
+# why a kernel compiles after the warm-up, in the first-use lines
+FIRST_USE = "not in numba's cache for this configuration or CPU"
+
 
 class PlannerNodeParts(Protocol):
     """What the outputs use of the planner node (`ehaco_ros.ros.node.PlannerNode`): its
@@ -127,14 +130,18 @@ class NodeOutputs:
         """
         log = self._node.get_logger()
         diagnostics.log_outcome(log, report)
+        names = self._first_uses()
+        if names:
+            log.info(
+                f"{report.request.rid} compiled on first use ({FIRST_USE}): {names}; "
+                f"the plan took {report.time_s:.2f} s with them"
+            )
+
+    def _first_uses(self) -> str:
+        """The kernels compiled since the last check, as "name (count), ...", or ""."""
         first_use = self._node._first_use
         compiled = first_use.check() if first_use is not None else {}
-        if compiled:
-            names = ", ".join(f"{n} ({k})" for n, k in compiled.items())
-            log.info(
-                f"{report.request.rid} compiled on first use (not in numba's cache for this "
-                f"configuration or CPU): {names}; the plan took {report.time_s:.2f} s with them"
-            )
+        return ", ".join(f"{n} ({k})" for n, k in compiled.items())
 
     def pheromone_message(self, report: RequestReport) -> bytes | None:
         """The serialized pheromone map of `report`'s plan (built and serialized here, off
@@ -186,6 +193,13 @@ class NodeOutputs:
             f"{grid.resolution:g} m/cell, origin ({grid.origin_x:g}, {grid.origin_y:g}, "
             f"yaw {grid.origin_yaw:g}), frame '{grid.frame_id}'"
         )
+        # a large map's preparation compiles the band's and the sweep's kernels (on the
+        # map worker) after a cache miss: named here, not in the next plan's line
+        names = self._first_uses()
+        if names:
+            node.get_logger().info(
+                f"map from {source}: its preparation compiled on first use ({FIRST_USE}): {names}"
+            )
         if source == "map_yaml":
             if node._map_pub is None:
                 node._map_pub = node.create_lifecycle_publisher(OccupancyGrid, "map", LATCHED)
