@@ -115,7 +115,8 @@ class PlannerNode(LifecycleNode):
         # Not a lifecycle publisher: a refused parameter or request gets its outcome in
         # every state, and PlannerInactive is an outcome.
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self._ready_lock = threading.Lock()
+        # the readiness state, and which scheduler it is of (`_warm_up`, `_release`)
+        self._ready_lock = threading.RLock()
         self._ready_timer = None  # 1 Hz WARN status while the kernels load
         self._warm_step = ""
         self._ready_summary = ""  # the warm-up's summary once ready (the OK status's)
@@ -167,7 +168,8 @@ class PlannerNode(LifecycleNode):
             self._warm_step = f"starting ({selection.describe()})"
             self._ready_timer = self.create_timer(1.0, self._publish_readiness)
             self._publish_readiness()
-            self._scheduler.start(lambda: self._warm_up(settings))
+            scheduler = self._scheduler
+            scheduler.start(lambda: self._warm_up(settings, scheduler))
             if settings.map_yaml:  # read on the map worker: an InvalidMap outcome if unusable
                 self._submit_map_yaml(self._scheduler, settings.map_yaml)
         except Exception as e:  # half-way: release what was created, so a retry starts clean
@@ -246,8 +248,8 @@ class PlannerNode(LifecycleNode):
     def _release(self, why: str = "the node is shutting down") -> None:
         """Stop the scheduler (make_plan calls waiting are answered PlannerCancelled with
         `why`) and free the map, its caches and the endpoints."""
-        scheduler, self._scheduler = self._scheduler, None
-        with self._ready_lock:
+        with self._ready_lock:  # a warm-up still running is of no scheduler now
+            scheduler, self._scheduler = self._scheduler, None
             self._ready_summary = ""  # configure again to be ready again
         if self._ready_timer is not None:
             self.destroy_timer(self._ready_timer)
@@ -272,11 +274,12 @@ class PlannerNode(LifecycleNode):
         self._plan_pub = self._pheromone_pub = self._map_pub = None
         self._map_yaml_grid = None
 
-    def _warm_up(self, settings: Settings) -> Callable[[], None] | None:
+    def _warm_up(self, settings: Settings, scheduler: Scheduler) -> Callable[[], None] | None:
         """Compile the kernels of the configured path (or load them from numba's cache).
         The first start after an install compiles them (benchmarks/cold_start.py);
         other configurations compile on first use. The chunk driver of small maps is
-        compiled (or loaded) after ready: the deferred part returned."""
+        compiled (or loaded) after ready: the deferred part returned. A warm-up whose
+        `scheduler` a cleanup released meanwhile ends without a word on readiness."""
         selection = warmup.Selection.of(settings.colony, settings.smoothing)
         self.get_logger().info(
             f"loading the numba kernels for {selection.describe()} (compiled on the first "
@@ -284,24 +287,35 @@ class PlannerNode(LifecycleNode):
         )
 
         def step(name: str) -> None:
-            self._warm_step = f"{name} ({selection.describe()})"
+            with self._ready_lock:
+                if self._scheduler is scheduler:
+                    self._warm_step = f"{name} ({selection.describe()})"
 
         report = warmup.warm(settings.colony, settings.smoothing, step, defer_chunks=True)
         summary, deferred = report.summary(), report.rest
         # compiles from now on are first uses, but for the deferred step's own
         pending = warmup.CHUNK_KERNELS if deferred is not None else ()
-        self._first_use = first_use = warmup.FirstUse(pending)
+        first_use = warmup.FirstUse(pending)
         # What is alive now (modules, numba's kernels: ~10^5 objects) lives as long as
         # the process: frozen, the collector's full passes skip it, which otherwise
         # scan it all (tens of ms) at times set by the allocations of a plan's outputs.
         gc.collect()
         gc.freeze()
-        if self._alive():
-            self.get_logger().info(summary)
-            self.get_logger().info(self._ready_line())
-            self._publish_readiness(summary)
-        if deferred is None:
-            return None
+        with self._ready_lock:  # ready, unless a cleanup came first
+            current = self._scheduler is scheduler
+            if current:
+                self._first_use = first_use
+            if self._alive() and current:
+                self.get_logger().info(summary)
+                self.get_logger().info(self._ready_line())
+                self._publish_readiness(summary)
+            elif self._alive():
+                self.get_logger().info(
+                    f"{summary}; the configuration was cleaned up meanwhile: ready after "
+                    "the next configure"
+                )
+        if deferred is None or not current:
+            return deferred  # a released scheduler's deferred step only fills the cache
 
         def rest() -> None:
             deferred()  # adds its step, with its seconds, to the report

@@ -1,7 +1,8 @@
 """A first start with an empty numba cache: requests sent while the kernels compile are
 planned once the node is ready, the node serves meanwhile, and its readiness status on
-/diagnostics says WARN (what is loading) until it is ready, then OK. A stop while a
-kernel still compiles ends the process at once, with exit status 0.
+/diagnostics says WARN (what is loading) until it is ready, then OK. A cleanup while
+the kernels compile leaves the node unconfigured and silent until it is configured
+again; a stop while a kernel still compiles ends the process at once, with exit status 0.
 
 The planner runs with NUMBA_CACHE_DIR set to a new empty directory, so it compiles its
 kernels (many seconds); the goal, the start and a make_plan call go out as soon as
@@ -16,8 +17,9 @@ import time
 import numpy as np
 import pytest
 import yaml
-from checks import check_path
+from checks import Lifecycle, check_path
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from lifecycle_msgs.msg import Transition
 from nav_msgs.srv import GetPlan
 from PIL import Image
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -183,3 +185,35 @@ def test_a_stop_while_a_kernel_compiles_ends_the_node_at_once_with_status_0(tmp_
     assert CHUNK_READY not in planner.output(), "the stop waited for the compile"
     assert seconds < 5.0, seconds  # a safety net: the stop takes a fraction of a second
 
+
+def test_a_cleanup_while_the_kernels_compile_leaves_the_node_silent_until_configured(tmp_path):
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    params = [f"map_yaml:={write_map_yaml(tmp_path)}", "robot_radius:=0.0"]
+    cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
+    planner = PlannerProcess(cmd, {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
+    probe = Probe()
+    life = Lifecycle(probe)
+    try:
+        probe.wait(lambda: [o for o in probe.readiness if o.level == 1], READY_TIMEOUT)
+        assert life.change(Transition.TRANSITION_DEACTIVATE)
+        assert life.change(Transition.TRANSITION_CLEANUP)
+        assert "ready:" not in planner.output(), "needs a cleanup while the kernels compile"
+        n, lines = len(probe.readiness), len(planner.lines)
+        # the warm-up of the configuration cleaned up ends: it says so, not "ready"
+        planner.wait_line("specialisations compiled", READY_TIMEOUT, start=lines)
+        time.sleep(1.5)  # a readiness tick would have come
+        assert probe.readiness[n:] == [], probe.readiness[n:]
+        assert "ready:" not in planner.output(), planner.output()
+        assert life.state() == "unconfigured"
+        # configured again, it gets ready (the kernels are compiled now) and plans
+        assert life.change(Transition.TRANSITION_CONFIGURE)
+        assert life.change(Transition.TRANSITION_ACTIVATE)
+        planner.wait_line("ready:", READY_TIMEOUT, start=lines)
+        probe.wait(lambda: [o for o in probe.readiness[n:] if o.level == 0], READY_TIMEOUT)
+        req = GetPlan.Request(start=pose(*START), goal=pose(*GOAL), tolerance=0.0)
+        check_path(probe.call(probe.make_plan, req).plan, MAP, START, GOAL, 0.0, any_angle=True)
+    finally:
+        probe.close()
+        rc = planner.stop()
+    assert rc == 0, planner.output()
