@@ -43,6 +43,7 @@ MATCH_SUBSCRIBERS = 5
 # compiles the chunk driver (2-3 s after a cache miss)
 STOP_AFTER_READY_S = 1.0
 STOPS = 2  # cold starts stopped so (each compiles for about 20 s)
+IN_FLIGHT_S = 0.2  # a status published before a transition's answer may arrive after it
 CHUNK_READY = "the chunk driver of small maps ready"
 
 
@@ -199,18 +200,20 @@ def test_a_cleanup_while_the_kernels_compile_leaves_the_node_silent_until_config
         assert life.change(Transition.TRANSITION_DEACTIVATE)
         assert life.change(Transition.TRANSITION_CLEANUP)
         assert "ready:" not in planner.output(), "needs a cleanup while the kernels compile"
-        n, lines = len(probe.readiness), len(planner.lines)
+        # (a status sent before the cleanup may still be on its way for a moment)
+        cleaned, lines = time.monotonic() + IN_FLIGHT_S, len(planner.lines)
         # the warm-up of the configuration cleaned up ends: it says so, not "ready"
         planner.wait_line("specialisations compiled", READY_TIMEOUT, start=lines)
         time.sleep(1.5)  # a readiness tick would have come
-        assert probe.readiness[n:] == [], probe.readiness[n:]
+        since = [o for o in probe.readiness if o.t > cleaned]
+        assert since == [], since
         assert "ready:" not in planner.output(), planner.output()
         assert life.state() == "unconfigured"
         # configured again, it gets ready (the kernels are compiled now) and plans
         assert life.change(Transition.TRANSITION_CONFIGURE)
         assert life.change(Transition.TRANSITION_ACTIVATE)
         planner.wait_line("ready:", READY_TIMEOUT, start=lines)
-        probe.wait(lambda: [o for o in probe.readiness[n:] if o.level == 0], READY_TIMEOUT)
+        probe.wait(lambda: [o for o in probe.readiness if o.t > cleaned and o.level == 0])
         req = GetPlan.Request(start=pose(*START), goal=pose(*GOAL), tolerance=0.0)
         check_path(probe.call(probe.make_plan, req).plan, MAP, START, GOAL, 0.0, any_angle=True)
     finally:
