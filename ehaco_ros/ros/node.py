@@ -311,8 +311,8 @@ class PlannerNode(LifecycleNode):
                 self._publish_readiness(summary)
             elif self._alive():
                 self.get_logger().info(
-                    f"{summary}; the configuration was cleaned up meanwhile: ready after "
-                    "the next configure"
+                    f"{summary}; its configuration was released meanwhile (a cleanup or "
+                    "a shutdown): not ready, no readiness status"
                 )
         if deferred is None or not current:
             return deferred  # a released scheduler's deferred step only fills the cache
