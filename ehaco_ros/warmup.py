@@ -389,7 +389,8 @@ def fill_cache(params: ColonyParams, smoothing_on: bool = True) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """The `warmup` executable: fill numba's cache for the node's configuration (its
     defaults, or a parameters file's), so that the node's next start loads its kernels
-    instead of compiling them. Exit status 0, or 2 with one line for a bad file.
+    instead of compiling them. Exit status 0, 2 with one line for a bad file, or 130
+    with one line when interrupted (SIGINT).
 
     Parameters
     ----------
@@ -418,8 +419,12 @@ def main(argv: list[str] | None = None) -> int:
     except (InputError, ParamError) as e:
         print(f"warmup: {e}", file=sys.stderr)
         return 2
-    for line in fill_cache(settings.colony, settings.smoothing):
-        print(line, flush=True)
+    try:
+        for line in fill_cache(settings.colony, settings.smoothing):
+            print(line, flush=True)
+    except KeyboardInterrupt:  # Ctrl-C: each kernel compiled so far is cached already
+        print("warmup: interrupted; the kernels compiled until now stay cached", file=sys.stderr)
+        return 130
     return 0
 
 

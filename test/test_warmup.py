@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from ehaco_ros.core import ColonyParams
@@ -181,6 +183,27 @@ def test_the_warmup_executable_fills_the_cache_for_a_params_file(tmp_path):
     bad = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.startswith("warmup: ") and len(bad.stderr.splitlines()) == 1, bad.stderr
+
+
+def test_an_interrupted_warmup_says_so_in_one_line_and_keeps_what_it_cached(tmp_path):
+    cache = tmp_path / "cache"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(REPO)}
+    cmd = [sys.executable, "-m", "ehaco_ros.warmup"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # interrupted once it has cached a kernel, within its first part's compiles
+        deadline = time.monotonic() + 300
+        while not list(cache.rglob("*.nbi")) and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert err == "warmup: interrupted; the kernels compiled until now stay cached\n", err
+    assert out == ""  # the first part did not end
+    assert list(cache.rglob("*.nbi"))
 
 
 def _checks_of(child: str, cache: Path) -> list[dict]:
