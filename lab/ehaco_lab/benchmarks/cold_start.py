@@ -60,14 +60,6 @@ sees, both of which fill the cache). Parts (`--parts`, all by default):
   `--against ROOT`, the same runs for ROOT (B) in turns with this checkout (A). Not
   among the default parts.
 
-* `switch`: new parameters that need other kernels. The node (`NODE_MAIN`, from this
-  checkout) starts with an empty cache on the `node` part's map; once its chunk driver
-  is ready, `heuristic` is set to octile and make_plan calls go out one after another
-  (2 s time budget each) until one returns a path, at most 5. Printed per run: each
-  call's seconds and poses, and the seconds from the set to the first path. With
-  `--against ROOT`, the same runs for ROOT (B) in turns with this checkout (A). Not
-  among the default parts.
-
 * `build`: `colcon build --merge-install` of this checkout's package into a new
   temporary workspace (`ehaco_lab.testing.colcon`), `--repeats` times each with
   EHACO_WARMUP_ON_INSTALL=0 (the build alone) and with the install step's warm-up into
@@ -101,7 +93,7 @@ if TYPE_CHECKING:
     from ehaco_lab.testing.dds import Probe
 
 REPO = Path(__file__).resolve().parents[3]
-PARTS = ("node", "installed", "warmup", "all", "kernels", "build", "stop", "switch")
+PARTS = ("node", "installed", "warmup", "all", "kernels", "build", "stop")
 # s from the start to the first make_plan Success
 TARGETS = {"cold": 25.0, "warm": 3.0, "installed": 3.0}
 
@@ -600,68 +592,6 @@ def run_stop_part(repeats: int, after: float, timeout: float, other: Path | None
         print(f"  {key}: {ok} of {len(got)} exited 0 ({during} stopped while compiling)")
 
 
-def switch_run(root: Path, probe: Probe, map_yaml: str, start, goal, timeout: float) -> dict:
-    """One start of the node from `root` with an empty cache on `map_yaml`; once its chunk
-    driver is ready, heuristic octile and make_plan calls until one has a path: each
-    call's (seconds, poses), and the seconds from the set to that path (None: none)."""
-    from nav_msgs.srv import GetPlan
-
-    from ehaco_lab.testing.dds import PlannerProcess, pose
-
-    cache = tempfile.mkdtemp(prefix="ehaco-numba-cold-")
-    env = child_env(cache)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env["PYTHONPATH"]) if p)
-    cmd = [sys.executable, "-P", "-c", NODE_MAIN, "--ros-args", "-p", f"map_yaml:={map_yaml}"]
-    node = PlannerProcess(cmd, env)
-    calls, first = [], None
-    try:
-        node.wait_line(CHUNK_READY, timeout)
-        probe.make_plan.wait_for_service(timeout)
-        t_set = time.perf_counter()
-        assert probe.set(heuristic="octile")[0].successful
-        req = GetPlan.Request(start=pose(*start), goal=pose(*goal), tolerance=0.0)
-        while first is None and len(calls) < 5:
-            t0 = time.perf_counter()
-            n = len(probe.call(probe.make_plan, req, timeout=timeout).plan.poses)
-            calls.append((time.perf_counter() - t0, n))
-            first = time.perf_counter() - t_set if n else None
-    finally:
-        node.stop()
-        shutil.rmtree(cache, ignore_errors=True)
-    return {"calls": calls, "first": first}
-
-
-def run_switch_part(repeats: int, size: int, timeout: float, other: Path | None) -> None:
-    """The `switch` part: `repeats` runs of this checkout's node (A), and of `other`'s (B)
-    in turns with it if given."""
-    import rclpy
-
-    from ehaco_lab.testing.dds import Probe, isolate_dds
-
-    isolate_dds(int(os.environ["ROS_DOMAIN_ID"]) if os.environ.get("ROS_DOMAIN_ID") else None)
-    rclpy.init()
-    folder = Path(tempfile.mkdtemp(prefix="ehaco-cold-start-map-"))
-    roots = {"A": REPO} if other is None else {"A": REPO, "B": other.resolve()}
-    names = ", ".join(f"{k} = {v}" for k, v in roots.items())
-    print(f"\nheuristic set to octile once ready, empty cache, {size} x {size} map: {names}")
-    probe = Probe()
-    try:
-        map_yaml, start, goal = write_map(folder, size)
-        for i in range(repeats):
-            for key, root in roots.items():
-                r = switch_run(root, probe, map_yaml, start, goal, timeout)
-                calls = ", ".join(f"{s:.2f} s ({n} poses)" for s, n in r["calls"])
-                first = "none" if r["first"] is None else f"{r['first']:.2f} s"
-                print(
-                    f"  run {i + 1} {key}: make_plan calls {calls}; first path {first} "
-                    "after the set"
-                )
-    finally:
-        probe.close()
-        rclpy.try_shutdown()
-        shutil.rmtree(folder, ignore_errors=True)
-
-
 def run_build_part(repeats: int) -> None:
     """`colcon build` of the package, without and with the install step's warm-up."""
     from ehaco_lab.testing.colcon import build_env, build_workspace
@@ -695,14 +625,14 @@ def main(argv: list[str] | None = None) -> int:
         "--parts",
         nargs="+",
         choices=PARTS,
-        default=[p for p in PARTS if p in ("node", "warmup", "all")],
+        default=[p for p in PARTS if p not in ("installed", "kernels", "build", "stop")],
     )
     ap.add_argument("--size", type=int, default=60, help="side of the node's map in cells")
     ap.add_argument("--timeout", type=float, default=300.0, help="safety net per node run, s")
     ap.add_argument(
         "--against",
         type=Path,
-        help="`kernels`, `stop`, `switch`: compare with the ehaco_ros package under this folder",
+        help="`kernels`, `stop` parts: compare with the ehaco_ros package under this folder",
     )
     ap.add_argument(
         "--stop-after", type=float, default=1.0, help="`stop` part: s from ready to SIGINT"
@@ -738,8 +668,6 @@ def main(argv: list[str] | None = None) -> int:
         run_build_part(args.repeats)
     if "stop" in args.parts:
         run_stop_part(args.repeats, args.stop_after, args.timeout, args.against)
-    if "switch" in args.parts:
-        run_switch_part(args.repeats, args.size, args.timeout, args.against)
     if "kernels" in args.parts:
         if args.against is not None:
             print_compare(args.against.resolve(), args.repeats)
