@@ -125,31 +125,7 @@ class Scheduler(SchedulerBase):
             t = threading.Thread(target=target, name=name, daemon=True)
             self._threads.append(t)
             t.start()
-        self._start_warm_up(warm_up)
-
-    def rewarm(self, warm_up: Callable[[], Callable[[], None] | None]) -> None:
-        """Hold the requests not yet planning until `warm_up` (as `start`'s) ends: for
-        settings whose kernels the warm-up did not compile (another algorithm or
-        heuristic). The plan in progress goes on; a request's time budget counts from
-        the end of the warm-up, as at the start.
-
-        Parameters
-        ----------
-        warm_up : callable
-            Called once on a new thread; returns None or the deferred part.
-        """
-        with self._cond:
-            if self._stopping:
-                return
-            self._ready = False
-        self._start_warm_up(warm_up)
-
-    def _start_warm_up(self, warm_up: Callable[[], Callable[[], None] | None] | None) -> None:
-        """Run `warm_up` on a new thread (`_warm_up`), as the latest warm-up."""
-        with self._cond:
-            self._warm_gen += 1
-            gen = self._warm_gen
-        t = threading.Thread(target=self._warm_up, args=(warm_up, gen), name="ehaco-warmup")
+        t = threading.Thread(target=self._warm_up, args=(warm_up,), name="ehaco-warmup")
         t.daemon = True
         t.start()
 
@@ -480,9 +456,6 @@ class Scheduler(SchedulerBase):
     def _next_goal_request(self) -> Request | None:
         """Wait (caller holds the lock) for a new goal or a due re-plan; None to stop."""
         while not self._stopping:
-            if not self._ready:  # a warm-up (`rewarm`) runs: the goal waits for it
-                self._cond.wait()
-                continue
             if self._pending:
                 self._pending = False
                 self._goal_taken = True
@@ -605,8 +578,7 @@ class Scheduler(SchedulerBase):
             return  # stopping: `stop` answers every request
         while True:
             with self._cond:
-                # a request waits for a warm-up (`rewarm`) as for the first
-                while (not self._queue or not self._ready) and not self._stopping:
+                while not self._queue and not self._stopping:
                     self._cond.wait()
                 if self._stopping:
                     return

@@ -5,9 +5,8 @@ The node calls `warm` before it is ready (after its subscriptions and its servic
 up), so that no plan pays for a compile: a plan's time budget (2 s by default) is far
 shorter than a cold compile. The cache is filled ahead when the package is built or set
 up (`fill_cache`, the `warmup` executable), so a start after the README's steps loads
-everything. The node warms again when new parameters select another configuration
-(another algorithm or heuristic, a traversal cost on or off, smoothing); elsewhere its
-kernels compile on first use, as numba does for any kernel.
+everything. Everything another configuration would need (another algorithm or
+heuristic, no traversal cost) compiles on first use, as numba does for any kernel.
 
 What one configuration compiles (`Selection`): the map's kernels (legal moves, the
 traversal cost when cost_weight > 0), the plan (its d field and its algorithm's rules
@@ -145,7 +144,7 @@ class WarmupReport:
         return (
             f"numba kernels for {self.selection.describe()} ready in {self.seconds:.2f} s "
             f"({parts}): {n_c} specialisations compiled here, {n_l} loaded from numba's "
-            f"cache; other configurations are warmed when selected{later}"
+            f"cache; other configurations compile on first use{later}"
         )
 
 

@@ -264,41 +264,6 @@ def test_requests_wait_for_the_warm_up_and_are_timed_from_its_end(run):
     assert r.outcome is Outcome.NONE, r.detail  # not PlannerTimedOut: timed from ready
 
 
-def test_requests_wait_for_a_rewarm_and_are_timed_from_its_end(run):
-    s, out = run(time_budget=0.5)
-    s.set_goal(GOAL)
-    assert out.outcome("goal#1").outcome is Outcome.NONE
-    release = threading.Event()
-    config = settings()
-
-    def warm_up() -> None:
-        release.wait(WAIT)
-        warmup.warm(config.colony, config.smoothing)
-
-    s.rewarm(warm_up)
-    assert not s.ready
-    s.set_goal(GOAL)
-    _t, answers = submit(s, "make_plan#1", GOAL, None, 0.0)
-    time.sleep(0.8)  # longer than the time budget: neither is planned nor timed out
-    assert [r.request.rid for r in out.outcomes] == ["goal#1"] and not answers.reports
-    release.set()
-    assert out.outcome("goal#2").outcome is Outcome.NONE
-    assert answers.of("make_plan#1").outcome is Outcome.NONE
-    assert s.ready
-
-
-def test_only_the_latest_of_two_warm_ups_ends_the_wait(run):
-    first, second = threading.Event(), threading.Event()
-    s, out = run(warm_up=lambda: first.wait(WAIT), time_budget=0.5)
-    s.rewarm(lambda: second.wait(WAIT))  # new settings while the first still runs
-    s.set_goal(GOAL)
-    first.set()
-    time.sleep(0.3)
-    assert not s.ready and out.outcomes == []
-    second.set()
-    assert out.outcome("goal#1").outcome is Outcome.NONE
-
-
 def test_a_failing_warm_up_is_logged_and_planning_goes_on(run):
     def broken() -> None:
         raise RuntimeError("boom")

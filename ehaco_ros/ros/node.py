@@ -120,8 +120,6 @@ class PlannerNode(LifecycleNode):
         self._ready_timer = None  # 1 Hz WARN status while the kernels load
         self._warm_step = ""
         self._ready_summary = ""  # the warm-up's summary once ready (the OK status's)
-        self._warm_gen = 0  # the latest warm-up's number (configure, `_rewarm`)
-        self._warmed: set[warmup.Selection] = set()  # what this configuration warmed
         self._ready_pub = self._create_readiness_publisher()
         self._first_use: warmup.FirstUse | None = None  # compiles after the warm-up
         self._configure_error: Exception | None = None
@@ -170,9 +168,8 @@ class PlannerNode(LifecycleNode):
             self._warm_step = f"starting ({selection.describe()})"
             self._ready_timer = self.create_timer(1.0, self._publish_readiness)
             self._publish_readiness()
-            scheduler, self._warmed = self._scheduler, {selection}
-            gen = self._warm_gen = self._warm_gen + 1
-            scheduler.start(lambda: self._warm_up(settings, scheduler, gen))
+            scheduler = self._scheduler
+            scheduler.start(lambda: self._warm_up(settings, scheduler))
             if settings.map_yaml:  # read on the map worker: an InvalidMap outcome if unusable
                 self._submit_map_yaml(self._scheduler, settings.map_yaml)
         except Exception as e:  # half-way: release what was created, so a retry starts clean
@@ -277,15 +274,12 @@ class PlannerNode(LifecycleNode):
         self._plan_pub = self._pheromone_pub = self._map_pub = None
         self._map_yaml_grid = None
 
-    def _warm_up(
-        self, settings: Settings, scheduler: Scheduler, gen: int
-    ) -> Callable[[], None] | None:
+    def _warm_up(self, settings: Settings, scheduler: Scheduler) -> Callable[[], None] | None:
         """Compile the kernels of the configured path (or load them from numba's cache).
         The first start after an install compiles them (benchmarks/cold_start.py);
-        new parameters that need other kernels warm again (`_rewarm`). The chunk driver
-        of small maps is compiled (or loaded) after ready: the deferred part returned. A
-        warm-up whose `scheduler` a cleanup released meanwhile, or that a later one
-        (`gen`) superseded, ends without a word on readiness."""
+        other configurations compile on first use. The chunk driver of small maps is
+        compiled (or loaded) after ready: the deferred part returned. A warm-up whose
+        `scheduler` a cleanup released meanwhile ends without a word on readiness."""
         selection = warmup.Selection.of(settings.colony, settings.smoothing)
         self.get_logger().info(
             f"loading the numba kernels for {selection.describe()} (compiled on the first "
@@ -294,7 +288,7 @@ class PlannerNode(LifecycleNode):
 
         def step(name: str) -> None:
             with self._ready_lock:
-                if self._scheduler is scheduler and self._warm_gen == gen:
+                if self._scheduler is scheduler:
                     self._warm_step = f"{name} ({selection.describe()})"
 
         report = warmup.warm(settings.colony, settings.smoothing, step, defer_chunks=True)
@@ -307,8 +301,8 @@ class PlannerNode(LifecycleNode):
         # scan it all (tens of ms) at times set by the allocations of a plan's outputs.
         gc.collect()
         gc.freeze()
-        with self._ready_lock:  # ready, unless a cleanup or a later warm-up came first
-            current = self._scheduler is scheduler and self._warm_gen == gen
+        with self._ready_lock:  # ready, unless a cleanup came first
+            current = self._scheduler is scheduler
             if current:
                 self._first_use = first_use
             if self._alive() and current:
@@ -317,8 +311,8 @@ class PlannerNode(LifecycleNode):
                 self._publish_readiness(summary)
             elif self._alive():
                 self.get_logger().info(
-                    f"{summary}; its configuration was released or changed meanwhile (a "
-                    "cleanup, a shutdown, new parameters): no readiness status of its own"
+                    f"{summary}; its configuration was released meanwhile (a cleanup or "
+                    "a shutdown): not ready, no readiness status"
                 )
         if deferred is None or not current:
             return deferred  # a released scheduler's deferred step only fills the cache
@@ -549,31 +543,12 @@ class PlannerNode(LifecycleNode):
         if scheduler is None:  # unconfigured: configure reads them
             return
         try:
-            settings = Settings.from_values(self._current_values())
-            scheduler.update_settings(settings)
-            self._rewarm(scheduler, settings)
+            scheduler.update_settings(Settings.from_values(self._current_values()))
             for p in params:
                 if p.name == "map_yaml" and p.value:
                     self._submit_map_yaml(scheduler, str(p.value))
         except Exception as e:
             self.get_logger().error(clean(f"applying parameters failed: {error_detail(e)}"))
-
-    def _rewarm(self, scheduler: Scheduler, settings: Settings) -> None:
-        """Warm the kernels of `settings` as configure does, if this configuration has not
-        (another algorithm or heuristic, a traversal cost on or off, smoothing): the
-        readiness status is WARN again, and requests wait for it instead of compiling in
-        their time budget."""
-        selection = warmup.Selection.of(settings.colony, settings.smoothing)
-        with self._ready_lock:
-            if selection in self._warmed or self._scheduler is not scheduler:
-                return
-            self._warmed.add(selection)
-            gen = self._warm_gen = self._warm_gen + 1
-            self._warm_step = f"starting ({selection.describe()})"
-            if self._ready_timer is not None and self._ready_timer.is_canceled():
-                self._ready_timer.reset()  # the 1 Hz WARN status again, until ready
-            self._send_readiness()
-        scheduler.rewarm(lambda: self._warm_up(settings, scheduler, gen))
 
     # --- inputs -------------------------------------------------------------------
 

@@ -59,10 +59,9 @@ class SchedulerBase:
         self._settings = settings
         self._stopping = False
         self._active = False
-        self._ready = False  # False until the latest warm-up (`start`, `rewarm`) ends
+        self._ready = False
         self._ready_at = 0.0  # time.perf_counter() when the warm-up ended
         self._chunks_ready = True  # False while the warm-up's deferred part runs
-        self._warm_gen = 0  # the latest warm-up's number: only it ends the wait
         self._map: MapGrid | None = None
         self._map_gen = 0
         self._pipeline: Pipeline | None = None  # plans on self._map, with its mask caches
@@ -100,20 +99,16 @@ class SchedulerBase:
 
     # --- readiness ------------------------------------------------------------------
 
-    def _warm_up(self, warm_up: Callable[[], Callable[[], None] | None] | None, gen: int) -> None:
-        """Run `warm_up`; then, unless a later warm-up began meanwhile, plans may start."""
+    def _warm_up(self, warm_up: Callable[[], Callable[[], None] | None] | None) -> None:
         rest = self._warm_step(warm_up) if warm_up is not None else None
         with self._cond:
-            latest = gen == self._warm_gen
-            if latest:
-                self._ready_at = time.perf_counter()
-                self._ready = True
-                self._chunks_ready = rest is None
-                self._cond.notify_all()
+            self._ready_at = time.perf_counter()
+            self._ready = True
+            self._chunks_ready = rest is None
+            self._cond.notify_all()
         if rest is not None:  # the warm-up's deferred part, after ready: plans run meanwhile
             self._warm_step(rest)
-            if latest:
-                self._chunks_ready = True
+            self._chunks_ready = True
 
     def _warm_step(self, step: Callable[[], object]) -> object:
         """`step()`'s result, or None with one error line if it raises (a bug: plans still

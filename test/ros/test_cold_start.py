@@ -2,9 +2,7 @@
 planned once the node is ready, the node serves meanwhile, and its readiness status on
 /diagnostics says WARN (what is loading) until it is ready, then OK. A cleanup while
 the kernels compile leaves the node unconfigured and silent until it is configured
-again; new parameters that need other kernels warm them as configure does (WARN, then
-OK; requests wait); a stop while a kernel still compiles ends the process at once, with
-exit status 0.
+again; a stop while a kernel still compiles ends the process at once, with exit status 0.
 
 The planner runs with NUMBA_CACHE_DIR set to a new empty directory, so it compiles its
 kernels (many seconds); the goal, the start and a make_plan call go out as soon as
@@ -94,17 +92,13 @@ def first_readiness(probe: Probe) -> tuple[float, bytes]:
     return got[0][0] - t0, got[0][1]
 
 
-def cold_planner(folder) -> PlannerProcess:
-    """The planner on MAP (map_yaml) with a new empty numba cache under `folder`."""
-    cache = folder / "numba-cache"
-    cache.mkdir()
-    params = [f"map_yaml:={write_map_yaml(folder)}", "robot_radius:=0.0"]
-    cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
-    return PlannerProcess(cmd, {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
-
-
 def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path):
-    planner = cold_planner(tmp_path)
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    params = [f"map_yaml:={write_map_yaml(tmp_path)}", "robot_radius:=0.0"]
+    cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
+    planner = PlannerProcess(cmd, env)
     probe = Probe()
     try:
         # the subscriptions and the service come up before the kernels compile
@@ -194,7 +188,11 @@ def test_a_stop_while_a_kernel_compiles_ends_the_node_at_once_with_status_0(tmp_
 
 
 def test_a_cleanup_while_the_kernels_compile_leaves_the_node_silent_until_configured(tmp_path):
-    planner = cold_planner(tmp_path)
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    params = [f"map_yaml:={write_map_yaml(tmp_path)}", "robot_radius:=0.0"]
+    cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
+    planner = PlannerProcess(cmd, {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
     probe = Probe()
     life = Lifecycle(probe)
     try:
@@ -218,40 +216,6 @@ def test_a_cleanup_while_the_kernels_compile_leaves_the_node_silent_until_config
         probe.wait(lambda: [o for o in probe.readiness if o.t > cleaned and o.level == 0])
         req = GetPlan.Request(start=pose(*START), goal=pose(*GOAL), tolerance=0.0)
         check_path(probe.call(probe.make_plan, req).plan, MAP, START, GOAL, 0.0, any_angle=True)
-    finally:
-        probe.close()
-        rc = planner.stop()
-    assert rc == 0, planner.output()
-
-
-def test_parameters_that_need_other_kernels_warm_them_and_requests_wait(tmp_path):
-    planner = cold_planner(tmp_path)
-    probe = Probe()
-    try:
-        planner.wait_line(CHUNK_READY, READY_TIMEOUT)
-        lines, t_set = len(planner.lines), time.monotonic()
-        # before: the first plans with octile compiled in their 2 s and timed out
-        assert probe.set(heuristic="octile")[0].successful
-        req = GetPlan.Request(start=pose(*START), goal=pose(*GOAL), tolerance=0.0)
-        call = probe.make_plan.call_async(req)
-        warn = probe.wait(
-            lambda: [o for o in probe.readiness if o.level == 1 and o.t > t_set], READY_TIMEOUT
-        )
-        assert "heuristic octile" in warn[-1].message, warn[-1].message
-        assert not call.done(), "needs a compile: the new kernels were ready at once"
-        planner.wait_line("ready:", READY_TIMEOUT, start=lines)
-        probe.wait(call.done, READY_TIMEOUT, "the make_plan answer")
-        check_path(call.result().plan, MAP, START, GOAL, 0.0, any_angle=True)
-        assert probe.readiness[-1].level == 0, probe.readiness[-1]
-        said = planner.output().splitlines()[lines:]
-        assert any("heuristic octile" in x and "specialisations compiled" in x for x in said)
-        assert not any("compiled on first use" in x for x in said), said
-        o = probe.wait_outcome(0.0, source="make_plan")
-        assert o.outcome == "Success", o.message
-        # a setting that needs no other kernel: no warm-up
-        assert probe.set(time_budget=3.0)[0].successful
-        assert len(probe.call(probe.make_plan, req).plan.poses) > 0
-        assert sum("loading the numba kernels" in x for x in planner.lines[lines:]) == 1
     finally:
         probe.close()
         rc = planner.stop()
