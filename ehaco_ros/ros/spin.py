@@ -135,8 +135,10 @@ def end_process(code: int) -> int:
     the seconds after ready with an empty numba cache (the chunk driver compiling) often
     died of SIGSEGV or of an LLVM assertion's SIGABRT (`benchmarks/cold_start.py
     --parts stop`). By the time this is called the node is destroyed and rclpy is shut
-    down, so only the standard streams need flushing; the compile's cache entry is not
-    written, and the next start compiles it again.
+    down; the standard streams are flushed here. Left behind: the compile's cache entry
+    (the next start compiles it again) and the DDS participant's shared-memory files
+    under /dev/shm (finalisation would free them; later Fast DDS starts remove stale
+    ones, as they do a crashed process's).
 
     Parameters
     ----------
