@@ -92,13 +92,17 @@ def first_readiness(probe: Probe) -> tuple[float, bytes]:
     return got[0][0] - t0, got[0][1]
 
 
-def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path):
-    cache = tmp_path / "numba-cache"
+def cold_planner(folder) -> PlannerProcess:
+    """The planner on MAP (map_yaml) with a new empty numba cache under `folder`."""
+    cache = folder / "numba-cache"
     cache.mkdir()
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
-    params = [f"map_yaml:={write_map_yaml(tmp_path)}", "robot_radius:=0.0"]
+    params = [f"map_yaml:={write_map_yaml(folder)}", "robot_radius:=0.0"]
     cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
-    planner = PlannerProcess(cmd, env)
+    return PlannerProcess(cmd, {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
+
+
+def test_requests_sent_while_the_kernels_compile_are_planned_once_ready(tmp_path):
+    planner = cold_planner(tmp_path)
     probe = Probe()
     try:
         # the subscriptions and the service come up before the kernels compile
@@ -188,11 +192,7 @@ def test_a_stop_while_a_kernel_compiles_ends_the_node_at_once_with_status_0(tmp_
 
 
 def test_a_cleanup_while_the_kernels_compile_leaves_the_node_silent_until_configured(tmp_path):
-    cache = tmp_path / "numba-cache"
-    cache.mkdir()
-    params = [f"map_yaml:={write_map_yaml(tmp_path)}", "robot_radius:=0.0"]
-    cmd = planner_command() + ["--ros-args"] + [w for p in params for w in ("-p", p)]
-    planner = PlannerProcess(cmd, {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
+    planner = cold_planner(tmp_path)
     probe = Probe()
     life = Lifecycle(probe)
     try:
